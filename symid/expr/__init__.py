@@ -1,0 +1,40 @@
+"""Expressions: the function set, expression trees and linear-in-parameters models."""
+
+from symid.expr._functions import (
+    DEFAULT_FUNCTIONS,
+    FUNCTIONS,
+    Function,
+    get_function,
+    resolve_functions,
+)
+from symid.expr._io import load, register_kind
+from symid.expr._linear import LinearModel
+from symid.expr._tree import (
+    Call,
+    Const,
+    Expr,
+    Program,
+    Var,
+    compile_trees,
+    parse,
+    tree_from_nodes,
+)
+
+__all__ = [
+    "DEFAULT_FUNCTIONS",
+    "FUNCTIONS",
+    "Call",
+    "Const",
+    "Expr",
+    "Function",
+    "LinearModel",
+    "Program",
+    "Var",
+    "compile_trees",
+    "get_function",
+    "load",
+    "parse",
+    "register_kind",
+    "resolve_functions",
+    "tree_from_nodes",
+]

@@ -1,0 +1,112 @@
+"""Compiled, sample-vectorised evaluation of one operation.
+
+:func:`apply_op` is the single place where the numeric meaning of every opcode
+lives; the SNGP engine and :class:`~symid.expr.LinearModel` prediction both call
+it, so a model predicts exactly what the search measured.
+"""
+
+import numpy as np
+from numba import njit
+
+from symid.expr import _opcodes as oc
+from symid.expr._functions import DIV_EPS, EXP_MAX
+
+_ADD, _SUB, _MUL, _DIV = oc.ADD, oc.SUB, oc.MUL, oc.DIV
+_SQUARE, _CUBE, _SIN, _COS, _TAN = oc.SQUARE, oc.CUBE, oc.SIN, oc.COS, oc.TAN
+_SIGN, _EXP, _LOG, _SQRT, _TANH = oc.SIGN, oc.EXP, oc.LOG, oc.SQRT, oc.TANH
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _sign(v):
+    if v > 0.0:
+        return 1.0
+    if v < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True, nogil=True)
+def apply_op(op, a, b, out):  # noqa: C901 - one flat dispatch keeps each loop tight
+    """Write ``op(a, b)`` (or ``op(a)``) into ``out``, element by element.
+
+    Parameters
+    ----------
+    op : int
+        A function opcode (see :mod:`symid.expr._opcodes`).
+    a, b : ndarray of shape (n_samples,)
+        Operand values; ``b`` is ignored by unary functions.
+    out : ndarray of shape (n_samples,)
+        Destination; may not alias ``a`` or ``b``.
+    """
+    n = out.shape[0]
+    if op == _ADD:
+        for s in range(n):
+            out[s] = a[s] + b[s]
+    elif op == _SUB:
+        for s in range(n):
+            out[s] = a[s] - b[s]
+    elif op == _MUL:
+        for s in range(n):
+            out[s] = a[s] * b[s]
+    elif op == _DIV:
+        for s in range(n):
+            d = b[s]
+            out[s] = a[s] / d if abs(d) >= DIV_EPS else 1.0
+    elif op == _SQUARE:
+        for s in range(n):
+            out[s] = a[s] * a[s]
+    elif op == _CUBE:
+        for s in range(n):
+            out[s] = a[s] * a[s] * a[s]
+    elif op == _SIN:
+        for s in range(n):
+            out[s] = np.sin(a[s])
+    elif op == _COS:
+        for s in range(n):
+            out[s] = np.cos(a[s])
+    elif op == _TAN:
+        for s in range(n):
+            out[s] = np.tan(a[s])
+    elif op == _SIGN:
+        for s in range(n):
+            out[s] = _sign(a[s])
+    elif op == _EXP:
+        for s in range(n):
+            out[s] = np.exp(min(a[s], EXP_MAX))
+    elif op == _LOG:
+        for s in range(n):
+            v = abs(a[s])
+            out[s] = np.log(v) if v != 0.0 else 0.0
+    elif op == _SQRT:
+        for s in range(n):
+            out[s] = np.sqrt(abs(a[s]))
+    elif op == _TANH:
+        for s in range(n):
+            out[s] = np.tanh(a[s])
+
+
+@njit(cache=True, nogil=True)
+def run_program(ops, arg0, arg1, constants, X, values):
+    """Evaluate a feed-forward node program over all samples.
+
+    Parameters
+    ----------
+    ops, arg0, arg1 : ndarray of shape (n_nodes,), int
+        Node opcodes and operands.  A ``VAR`` node reads column ``arg0`` of
+        ``X``, a ``CONST`` node the constant ``constants[arg0]``; a function
+        node reads the rows ``arg0`` (and ``arg1``) of ``values``, which must
+        lie to its left.
+    constants : ndarray of shape (n_constants,)
+    X : ndarray of shape (n_samples, n_variables)
+    values : ndarray of shape (n_nodes, n_samples)
+        Output: every node's value on every sample.
+    """
+    n_nodes = ops.shape[0]
+    for k in range(n_nodes):
+        op = ops[k]
+        if op == oc.VAR:
+            values[k, :] = X[:, arg0[k]]
+        elif op == oc.CONST:
+            values[k, :] = constants[arg0[k]]
+        else:
+            apply_op(op, values[arg0[k]], values[arg1[k]], values[k])

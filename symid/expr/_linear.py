@@ -1,0 +1,198 @@
+"""Linear-in-parameters models ``b0 + sum_i b_i * F_i(x)``."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+import sympy
+
+from symid.expr._io import register_kind, write_json
+from symid.expr._tree import Expr, compile_trees, parse
+
+
+class LinearModel:
+    """A model ``b0 + sum_i b_i * F_i(x)`` with analytic features ``F_i``.
+
+    This is the form of every SR model in symid (Eq. (3) of Kubalik et al.,
+    2021): nonlinear features found by the search, coefficients by least
+    squares.
+
+    Parameters
+    ----------
+    intercept : float
+        ``b0``.
+    coefficients : array-like of shape (n_features,)
+        ``b_1 .. b_n``.
+    features : sequence of Expr or str
+        The feature trees ``F_i`` (text is parsed).
+    variables : sequence of str
+        Input variable names, in the column order ``predict`` expects.
+    target : str, default="y"
+        Name of the modelled quantity, used when printing.
+    units : dict of str to str, optional
+        Units of the variables and the target.
+    metadata : dict, optional
+        JSON-serialisable training information (settings, errors, timings).
+
+    Examples
+    --------
+    >>> m = LinearModel(0.0, [1.0, 0.05], ["x", "vf * cos(phi)"], ["x", "vf", "phi"],
+    ...                 target="x_next")
+    >>> print(m.to_string(precision=3))
+    x_next = x + 0.05*vf*cos(phi)
+    >>> float(m.predict([[1.0, 2.0, 0.0]])[0])
+    1.1
+    """
+
+    def __init__(self, intercept, coefficients, features, variables, target="y",
+                 units=None, metadata=None):
+        self.variables = tuple(str(v) for v in variables)
+        self.features = tuple(
+            f if isinstance(f, Expr) else parse(str(f), self.variables) for f in features
+        )
+        self.coefficients = np.asarray(coefficients, dtype=float).reshape(-1)
+        if self.coefficients.shape[0] != len(self.features):
+            raise ValueError(
+                f"{len(self.features)} features but {self.coefficients.shape[0]} coefficients"
+            )
+        if not isinstance(intercept, numbers.Real):
+            intercept = float(np.asarray(intercept).reshape(()))
+        self.intercept = float(intercept)
+        self.target = str(target)
+        self.units = dict(units) if units else None
+        self.metadata = dict(metadata) if metadata else {}
+        self._program = None
+
+    # ---------------------------------------------------------------- basics
+    @property
+    def n_features(self) -> int:
+        """Number of features (without the intercept)."""
+        return len(self.features)
+
+    @property
+    def complexity(self) -> int:
+        """Total number of nodes of the feature trees."""
+        return int(sum(f.size for f in self.features))
+
+    def __repr__(self) -> str:
+        return f"LinearModel({self.to_string(precision=6)!r})"
+
+    def __str__(self) -> str:
+        return self.to_string(precision=6)
+
+    def to_string(self, precision: int | None = 6, lhs: bool = True) -> str:
+        """Readable equation, e.g. ``"x_next = x + 0.05*vf*cos(phi)"``.
+
+        The text is SymPy's rendering of :meth:`sympy` with ``precision``
+        significant digits (``None`` keeps full precision).
+        """
+        expr = self.sympy()
+        if precision is not None:
+            expr = expr.xreplace({f: sympy.Float(float(f), precision)
+                                  for f in expr.atoms(sympy.Float)})
+            expr = _simplify_unit_floats(expr)
+        text = sympy.sstr(expr, full_prec=False)
+        return f"{self.target} = {text}" if lhs else text
+
+    # ------------------------------------------------------------ numerics
+    def predict(self, X) -> np.ndarray:
+        """Evaluate the model.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_variables) or DataFrame
+            Columns in the order of ``variables``; a DataFrame is matched by
+            column name.
+
+        Returns
+        -------
+        ndarray of shape (n_samples,)
+        """
+        X = self._as_matrix(X)
+        out = np.full(X.shape[0], self.intercept)
+        if self.features:
+            if self._program is None:
+                self._program = compile_trees(self.features, self.variables)
+            out += self.coefficients @ self._program.evaluate(X)
+        return out
+
+    def feature_values(self, X) -> np.ndarray:
+        """Values of each feature, shape ``(n_samples, n_features)``."""
+        X = self._as_matrix(X)
+        if not self.features:
+            return np.empty((X.shape[0], 0))
+        if self._program is None:
+            self._program = compile_trees(self.features, self.variables)
+        return self._program.evaluate(X).T
+
+    def _as_matrix(self, X) -> np.ndarray:
+        if hasattr(X, "columns"):
+            missing = [v for v in self.variables if v not in X.columns]
+            if missing:
+                raise ValueError(f"the data lack the model's variable column(s) {missing}")
+            X = X[list(self.variables)].to_numpy(dtype=float)
+        X = np.asarray(X, dtype=float)
+        if X.ndim == 1:
+            X = X.reshape(1, -1) if X.shape[0] == len(self.variables) else X.reshape(-1, 1)
+        if X.ndim != 2 or X.shape[1] != len(self.variables):
+            raise ValueError(
+                f"X must have shape (n_samples, {len(self.variables)}) for variables "
+                f"{list(self.variables)}, got {X.shape}"
+            )
+        return X
+
+    # -------------------------------------------------------------- export
+    def sympy(self) -> sympy.Expr:
+        """The model as one SymPy expression over real symbols named like the variables."""
+        symbols = {v: sympy.Symbol(v, real=True) for v in self.variables}
+        expr = sympy.Float(self.intercept)
+        for b, f in zip(self.coefficients, self.features):
+            expr = expr + sympy.Float(float(b)) * f.sympy(symbols)
+        return expr
+
+    def latex(self, precision: int | None = 6) -> str:
+        """LaTeX of the model (right-hand side)."""
+        expr = self.sympy()
+        if precision is not None:
+            expr = expr.xreplace({f: sympy.Float(float(f), precision)
+                                  for f in expr.atoms(sympy.Float)})
+        return sympy.latex(expr)
+
+    def to_dict(self) -> dict:
+        """JSON-ready description (expressions as text, numbers as numbers)."""
+        return {
+            "target": self.target,
+            "variables": list(self.variables),
+            "units": self.units,
+            "intercept": self.intercept,
+            "coefficients": [float(c) for c in self.coefficients],
+            "features": [f.to_string() for f in self.features],
+            "equation": self.to_string(precision=6),
+            "metadata": self.metadata,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> LinearModel:
+        """Inverse of :meth:`to_dict`."""
+        return cls(data["intercept"], data["coefficients"], data["features"],
+                   data["variables"], target=data.get("target", "y"),
+                   units=data.get("units"), metadata=data.get("metadata"))
+
+    def save(self, path) -> None:
+        """Write the model to a JSON file (read it back with :func:`symid.load`)."""
+        write_json(path, "LinearModel", self.to_dict())
+
+
+def _simplify_unit_floats(expr: sympy.Expr) -> sympy.Expr:
+    """Print ``1.0*x`` as ``x`` and ``-1.0*x`` as ``-x``."""
+    reps = {}
+    for f in expr.atoms(sympy.Float):
+        if f == 1:
+            reps[f] = sympy.Integer(1)
+        elif f == -1:
+            reps[f] = sympy.Integer(-1)
+    return expr.xreplace(reps) if reps else expr
+
+
+register_kind("LinearModel", LinearModel.from_dict)

@@ -1,0 +1,257 @@
+"""Expression trees over named variables, constants and the function set.
+
+Trees are immutable and hashable.  They print in readable infix form with the
+user's variable names, parse back from that text, convert to SymPy and compile
+into a flat node program that the numba evaluator runs.
+"""
+
+from __future__ import annotations
+
+import ast
+from dataclasses import dataclass
+
+import numpy as np
+import sympy
+
+from symid.expr import _opcodes as oc
+from symid.expr._functions import BY_OPCODE, FUNCTIONS, get_function
+from symid.expr._kernels import run_program
+
+_PRECEDENCE = {"+": 1, "-": 1, "*": 2, "/": 2}
+
+
+class Expr:
+    """Base class of expression-tree nodes."""
+
+    __slots__ = ()
+
+    def __str__(self) -> str:
+        return self.to_string()
+
+    def to_string(self, precision: int | None = None) -> str:
+        """Infix text; constants with ``precision`` significant digits (exact if None)."""
+        return _format(self, precision, 0)
+
+    def sympy(self, symbols: dict[str, sympy.Symbol] | None = None) -> sympy.Expr:
+        """The SymPy expression; ``symbols`` maps variable names to symbols."""
+        return _to_sympy(self, symbols or {})
+
+    @property
+    def depth(self) -> int:
+        """Number of levels of the tree (a terminal has depth 1)."""
+        if isinstance(self, Call):
+            return 1 + max(a.depth for a in self.args)
+        return 1
+
+    @property
+    def size(self) -> int:
+        """Number of nodes of the tree."""
+        if isinstance(self, Call):
+            return 1 + sum(a.size for a in self.args)
+        return 1
+
+    def variables(self) -> set[str]:
+        """Names of the variables that occur in the tree."""
+        if isinstance(self, Var):
+            return {self.name}
+        if isinstance(self, Call):
+            return set().union(*(a.variables() for a in self.args))
+        return set()
+
+
+@dataclass(frozen=True, slots=True)
+class Var(Expr):
+    """A variable, by name."""
+
+    name: str
+
+
+
+@dataclass(frozen=True, slots=True)
+class Const(Expr):
+    """A numeric constant."""
+
+    value: float
+
+
+
+@dataclass(frozen=True, slots=True)
+class Call(Expr):
+    """A function of the function set applied to operand trees."""
+
+    function: str
+    args: tuple[Expr, ...]
+
+    def __post_init__(self):
+        fn = get_function(self.function)
+        object.__setattr__(self, "function", fn.name)
+        if len(self.args) != fn.arity:
+            raise ValueError(
+                f"function {fn.name!r} takes {fn.arity} operand(s), got {len(self.args)}"
+            )
+
+
+
+def _format_number(value: float, precision: int | None) -> str:
+    if precision is None:
+        text = repr(float(value))
+    else:
+        text = f"{value:.{precision}g}"
+    return text
+
+
+def _format(e: Expr, precision: int | None, parent_prec: int, right: bool = False) -> str:
+    if isinstance(e, Var):
+        return e.name
+    if isinstance(e, Const):
+        text = _format_number(e.value, precision)
+        return f"({text})" if text.startswith("-") and parent_prec else text
+    fn = FUNCTIONS[e.function]
+    if fn.infix is None:
+        return f"{fn.name}({_format(e.args[0], precision, 0)})"
+    prec = _PRECEDENCE[fn.infix]
+    left = _format(e.args[0], precision, prec)
+    rhs = _format(e.args[1], precision, prec, right=True)
+    text = f"{left} {fn.infix} {rhs}"
+    needs = prec < parent_prec or (right and prec == parent_prec and parent_prec > 0)
+    return f"({text})" if needs else text
+
+
+def _to_sympy(e: Expr, symbols: dict) -> sympy.Expr:
+    if isinstance(e, Var):
+        if e.name not in symbols:
+            symbols[e.name] = sympy.Symbol(e.name, real=True)
+        return symbols[e.name]
+    if isinstance(e, Const):
+        return sympy.Float(e.value)
+    return FUNCTIONS[e.function].sympy(*(_to_sympy(a, symbols) for a in e.args))
+
+
+_AST_BINOPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
+
+
+def parse(text: str, variables=None) -> Expr:
+    """Parse infix text (as printed by :meth:`Expr.to_string`) into a tree.
+
+    Parameters
+    ----------
+    text : str
+        For example ``"vf * cos(phi) + 0.5"``.
+    variables : collection of str, optional
+        Allowed variable names; any other name is an error.
+
+    Raises
+    ------
+    ValueError
+        On a syntax error, an unknown function or an unknown variable.
+    """
+    try:
+        node = ast.parse(text.strip(), mode="eval").body
+    except SyntaxError as exc:
+        raise ValueError(f"cannot parse expression {text!r}: {exc.msg}") from None
+    allowed = None if variables is None else set(variables)
+    return _from_ast(node, text, allowed)
+
+
+def _from_ast(node, text, allowed) -> Expr:
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+        return Const(float(node.value))
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        inner = _from_ast(node.operand, text, allowed)
+        sign = -1.0 if isinstance(node.op, ast.USub) else 1.0
+        if isinstance(inner, Const):
+            return Const(sign * inner.value)
+        return Call("*", (Const(sign), inner))
+    if isinstance(node, ast.Name):
+        if allowed is not None and node.id not in allowed:
+            raise ValueError(
+                f"unknown variable {node.id!r} in {text!r}; known: {sorted(allowed)}"
+            )
+        return Var(node.id)
+    if isinstance(node, ast.BinOp) and type(node.op) in _AST_BINOPS:
+        args = (_from_ast(node.left, text, allowed), _from_ast(node.right, text, allowed))
+        return Call(_AST_BINOPS[type(node.op)], args)
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
+        args = tuple(_from_ast(a, text, allowed) for a in node.args)
+        return Call(node.func.id, args)
+    raise ValueError(f"unsupported construct {ast.dump(node)[:60]!r} in {text!r}")
+
+
+@dataclass(frozen=True)
+class Program:
+    """A flat feed-forward node program computing several trees at once.
+
+    Shared subtrees are computed once.  ``roots[i]`` is the node holding the
+    value of the ``i``-th tree.
+    """
+
+    ops: np.ndarray
+    arg0: np.ndarray
+    arg1: np.ndarray
+    constants: np.ndarray
+    roots: np.ndarray
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        """Values of the roots, shape ``(n_roots, n_samples)``."""
+        X = np.ascontiguousarray(X, dtype=np.float64)
+        values = np.empty((self.ops.shape[0], X.shape[0]))
+        run_program(self.ops, self.arg0, self.arg1, self.constants, X, values)
+        return values[self.roots]
+
+
+def compile_trees(trees, variables) -> Program:
+    """Compile trees over ``variables`` (the column order of X) into a :class:`Program`."""
+    col = {name: i for i, name in enumerate(variables)}
+    ops: list[int] = []
+    a0: list[int] = []
+    a1: list[int] = []
+    consts: list[float] = []
+    memo: dict[Expr, int] = {}
+
+    def emit(e: Expr) -> int:
+        if e in memo:
+            return memo[e]
+        if isinstance(e, Var):
+            if e.name not in col:
+                raise ValueError(f"variable {e.name!r} is not among {list(variables)}")
+            node = (oc.VAR, col[e.name], 0)
+        elif isinstance(e, Const):
+            consts.append(float(e.value))
+            node = (oc.CONST, len(consts) - 1, 0)
+        else:
+            kids = [emit(a) for a in e.args]
+            fn = FUNCTIONS[e.function]
+            node = (fn.opcode, kids[0], kids[1] if fn.arity == 2 else kids[0])
+        ops.append(node[0])
+        a0.append(node[1])
+        a1.append(node[2])
+        memo[e] = len(ops) - 1
+        return memo[e]
+
+    roots = [emit(t) for t in trees]
+    return Program(
+        np.asarray(ops, np.int64), np.asarray(a0, np.int64), np.asarray(a1, np.int64),
+        np.asarray(consts, np.float64), np.asarray(roots, np.int64),
+    )
+
+
+def tree_from_nodes(ops, arg0, arg1, constants, variables, root) -> Expr:
+    """Rebuild the tree rooted at node ``root`` of a node array (the SNGP population)."""
+    memo: dict[int, Expr] = {}
+
+    def build(k: int) -> Expr:
+        if k in memo:
+            return memo[k]
+        op = int(ops[k])
+        if op == oc.VAR:
+            e: Expr = Var(variables[int(arg0[k])])
+        elif op == oc.CONST:
+            e = Const(float(constants[int(arg0[k])]))
+        else:
+            fn = BY_OPCODE[op]
+            kids = (int(arg0[k]),) if fn.arity == 1 else (int(arg0[k]), int(arg1[k]))
+            e = Call(fn.name, tuple(build(c) for c in kids))
+        memo[k] = e
+        return e
+
+    return build(int(root))

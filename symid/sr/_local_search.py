@@ -1,0 +1,290 @@
+"""SNGP's first-improvement local search, compiled.
+
+One generation applies one successor mutation -- re-point a feature, change an
+operand of a function node, or change its function -- re-evaluates only the
+changed nodes the model uses, updates the least-squares system for the
+changed feature columns and keeps the change when the objective does not get
+worse.  The objective is the training RMSE, quantised to ``q``, ties broken by
+lower complexity (total size of the model's feature trees).  A rejected change
+is undone exactly: structure, cached rows, stale flags and the Gram system.
+
+The whole epoch runs in compiled code; Python only sees epoch boundaries.
+"""
+
+import numpy as np
+from numba import njit
+
+from symid.sr._lstsq import solve, update_gram_row
+from symid.sr._population import (
+    A0,
+    A1,
+    CONE,
+    DEPTH,
+    MARK,
+    OP,
+    SIZE,
+    STALE,
+    compute_cone,
+    eval_node,
+    is_binary,
+    node_shape,
+    pick_operand,
+    refresh,
+)
+
+# indices into the float64 ``state`` vector
+RMSE, COMPLEXITY, QUANTUM, Y_SCALE, P_FEATURE, P_CONE, P_TERMINAL = 0, 1, 2, 3, 4, 5, 6
+# indices into the int64 ``counters`` vector
+N_EVALS, N_GENS, N_ACCEPTED, N_CONE, N_VARS, N_TERMINALS, MAX_DEPTH = 0, 1, 2, 3, 4, 5, 6
+
+
+@njit(cache=True, nogil=True)
+def complexity(nodes, feat, kept):
+    total = 0
+    for j in range(feat.shape[0]):
+        if kept[j]:
+            total += nodes[SIZE, feat[j]]
+    return total
+
+
+@njit(cache=True, nogil=True, inline="always")
+def not_worse(rmse, cx, state):
+    q = state[QUANTUM]
+    new_key = np.floor(rmse / q)
+    old_key = np.floor(state[RMSE] / q)
+    return new_key < old_key or (new_key == old_key and cx <= state[COMPLEXITY])
+
+
+class Workspace:
+    """Plain holder of the arrays one search needs (built in Python, unpacked for numba)."""
+
+    def __init__(self, n_nodes, n_samples, n_features):
+        nf = n_features
+        self.G = np.zeros((nf, nf))
+        self.Fy = np.zeros(nf)
+        self.means = np.zeros(nf)
+        self.colok = np.zeros(nf, dtype=np.bool_)
+        self.coef = np.zeros(nf)
+        self.kept = np.zeros(nf, dtype=np.bool_)
+        self.lsq_work = np.zeros((nf, nf + 2))
+        self.residual = np.zeros(n_samples)
+        self.saved_G = np.zeros((nf, nf))
+        self.saved_vec = np.zeros((4, nf))
+        self.saved_ok = np.zeros((2, nf), dtype=np.bool_)
+        self.backup = np.zeros((n_nodes, n_samples))
+        self.changed = np.zeros(n_nodes, dtype=np.int64)
+        self.old_shape = np.zeros((2, n_nodes), dtype=np.int64)
+        self.staled = np.zeros(n_nodes, dtype=np.int64)
+        self.cone_list = np.zeros(n_nodes, dtype=np.int64)
+
+    def lsq(self):
+        return (self.G, self.Fy, self.means, self.colok, self.coef, self.kept,
+                self.lsq_work, self.residual, self.saved_G, self.saved_vec, self.saved_ok)
+
+    def scratch(self):
+        return self.backup, self.changed, self.old_shape, self.staled, self.cone_list
+
+
+@njit(cache=True, nogil=True)
+def _save_lsq(lsq):
+    G, Fy, means, colok, coef, kept, _, _, saved_G, saved_vec, saved_ok = lsq
+    saved_G[:, :] = G
+    saved_vec[0] = Fy
+    saved_vec[1] = means
+    saved_vec[2] = coef
+    saved_ok[0] = colok
+    saved_ok[1] = kept
+
+
+@njit(cache=True, nogil=True)
+def _restore_lsq(lsq):
+    G, Fy, means, colok, coef, kept, _, _, saved_G, saved_vec, saved_ok = lsq
+    G[:, :] = saved_G
+    Fy[:] = saved_vec[0]
+    means[:] = saved_vec[1]
+    coef[:] = saved_vec[2]
+    colok[:] = saved_ok[0]
+    kept[:] = saved_ok[1]
+
+
+@njit(cache=True, nogil=True)
+def fit_all_rows(values, feat, yc, lsq, state):
+    """Build the Gram system for every feature slot and solve it; returns the RMSE."""
+    G, Fy, means, colok, coef, kept, work, r = lsq[:8]
+    for j in range(feat.shape[0]):
+        update_gram_row(values, feat, j, yc, G, Fy, means, colok)
+    return solve(values, feat, yc, state[Y_SCALE], G, Fy, means, colok, coef, kept, work, r)
+
+
+@njit(cache=True, nogil=True)
+def _try_model(values, nodes, feat, yc, lsq, state):
+    """Solve the (already updated) Gram system; say whether the model is not worse."""
+    G, Fy, means, colok, coef, kept, work, r = lsq[:8]
+    rmse = solve(values, feat, yc, state[Y_SCALE], G, Fy, means, colok, coef, kept, work, r)
+    cx = complexity(nodes, feat, kept)
+    if not_worse(rmse, cx, state):
+        state[RMSE] = rmse
+        state[COMPLEXITY] = cx
+        return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def mutate_feature(rng, nodes, flags, values, X, constants, feat, yc, lsq, state, counters,
+                   cone_list):
+    """Re-point one feature to a random variable or function node."""
+    n_vars = counters[N_VARS]
+    n_terminals = counters[N_TERMINALS]
+    n_nodes = nodes.shape[1]
+    slot = rng.integers(0, feat.shape[0])
+    t = rng.integers(0, n_vars + n_nodes - n_terminals)
+    target = t if t < n_vars else n_terminals + t - n_vars
+    if target == feat[slot]:
+        return False
+    counters[N_EVALS] += refresh(nodes, flags, values, X, constants, target) * yc.shape[0]
+    _save_lsq(lsq)
+    old = feat[slot]
+    feat[slot] = target
+    G, Fy, means, colok = lsq[:4]
+    update_gram_row(values, feat, slot, yc, G, Fy, means, colok)
+    if _try_model(values, nodes, feat, yc, lsq, state):
+        counters[N_CONE] = compute_cone(nodes, flags, feat, n_terminals, cone_list)
+        return True
+    feat[slot] = old
+    _restore_lsq(lsq)
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _propagate_shape(nodes, flags, i, changed, old_shape, max_depth):
+    """Mark ``i`` and its dependents, update their depth and size.
+
+    Returns the number of marked nodes, or ``-n - 1`` when some depth exceeds
+    ``max_depth`` (the caller undoes the ``n`` recorded nodes).
+    """
+    n = 0
+    for k in range(i, nodes.shape[1]):
+        if k > i:
+            dep = flags[MARK, nodes[A0, k]] or (is_binary(nodes[OP, k]) and flags[MARK, nodes[A1, k]])
+            if not dep:
+                continue
+        flags[MARK, k] = True
+        changed[n] = k
+        old_shape[0, n] = nodes[DEPTH, k]
+        old_shape[1, n] = nodes[SIZE, k]
+        n += 1
+        node_shape(nodes, k)
+        if nodes[DEPTH, k] > max_depth:
+            return -n - 1
+    return n
+
+
+@njit(cache=True, nogil=True)
+def _undo_shape(nodes, flags, changed, old_shape, n):
+    for p in range(n):
+        k = changed[p]
+        nodes[DEPTH, k] = old_shape[0, p]
+        nodes[SIZE, k] = old_shape[1, p]
+        flags[MARK, k] = False
+
+
+@njit(cache=True, nogil=True)
+def _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, p_terminal):
+    """Apply a random operand or function change to node ``i`` in place."""
+    op = nodes[OP, i]
+    if rng.random() < 0.5 or func_ops.shape[0] == 1:
+        if is_binary(op) and rng.random() < 0.5:
+            nodes[A1, i] = pick_operand(rng, nodes, i, n_terminals, max_depth, p_terminal)
+        else:
+            nodes[A0, i] = pick_operand(rng, nodes, i, n_terminals, max_depth, p_terminal)
+        return
+    new_op = func_ops[rng.integers(0, func_ops.shape[0])]
+    if new_op == op:
+        new_op = func_ops[(rng.integers(1, func_ops.shape[0]) + np.argmax(func_ops == op))
+                          % func_ops.shape[0]]
+    if is_binary(new_op) and not is_binary(op):
+        nodes[A1, i] = pick_operand(rng, nodes, i, n_terminals, max_depth, p_terminal)
+    elif not is_binary(new_op):
+        nodes[A1, i] = nodes[A0, i]
+    nodes[OP, i] = new_op
+
+
+@njit(cache=True, nogil=True)
+def mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq, state,
+                counters, scratch):
+    """Change an operand or the function of one function node."""
+    backup, changed, old_shape, staled, cone_list = scratch
+    n_terminals = counters[N_TERMINALS]
+    max_depth = counters[MAX_DEPTH]
+    n_cone = counters[N_CONE]
+    if n_cone > 0 and rng.random() < state[P_CONE]:
+        i = cone_list[rng.integers(0, n_cone)]
+    else:
+        i = rng.integers(n_terminals, nodes.shape[1])
+    saved = (nodes[OP, i], nodes[A0, i], nodes[A1, i])
+    _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, state[P_TERMINAL])
+    n = _propagate_shape(nodes, flags, i, changed, old_shape, max_depth)
+    if n < 0:
+        _undo_shape(nodes, flags, changed, old_shape, -n - 1)
+        nodes[OP, i], nodes[A0, i], nodes[A1, i] = saved
+        return False
+    if not flags[CONE, i]:
+        for p in range(n):
+            flags[STALE, changed[p]] = True
+            flags[MARK, changed[p]] = False
+        return True
+    n_samples = yc.shape[0]
+    evals = refresh(nodes, flags, values, X, constants, nodes[A0, i])
+    if is_binary(nodes[OP, i]):
+        evals += refresh(nodes, flags, values, X, constants, nodes[A1, i])
+    n_staled = 0
+    for p in range(n):
+        k = changed[p]
+        if flags[CONE, k]:
+            backup[p, :] = values[k]
+            eval_node(nodes, values, X, constants, k)
+            evals += 1
+        elif not flags[STALE, k]:
+            flags[STALE, k] = True
+            staled[n_staled] = k
+            n_staled += 1
+    counters[N_EVALS] += evals * n_samples
+    _save_lsq(lsq)
+    G, Fy, means, colok = lsq[:4]
+    for j in range(feat.shape[0]):
+        if flags[MARK, feat[j]]:
+            update_gram_row(values, feat, j, yc, G, Fy, means, colok)
+    accepted = _try_model(values, nodes, feat, yc, lsq, state)
+    if accepted:
+        for p in range(n):
+            flags[MARK, changed[p]] = False
+        counters[N_CONE] = compute_cone(nodes, flags, feat, n_terminals, cone_list)
+        return True
+    for p in range(n):
+        if flags[CONE, changed[p]]:
+            values[changed[p], :] = backup[p]
+    for p in range(n_staled):
+        flags[STALE, staled[p]] = False
+    _undo_shape(nodes, flags, changed, old_shape, n)
+    nodes[OP, i], nodes[A0, i], nodes[A1, i] = saved
+    _restore_lsq(lsq)
+    return False
+
+
+@njit(cache=True, nogil=True)
+def run_generations(rng, n_generations, nodes, flags, values, X, constants, feat, yc, func_ops,
+                    lsq, state, counters, scratch):
+    """Run ``n_generations`` mutations of the local search; returns how many were kept."""
+    cone_list = scratch[4]
+    accepted = 0
+    for _ in range(n_generations):
+        if rng.random() < state[P_FEATURE]:
+            ok = mutate_feature(rng, nodes, flags, values, X, constants, feat, yc, lsq, state,
+                                counters, cone_list)
+        else:
+            ok = mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq,
+                             state, counters, scratch)
+        accepted += ok
+    counters[N_GENS] += n_generations
+    counters[N_ACCEPTED] += accepted
+    return accepted

@@ -1,0 +1,153 @@
+"""Compiled least squares over the model's feature columns, updated row by row.
+
+The search keeps the Gram matrix of the centred feature columns
+``G[j, k] = sum_s (F_j[s] - m_j) * F_k[s]`` and ``Fy[j] = sum_s (F_j[s] - m_j) yc[s]``.
+A mutation changes one or two columns, so only their rows are recomputed
+(``O(n_samples * n_features)``), and the small system is solved by a Cholesky
+factorisation of the equilibrated matrix that drops invalid (non-finite),
+constant and collinear columns.  The residual is always computed explicitly
+from the data, never from the normal equations, and near-exact fits get one
+step of iterative refinement, so a noise-free model reaches an RMSE near
+machine precision.
+"""
+
+import numpy as np
+from numba import njit
+
+COLLINEAR_TOL = 1e-10
+CONSTANT_TOL = 1e-10
+REFINE_BELOW = 1e-6
+
+
+@njit(cache=True, nogil=True)
+def update_gram_row(values, feat, j, yc, G, Fy, means, colok):
+    """Recompute row and column ``j`` of the Gram system for feature slot ``j``."""
+    col = values[feat[j]]
+    n = col.shape[0]
+    m = 0.0
+    for s in range(n):
+        m += col[s]
+    m /= n
+    means[j] = m
+    if not np.isfinite(m):
+        colok[j] = False
+        return
+    for k in range(feat.shape[0]):
+        other = values[feat[k]]
+        acc = 0.0
+        for s in range(n):
+            acc += (col[s] - m) * other[s]
+        G[j, k] = acc
+        G[k, j] = acc
+    acc = 0.0
+    for s in range(n):
+        acc += (col[s] - m) * yc[s]
+    Fy[j] = acc
+    gjj = G[j, j]
+    colok[j] = np.isfinite(gjj) and np.isfinite(acc) and (
+        gjj / n > (CONSTANT_TOL * (abs(m) + 1e-150)) ** 2
+    )
+
+
+@njit(cache=True, nogil=True)
+def _cholesky_drop(G, colok, scale, Lm, kept):
+    """Cholesky of ``D^-1 G D^-1`` over usable columns, skipping dependent ones."""
+    nf = G.shape[0]
+    for j in range(nf):
+        kept[j] = False
+        scale[j] = np.sqrt(G[j, j]) if colok[j] else 0.0
+        for k in range(nf):
+            Lm[j, k] = 0.0
+    for j in range(nf):
+        if not colok[j]:
+            continue
+        s = 1.0
+        for k in range(j):
+            if kept[k]:
+                v = G[j, k] / (scale[j] * scale[k])
+                for m in range(k):
+                    if kept[m]:
+                        v -= Lm[j, m] * Lm[k, m]
+                v /= Lm[k, k]
+                Lm[j, k] = v
+                s -= v * v
+        if s > COLLINEAR_TOL:
+            Lm[j, j] = np.sqrt(s)
+            kept[j] = True
+        else:
+            for k in range(j):
+                Lm[j, k] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def _cholesky_solve(Lm, kept, scale, rhs, out):
+    """Solve ``G x = rhs`` given the factor of the scaled matrix."""
+    nf = Lm.shape[0]
+    z = np.zeros(nf)
+    for j in range(nf):
+        if kept[j]:
+            v = rhs[j] / scale[j]
+            for k in range(j):
+                if kept[k]:
+                    v -= Lm[j, k] * z[k]
+            z[j] = v / Lm[j, j]
+    for j in range(nf - 1, -1, -1):
+        if kept[j]:
+            v = z[j]
+            for k in range(j + 1, nf):
+                if kept[k]:
+                    v -= Lm[k, j] * out[k] * scale[k]
+            out[j] = v / Lm[j, j] / scale[j]
+        else:
+            out[j] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def _residual(values, feat, kept, coef, means, yc, r):
+    n = yc.shape[0]
+    offset = 0.0
+    for j in range(feat.shape[0]):
+        if kept[j]:
+            offset += coef[j] * means[j]
+    for s in range(n):
+        r[s] = yc[s] + offset
+    for j in range(feat.shape[0]):
+        if kept[j]:
+            col = values[feat[j]]
+            b = coef[j]
+            for s in range(n):
+                r[s] -= b * col[s]
+    rss = 0.0
+    for s in range(n):
+        rss += r[s] * r[s]
+    return np.sqrt(rss / n)
+
+
+@njit(cache=True, nogil=True)
+def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r):
+    """Least-squares coefficients of the centred model; returns the training RMSE.
+
+    ``work`` is scratch of shape ``(n_features, n_features + 2)``; ``r`` of
+    shape ``(n_samples,)`` receives the residual.  ``coef[j]`` is 0 for every
+    dropped column.
+    """
+    nf = feat.shape[0]
+    Lm = work[:, :nf]
+    scale = work[:, nf]
+    delta = work[:, nf + 1]
+    _cholesky_drop(G, colok, scale, Lm, kept)
+    _cholesky_solve(Lm, kept, scale, Fy, coef)
+    rmse = _residual(values, feat, kept, coef, means, yc, r)
+    if rmse < REFINE_BELOW * y_scale:
+        for j in range(nf):
+            acc = 0.0
+            if kept[j]:
+                col = values[feat[j]]
+                for s in range(r.shape[0]):
+                    acc += (col[s] - means[j]) * r[s]
+            delta[j] = acc
+        _cholesky_solve(Lm, kept, scale, delta.copy(), delta)
+        for j in range(nf):
+            coef[j] += delta[j]
+        rmse = _residual(values, feat, kept, coef, means, yc, r)
+    return rmse

@@ -1,0 +1,187 @@
+"""The SNGP population: an ordered node array held in numpy arrays, compiled.
+
+Layout (``L`` nodes, ``T`` terminals):
+
+* ``nodes[OP | A0 | A1 | DEPTH | SIZE, k]`` -- opcode, operands, tree depth
+  (a terminal has depth 1) and expanded tree size of node ``k``.  Nodes
+  ``0 .. n_vars-1`` are the input variables, ``n_vars .. T-1`` the constants,
+  ``T .. L-1`` function nodes whose operands lie strictly to their left, so the
+  array is a feed-forward DAG.
+* ``values[k, :]`` -- cached value of node ``k`` on every training sample.
+* ``flags[STALE | CONE | MARK, k]`` -- ``STALE``: the cached row is out of
+  date (only ever true outside the model's cone); ``CONE``: node ``k`` is used
+  by the current model; ``MARK``: scratch for one mutation.
+
+Caching is lazy: a mutation re-evaluates the changed nodes that the model uses
+and only marks the others stale; a node is brought up to date when a model
+starts to use it (:func:`refresh`).  Invariant: no node in the cone is stale.
+"""
+
+import numpy as np
+from numba import njit
+
+from symid.expr import _opcodes as oc
+from symid.expr._kernels import apply_op
+
+OP, A0, A1, DEPTH, SIZE = 0, 1, 2, 3, 4
+STALE, CONE, MARK = 0, 1, 2
+TOURNAMENT = 2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def is_binary(op):
+    return op >= oc.FIRST_FUNCTION and op < oc.FIRST_UNARY
+
+
+@njit(cache=True, nogil=True)
+def node_shape(nodes, k):
+    """Recompute depth and size of function node ``k`` from its operands."""
+    a = nodes[A0, k]
+    if is_binary(nodes[OP, k]):
+        b = nodes[A1, k]
+        nodes[DEPTH, k] = 1 + max(nodes[DEPTH, a], nodes[DEPTH, b])
+        nodes[SIZE, k] = 1 + nodes[SIZE, a] + nodes[SIZE, b]
+    else:
+        nodes[DEPTH, k] = 1 + nodes[DEPTH, a]
+        nodes[SIZE, k] = 1 + nodes[SIZE, a]
+
+
+@njit(cache=True, nogil=True)
+def pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal):
+    """A random operand for node ``k``: a node left of ``k`` shallow enough to use.
+
+    With probability ``p_terminal`` the operand is a terminal: small
+    expressions such as ``vf * cos(phi)`` are then common in the population
+    instead of needing a lucky pick among hundreds of deep nodes.
+    """
+    if rng.random() < p_terminal:
+        return rng.integers(0, n_terminals)
+    best = -1
+    drawn = 0
+    for _ in range(16):
+        j = rng.integers(0, k)
+        if nodes[DEPTH, j] < max_depth:
+            if best < 0 or nodes[SIZE, j] < nodes[SIZE, best]:
+                best = j
+            drawn += 1
+            if drawn == TOURNAMENT:
+                break
+    return best if best >= 0 else rng.integers(0, n_terminals)
+
+
+@njit(cache=True, nogil=True)
+def random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal):
+    """Give node ``k`` a random function and random admissible operands."""
+    op = func_ops[rng.integers(0, func_ops.shape[0])]
+    nodes[OP, k] = op
+    nodes[A0, k] = pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal)
+    if is_binary(op):
+        nodes[A1, k] = pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal)
+    else:
+        nodes[A1, k] = nodes[A0, k]
+    node_shape(nodes, k)
+
+
+@njit(cache=True, nogil=True)
+def init_population(rng, nodes, n_vars, n_consts, func_ops, max_depth, p_terminal):
+    """Terminals first (variables, then constants), then random function nodes."""
+    n_terminals = n_vars + n_consts
+    for k in range(n_terminals):
+        nodes[OP, k] = oc.VAR if k < n_vars else oc.CONST
+        nodes[A0, k] = k if k < n_vars else k - n_vars
+        nodes[A1, k] = 0
+        nodes[DEPTH, k] = 1
+        nodes[SIZE, k] = 1
+    for k in range(n_terminals, nodes.shape[1]):
+        random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal)
+
+
+@njit(cache=True, nogil=True)
+def eval_node(nodes, values, X, constants, k):
+    """Compute the cached row of node ``k`` from its operands' rows."""
+    op = nodes[OP, k]
+    if op == oc.VAR:
+        values[k, :] = X[:, nodes[A0, k]]
+    elif op == oc.CONST:
+        values[k, :] = constants[nodes[A0, k]]
+    else:
+        apply_op(op, values[nodes[A0, k]], values[nodes[A1, k]], values[k])
+
+
+@njit(cache=True, nogil=True)
+def evaluate_all(nodes, flags, values, X, constants):
+    """Evaluate every node afresh; nothing is stale afterwards."""
+    for k in range(nodes.shape[1]):
+        eval_node(nodes, values, X, constants, k)
+        flags[STALE, k] = False
+    return nodes.shape[1]
+
+
+@njit(cache=True, nogil=True)
+def refresh(nodes, flags, values, X, constants, k):
+    """Bring node ``k`` and every stale node it depends on up to date.
+
+    Returns the number of nodes evaluated.
+    """
+    if not flags[STALE, k]:
+        return 0
+    lowest = k
+    stack = [k]
+    while len(stack) > 0:
+        j = stack.pop()
+        if flags[STALE, j] and not flags[MARK, j]:
+            flags[MARK, j] = True
+            lowest = min(lowest, j)
+            stack.append(nodes[A0, j])
+            if is_binary(nodes[OP, j]):
+                stack.append(nodes[A1, j])
+    n_eval = 0
+    for j in range(lowest, k + 1):
+        if flags[MARK, j]:
+            eval_node(nodes, values, X, constants, j)
+            flags[MARK, j] = False
+            flags[STALE, j] = False
+            n_eval += 1
+    return n_eval
+
+
+@njit(cache=True, nogil=True)
+def compute_cone(nodes, flags, feat, n_terminals, cone_list):
+    """Mark the nodes the model uses; list its function nodes (highest first).
+
+    Returns the number of function nodes in the cone.
+    """
+    n_nodes = nodes.shape[1]
+    for k in range(n_nodes):
+        flags[CONE, k] = False
+    for j in range(feat.shape[0]):
+        flags[CONE, feat[j]] = True
+    n = 0
+    for k in range(n_nodes - 1, n_terminals - 1, -1):
+        if flags[CONE, k]:
+            cone_list[n] = k
+            n += 1
+            flags[CONE, nodes[A0, k]] = True
+            if is_binary(nodes[OP, k]):
+                flags[CONE, nodes[A1, k]] = True
+    return n
+
+
+@njit(cache=True, nogil=True)
+def reinit_unused(rng, nodes, flags, feat, func_ops, n_terminals, max_depth, p_terminal,
+                  cone_list):
+    """Re-randomise every function node that the model does not use."""
+    compute_cone(nodes, flags, feat, n_terminals, cone_list)
+    for k in range(n_terminals, nodes.shape[1]):
+        if not flags[CONE, k]:
+            random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal)
+            flags[STALE, k] = True
+    return compute_cone(nodes, flags, feat, n_terminals, cone_list)
+
+
+def new_population(n_nodes, n_samples):
+    """Allocate the arrays of a population of ``n_nodes`` nodes."""
+    nodes = np.zeros((5, n_nodes), dtype=np.int64)
+    flags = np.zeros((3, n_nodes), dtype=np.bool_)
+    values = np.zeros((n_nodes, n_samples), dtype=np.float64)
+    return nodes, flags, values

@@ -1,0 +1,246 @@
+"""One SNGP run: problem, algorithm configuration, termination and frozen result.
+
+:func:`run_sngp` owns the Python side of a run -- allocation, the epoch loop,
+the time limit, progress reporting -- and hands every generation to the
+compiled local search (:mod:`symid.sr._local_search`).  At the end it turns
+the best model's feature nodes into expression trees, refits the
+coefficients with an SVD-based least-squares solver and drops features that
+do not help.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from symid.expr import Expr, tree_from_nodes
+from symid.sr import _local_search as ls
+from symid.sr._population import (
+    evaluate_all,
+    init_population,
+    new_population,
+    reinit_unused,
+)
+
+QUANTUM_REL = 1e-10
+"""RMSE differences below this fraction of the target's spread count as ties."""
+STALL_REL = 1e-3
+"""An epoch that improves the RMSE by less than this fraction counts as stalled."""
+
+
+@dataclass(frozen=True)
+class SNGPConfig:
+    """Settings of one SNGP run (never mutated by running).
+
+    Parameters mirror :class:`symid.SNGPRegressor`; ``opcodes`` are the
+    compiled codes of the function set.
+    """
+
+    opcodes: tuple[int, ...]
+    constants: tuple[float, ...] = (0.5, 1.0, 2.0)
+    n_features: int = 10
+    max_depth: int = 7
+    population_size: int = 400
+    n_epochs: int = 30
+    epoch_length: int = 1000
+    p_feature: float = 0.25
+    p_cone: float = 0.8
+    p_terminal: float = 0.3
+    stall_epochs: int = 3
+    time_limit: float | None = None
+
+
+@dataclass(frozen=True)
+class SNGPResult:
+    """What one run found.
+
+    Attributes
+    ----------
+    features : tuple of Expr
+        The kept feature trees.
+    coefficients : ndarray of shape (n_kept,)
+    intercept : float
+    rmse : float
+        Training RMSE of the refitted model.
+    complexity : int
+        Total size of the feature trees.
+    history : tuple of float
+        Best training RMSE (as the search measured it) after each epoch.
+    n_generations, n_evaluations : int
+        Generations run and node-sample evaluations performed.
+    seconds : float
+        Wall-clock time of the run.
+    """
+
+    features: tuple[Expr, ...]
+    coefficients: np.ndarray
+    intercept: float
+    rmse: float
+    complexity: int
+    history: tuple[float, ...]
+    n_generations: int
+    n_evaluations: int
+    seconds: float
+    stopped_by: str = field(default="epochs")
+
+
+class _Population:
+    """The arrays of one SNGP population and the model it carries."""
+
+    def __init__(self, X, y, config: SNGPConfig):
+        self.X = np.ascontiguousarray(X, dtype=np.float64)
+        self.config = config
+        n_samples, self.n_vars = self.X.shape
+        self.constants = np.asarray(config.constants, dtype=np.float64)
+        self.n_terminals = self.n_vars + self.constants.shape[0]
+        self.n_nodes = self.n_terminals + max(config.population_size, 1)
+        self.func_ops = np.asarray(config.opcodes, dtype=np.int64)
+        self.nodes, self.flags, self.values = new_population(self.n_nodes, n_samples)
+        self.yc = np.ascontiguousarray(y, dtype=np.float64) - float(np.mean(y))
+        y_scale = max(float(np.std(y)), 1e-300)
+        self.n_feat = max(1, config.n_features)
+        self.work = ls.Workspace(self.n_nodes, n_samples, self.n_feat)
+        self.lsq, self.scratch = self.work.lsq(), self.work.scratch()
+        self.state = np.zeros(7)
+        self.state[[ls.QUANTUM, ls.Y_SCALE, ls.P_FEATURE, ls.P_CONE, ls.P_TERMINAL]] = (
+            QUANTUM_REL * y_scale, y_scale, config.p_feature, config.p_cone, config.p_terminal)
+        self.counters = np.zeros(7, dtype=np.int64)
+        self.counters[[ls.N_VARS, ls.N_TERMINALS, ls.MAX_DEPTH]] = (
+            self.n_vars, self.n_terminals, config.max_depth)
+        self.feat = np.zeros(self.n_feat, dtype=np.int64)
+
+    @property
+    def rmse(self) -> float:
+        return float(self.state[ls.RMSE])
+
+    @property
+    def key(self) -> tuple[float, float]:
+        """The objective as the search compares it: quantised RMSE, then complexity."""
+        return (np.floor(self.state[ls.RMSE] / self.state[ls.QUANTUM]),
+                self.state[ls.COMPLEXITY])
+
+    @property
+    def exact(self) -> bool:
+        return self.state[ls.RMSE] < self.state[ls.QUANTUM]
+
+    def reset(self, rng) -> None:
+        """A new random population and a random model."""
+        cfg = self.config
+        init_population(rng, self.nodes, self.n_vars, self.constants.shape[0], self.func_ops,
+                        cfg.max_depth, cfg.p_terminal)
+        n = evaluate_all(self.nodes, self.flags, self.values, self.X, self.constants)
+        self.counters[ls.N_EVALS] += n * self.X.shape[0]
+        targets = np.concatenate([np.arange(self.n_vars),
+                                  np.arange(self.n_terminals, self.n_nodes)])
+        self.feat[:] = rng.choice(targets, size=self.n_feat)
+        self.state[ls.RMSE] = ls.fit_all_rows(self.values, self.feat, self.yc, self.lsq,
+                                              self.state)
+        self.state[ls.COMPLEXITY] = ls.complexity(self.nodes, self.feat, self.work.kept)
+        self.counters[ls.N_CONE] = ls.compute_cone(self.nodes, self.flags, self.feat,
+                                                   self.n_terminals, self.work.cone_list)
+
+    def epoch(self, rng, fresh: bool) -> None:
+        """One epoch: re-randomise unused nodes (unless ``fresh``), then local search."""
+        cfg = self.config
+        if not fresh:
+            self.counters[ls.N_CONE] = reinit_unused(
+                rng, self.nodes, self.flags, self.feat, self.func_ops, self.n_terminals,
+                cfg.max_depth, cfg.p_terminal, self.work.cone_list)
+        ls.run_generations(rng, cfg.epoch_length, self.nodes, self.flags, self.values, self.X,
+                           self.constants, self.feat, self.yc, self.func_ops, self.lsq,
+                           self.state, self.counters, self.scratch)
+
+    def snapshot(self, variables):
+        """The current model as feature trees and their training columns."""
+        kept = np.flatnonzero(self.work.kept)
+        nodes = self.nodes
+        trees = [tree_from_nodes(nodes[0], nodes[1], nodes[2], self.constants, variables,
+                                 self.feat[j]) for j in kept]
+        return trees, self.values[self.feat[kept]].T.copy()
+
+
+def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
+             progress=None) -> SNGPResult:
+    """Run SNGP on ``X`` of shape (n_samples, n_variables) and ``y`` of shape (n_samples,).
+
+    The run restarts from a new random population when the objective has not
+    improved for ``config.stall_epochs`` epochs (*ours*); the best model seen
+    is returned.  It stops early once the fit is exact (training RMSE below
+    ``1e-10`` of the target's standard deviation).
+
+    ``progress``, if given, is called as ``progress(epoch, n_epochs, rmse)``
+    after every epoch.
+    """
+    start = time.perf_counter()
+    pop = _Population(X, y, config)
+    pop.reset(rng)
+    best_key, best_model = pop.key, pop.snapshot(variables)
+    history: list[float] = []
+    stopped_by, fresh = "epochs", True
+    since_improved, run_best = 0, pop.rmse
+    for epoch in range(config.n_epochs):
+        pop.epoch(rng, fresh)
+        fresh = False
+        since_improved += 1
+        if pop.rmse < run_best * (1.0 - STALL_REL):
+            since_improved, run_best = 0, pop.rmse
+        if pop.key < best_key:
+            best_key, best_model = pop.key, pop.snapshot(variables)
+        history.append(float(best_key[0] * pop.state[ls.QUANTUM]))
+        if progress is not None:
+            progress(epoch + 1, config.n_epochs, history[-1])
+        if pop.exact:
+            stopped_by = "exact_fit"
+            break
+        if config.time_limit is not None and time.perf_counter() - start > config.time_limit:
+            stopped_by = "time_limit"
+            break
+        if since_improved >= config.stall_epochs:
+            pop.reset(rng)
+            since_improved, run_best, fresh = 0, pop.rmse, True
+
+    trees, columns = best_model
+    trees, coef, intercept, rmse = finalize(trees, columns, y, pop.state[ls.QUANTUM])
+    return SNGPResult(
+        features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
+        complexity=int(sum(t.size for t in trees)), history=tuple(history),
+        n_generations=int(pop.counters[ls.N_GENS]),
+        n_evaluations=int(pop.counters[ls.N_EVALS]),
+        seconds=time.perf_counter() - start, stopped_by=stopped_by,
+    )
+
+
+def lstsq_fit(columns: np.ndarray, y: np.ndarray):
+    """Least squares with intercept on centred columns (SVD); returns coef, b0, rmse."""
+    if columns.shape[1] == 0:
+        b0 = float(np.mean(y))
+        return np.zeros(0), b0, float(np.sqrt(np.mean((y - b0) ** 2)))
+    means = columns.mean(axis=0)
+    coef, *_ = np.linalg.lstsq(columns - means, y - y.mean(), rcond=None)
+    b0 = float(y.mean() - means @ coef)
+    rmse = float(np.sqrt(np.mean((y - b0 - columns @ coef) ** 2)))
+    return coef, b0, rmse
+
+
+def finalize(trees, columns, y, quantum):
+    """Merge identical features, refit, and drop features whose removal does not hurt.
+
+    Features are tried for removal from the most complex down; one is dropped
+    when the refitted RMSE stays in the same quantum of the objective.
+    """
+    unique: dict[Expr, int] = {}
+    for j, t in enumerate(trees):
+        unique.setdefault(t, j)
+    order = sorted(unique.values(), key=lambda j: -trees[j].size)
+    keep = list(order)
+    _, _, best = lstsq_fit(columns[:, keep], y)
+    for j in order:
+        trial = [k for k in keep if k != j]
+        _, _, rmse = lstsq_fit(columns[:, trial], y)
+        if np.floor(rmse / quantum) <= np.floor(best / quantum):
+            keep, best = trial, min(best, rmse)
+    keep.sort()
+    coef, b0, rmse = lstsq_fit(columns[:, keep], y)
+    return [trees[k] for k in keep], coef, b0, rmse
