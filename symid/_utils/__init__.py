@@ -1,0 +1,1 @@
+"""Internal helpers: input validation, parameter checks, random generators."""

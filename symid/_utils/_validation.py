@@ -1,0 +1,71 @@
+"""Input validation with messages that name the column and count the rows."""
+
+from __future__ import annotations
+
+import keyword
+import re
+
+import numpy as np
+
+
+def column_names(X) -> list[str] | None:
+    """String column names of a DataFrame, else ``None``."""
+    cols = getattr(X, "columns", None)
+    if cols is None:
+        return None
+    names = [str(c) for c in cols]
+    return names
+
+
+def check_numeric_columns(X, what: str = "X") -> None:
+    """For a DataFrame, raise naming every column that is not numeric."""
+    dtypes = getattr(X, "dtypes", None)
+    if dtypes is None or not hasattr(X, "columns"):
+        return
+    bad = [str(c) for c, dt in zip(X.columns, dtypes, strict=True)
+           if not (np.issubdtype(np.dtype(dt), np.number) or np.dtype(dt) == bool)]
+    if bad:
+        raise ValueError(f"{what} column(s) {bad} are not numeric; symid needs numbers")
+
+
+def check_finite(X, names=None, what: str = "X") -> None:
+    """Raise ``ValueError`` naming the columns of ``X`` with NaN or infinite values.
+
+    Arrays that are not numeric are left for the general validation to reject.
+    """
+    try:
+        arr = np.asarray(X)
+    except (TypeError, ValueError):
+        return
+    if arr.dtype.kind not in "fc" or arr.size == 0:
+        return
+    bad = ~np.isfinite(arr)
+    if not bad.any():
+        return
+    if arr.ndim == 1:
+        n = int(bad.sum())
+        rows = np.flatnonzero(bad)[:5].tolist()
+        raise ValueError(f"{what} contains NaN or infinity in {n} row(s) (first rows: {rows})")
+    per_col = bad.sum(axis=0)
+    names = names or [f"x{i}" for i in range(arr.shape[1])]
+    parts = [f"{names[j]!r} ({int(per_col[j])} row(s), first row {int(np.flatnonzero(bad[:, j])[0])})"
+             for j in np.flatnonzero(per_col)]
+    raise ValueError(f"{what} contains NaN or infinity in column(s) " + ", ".join(parts))
+
+
+_RESERVED = {"sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "sign", "square", "cube"}
+
+
+def sanitize_names(names) -> list[str]:
+    """Make names usable as variables in equations: identifiers, unique, no function names."""
+    out: list[str] = []
+    for raw in names:
+        name = re.sub(r"\W", "_", str(raw))
+        if not name or name[0].isdigit() or keyword.iskeyword(name) or name in _RESERVED:
+            name = "_" + name
+        base, i = name, 1
+        while name in out:
+            name = f"{base}_{i}"
+            i += 1
+        out.append(name)
+    return out

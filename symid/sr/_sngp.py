@@ -1,0 +1,273 @@
+"""``SNGPRegressor``: scikit-learn estimator around the SNGP engine."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from joblib import Parallel, delayed
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from symid._utils._params import Interval, check_params
+from symid._utils._random import check_random_state, spawn
+from symid._utils._validation import (
+    check_finite,
+    check_numeric_columns,
+    column_names,
+    sanitize_names,
+)
+from symid.expr import DEFAULT_FUNCTIONS, LinearModel, resolve_functions
+from symid.sr._progress import epoch_progress
+from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
+
+
+def _check_functions(value):
+    try:
+        resolve_functions(value)
+    except ValueError as exc:
+        return f"is invalid: {exc}"
+    return None
+
+
+def _check_constants(value):
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return "must be a sequence of numbers"
+    return None if np.all(np.isfinite(arr)) else "must contain finite numbers only"
+
+
+class SNGPRegressor(RegressorMixin, BaseEstimator):
+    """Symbolic regression by Single Node Genetic Programming.
+
+    Learns a model ``y = b0 + sum_i b_i * F_i(x)`` whose nonlinear features
+    ``F_i`` are evolved by SNGP and whose coefficients come from least squares
+    (Kubalik et al., 2021, Sec. 3.4; Derner et al.).
+
+    Parameters
+    ----------
+    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos")
+        The function set (see :data:`symid.expr.FUNCTIONS`).
+    n_features : int, default=10
+        Maximum number of features ``n_f``.
+    max_depth : int, default=7
+        Maximum depth ``delta`` of a feature tree (a variable has depth 1).
+    population_size : int, default=400
+        Number of function nodes of the SNGP population.
+    n_epochs : int, default=30
+        Number of epochs; at each epoch boundary the nodes the model does not
+        use are re-randomised, and a run that stalled restarts.
+    epoch_length : int, default=1000
+        Generations (mutations) per epoch.
+    constants : sequence of float, default=(0.5, 1.0, 2.0)
+        Constant terminals available inside nonlinear functions.  Scale and
+        offset constants are not needed: least squares supplies them.
+    n_restarts : int, default=1
+        Independent runs; the best model (training RMSE, then complexity) wins.
+    n_jobs : int or None, default=None
+        Threads running restarts in parallel (``-1``: all cores).  The result
+        does not depend on it.
+    time_limit : float or None, default=None
+        Seconds after which each run stops at the next epoch boundary.
+    random_state : int, Generator or None, default=None
+        Seed; the same seed gives the same model whatever ``n_jobs`` is.
+    verbose : int, default=0
+        If positive, show a progress bar.
+
+    Attributes
+    ----------
+    model_ : LinearModel
+        The selected model.
+    equation_ : str
+        Its readable equation.
+    complexity_ : int
+        Total number of nodes of its feature trees.
+    rmse_ : float
+        Its training RMSE.
+    history_ : ndarray of shape (n_epochs_run,)
+        Best training RMSE after each epoch of the winning run.
+    n_features_in_ : int
+        Number of input variables.
+    feature_names_in_ : ndarray of str
+        Input column names (only when ``X`` was a DataFrame with string names).
+    results_ : list of SNGPResult
+        What every restart found.
+
+    References
+    ----------
+    .. [1] J. Kubalik, E. Derner, R. Babuska, "Multi-objective symbolic
+       regression for physics-aware dynamic modeling", Expert Systems with
+       Applications, 2021, Sec. 3.4.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> X = rng.uniform(-1, 1, size=(30, 2))
+    >>> y = 3.0 * X[:, 0] * np.cos(X[:, 1])
+    >>> est = SNGPRegressor(population_size=100, random_state=0).fit(X, y)
+    >>> bool(est.score(X, y) > 0.999)
+    True
+    """
+
+    _parameter_constraints = {
+        "functions": _check_functions,
+        "n_features": Interval(int, 1, None),
+        "max_depth": Interval(int, 1, 64),
+        "population_size": Interval(int, 1, None),
+        "n_epochs": Interval(int, 1, None),
+        "epoch_length": Interval(int, 0, None),
+        "constants": _check_constants,
+        "n_restarts": Interval(int, 1, None),
+        "n_jobs": Interval(int, None, None, allow_none=True),
+        "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
+        "verbose": Interval(int, 0, None),
+    }
+
+    def __init__(self, functions=DEFAULT_FUNCTIONS, n_features=10, max_depth=7,
+                 population_size=400, n_epochs=30, epoch_length=1000,
+                 constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
+                 random_state=None, verbose=0):
+        self.functions = functions
+        self.n_features = n_features
+        self.max_depth = max_depth
+        self.population_size = population_size
+        self.n_epochs = n_epochs
+        self.epoch_length = epoch_length
+        self.constants = constants
+        self.n_restarts = n_restarts
+        self.n_jobs = n_jobs
+        self.time_limit = time_limit
+        self.random_state = random_state
+        self.verbose = verbose
+
+    # ------------------------------------------------------------------ fit
+    def fit(self, X, y):
+        """Evolve a model of ``y`` from ``X``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_variables) or DataFrame
+            Inputs; DataFrame column names become the variable names.
+        y : array-like of shape (n_samples,)
+            Target.
+
+        Returns
+        -------
+        self : SNGPRegressor
+        """
+        check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
+        names = column_names(X)
+        check_numeric_columns(X)
+        check_finite(X, names)
+        check_finite(y, what="y")
+        target = str(getattr(y, "name", None) or "y")
+        X, y = validate_data(self, X, y, y_numeric=True, dtype=np.float64)
+        variables = sanitize_names(names or [f"x{i}" for i in range(X.shape[1])])
+        config = self._config(X.shape[0])
+        rng = check_random_state(self.random_state)
+
+        if np.ptp(y) == 0:
+            results = [self._constant_result(y)]
+        else:
+            results = self._run_restarts(X, y, variables, config, rng)
+        best = min(range(len(results)), key=lambda i: _rank(results[i], y))
+        self.results_ = results
+        self._set_model(results[best], variables, target, X.shape[0])
+        return self
+
+    def _config(self, n_samples: int) -> SNGPConfig:
+        n_features = self.n_features
+        if n_samples <= n_features:
+            n_features = max(1, n_samples - 1)
+            warnings.warn(
+                f"only {n_samples} samples for n_features={self.n_features}: the model "
+                f"uses at most {n_features} feature(s)", UserWarning, stacklevel=3)
+        return SNGPConfig(
+            opcodes=tuple(f.opcode for f in resolve_functions(self.functions)),
+            constants=tuple(float(c) for c in np.asarray(self.constants, float).reshape(-1)),
+            n_features=n_features, max_depth=self.max_depth,
+            population_size=self.population_size, n_epochs=self.n_epochs,
+            epoch_length=self.epoch_length, time_limit=self.time_limit,
+        )
+
+    def _run_restarts(self, X, y, variables, config, rng) -> list[SNGPResult]:
+        rngs = spawn(rng, self.n_restarts)
+        with epoch_progress(self.verbose, self.n_restarts * config.n_epochs) as advance:
+            if self.n_jobs in (None, 1) or self.n_restarts == 1:
+                return [run_sngp(X, y, variables, config, r, advance) for r in rngs]
+            jobs = (delayed(run_sngp)(X, y, variables, config, r, advance) for r in rngs)
+            return list(Parallel(n_jobs=self.n_jobs, prefer="threads")(jobs))
+
+    @staticmethod
+    def _constant_result(y) -> SNGPResult:
+        return SNGPResult(features=(), coefficients=np.zeros(0), intercept=float(y[0]),
+                          rmse=0.0, complexity=0, history=(0.0,), n_generations=0,
+                          n_evaluations=0, seconds=0.0, stopped_by="constant_target")
+
+    def _set_model(self, result: SNGPResult, variables, target, n_samples) -> None:
+        meta = {
+            "estimator": type(self).__name__,
+            "params": {k: _plain(v) for k, v in self.get_params().items()},
+            "n_samples": int(n_samples),
+            "train_rmse": result.rmse,
+            "generations": result.n_generations,
+            "seconds": result.seconds,
+            "stopped_by": result.stopped_by,
+        }
+        self.model_ = LinearModel(result.intercept, result.coefficients, result.features,
+                                  variables, target=target, metadata=meta)
+        self.equation_ = self.model_.to_string(precision=6)
+        self.complexity_ = self.model_.complexity
+        self.rmse_ = result.rmse
+        self.history_ = np.asarray(result.history)
+        self.n_features_used_ = self.model_.n_features
+        self.n_generations_ = result.n_generations
+        self.n_evaluations_ = result.n_evaluations
+
+    # -------------------------------------------------------------- predict
+    def predict(self, X):
+        """Predict ``y`` for ``X`` of shape (n_samples, n_variables).
+
+        Returns
+        -------
+        ndarray of shape (n_samples,)
+        """
+        check_is_fitted(self, "model_")
+        check_finite(X, column_names(X))
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        return self.model_.predict(X)
+
+    def sympy(self):
+        """The fitted model as a SymPy expression."""
+        check_is_fitted(self, "model_")
+        return self.model_.sympy()
+
+    def latex(self, precision: int | None = 6) -> str:
+        """LaTeX of the fitted model."""
+        check_is_fitted(self, "model_")
+        return self.model_.latex(precision)
+
+    def save(self, path) -> None:
+        """Save the fitted model as JSON (load it with :func:`symid.load`)."""
+        check_is_fitted(self, "model_")
+        self.model_.save(path)
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.regressor_tags.poor_score = False
+        return tags
+
+
+def _rank(result: SNGPResult, y) -> tuple:
+    quantum = 1e-10 * max(float(np.std(y)), 1e-300)
+    return (np.floor(result.rmse / quantum), result.complexity)
+
+
+def _plain(value):
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return repr(value)
