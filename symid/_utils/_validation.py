@@ -48,8 +48,8 @@ def check_finite(X, names=None, what: str = "X") -> None:
         raise ValueError(f"{what} contains NaN or infinity in {n} row(s) (first rows: {rows})")
     per_col = bad.sum(axis=0)
     names = names or [f"x{i}" for i in range(arr.shape[1])]
-    parts = [f"{names[j]!r} ({int(per_col[j])} row(s), first row {int(np.flatnonzero(bad[:, j])[0])})"
-             for j in np.flatnonzero(per_col)]
+    parts = [f"{names[j]!r} ({int(per_col[j])} row(s), first row "
+             f"{int(np.flatnonzero(bad[:, j])[0])})" for j in np.flatnonzero(per_col)]
     raise ValueError(f"{what} contains NaN or infinity in column(s) " + ", ".join(parts))
 
 

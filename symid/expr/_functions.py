@@ -76,7 +76,7 @@ class Function:
         """
         symbols = sympy.symbols(f"a0:{self.arity}")
         expr = self.sympy(*symbols)
-        subs = dict(zip(symbols, args))
+        subs = dict(zip(symbols, args, strict=True))
         return tuple(sympy.diff(expr, s).subs(subs) for s in symbols)
 
 

@@ -91,7 +91,7 @@ class LinearModel:
         if precision is not None:
             expr = expr.xreplace({f: sympy.Float(float(f), precision)
                                   for f in expr.atoms(sympy.Float)})
-            expr = _simplify_unit_floats(expr)
+            expr = _simplify_unit_floats(expr, precision)
         text = sympy.sstr(expr, full_prec=False)
         return f"{self.target} = {text}" if lhs else text
 
@@ -147,7 +147,7 @@ class LinearModel:
         """The model as one SymPy expression over real symbols named like the variables."""
         symbols = {v: sympy.Symbol(v, real=True) for v in self.variables}
         expr = sympy.Float(self.intercept)
-        for b, f in zip(self.coefficients, self.features):
+        for b, f in zip(self.coefficients, self.features, strict=True):
             expr = expr + sympy.Float(float(b)) * f.sympy(symbols)
         return expr
 
@@ -184,13 +184,14 @@ class LinearModel:
         write_json(path, "LinearModel", self.to_dict())
 
 
-def _simplify_unit_floats(expr: sympy.Expr) -> sympy.Expr:
-    """Print ``1.0*x`` as ``x`` and ``-1.0*x`` as ``-x``."""
+def _simplify_unit_floats(expr: sympy.Expr, precision: int) -> sympy.Expr:
+    """Print ``1.0*x`` as ``x`` and ``-1.0*x`` as ``-x`` (to the printed precision)."""
+    tol = 0.5 * 10.0 ** (1 - precision)
     reps = {}
     for f in expr.atoms(sympy.Float):
-        if f == 1:
+        if abs(float(f) - 1.0) <= tol:
             reps[f] = sympy.Integer(1)
-        elif f == -1:
+        elif abs(float(f) + 1.0) <= tol:
             reps[f] = sympy.Integer(-1)
     return expr.xreplace(reps) if reps else expr
 

@@ -165,7 +165,9 @@ def _propagate_shape(nodes, flags, i, changed, old_shape, max_depth):
     n = 0
     for k in range(i, nodes.shape[1]):
         if k > i:
-            dep = flags[MARK, nodes[A0, k]] or (is_binary(nodes[OP, k]) and flags[MARK, nodes[A1, k]])
+            dep = flags[MARK, nodes[A0, k]]
+            if not dep and is_binary(nodes[OP, k]):
+                dep = flags[MARK, nodes[A1, k]]
             if not dep:
                 continue
         flags[MARK, k] = True
@@ -210,10 +212,44 @@ def _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, p_terminal):
 
 
 @njit(cache=True, nogil=True)
+def _reevaluate(nodes, flags, values, X, constants, i, n, scratch):
+    """After a change at cone node ``i``: evaluate the changed cone nodes, stale the rest.
+
+    Returns ``(n_staled, n_evaluated)``; the old rows are kept in ``backup``.
+    """
+    backup, changed, _, staled, _ = scratch
+    evals = refresh(nodes, flags, values, X, constants, nodes[A0, i])
+    if is_binary(nodes[OP, i]):
+        evals += refresh(nodes, flags, values, X, constants, nodes[A1, i])
+    n_staled = 0
+    for p in range(n):
+        k = changed[p]
+        if flags[CONE, k]:
+            backup[p, :] = values[k]
+            eval_node(nodes, values, X, constants, k)
+            evals += 1
+        elif not flags[STALE, k]:
+            flags[STALE, k] = True
+            staled[n_staled] = k
+            n_staled += 1
+    return n_staled, evals
+
+
+@njit(cache=True, nogil=True)
+def _undo_values(flags, values, n, n_staled, scratch):
+    backup, changed, _, staled, _ = scratch
+    for p in range(n):
+        if flags[CONE, changed[p]]:
+            values[changed[p], :] = backup[p]
+    for p in range(n_staled):
+        flags[STALE, staled[p]] = False
+
+
+@njit(cache=True, nogil=True)
 def mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq, state,
                 counters, scratch):
     """Change an operand or the function of one function node."""
-    backup, changed, old_shape, staled, cone_list = scratch
+    _, changed, old_shape, _, cone_list = scratch
     n_terminals = counters[N_TERMINALS]
     max_depth = counters[MAX_DEPTH]
     n_cone = counters[N_CONE]
@@ -233,22 +269,8 @@ def mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq
             flags[STALE, changed[p]] = True
             flags[MARK, changed[p]] = False
         return True
-    n_samples = yc.shape[0]
-    evals = refresh(nodes, flags, values, X, constants, nodes[A0, i])
-    if is_binary(nodes[OP, i]):
-        evals += refresh(nodes, flags, values, X, constants, nodes[A1, i])
-    n_staled = 0
-    for p in range(n):
-        k = changed[p]
-        if flags[CONE, k]:
-            backup[p, :] = values[k]
-            eval_node(nodes, values, X, constants, k)
-            evals += 1
-        elif not flags[STALE, k]:
-            flags[STALE, k] = True
-            staled[n_staled] = k
-            n_staled += 1
-    counters[N_EVALS] += evals * n_samples
+    n_staled, evals = _reevaluate(nodes, flags, values, X, constants, i, n, scratch)
+    counters[N_EVALS] += evals * yc.shape[0]
     _save_lsq(lsq)
     G, Fy, means, colok = lsq[:4]
     for j in range(feat.shape[0]):
@@ -260,11 +282,7 @@ def mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq
             flags[MARK, changed[p]] = False
         counters[N_CONE] = compute_cone(nodes, flags, feat, n_terminals, cone_list)
         return True
-    for p in range(n):
-        if flags[CONE, changed[p]]:
-            values[changed[p], :] = backup[p]
-    for p in range(n_staled):
-        flags[STALE, staled[p]] = False
+    _undo_values(flags, values, n, n_staled, scratch)
     _undo_shape(nodes, flags, changed, old_shape, n)
     nodes[OP, i], nodes[A0, i], nodes[A1, i] = saved
     _restore_lsq(lsq)

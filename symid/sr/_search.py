@@ -47,7 +47,7 @@ class SNGPConfig:
     epoch_length: int = 1000
     p_feature: float = 0.25
     p_cone: float = 0.8
-    p_terminal: float = 0.3
+    p_terminal: float = 0.5
     stall_epochs: int = 3
     time_limit: float | None = None
 
@@ -243,4 +243,26 @@ def finalize(trees, columns, y, quantum):
             keep, best = trial, min(best, rmse)
     keep.sort()
     coef, b0, rmse = lstsq_fit(columns[:, keep], y)
+    coef, b0, rmse = _snap(columns[:, keep], y, coef, b0, rmse, quantum)
     return [trees[k] for k in keep], coef, b0, rmse
+
+
+def _snap(columns, y, coef, b0, rmse, quantum):
+    """Round an intercept to 0 and coefficients to +-1 where that costs no accuracy.
+
+    A noise-free fit then reads ``x + 0.05*vf*cos(phi)`` rather than
+    ``1.0*x + 0.05*vf*cos(phi) + 2.8e-17``.
+    """
+    key = np.floor(rmse / quantum)
+    candidates = [("b0", 0.0)] + [(j, float(np.sign(c))) for j, c in enumerate(coef)
+                                  if abs(abs(c) - 1.0) < 1e-9]
+    for which, value in candidates:
+        trial_coef, trial_b0 = coef.copy(), b0
+        if which == "b0":
+            trial_b0 = value
+        else:
+            trial_coef[which] = value
+        trial = float(np.sqrt(np.mean((y - trial_b0 - columns @ trial_coef) ** 2)))
+        if np.floor(trial / quantum) <= key:
+            coef, b0, rmse = trial_coef, trial_b0, trial
+    return coef, b0, rmse

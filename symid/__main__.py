@@ -1,0 +1,5 @@
+"""``python -m symid``."""
+
+from symid.cli import run
+
+run()
