@@ -26,7 +26,7 @@ from symid.sr._population import (
 
 QUANTUM_REL = 1e-10
 """RMSE differences below this fraction of the target's spread count as ties."""
-STALL_REL = 1e-3
+STALL_REL = 0.05
 """An epoch that improves the RMSE by less than this fraction counts as stalled."""
 
 
