@@ -50,6 +50,8 @@ def _read_csv(path: Path):
 
 
 def _select_columns(frame, target: str, inputs: str | None, path: Path):
+    import pandas as pd
+
     columns = [str(c) for c in frame.columns]
     if target not in columns:
         raise UserError(f"{path}: no target column {target!r}; columns are {columns}")
@@ -63,7 +65,7 @@ def _select_columns(frame, target: str, inputs: str | None, path: Path):
     if not names:
         raise UserError(f"{path}: no input columns besides the target {target!r}")
     for col in [*names, target]:
-        if not np.issubdtype(frame[col].dtype, np.number):
+        if not pd.api.types.is_numeric_dtype(frame[col]):
             bad = frame[col][~frame[col].map(_is_number)]
             row = int(bad.index[0]) + 2 if len(bad) else "?"
             raise UserError(f"{path}: column {col!r} is not numeric "

@@ -19,11 +19,12 @@ def column_names(X) -> list[str] | None:
 
 def check_numeric_columns(X, what: str = "X") -> None:
     """For a DataFrame, raise naming every column that is not numeric."""
-    dtypes = getattr(X, "dtypes", None)
-    if dtypes is None or not hasattr(X, "columns"):
+    if not hasattr(X, "columns") or not hasattr(X, "dtypes"):
         return
-    bad = [str(c) for c, dt in zip(X.columns, dtypes, strict=True)
-           if not (np.issubdtype(np.dtype(dt), np.number) or np.dtype(dt) == bool)]
+    from pandas.api.types import is_bool_dtype, is_numeric_dtype
+
+    bad = [str(c) for c in X.columns
+           if not (is_numeric_dtype(X[c]) or is_bool_dtype(X[c]))]
     if bad:
         raise ValueError(f"{what} column(s) {bad} are not numeric; symid needs numbers")
 

@@ -87,12 +87,7 @@ class LinearModel:
         The text is SymPy's rendering of :meth:`sympy` with ``precision``
         significant digits (``None`` keeps full precision).
         """
-        expr = self.sympy()
-        if precision is not None:
-            expr = expr.xreplace({f: sympy.Float(float(f), precision)
-                                  for f in expr.atoms(sympy.Float)})
-            expr = _simplify_unit_floats(expr, precision)
-        text = sympy.sstr(expr, full_prec=False)
+        text = sympy.sstr(self._rounded(precision), full_prec=False)
         return f"{self.target} = {text}" if lhs else text
 
     # ------------------------------------------------------------ numerics
@@ -151,13 +146,17 @@ class LinearModel:
             expr = expr + sympy.Float(float(b)) * f.sympy(symbols)
         return expr
 
+    def _rounded(self, precision: int | None) -> sympy.Expr:
+        expr = self.sympy()
+        if precision is None:
+            return expr
+        expr = expr.xreplace({f: sympy.Float(float(f), precision)
+                              for f in expr.atoms(sympy.Float)})
+        return _simplify_unit_floats(expr, precision)
+
     def latex(self, precision: int | None = 6) -> str:
         """LaTeX of the model (right-hand side)."""
-        expr = self.sympy()
-        if precision is not None:
-            expr = expr.xreplace({f: sympy.Float(float(f), precision)
-                                  for f in expr.atoms(sympy.Float)})
-        return sympy.latex(expr)
+        return sympy.latex(self._rounded(precision))
 
     def to_dict(self) -> dict:
         """JSON-ready description (expressions as text, numbers as numbers)."""
