@@ -10,6 +10,7 @@ from numba import njit
 
 from symid.expr import _opcodes as oc
 from symid.expr._functions import DIV_EPS, EXP_MAX
+from symid.expr._trig import cos_into, sin_into
 
 _ADD, _SUB, _MUL, _DIV = oc.ADD, oc.SUB, oc.MUL, oc.DIV
 _SQUARE, _CUBE, _SIN, _COS, _TAN = oc.SQUARE, oc.CUBE, oc.SIN, oc.COS, oc.TAN
@@ -59,11 +60,9 @@ def apply_op(op, a, b, out):  # noqa: C901 - one flat dispatch keeps each loop t
         for s in range(n):
             out[s] = a[s] * a[s] * a[s]
     elif op == _SIN:
-        for s in range(n):
-            out[s] = np.sin(a[s])
+        sin_into(a, out)
     elif op == _COS:
-        for s in range(n):
-            out[s] = np.cos(a[s])
+        cos_into(a, out)
     elif op == _TAN:
         for s in range(n):
             out[s] = np.tan(a[s])

@@ -18,8 +18,12 @@ COLLINEAR_TOL = 1e-10
 CONSTANT_TOL = 1e-10
 REFINE_BELOW = 1e-6
 
+# Reassociation lets LLVM vectorise the dot products; no flag that assumes finite
+# values, since invalid columns are detected by testing for NaN and infinity.
+_FAST = {"reassoc", "contract"}
 
-@njit(cache=True, nogil=True)
+
+@njit(cache=True, nogil=True, fastmath=_FAST)
 def update_gram_row(values, feat, j, yc, G, Fy, means, colok):
     """Recompute row and column ``j`` of the Gram system for feature slot ``j``."""
     col = values[feat[j]]
@@ -102,7 +106,7 @@ def _cholesky_solve(Lm, kept, scale, rhs, out):
             out[j] = 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=_FAST)
 def _residual(values, feat, kept, coef, means, yc, r):
     n = yc.shape[0]
     offset = 0.0
@@ -123,7 +127,7 @@ def _residual(values, feat, kept, coef, means, yc, r):
     return np.sqrt(rss / n)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=_FAST)
 def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r):
     """Least-squares coefficients of the centred model; returns the training RMSE.
 
