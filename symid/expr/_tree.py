@@ -193,7 +193,7 @@ class Program:
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         """Values of the roots, shape ``(n_roots, n_samples)``."""
-        X = np.ascontiguousarray(X, dtype=np.float64)
+        X = np.array(X, dtype=np.float64, order="C", copy=True)
         values = np.empty((self.ops.shape[0], X.shape[0]))
         run_program(self.ops, self.arg0, self.arg1, self.constants, X, values)
         return values[self.roots]

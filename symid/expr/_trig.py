@@ -49,12 +49,13 @@ def _sin_or_cos(x, shift):
     z = r * r
     s = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
     c = (1.0 - 0.5 * z) + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    # Quadrant arithmetic without branches (so the loop vectorises); the blend
+    # by exact 0/1 weights and the sign by exact +-1 factors lose no precision.
     quadrant = q + shift
     half = np.floor(quadrant * 0.5)
     odd = quadrant - 2.0 * half
-    v = c if odd != 0.0 else s
     negate = half - 2.0 * np.floor(half * 0.5)
-    return -v if negate != 0.0 else v
+    return (odd * c + (1.0 - odd) * s) * (1.0 - 2.0 * negate)
 
 
 @njit(cache=True, nogil=True)

@@ -3,4 +3,7 @@
 from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
 from symid.sr._sngp import SNGPRegressor
 
-__all__ = ["SNGPConfig", "SNGPRegressor", "SNGPResult", "run_sngp"]
+ESTIMATORS = {"sngp": SNGPRegressor}
+"""Registry of the SR estimators (conformance-tested in ``tests/test_common.py``)."""
+
+__all__ = ["ESTIMATORS", "SNGPConfig", "SNGPRegressor", "SNGPResult", "run_sngp"]

@@ -5,10 +5,12 @@ The search keeps the Gram matrix of the centred feature columns
 A mutation changes one or two columns, so only their rows are recomputed
 (``O(n_samples * n_features)``), and the small system is solved by a Cholesky
 factorisation of the equilibrated matrix that drops invalid (non-finite),
-constant and collinear columns.  The residual is always computed explicitly
-from the data, never from the normal equations, and near-exact fits get one
+constant and collinear columns.  Near an exact fit the residual is computed
+explicitly from the data, and such fits get one
 step of iterative refinement, so a noise-free model reaches an RMSE near
-machine precision.
+machine precision.  Far from an exact fit (RSS above ``CHEAP_ABOVE`` of the
+total sum of squares) the RSS comes from the normal equations instead, where
+cancellation cannot hurt.
 """
 
 import numpy as np
@@ -17,6 +19,7 @@ from numba import njit
 COLLINEAR_TOL = 1e-10
 CONSTANT_TOL = 1e-10
 REFINE_BELOW = 1e-6
+CHEAP_ABOVE = 1e-4
 
 # Reassociation lets LLVM vectorise the dot products; no flag that assumes finite
 # values, since invalid columns are detected by testing for NaN and infinity.
@@ -85,9 +88,14 @@ def _cholesky_drop(G, colok, scale, Lm, kept):
 
 @njit(cache=True, nogil=True)
 def _cholesky_solve(Lm, kept, scale, rhs, out):
-    """Solve ``G x = rhs`` given the factor of the scaled matrix."""
+    """Solve ``G x = rhs`` given the factor of the scaled matrix.
+
+    Returns ``|z|^2`` for ``z = L^-1 D^-1 rhs``: with ``rhs = Fy`` this is the
+    part of ``|yc|^2`` that the model explains.
+    """
     nf = Lm.shape[0]
     z = np.zeros(nf)
+    explained = 0.0
     for j in range(nf):
         if kept[j]:
             v = rhs[j] / scale[j]
@@ -95,6 +103,7 @@ def _cholesky_solve(Lm, kept, scale, rhs, out):
                 if kept[k]:
                     v -= Lm[j, k] * z[k]
             z[j] = v / Lm[j, j]
+            explained += z[j] * z[j]
     for j in range(nf - 1, -1, -1):
         if kept[j]:
             v = z[j]
@@ -104,6 +113,7 @@ def _cholesky_solve(Lm, kept, scale, rhs, out):
             out[j] = v / Lm[j, j] / scale[j]
         else:
             out[j] = 0.0
+    return explained
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
@@ -140,7 +150,14 @@ def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r):
     scale = work[:, nf]
     delta = work[:, nf + 1]
     _cholesky_drop(G, colok, scale, Lm, kept)
-    _cholesky_solve(Lm, kept, scale, Fy, coef)
+    explained = _cholesky_solve(Lm, kept, scale, Fy, coef)
+    n = yc.shape[0]
+    total = n * y_scale * y_scale
+    rss = total - explained
+    if rss > CHEAP_ABOVE * total:
+        # far from an exact fit the normal-equation identity RSS = |yc|^2 - |z|^2
+        # is accurate and saves a pass over every feature column
+        return np.sqrt(rss / n)
     rmse = _residual(values, feat, kept, coef, means, yc, r)
     if rmse < REFINE_BELOW * y_scale:
         for j in range(nf):

@@ -90,7 +90,9 @@ class _Population:
     """The arrays of one SNGP population and the model it carries."""
 
     def __init__(self, X, y, config: SNGPConfig):
-        self.X = np.ascontiguousarray(X, dtype=np.float64)
+        # a private, writeable, C-ordered copy: numba specialises on the array type
+        # (a read-only view compiles to other code), and the result must not
+        self.X = np.array(X, dtype=np.float64, order="C", copy=True)
         self.config = config
         n_samples, self.n_vars = self.X.shape
         self.constants = np.asarray(config.constants, dtype=np.float64)
