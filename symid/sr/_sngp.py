@@ -19,7 +19,7 @@ from symid._utils._validation import (
 )
 from symid.expr import DEFAULT_FUNCTIONS, LinearModel, resolve_functions
 from symid.sr._progress import epoch_progress
-from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
+from symid.sr._search import QUANTUM_REL, SNGPConfig, SNGPResult, run_sngp
 
 
 def _check_functions(value):
@@ -254,14 +254,9 @@ class SNGPRegressor(RegressorMixin, BaseEstimator):
         check_is_fitted(self, "model_")
         self.model_.save(path)
 
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.regressor_tags.poor_score = False
-        return tags
-
 
 def _rank(result: SNGPResult, y) -> tuple:
-    quantum = 1e-10 * max(float(np.std(y)), 1e-300)
+    quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
     return (np.floor(result.rmse / quantum), result.complexity)
 
 
