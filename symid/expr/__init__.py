@@ -1,5 +1,11 @@
 """Expressions: the function set, expression trees and linear-in-parameters models."""
 
+from symid.expr._jit_cache import ensure_fresh_cache
+
+ensure_fresh_cache()
+
+# ruff: noqa: E402 -- the cache check must run before any kernel module is imported
+
 from symid.expr._functions import (
     DEFAULT_FUNCTIONS,
     FUNCTIONS,

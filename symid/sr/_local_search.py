@@ -66,7 +66,7 @@ class Workspace:
         self.colok = np.zeros(nf, dtype=np.bool_)
         self.coef = np.zeros(nf)
         self.kept = np.zeros(nf, dtype=np.bool_)
-        self.lsq_work = np.zeros((nf, nf + 2))
+        self.lsq_work = np.zeros((nf, nf + 4))
         self.residual = np.zeros(n_samples)
         self.saved_G = np.zeros((nf, nf))
         self.saved_vec = np.zeros((4, nf))

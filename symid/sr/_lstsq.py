@@ -87,14 +87,13 @@ def _cholesky_drop(G, colok, scale, Lm, kept):
 
 
 @njit(cache=True, nogil=True)
-def _cholesky_solve(Lm, kept, scale, rhs, out):
+def _cholesky_solve(Lm, kept, scale, rhs, out, z):
     """Solve ``G x = rhs`` given the factor of the scaled matrix.
 
     Returns ``|z|^2`` for ``z = L^-1 D^-1 rhs``: with ``rhs = Fy`` this is the
     part of ``|yc|^2`` that the model explains.
     """
     nf = Lm.shape[0]
-    z = np.zeros(nf)
     explained = 0.0
     for j in range(nf):
         if kept[j]:
@@ -113,6 +112,7 @@ def _cholesky_solve(Lm, kept, scale, rhs, out):
             out[j] = v / Lm[j, j] / scale[j]
         else:
             out[j] = 0.0
+            z[j] = 0.0
     return explained
 
 
@@ -141,7 +141,7 @@ def _residual(values, feat, kept, coef, means, yc, r):
 def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r):
     """Least-squares coefficients of the centred model; returns the training RMSE.
 
-    ``work`` is scratch of shape ``(n_features, n_features + 2)``; ``r`` of
+    ``work`` is scratch of shape ``(n_features, n_features + 4)``; ``r`` of
     shape ``(n_samples,)`` receives the residual.  ``coef[j]`` is 0 for every
     dropped column.
     """
@@ -149,8 +149,10 @@ def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r):
     Lm = work[:, :nf]
     scale = work[:, nf]
     delta = work[:, nf + 1]
+    z = work[:, nf + 2]
+    rhs = work[:, nf + 3]
     _cholesky_drop(G, colok, scale, Lm, kept)
-    explained = _cholesky_solve(Lm, kept, scale, Fy, coef)
+    explained = _cholesky_solve(Lm, kept, scale, Fy, coef, z)
     n = yc.shape[0]
     total = n * y_scale * y_scale
     rss = total - explained
@@ -167,7 +169,8 @@ def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r):
                 for s in range(r.shape[0]):
                     acc += (col[s] - means[j]) * r[s]
             delta[j] = acc
-        _cholesky_solve(Lm, kept, scale, delta.copy(), delta)
+        rhs[:] = delta
+        _cholesky_solve(Lm, kept, scale, rhs, delta, z)
         for j in range(nf):
             coef[j] += delta[j]
         rmse = _residual(values, feat, kept, coef, means, yc, r)
