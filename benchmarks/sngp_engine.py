@@ -161,7 +161,8 @@ def _gram_rows(values, feat, yc, G, Fy, means, colok, reps):
 def _solves(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r, reps):
     acc = 0.0
     for _ in range(reps):
-        acc += solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r)
+        acc += solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r,
+                     np.inf)
     return acc
 
 

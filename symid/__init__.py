@@ -5,9 +5,8 @@ regression (Single Node Genetic Programming) and puts them to work in
 simulation, control and estimation.
 """
 
-__version__ = "0.1.0"
-
-from symid.expr import LinearModel, load  # noqa: E402
-from symid.sr import SNGPRegressor  # noqa: E402
+from symid._version import __version__
+from symid.expr import LinearModel, load
+from symid.sr import SNGPRegressor
 
 __all__ = ["LinearModel", "SNGPRegressor", "__version__", "load"]

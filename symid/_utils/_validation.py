@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import keyword
-import re
-
 import numpy as np
 
 
@@ -52,21 +49,3 @@ def check_finite(X, names=None, what: str = "X") -> None:
     parts = [f"{names[j]!r} ({int(per_col[j])} row(s), first row "
              f"{int(np.flatnonzero(bad[:, j])[0])})" for j in np.flatnonzero(per_col)]
     raise ValueError(f"{what} contains NaN or infinity in column(s) " + ", ".join(parts))
-
-
-_RESERVED = {"sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "sign", "square", "cube"}
-
-
-def sanitize_names(names) -> list[str]:
-    """Make names usable as variables in equations: identifiers, unique, no function names."""
-    out: list[str] = []
-    for raw in names:
-        name = re.sub(r"\W", "_", str(raw))
-        if not name or name[0].isdigit() or keyword.iskeyword(name) or name in _RESERVED:
-            name = "_" + name
-        base, i = name, 1
-        while name in out:
-            name = f"{base}_{i}"
-            i += 1
-        out.append(name)
-    return out

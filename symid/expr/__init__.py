@@ -15,6 +15,7 @@ from symid.expr._functions import (
 )
 from symid.expr._io import load, register_kind
 from symid.expr._linear import LinearModel
+from symid.expr._names import sanitize_names
 from symid.expr._tree import (
     Call,
     Const,
@@ -42,5 +43,6 @@ __all__ = [
     "parse",
     "register_kind",
     "resolve_functions",
+    "sanitize_names",
     "tree_from_nodes",
 ]

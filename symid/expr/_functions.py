@@ -74,7 +74,7 @@ class Function:
         tuple of sympy.Expr
             ``d f / d args[i]`` for each operand.
         """
-        symbols = sympy.symbols(f"a0:{self.arity}")
+        symbols = sympy.symbols(f"a0:{self.arity}", real=True)
         expr = self.sympy(*symbols)
         subs = dict(zip(symbols, args, strict=True))
         return tuple(sympy.diff(expr, s).subs(subs) for s in symbols)
@@ -96,7 +96,16 @@ def _protected_log(a):
 
 
 def _sympy_div(a, b):
+    # a constant divisor inside the protection band is what the numeric version sees too
+    if isinstance(b, sympy.Number) and abs(float(b)) < DIV_EPS:
+        return sympy.Integer(1)
     return a / b
+
+
+def _sympy_log(a):
+    if isinstance(a, sympy.Number) and a == 0:
+        return sympy.Integer(0)
+    return sympy.log(sympy.Abs(a))
 
 
 _FUNCTIONS = (
@@ -111,7 +120,7 @@ _FUNCTIONS = (
     Function("tan", 1, oc.TAN, np.tan, sympy.tan),
     Function("sign", 1, oc.SIGN, np.sign, sympy.sign),
     Function("exp", 1, oc.EXP, lambda a: np.exp(np.minimum(a, EXP_MAX)), sympy.exp),
-    Function("log", 1, oc.LOG, _protected_log, lambda a: sympy.log(sympy.Abs(a))),
+    Function("log", 1, oc.LOG, _protected_log, _sympy_log),
     Function("sqrt", 1, oc.SQRT, lambda a: np.sqrt(np.abs(a)), lambda a: sympy.sqrt(sympy.Abs(a))),
     Function("tanh", 1, oc.TANH, np.tanh, sympy.tanh),
 )

@@ -12,6 +12,8 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
+from symid._version import __version__
+
 FORMAT = "symid"
 FORMAT_VERSION = 1
 
@@ -37,8 +39,6 @@ def _jsonable(value):
 
 def write_json(path, kind: str, payload: dict) -> None:
     """Write ``payload`` as a symid JSON file of the given ``kind``."""
-    from symid import __version__
-
     doc = {"format": FORMAT, "format_version": FORMAT_VERSION, "kind": kind,
            "symid_version": __version__}
     doc.update(_jsonable(payload))

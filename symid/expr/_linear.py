@@ -8,6 +8,7 @@ import numpy as np
 import sympy
 
 from symid.expr._io import register_kind, write_json
+from symid.expr._names import sanitize_names
 from symid.expr._tree import Expr, compile_trees, parse
 
 
@@ -123,10 +124,7 @@ class LinearModel:
 
     def _as_matrix(self, X) -> np.ndarray:
         if hasattr(X, "columns"):
-            missing = [v for v in self.variables if v not in X.columns]
-            if missing:
-                raise ValueError(f"the data lack the model's variable column(s) {missing}")
-            X = X[list(self.variables)].to_numpy(dtype=float)
+            X = X[self._columns_of(X)].to_numpy(dtype=float)
         X = np.asarray(X, dtype=float)
         if X.ndim == 1:
             X = X.reshape(1, -1) if X.shape[0] == len(self.variables) else X.reshape(-1, 1)
@@ -136,6 +134,18 @@ class LinearModel:
                 f"{list(self.variables)}, got {X.shape}"
             )
         return X
+
+    def _columns_of(self, frame) -> list:
+        """The frame's columns for the model's variables, by name or by sanitised name."""
+        columns = list(frame.columns)
+        by_name = {str(c): c for c in columns}
+        by_name.update({s: c for s, c in zip(sanitize_names(columns), columns, strict=True)
+                        if s not in by_name})
+        missing = [v for v in self.variables if v not in by_name]
+        if missing:
+            raise ValueError(f"the data lack the model's variable column(s) {missing}; "
+                             f"columns are {[str(c) for c in columns]}")
+        return [by_name[v] for v in self.variables]
 
     # -------------------------------------------------------------- export
     def sympy(self) -> sympy.Expr:

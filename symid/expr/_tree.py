@@ -124,7 +124,16 @@ def _to_sympy(e: Expr, symbols: dict) -> sympy.Expr:
         return symbols[e.name]
     if isinstance(e, Const):
         return sympy.Float(e.value)
-    return FUNCTIONS[e.function].sympy(*(_to_sympy(a, symbols) for a in e.args))
+    fn = FUNCTIONS[e.function]
+    args = [_to_sympy(a, symbols) for a in e.args]
+    if all(isinstance(a, sympy.Number) for a in args):
+        # fold constant subtrees with the protected numeric version: the value the
+        # engine computes, and no arbitrary-precision work on huge numbers
+        with np.errstate(all="ignore"):
+            value = float(fn.numpy(*(np.float64(float(a)) for a in args)))
+        if np.isfinite(value):
+            return sympy.Float(value)
+    return fn.sympy(*args)
 
 
 _AST_BINOPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}

@@ -34,6 +34,8 @@ from symid.sr._population import (
 
 # indices into the float64 ``state`` vector
 RMSE, COMPLEXITY, QUANTUM, Y_SCALE, P_FEATURE, P_CONE, P_TERMINAL = 0, 1, 2, 3, 4, 5, 6
+BACKUP_ROWS = 128
+
 # indices into the int64 ``counters`` vector
 N_EVALS, N_GENS, N_ACCEPTED, N_CONE, N_VARS, N_TERMINALS, MAX_DEPTH = 0, 1, 2, 3, 4, 5, 6
 
@@ -71,7 +73,9 @@ class Workspace:
         self.saved_G = np.zeros((nf, nf))
         self.saved_vec = np.zeros((4, nf))
         self.saved_ok = np.zeros((2, nf), dtype=np.bool_)
-        self.backup = np.zeros((n_nodes, n_samples))
+        # old rows of the changed cone nodes of one mutation; a mutation that
+        # would change more cone nodes than this is rejected (it almost never is)
+        self.backup = np.zeros((min(n_nodes, BACKUP_ROWS), n_samples))
         self.changed = np.zeros(n_nodes, dtype=np.int64)
         self.old_shape = np.zeros((2, n_nodes), dtype=np.int64)
         self.staled = np.zeros(n_nodes, dtype=np.int64)
@@ -113,14 +117,16 @@ def fit_all_rows(values, feat, yc, lsq, state):
     G, Fy, means, colok, coef, kept, work, r = lsq[:8]
     for j in range(feat.shape[0]):
         update_gram_row(values, feat, j, yc, G, Fy, means, colok)
-    return solve(values, feat, yc, state[Y_SCALE], G, Fy, means, colok, coef, kept, work, r)
+    return solve(values, feat, yc, state[Y_SCALE], G, Fy, means, colok, coef, kept, work, r,
+                 np.inf)
 
 
 @njit(cache=True, nogil=True)
 def _try_model(values, nodes, feat, yc, lsq, state):
     """Solve the (already updated) Gram system; say whether the model is not worse."""
     G, Fy, means, colok, coef, kept, work, r = lsq[:8]
-    rmse = solve(values, feat, yc, state[Y_SCALE], G, Fy, means, colok, coef, kept, work, r)
+    rmse = solve(values, feat, yc, state[Y_SCALE], G, Fy, means, colok, coef, kept, work, r,
+                 state[RMSE] + state[QUANTUM])
     cx = complexity(nodes, feat, kept)
     if not_worse(rmse, cx, state):
         state[RMSE] = rmse
@@ -215,32 +221,36 @@ def _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, p_terminal):
 def _reevaluate(nodes, flags, values, X, constants, i, n, scratch):
     """After a change at cone node ``i``: evaluate the changed cone nodes, stale the rest.
 
-    Returns ``(n_staled, n_evaluated)``; the old rows are kept in ``backup``.
+    Returns ``(n_staled, n_evaluated)``; the old rows of the changed cone nodes
+    are kept in ``backup``, in the order of ``changed``.
     """
     backup, changed, _, staled, _ = scratch
-    evals = refresh(nodes, flags, values, X, constants, nodes[A0, i])
+    refreshed = refresh(nodes, flags, values, X, constants, nodes[A0, i])
     if is_binary(nodes[OP, i]):
-        evals += refresh(nodes, flags, values, X, constants, nodes[A1, i])
+        refreshed += refresh(nodes, flags, values, X, constants, nodes[A1, i])
+    n_rows = 0
     n_staled = 0
     for p in range(n):
         k = changed[p]
         if flags[CONE, k]:
-            backup[p, :] = values[k]
+            backup[n_rows, :] = values[k]
             eval_node(nodes, values, X, constants, k)
-            evals += 1
+            n_rows += 1
         elif not flags[STALE, k]:
             flags[STALE, k] = True
             staled[n_staled] = k
             n_staled += 1
-    return n_staled, evals
+    return n_staled, refreshed + n_rows
 
 
 @njit(cache=True, nogil=True)
 def _undo_values(flags, values, n, n_staled, scratch):
     backup, changed, _, staled, _ = scratch
+    row = 0
     for p in range(n):
         if flags[CONE, changed[p]]:
-            values[changed[p], :] = backup[p]
+            values[changed[p], :] = backup[row]
+            row += 1
     for p in range(n_staled):
         flags[STALE, staled[p]] = False
 
@@ -269,6 +279,13 @@ def mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq
             flags[STALE, changed[p]] = True
             flags[MARK, changed[p]] = False
         return True
+    n_in_cone = 0
+    for p in range(n):
+        n_in_cone += flags[CONE, changed[p]]
+    if n_in_cone > scratch[0].shape[0]:
+        _undo_shape(nodes, flags, changed, old_shape, n)
+        nodes[OP, i], nodes[A0, i], nodes[A1, i] = saved
+        return False
     n_staled, evals = _reevaluate(nodes, flags, values, X, constants, i, n, scratch)
     counters[N_EVALS] += evals * yc.shape[0]
     _save_lsq(lsq)

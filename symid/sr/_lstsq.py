@@ -8,9 +8,10 @@ factorisation of the equilibrated matrix that drops invalid (non-finite),
 constant and collinear columns.  Near an exact fit the residual is computed
 explicitly from the data, and such fits get one
 step of iterative refinement, so a noise-free model reaches an RMSE near
-machine precision.  Far from an exact fit (RSS above ``CHEAP_ABOVE`` of the
-total sum of squares) the RSS comes from the normal equations instead, where
-cancellation cannot hurt.
+machine precision.  A model that is far from an exact fit (RSS above
+``CHEAP_ABOVE`` of the total sum of squares) and clearly worse than the
+current one is rejected on the RSS from the normal equations, which saves a
+pass over every feature column.
 """
 
 import numpy as np
@@ -20,6 +21,7 @@ COLLINEAR_TOL = 1e-10
 CONSTANT_TOL = 1e-10
 REFINE_BELOW = 1e-6
 CHEAP_ABOVE = 1e-4
+CHEAP_MARGIN = 1e-6
 
 # Reassociation lets LLVM vectorise the dot products; no flag that assumes finite
 # values, since invalid columns are detected by testing for NaN and infinity.
@@ -138,8 +140,13 @@ def _residual(values, feat, kept, coef, means, yc, r):
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
-def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r):
+def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r, reject_above):
     """Least-squares coefficients of the centred model; returns the training RMSE.
+
+    When the RMSE from the normal equations is clearly above ``reject_above``
+    (the caller will reject the model) that estimate is returned; every other
+    RMSE is computed from the explicit residual, so any model the search keeps
+    carries an exact figure.
 
     ``work`` is scratch of shape ``(n_features, n_features + 4)``; ``r`` of
     shape ``(n_samples,)`` receives the residual.  ``coef[j]`` is 0 for every
@@ -158,8 +165,10 @@ def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r):
     rss = total - explained
     if rss > CHEAP_ABOVE * total:
         # far from an exact fit the normal-equation identity RSS = |yc|^2 - |z|^2
-        # is accurate and saves a pass over every feature column
-        return np.sqrt(rss / n)
+        # is accurate to about 1e-8 relative and saves a pass over every column
+        cheap = np.sqrt(rss / n)
+        if cheap > reject_above * (1.0 + CHEAP_MARGIN):
+            return cheap
     rmse = _residual(values, feat, kept, coef, means, yc, r)
     if rmse < REFINE_BELOW * y_scale:
         for j in range(nf):

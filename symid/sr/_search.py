@@ -97,7 +97,9 @@ class _Population:
         n_samples, self.n_vars = self.X.shape
         self.constants = np.asarray(config.constants, dtype=np.float64)
         self.n_terminals = self.n_vars + self.constants.shape[0]
-        self.n_nodes = self.n_terminals + max(config.population_size, 1)
+        # depth 1 admits variables only: no function nodes, only feature re-pointing
+        n_functions = max(config.population_size, 1) if config.max_depth > 1 else 0
+        self.n_nodes = self.n_terminals + n_functions
         self.func_ops = np.asarray(config.opcodes, dtype=np.int64)
         self.nodes, self.flags, self.values = new_population(self.n_nodes, n_samples)
         self.yc = np.ascontiguousarray(y, dtype=np.float64) - float(np.mean(y))
@@ -107,7 +109,8 @@ class _Population:
         self.lsq, self.scratch = self.work.lsq(), self.work.scratch()
         self.state = np.zeros(7)
         self.state[[ls.QUANTUM, ls.Y_SCALE, ls.P_FEATURE, ls.P_CONE, ls.P_TERMINAL]] = (
-            QUANTUM_REL * y_scale, y_scale, config.p_feature, config.p_cone, config.p_terminal)
+            QUANTUM_REL * y_scale, y_scale, config.p_feature if n_functions else 1.0,
+            config.p_cone, config.p_terminal)
         self.counters = np.zeros(7, dtype=np.int64)
         self.counters[[ls.N_VARS, ls.N_TERMINALS, ls.MAX_DEPTH]] = (
             self.n_vars, self.n_terminals, config.max_depth)
@@ -215,12 +218,20 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
 
 
 def lstsq_fit(columns: np.ndarray, y: np.ndarray):
-    """Least squares with intercept on centred columns (SVD); returns coef, b0, rmse."""
+    """Least squares with intercept on centred, equilibrated columns (SVD).
+
+    Returns ``(coef, b0, rmse)``.
+    """
     if columns.shape[1] == 0:
         b0 = float(np.mean(y))
         return np.zeros(0), b0, float(np.sqrt(np.mean((y - b0) ** 2)))
     means = columns.mean(axis=0)
-    coef, *_ = np.linalg.lstsq(columns - means, y - y.mean(), rcond=None)
+    centred = columns - means
+    # equilibrate, so that the SVD cut-off judges directions, not column scales
+    scale = np.sqrt(np.mean(centred**2, axis=0))
+    scale[~(scale > 0)] = 1.0
+    coef, *_ = np.linalg.lstsq(centred / scale, y - y.mean(), rcond=None)
+    coef = coef / scale
     b0 = float(y.mean() - means @ coef)
     rmse = float(np.sqrt(np.mean((y - b0 - columns @ coef) ** 2)))
     return coef, b0, rmse

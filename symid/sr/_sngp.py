@@ -15,9 +15,8 @@ from symid._utils._validation import (
     check_finite,
     check_numeric_columns,
     column_names,
-    sanitize_names,
 )
-from symid.expr import DEFAULT_FUNCTIONS, LinearModel, resolve_functions
+from symid.expr import DEFAULT_FUNCTIONS, LinearModel, resolve_functions, sanitize_names
 from symid.sr._progress import epoch_progress
 from symid.sr._search import QUANTUM_REL, SNGPConfig, SNGPResult, run_sngp
 
