@@ -160,6 +160,8 @@ def demo(
 
     out.print(f"Unicycle mobile robot, Euler, Ts = 0.05 s: learning x, y, phi at the next "
               f"step from {n_train} random transitions (SNGP, default settings) ...")
+    if not _kernels_cached():
+        out.print("First run: compiling the SNGP engine (about half a minute, once) ...")
     result = run_demo(n_train=n_train, seed=seed, n_jobs=n_jobs)
     table = Table(title=f"Next-state models (test RMSE on {result.n_test} fresh transitions)")
     for col in ("target", "learned model", "true model", "test RMSE", "time (s)"):
@@ -169,6 +171,12 @@ def demo(
     out.print(table)
     verdict = "all three models recovered" if result.recovered else "not every model recovered"
     out.print(f"{verdict} (criterion: test RMSE < 1e-8)")
+
+
+def _kernels_cached() -> bool:
+    import symid.sr
+
+    return any((Path(symid.sr.__file__).parent / "__pycache__").glob("*.nbi"))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -160,8 +160,12 @@ class LinearModel:
         expr = self.sympy()
         if precision is None:
             return expr
-        expr = expr.xreplace({f: sympy.Float(float(f), precision)
-                              for f in expr.atoms(sympy.Float)})
+        floats = expr.atoms(sympy.Float)
+        largest = max((abs(float(f)) for f in floats), default=0.0)
+        # a number 1e-12 times the largest one is rounding debris (0.025 - 0.025)
+        negligible = largest * 10.0 ** -(precision + 6)
+        expr = expr.xreplace({f: (sympy.Integer(0) if abs(float(f)) <= negligible
+                                  else sympy.Float(float(f), precision)) for f in floats})
         return _simplify_unit_floats(expr, precision)
 
     def latex(self, precision: int | None = 6) -> str:

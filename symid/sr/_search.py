@@ -172,8 +172,9 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
 
     The run restarts from a new random population when the objective has not
     improved for ``config.stall_epochs`` epochs (*ours*); the best model seen
-    is returned.  It stops early once the fit is exact (training RMSE below
-    ``1e-10`` of the target's standard deviation).
+    is returned.  Once the fit is exact (training RMSE below ``1e-10`` of the
+    target's standard deviation) it runs one more epoch, in which only simpler
+    exact models can be accepted, and stops.
 
     ``progress``, if given, is called as ``progress(epoch, n_epochs, rmse)``
     after every epoch.
@@ -197,6 +198,11 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
         if progress is not None:
             progress(epoch + 1, config.n_epochs, history[-1])
         if pop.exact:
+            # one more epoch in which only simpler exact models are accepted, so
+            # x + 0.05*(vf + 0.5)*cos(phi) - 0.025*cos(phi) can become x + 0.05*vf*cos(phi)
+            pop.epoch(rng, fresh=False)
+            if pop.key < best_key:
+                best_key, best_model = pop.key, pop.snapshot(variables)
             stopped_by = "exact_fit"
             break
         if config.time_limit is not None and time.perf_counter() - start > config.time_limit:
