@@ -41,7 +41,7 @@ class LinearModel:
     >>> m = LinearModel(0.0, [1.0, 0.05], ["x", "vf * cos(phi)"], ["x", "vf", "phi"],
     ...                 target="x_next")
     >>> print(m.to_string(precision=3))
-    x_next = x + 0.05*vf*cos(phi)
+    x_next = 0.05*vf*cos(phi) + x
     >>> float(m.predict([[1.0, 2.0, 0.0]])[0])
     1.1
     """

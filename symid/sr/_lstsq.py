@@ -1,7 +1,7 @@
 """Compiled least squares over the model's feature columns, updated row by row.
 
 The search keeps the Gram matrix of the centred feature columns
-``G[j, k] = sum_s (F_j[s] - m_j) * F_k[s]`` and ``Fy[j] = sum_s (F_j[s] - m_j) yc[s]``.
+``G[j, k] = sum_s (F_j[s] - m_j) * (F_k[s] - m_k)`` and ``Fy[j] = sum_s (F_j[s] - m_j) yc[s]``.
 A mutation changes one or two columns, so only their rows are recomputed
 (``O(n_samples * n_features)``), and the small system is solved by a Cholesky
 factorisation of the equilibrated matrix that drops invalid (non-finite),
@@ -42,10 +42,13 @@ def update_gram_row(values, feat, j, yc, G, Fy, means, colok):
         colok[j] = False
         return
     for k in range(feat.shape[0]):
+        # both sides centred: with one side raw, a large mean m_k brings a rounding
+        # error of n*eps*|m_j*m_k| that can swamp the true entry
         other = values[feat[k]]
+        mk = m if k == j else means[k]
         acc = 0.0
         for s in range(n):
-            acc += (col[s] - m) * other[s]
+            acc += (col[s] - m) * (other[s] - mk)
         G[j, k] = acc
         G[k, j] = acc
     acc = 0.0

@@ -119,7 +119,8 @@ class SNGPRegressor(RegressorMixin, BaseEstimator):
         "epoch_length": Interval(int, 0, None),
         "constants": _check_constants,
         "n_restarts": Interval(int, 1, None),
-        "n_jobs": Interval(int, None, None, allow_none=True),
+        "n_jobs": lambda v: None if v is None or (isinstance(v, int) and not isinstance(
+            v, bool) and v != 0) else "must be None or a non-zero int (-1: all cores)",
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
         "verbose": Interval(int, 0, None),
     }
