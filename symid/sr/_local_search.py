@@ -29,6 +29,7 @@ from symid.sr._population import (
     is_binary,
     node_shape,
     pick_operand,
+    randbelow,
     refresh,
 )
 
@@ -142,8 +143,8 @@ def mutate_feature(rng, nodes, flags, values, X, constants, feat, yc, lsq, state
     n_vars = counters[N_VARS]
     n_terminals = counters[N_TERMINALS]
     n_nodes = nodes.shape[1]
-    slot = rng.integers(0, feat.shape[0])
-    t = rng.integers(0, n_vars + n_nodes - n_terminals)
+    slot = randbelow(rng, feat.shape[0])
+    t = randbelow(rng, n_vars + n_nodes - n_terminals)
     target = t if t < n_vars else n_terminals + t - n_vars
     if target == feat[slot]:
         return False
@@ -206,9 +207,9 @@ def _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, p_terminal):
         else:
             nodes[A0, i] = pick_operand(rng, nodes, i, n_terminals, max_depth, p_terminal)
         return
-    new_op = func_ops[rng.integers(0, func_ops.shape[0])]
+    new_op = func_ops[randbelow(rng, func_ops.shape[0])]
     if new_op == op:
-        new_op = func_ops[(rng.integers(1, func_ops.shape[0]) + np.argmax(func_ops == op))
+        new_op = func_ops[(1 + randbelow(rng, func_ops.shape[0] - 1) + np.argmax(func_ops == op))
                           % func_ops.shape[0]]
     if is_binary(new_op) and not is_binary(op):
         nodes[A1, i] = pick_operand(rng, nodes, i, n_terminals, max_depth, p_terminal)
@@ -264,9 +265,9 @@ def mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq
     max_depth = counters[MAX_DEPTH]
     n_cone = counters[N_CONE]
     if n_cone > 0 and rng.random() < state[P_CONE]:
-        i = cone_list[rng.integers(0, n_cone)]
+        i = cone_list[randbelow(rng, n_cone)]
     else:
-        i = rng.integers(n_terminals, nodes.shape[1])
+        i = n_terminals + randbelow(rng, nodes.shape[1] - n_terminals)
     saved = (nodes[OP, i], nodes[A0, i], nodes[A1, i])
     _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, state[P_TERMINAL])
     n = _propagate_shape(nodes, flags, i, changed, old_shape, max_depth)

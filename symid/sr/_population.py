@@ -33,6 +33,12 @@ def is_binary(op):
     return op >= oc.FIRST_FUNCTION and op < oc.FIRST_UNARY
 
 
+@njit(cache=True, nogil=True, inline="always")
+def randbelow(rng, n):
+    """A uniform integer in ``[0, n)``; several times cheaper than ``rng.integers``."""
+    return min(np.int64(rng.random() * n), n - 1)
+
+
 @njit(cache=True, nogil=True)
 def node_shape(nodes, k):
     """Recompute depth and size of function node ``k`` from its operands."""
@@ -55,24 +61,24 @@ def pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal):
     instead of needing a lucky pick among hundreds of deep nodes.
     """
     if rng.random() < p_terminal:
-        return rng.integers(0, n_terminals)
+        return randbelow(rng, n_terminals)
     best = -1
     drawn = 0
     for _ in range(16):
-        j = rng.integers(0, k)
+        j = randbelow(rng, k)
         if nodes[DEPTH, j] < max_depth:
             if best < 0 or nodes[SIZE, j] < nodes[SIZE, best]:
                 best = j
             drawn += 1
             if drawn == TOURNAMENT:
                 break
-    return best if best >= 0 else rng.integers(0, n_terminals)
+    return best if best >= 0 else randbelow(rng, n_terminals)
 
 
 @njit(cache=True, nogil=True)
 def random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal):
     """Give node ``k`` a random function and random admissible operands."""
-    op = func_ops[rng.integers(0, func_ops.shape[0])]
+    op = func_ops[randbelow(rng, func_ops.shape[0])]
     nodes[OP, k] = op
     nodes[A0, k] = pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal)
     if is_binary(op):
@@ -121,20 +127,31 @@ def evaluate_all(nodes, flags, values, X, constants):
 def refresh(nodes, flags, values, X, constants, k):
     """Bring node ``k`` and every stale node it depends on up to date.
 
-    Returns the number of nodes evaluated.
+    A downward scan from ``k`` marks the stale ancestors (they all lie to its
+    left) and stops once no marked node is left to visit; an upward pass then
+    evaluates them in order.  No allocation.  Returns the number of nodes
+    evaluated.
     """
     if not flags[STALE, k]:
         return 0
+    flags[MARK, k] = True
+    pending = 1
+    j = k
     lowest = k
-    stack = [k]
-    while len(stack) > 0:
-        j = stack.pop()
-        if flags[STALE, j] and not flags[MARK, j]:
-            flags[MARK, j] = True
-            lowest = min(lowest, j)
-            stack.append(nodes[A0, j])
+    while pending > 0:
+        if flags[MARK, j]:
+            pending -= 1
+            lowest = j
+            a = nodes[A0, j]
+            if flags[STALE, a] and not flags[MARK, a]:
+                flags[MARK, a] = True
+                pending += 1
             if is_binary(nodes[OP, j]):
-                stack.append(nodes[A1, j])
+                b = nodes[A1, j]
+                if flags[STALE, b] and not flags[MARK, b]:
+                    flags[MARK, b] = True
+                    pending += 1
+        j -= 1
     n_eval = 0
     for j in range(lowest, k + 1):
         if flags[MARK, j]:
