@@ -59,22 +59,22 @@ def _sin_or_cos(x, shift):
 
 
 @njit(cache=True, nogil=True)
-def sin_into(a, out):
-    """``out[:] = sin(a)``."""
+def _into(a, out, shift):
     n = out.shape[0]
     for s in range(n):
-        out[s] = _sin_or_cos(a[s], 0.0)
+        out[s] = _sin_or_cos(a[s], shift)
     for s in range(n):
         if not abs(a[s]) <= FAST_LIMIT:
-            out[s] = np.sin(a[s])
+            out[s] = np.sin(a[s]) if shift == 0.0 else np.cos(a[s])
+
+
+@njit(cache=True, nogil=True)
+def sin_into(a, out):
+    """``out[:] = sin(a)``."""
+    _into(a, out, 0.0)
 
 
 @njit(cache=True, nogil=True)
 def cos_into(a, out):
     """``out[:] = cos(a)``."""
-    n = out.shape[0]
-    for s in range(n):
-        out[s] = _sin_or_cos(a[s], 1.0)
-    for s in range(n):
-        if not abs(a[s]) <= FAST_LIMIT:
-            out[s] = np.cos(a[s])
+    _into(a, out, 1.0)
