@@ -62,62 +62,58 @@ def update_gram_row(values, feat, j, yc, G, Fy, means, colok):
 
 
 @njit(cache=True, nogil=True)
-def _cholesky_drop(G, colok, scale, Lm, kept):
-    """Cholesky of ``D^-1 G D^-1`` over usable columns, skipping dependent ones."""
+def _cholesky_drop(G, colok, scale, Lm, kept, order):
+    """Cholesky of ``D^-1 G D^-1`` over usable columns, skipping dependent ones.
+
+    The factor is stored compactly: row/column ``c`` of ``Lm`` belongs to
+    feature slot ``order[c]``.  Returns the number of kept columns.
+    """
     nf = G.shape[0]
     for j in range(nf):
         kept[j] = False
-        scale[j] = np.sqrt(G[j, j]) if colok[j] else 0.0
-        for k in range(nf):
-            Lm[j, k] = 0.0
+        scale[j] = 1.0 / np.sqrt(G[j, j]) if colok[j] else 0.0
+    m = 0
     for j in range(nf):
         if not colok[j]:
             continue
         s = 1.0
-        for k in range(j):
-            if kept[k]:
-                v = G[j, k] / (scale[j] * scale[k])
-                for m in range(k):
-                    if kept[m]:
-                        v -= Lm[j, m] * Lm[k, m]
-                v /= Lm[k, k]
-                Lm[j, k] = v
-                s -= v * v
+        for c in range(m):
+            v = G[j, order[c]] * scale[j] * scale[order[c]]
+            for t in range(c):
+                v -= Lm[m, t] * Lm[c, t]
+            v /= Lm[c, c]
+            Lm[m, c] = v
+            s -= v * v
         if s > COLLINEAR_TOL:
-            Lm[j, j] = np.sqrt(s)
+            Lm[m, m] = np.sqrt(s)
+            order[m] = j
             kept[j] = True
-        else:
-            for k in range(j):
-                Lm[j, k] = 0.0
+            m += 1
+    return m
 
 
 @njit(cache=True, nogil=True)
-def _cholesky_solve(Lm, kept, scale, rhs, out, z):
-    """Solve ``G x = rhs`` given the factor of the scaled matrix.
+def _cholesky_solve(Lm, m, order, scale, rhs, out, z):
+    """Solve ``G x = rhs`` on the kept columns given the compact scaled factor.
 
     Returns ``|z|^2`` for ``z = L^-1 D^-1 rhs``: with ``rhs = Fy`` this is the
-    part of ``|yc|^2`` that the model explains.
+    part of ``|yc|^2`` that the model explains.  Dropped slots get ``out = 0``.
     """
-    nf = Lm.shape[0]
     explained = 0.0
-    for j in range(nf):
-        if kept[j]:
-            v = rhs[j] / scale[j]
-            for k in range(j):
-                if kept[k]:
-                    v -= Lm[j, k] * z[k]
-            z[j] = v / Lm[j, j]
-            explained += z[j] * z[j]
-    for j in range(nf - 1, -1, -1):
-        if kept[j]:
-            v = z[j]
-            for k in range(j + 1, nf):
-                if kept[k]:
-                    v -= Lm[k, j] * out[k] * scale[k]
-            out[j] = v / Lm[j, j] / scale[j]
-        else:
-            out[j] = 0.0
-            z[j] = 0.0
+    for c in range(m):
+        v = rhs[order[c]] * scale[order[c]]
+        for t in range(c):
+            v -= Lm[c, t] * z[t]
+        z[c] = v / Lm[c, c]
+        explained += z[c] * z[c]
+    out[:] = 0.0
+    for c in range(m - 1, -1, -1):
+        # back substitution in place: z[t] already holds the solution for t > c
+        v = z[c]
+        for t in range(c + 1, m):
+            v -= Lm[t, c] * z[t]
+        z[c] = v / Lm[c, c]
+        out[order[c]] = z[c] * scale[order[c]]
     return explained
 
 
@@ -161,8 +157,9 @@ def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r, r
     delta = work[:, nf + 1]
     z = work[:, nf + 2]
     rhs = work[:, nf + 3]
-    _cholesky_drop(G, colok, scale, Lm, kept)
-    explained = _cholesky_solve(Lm, kept, scale, Fy, coef, z)
+    order = np.empty(nf, dtype=np.int64)
+    m = _cholesky_drop(G, colok, scale, Lm, kept, order)
+    explained = _cholesky_solve(Lm, m, order, scale, Fy, coef, z)
     n = yc.shape[0]
     total = n * y_scale * y_scale
     rss = total - explained
@@ -182,7 +179,7 @@ def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r, r
                     acc += (col[s] - means[j]) * r[s]
             delta[j] = acc
         rhs[:] = delta
-        _cholesky_solve(Lm, kept, scale, rhs, delta, z)
+        _cholesky_solve(Lm, m, order, scale, rhs, delta, z)
         for j in range(nf):
             coef[j] += delta[j]
         rmse = _residual(values, feat, kept, coef, means, yc, r)
