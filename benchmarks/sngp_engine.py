@@ -515,7 +515,7 @@ def per_generation(n: int, population_size: int, n_epochs: int, seed: int) -> di
         dt, ev, gens = timed_epoch(pop, rng)
         times.append(dt / gens)
         evals.append(ev / gens / n)
-    mem = 2 * pop.values.nbytes  # values plus the equally large Workspace.backup
+    mem = pop.values.nbytes + pop.work.backup.nbytes  # cached values and the undo buffer
     return {"n_samples": n, "population_size": population_size, "epochs": n_epochs,
             "seconds_per_generation": median(times),
             "min_seconds_per_generation": float(np.min(times)),
