@@ -9,6 +9,8 @@ import sympy
 
 import symid
 from symid import LinearModel, SNGPRegressor
+from symid.expr import resolve_functions
+from symid.sr import SNGPConfig, run_sngp
 
 TS = 0.05
 STATE = ["x", "y", "phi"]
@@ -203,3 +205,23 @@ def test_unusual_column_names_become_valid_variables():
     assert all(v.isidentifier() for v in est.model_.variables)
     np.testing.assert_allclose(est.predict(frame), y, atol=1e-9)
     np.testing.assert_array_equal(est.model_.predict(frame.to_numpy()), est.predict(frame))
+
+
+def test_interrupt_keeps_the_best_model_so_far():
+    rng = np.random.default_rng(4)
+    X = rng.uniform(-1, 1, size=(60, 2))
+    y = np.sin(3 * X[:, 0]) * np.exp(X[:, 1]) + 0.01 * rng.standard_normal(60)
+    calls = []
+
+    def progress(epoch, n_epochs, rmse):
+        calls.append(rmse)
+        if epoch == 2:
+            raise KeyboardInterrupt
+
+    config = SNGPConfig(opcodes=tuple(f.opcode for f in resolve_functions("+,-,*,sin,cos")),
+                        population_size=60, n_epochs=10, epoch_length=300)
+    result = run_sngp(X, y, ["a", "b"], config, np.random.default_rng(0), progress)
+    assert result.stopped_by == "interrupted"
+    assert len(result.history) == 2 and len(calls) == 2
+    assert result.rmse <= result.history[-1] * (1 + 1e-9) + 1e-12
+    assert result.rmse < np.std(y)

@@ -166,6 +166,51 @@ class _Population:
         return trees, self.values[self.feat[kept]].T.copy()
 
 
+class _Interrupted(Exception):
+    """Ctrl-C between epochs: carries the best model found so far."""
+
+    def __init__(self, best_model, history):
+        super().__init__("interrupted")
+        self.best_model, self.history = best_model, history
+
+
+def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, start):
+    """The epoch loop of :func:`run_sngp`; returns ``(best_model, history, stopped_by)``."""
+    best_key, best_model = pop.key, pop.snapshot(variables)
+    history: list[float] = []
+    stopped_by, fresh = "epochs", True
+    since_improved, run_best = 0, pop.rmse
+    try:
+        for epoch in range(config.n_epochs):
+            pop.epoch(rng, fresh)
+            fresh = False
+            since_improved += 1
+            if pop.rmse < run_best * (1.0 - STALL_REL):
+                since_improved, run_best = 0, pop.rmse
+            if pop.key < best_key:
+                best_key, best_model = pop.key, pop.snapshot(variables)
+            history.append(float(best_key[0] * pop.state[ls.QUANTUM]))
+            if progress is not None:
+                progress(epoch + 1, config.n_epochs, history[-1])
+            if pop.exact:
+                # one more epoch in which only simpler exact models are accepted, so
+                # x + 0.05*(vf + 0.5)*cos(phi) - 0.025*cos(phi) becomes x + 0.05*vf*cos(phi)
+                pop.epoch(rng, fresh=False)
+                if pop.key < best_key:
+                    best_key, best_model = pop.key, pop.snapshot(variables)
+                stopped_by = "exact_fit"
+                break
+            if config.time_limit is not None and time.perf_counter() - start > config.time_limit:
+                stopped_by = "time_limit"
+                break
+            if since_improved >= config.stall_epochs:
+                pop.reset(rng)
+                since_improved, run_best, fresh = 0, pop.rmse, True
+    except KeyboardInterrupt:
+        raise _Interrupted(best_model, history) from None
+    return best_model, history, stopped_by
+
+
 def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
              progress=None) -> SNGPResult:
     """Run SNGP on ``X`` of shape (n_samples, n_variables) and ``y`` of shape (n_samples,).
@@ -177,41 +222,17 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     exact models can be accepted, and stops.
 
     ``progress``, if given, is called as ``progress(epoch, n_epochs, rmse)``
-    after every epoch.
+    after every epoch.  Ctrl-C (``KeyboardInterrupt``) stops the run at the
+    next epoch boundary and returns the best model so far, with
+    ``stopped_by == "interrupted"``.
     """
     start = time.perf_counter()
     pop = _Population(X, y, config)
     pop.reset(rng)
-    best_key, best_model = pop.key, pop.snapshot(variables)
-    history: list[float] = []
-    stopped_by, fresh = "epochs", True
-    since_improved, run_best = 0, pop.rmse
-    for epoch in range(config.n_epochs):
-        pop.epoch(rng, fresh)
-        fresh = False
-        since_improved += 1
-        if pop.rmse < run_best * (1.0 - STALL_REL):
-            since_improved, run_best = 0, pop.rmse
-        if pop.key < best_key:
-            best_key, best_model = pop.key, pop.snapshot(variables)
-        history.append(float(best_key[0] * pop.state[ls.QUANTUM]))
-        if progress is not None:
-            progress(epoch + 1, config.n_epochs, history[-1])
-        if pop.exact:
-            # one more epoch in which only simpler exact models are accepted, so
-            # x + 0.05*(vf + 0.5)*cos(phi) - 0.025*cos(phi) can become x + 0.05*vf*cos(phi)
-            pop.epoch(rng, fresh=False)
-            if pop.key < best_key:
-                best_key, best_model = pop.key, pop.snapshot(variables)
-            stopped_by = "exact_fit"
-            break
-        if config.time_limit is not None and time.perf_counter() - start > config.time_limit:
-            stopped_by = "time_limit"
-            break
-        if since_improved >= config.stall_epochs:
-            pop.reset(rng)
-            since_improved, run_best, fresh = 0, pop.rmse, True
-
+    try:
+        best_model, history, stopped_by = _epochs(pop, config, rng, variables, progress, start)
+    except _Interrupted as stop:
+        best_model, history, stopped_by = stop.best_model, stop.history, "interrupted"
     trees, columns = best_model
     trees, coef, intercept, rmse = finalize(trees, columns, y, pop.state[ls.QUANTUM])
     return SNGPResult(

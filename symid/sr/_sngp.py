@@ -172,6 +172,9 @@ class SNGPRegressor(RegressorMixin, BaseEstimator):
             results = [self._constant_result(y)]
         else:
             results = self._run_restarts(X, y, variables, config, rng)
+        if any(r.stopped_by == "interrupted" for r in results):
+            warnings.warn("the fit was interrupted: the model is the best one found so far",
+                          UserWarning, stacklevel=2)
         best = min(range(len(results)), key=lambda i: _rank(results[i], y))
         self.results_ = results
         self._set_model(results[best], variables, target, X.shape[0])
