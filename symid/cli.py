@@ -126,6 +126,8 @@ def fit(
               f"  ({len(train)} rows)")
     if n_val:
         out.print(f"validation RMSE {_rmse(est, X.iloc[val], y.iloc[val]):.6g}  ({n_val} rows)")
+    else:
+        out.print("validation RMSE -  (no rows held out; --validation 0.2 holds out a fifth)")
     out.print(f"complexity {est.complexity_}, {est.model_.n_features} feature(s)")
     if out_path is not None:
         est.save(out_path)
