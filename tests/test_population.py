@@ -124,6 +124,7 @@ def check_invariants(pop, y, func_ops, max_depth):  # noqa: C901 - one list of i
             depth[k] = 1 + max(depth[a], depth[b])
             size[k] = 1 + size[a] + size[b]
         else:
+            assert nodes[A1, k] == a, (k, "a unary node must keep A1 == A0")
             depth[k] = 1 + depth[a]
             size[k] = 1 + size[a]
     np.testing.assert_array_equal(nodes[DEPTH], depth)

@@ -172,10 +172,8 @@ def _propagate_shape(nodes, flags, i, changed, old_shape, max_depth):
     n = 0
     for k in range(i, nodes.shape[1]):
         if k > i:
-            dep = flags[MARK, nodes[A0, k]]
-            if not dep and is_binary(nodes[OP, k]):
-                dep = flags[MARK, nodes[A1, k]]
-            if not dep:
+            # a unary node keeps A1 == A0, so no opcode test is needed here
+            if not (flags[MARK, nodes[A0, k]] | flags[MARK, nodes[A1, k]]):
                 continue
         flags[MARK, k] = True
         changed[n] = k
@@ -206,6 +204,8 @@ def _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, p_terminal):
             nodes[A1, i] = pick_operand(rng, nodes, i, n_terminals, max_depth, p_terminal)
         else:
             nodes[A0, i] = pick_operand(rng, nodes, i, n_terminals, max_depth, p_terminal)
+            if not is_binary(op):
+                nodes[A1, i] = nodes[A0, i]
         return
     new_op = func_ops[randbelow(rng, func_ops.shape[0])]
     if new_op == op:

@@ -6,7 +6,7 @@ Layout (``L`` nodes, ``T`` terminals):
   (a terminal has depth 1) and expanded tree size of node ``k``.  Nodes
   ``0 .. n_vars-1`` are the input variables, ``n_vars .. T-1`` the constants,
   ``T .. L-1`` function nodes whose operands lie strictly to their left, so the
-  array is a feed-forward DAG.
+  array is a feed-forward DAG.  A unary node keeps ``A1 == A0``.
 * ``values[k, :]`` -- cached value of node ``k`` on every training sample.
 * ``flags[STALE | CONE | MARK, k]`` -- ``STALE``: the cached row is out of
   date (only ever true outside the model's cone); ``CONE``: node ``k`` is used
