@@ -4,7 +4,11 @@ Each constraint generates its own samples in the training domain (some variables
 pinned) and turns a model's predictions on them into violations; ``C_c`` is the RMSE
 of all violations (Kubalik, Derner & Babuska 2021, Sec. 3.3).  The base class owns
 the ritual (domain resolution, checks, sampling); each type fills two hooks:
-``_points`` (where to evaluate) and ``_violations`` (how far from satisfied).
+``samples`` (where to evaluate) and ``violations`` (how far from satisfied), and says
+in ``linear`` how its violations follow from the predictions: every violation is
+``g = wp f(P) + wq f(Q) - c`` over one or two point sets, or its positive part for an
+inequality.  That form is what lets a search evaluate ``C_c`` from cached feature values
+and tune coefficients against the constraints by least squares.
 """
 
 from __future__ import annotations
@@ -71,6 +75,32 @@ class Constraint:
         """Each sample's violation under ``predict`` (the hook every constraint implements)."""
         raise NotImplementedError(f"{self.label} does not define violations()")
 
+    def linear(self, samples: dict, variables) -> Linear:
+        """The violations as ``wp f(P) + wq f(Q) - c`` (the hook every constraint implements)."""
+        raise NotImplementedError(f"{self.label} does not define linear()")
+
+
+@dataclass(frozen=True)
+class Linear:
+    """One constraint's violations in linear form.
+
+    ``g = wp * f(P) + wq * f(Q) - c`` per sample (``Q`` absent: ``wq = 0``); the
+    violation is ``g``, or ``max(g, 0)`` when ``positive``.
+    """
+
+    P: np.ndarray
+    Q: np.ndarray | None
+    wp: np.ndarray
+    wq: np.ndarray
+    c: np.ndarray
+    positive: bool
+
+    @classmethod
+    def single(cls, P, wp: float, c, positive: bool = False) -> Linear:
+        n = len(P)
+        return cls(P, None, np.full(n, float(wp)), np.zeros(n),
+                   np.broadcast_to(np.asarray(c, dtype=float), (n,)).copy(), positive)
+
 
 @dataclass(frozen=True)
 class Invariant(Constraint):
@@ -101,6 +131,10 @@ class Invariant(Constraint):
         X = samples["X"]
         return predict(X) - X[:, list(variables).index(self.variable)]
 
+    def linear(self, samples, variables) -> Linear:
+        X = samples["X"]
+        return Linear.single(X, 1.0, X[:, list(variables).index(self.variable)])
+
 
 @dataclass(frozen=True)
 class Equality(Constraint):
@@ -120,6 +154,9 @@ class Equality(Constraint):
 
     def violations(self, predict, samples, variables) -> np.ndarray:
         return predict(samples["X"]) - self.value
+
+    def linear(self, samples, variables) -> Linear:
+        return Linear.single(samples["X"], 1.0, self.value)
 
 
 _OPS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge}
@@ -163,6 +200,13 @@ class Inequality(Constraint):
         X = samples["X"]
         gap = predict(X) - self._bound_values(X, variables)
         return np.maximum(gap, 0.0) if self.op in ("<", "<=") else np.maximum(-gap, 0.0)
+
+    def linear(self, samples, variables) -> Linear:
+        X = samples["X"]
+        bound = self._bound_values(X, variables)
+        if self.op in ("<", "<="):
+            return Linear.single(X, 1.0, bound, positive=True)
+        return Linear.single(X, -1.0, -bound, positive=True)
 
 
 @dataclass(frozen=True)
@@ -209,6 +253,13 @@ class Monotonic(Constraint):
         rise = predict(samples["X2"]) - predict(samples["X"])
         return np.maximum(-rise, 0.0) if self.increasing else np.maximum(rise, 0.0)
 
+    def linear(self, samples, variables) -> Linear:
+        n = len(samples["X"])
+        sign = 1.0 if self.increasing else -1.0
+        # increasing: violated by f(X) - f(X2) > 0
+        return Linear(samples["X"], samples["X2"], np.full(n, sign), np.full(n, -sign),
+                      np.zeros(n), True)
+
 
 @dataclass(frozen=True)
 class Symmetric(Constraint):
@@ -246,3 +297,9 @@ class Symmetric(Constraint):
     def violations(self, predict, samples, variables) -> np.ndarray:
         a, b = predict(samples["X"]), predict(samples["mirror"])
         return a - b if self.kind == "even" else a + b
+
+    def linear(self, samples, variables) -> Linear:
+        n = len(samples["X"])
+        wq = -1.0 if self.kind == "even" else 1.0
+        return Linear(samples["X"], samples["mirror"], np.ones(n), np.full(n, wq), np.zeros(n),
+                      False)

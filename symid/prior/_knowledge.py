@@ -36,11 +36,68 @@ class ConstraintSamples:
             value = float(np.sqrt(np.mean(np.square(v))))
         return value if np.isfinite(value) else float("inf")
 
+    def linear(self) -> StackedConstraints:
+        """Every constraint's linear form stacked over one array of evaluation points."""
+        blocks, rows = [], 0
+        p, q, wp, wq, c, positive = [], [], [], [], [], []
+        for constraint, samples in zip(self.constraints, self.samples, strict=True):
+            lin = constraint.linear(samples, self.variables)
+            n = len(lin.P)
+            blocks.append(lin.P)
+            p.append(rows + np.arange(n))
+            rows += n
+            if lin.Q is None:
+                q.append(np.full(n, -1))
+            else:
+                blocks.append(lin.Q)
+                q.append(rows + np.arange(n))
+                rows += n
+            wp.append(lin.wp)
+            wq.append(lin.wq)
+            c.append(lin.c)
+            positive.append(np.full(n, lin.positive))
+        if not blocks:
+            empty = np.zeros(0)
+            return StackedConstraints(np.zeros((0, len(self.variables))), empty.astype(np.int64),
+                                      empty.astype(np.int64), empty, empty, empty,
+                                      empty.astype(bool))
+        cat = np.concatenate
+        return StackedConstraints(np.vstack(blocks), cat(p).astype(np.int64),
+                                  cat(q).astype(np.int64), cat(wp), cat(wq), cat(c),
+                                  cat(positive))
+
     def per_constraint(self, predict) -> dict[str, float]:
         """``C_c`` of each constraint alone, by label."""
         return {c.label: float(np.sqrt(np.mean(np.square(c.violations(predict, s,
                                                                        self.variables)))))
                 for c, s in zip(self.constraints, self.samples, strict=True)}
+
+
+@dataclass(frozen=True)
+class StackedConstraints:
+    """All constraint samples in linear form over one point array.
+
+    Violation ``i`` is ``g_i = wp[i] f(points[p[i]]) + wq[i] f(points[q[i]]) - c[i]``
+    (``q[i] = -1``: no second point), or ``max(g_i, 0)`` where ``positive[i]``.
+    """
+
+    points: np.ndarray
+    p: np.ndarray
+    q: np.ndarray
+    wp: np.ndarray
+    wq: np.ndarray
+    c: np.ndarray
+    positive: np.ndarray
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.p.shape[0])
+
+    def violations(self, values: np.ndarray) -> np.ndarray:
+        """Violations given the model's predictions ``values`` at ``points``."""
+        second = np.where(self.q >= 0, values[np.maximum(self.q, 0)], 0.0)
+        g = self.wp * values[self.p] + self.wq * second - self.c
+        return np.where(self.positive, np.maximum(g, 0.0), g)
 
 
 class PriorKnowledge:

@@ -7,15 +7,16 @@ from contextlib import contextmanager
 
 
 @contextmanager
-def epoch_progress(verbose: int, total: int):
-    """Yield ``advance(epoch, n_epochs, rmse)`` for a rich bar, or ``None`` when quiet."""
+def epoch_progress(verbose: int, total: int, label: str = "SNGP", unit: str = "epochs"):
+    """Yield ``advance(step, n_steps, rmse)`` for a rich bar, or ``None`` when quiet."""
     if not verbose:
         yield None
         return
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     lock = threading.Lock()
-    columns = (TextColumn("SNGP"), BarColumn(), TextColumn("{task.completed}/{task.total} epochs"),
+    columns = (TextColumn(label), BarColumn(),
+               TextColumn("{task.completed}/{task.total} " + unit),
                TextColumn("best RMSE {task.fields[rmse]:.3e}"), TimeElapsedColumn())
     with Progress(*columns, transient=False) as bar:
         task = bar.add_task("fit", total=total, rmse=float("nan"))

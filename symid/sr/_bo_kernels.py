@@ -1,0 +1,403 @@
+"""Compiled core of bi-objective SNGP: domination-aware coefficients and the child search.
+
+A model's features are rows of a value matrix whose first ``n_train`` columns are the
+training samples and whose other columns are the constraint points.  Coefficient
+tuning (Kubalik et al. 2021, Sec. 3.5: "uses the concept of domination") is *ours*:
+
+* plain least squares on the training data gives the first candidate;
+* then, for each weight ``lambda`` of a ladder, the weighted problem
+  ``C_t^2 + lambda C_c^2`` is solved exactly -- the violations are linear in the
+  coefficients (intercept included), an inequality sample counting only while it is
+  violated (active set, grown over a few passes);
+* the candidate with the smallest ``C_t + C_c`` (both in the target's units) is
+  returned.  The ladder stops early once ``C_c`` is zero (within the quantum) or the
+  sum has turned up.  It minimises a strictly increasing function of both objectives over the
+  candidates tried, so no candidate tried -- least squares included -- dominates it.
+
+:func:`iterate_child` is lines 11-18 of Algorithm 1: ``I`` single mutations of the
+child's SNGP population, each kept unless the parent or the current child dominates
+the result (objectives quantised as in SNGP; with equal objectives the simpler model
+wins).  The mutation operators and the exact undo are SNGP's
+(:mod:`symid.sr._local_search`); only the acceptance differs.
+"""
+
+import numpy as np
+from numba import njit
+
+from symid.sr._local_search import (
+    MAX_DEPTH,
+    N_CONE,
+    N_EVALS,
+    N_FIXED,
+    N_TERMINALS,
+    N_VARS,
+    P_CONE,
+    P_FEATURE,
+    P_TERMINAL,
+    _change_node,
+    _propagate_shape,
+    _reevaluate,
+    _undo_shape,
+    _undo_values,
+)
+from symid.sr._lstsq import CONSTANT_TOL, _cholesky_drop, _cholesky_solve
+from symid.sr._population import (
+    A0,
+    A1,
+    CONE,
+    MARK,
+    OP,
+    SIZE,
+    STALE,
+    compute_cone,
+    randbelow,
+    refresh,
+)
+
+_FAST = {"reassoc", "contract"}
+
+# objective vector of a model: training RMSE, constraint violation, complexity
+C_T, C_C, CX = 0, 1, 2
+# indices into the float ``params`` vector of a problem
+QUANTUM, Y_MEAN = 0, 1
+
+LADDER = np.array([0.1, 1.0, 10.0, 100.0, 1e4])
+"""Constraint weights tried after plain least squares (*ours*)."""
+ACTIVE_PASSES = 3
+
+
+class TuneWork:
+    """Scratch of :func:`tune` for up to ``n_features`` features and ``n_cons`` samples."""
+
+    def __init__(self, n_features: int, n_cons: int, n_train: int):
+        n = n_features + 1
+        self.means = np.zeros(n_features)
+        self.colok = np.zeros(n, dtype=np.bool_)
+        self.A = np.zeros((max(n_cons, 1), n))
+        self.t = np.zeros(max(n_cons, 1))
+        self.g = np.zeros(max(n_cons, 1))
+        self.active = np.zeros(max(n_cons, 1), dtype=np.bool_)
+        self.G = np.zeros((n, n))
+        self.H = np.zeros((n, n))
+        self.rhs = np.zeros((2, n))
+        self.theta = np.zeros((2, n))
+        self.lsq = np.zeros((n, n + 3))
+        self.kept = np.zeros(n, dtype=np.bool_)
+        self.order = np.zeros(n, dtype=np.int64)
+        self.residual = np.zeros(n_train)
+
+    def arrays(self):
+        return (self.means, self.colok, self.A, self.t, self.g, self.active, self.G, self.H,
+                self.rhs, self.theta, self.lsq, self.kept, self.order, self.residual)
+
+
+@njit(cache=True, nogil=True, fastmath=_FAST)
+def _gram(values, feat, n_train, yc, means, colok, G, rhs):
+    """Training normal equations of the centred model ``[b0', beta]`` (scaled by 1/N).
+
+    Columns that are non-finite anywhere (training or constraint points) or constant
+    on the training data are marked unusable.
+    """
+    nf = feat.shape[0]
+    n = n_train
+    G[:, :] = 0.0
+    G[0, 0] = 1.0
+    rhs[:] = 0.0
+    colok[0] = True
+    for j in range(nf):
+        row = values[feat[j]]
+        m = 0.0
+        for s in range(n):
+            m += row[s]
+        m /= n
+        total = 0.0
+        for s in range(row.shape[0]):
+            total += row[s]
+        means[j] = m
+        colok[j + 1] = np.isfinite(m) and np.isfinite(total)
+    for j in range(nf):
+        if not colok[j + 1]:
+            continue
+        a = values[feat[j]]
+        ma = means[j]
+        for k in range(j, nf):
+            if not colok[k + 1]:
+                continue
+            b = values[feat[k]]
+            mb = means[k]
+            acc = 0.0
+            for s in range(n):
+                acc += (a[s] - ma) * (b[s] - mb)
+            G[j + 1, k + 1] = acc / n
+            G[k + 1, j + 1] = acc / n
+        acc = 0.0
+        for s in range(n):
+            acc += (a[s] - ma) * yc[s]
+        rhs[j + 1] = acc / n
+        gjj = G[j + 1, j + 1]
+        colok[j + 1] = np.isfinite(gjj) and np.isfinite(acc) and (
+            gjj > (CONSTANT_TOL * (abs(ma) + 1e-150)) ** 2)
+
+
+@njit(cache=True, nogil=True, fastmath=_FAST)
+def _constraint_rows(values, feat, n_train, means, colok, cons, y_mean, A, t):
+    """Row ``i`` of ``A`` and ``t``: violation ``g_i = A[i] . theta - t[i]``."""
+    p, q, wp, wq, c = cons[0], cons[1], cons[2], cons[3], cons[4]
+    nf = feat.shape[0]
+    for i in range(p.shape[0]):
+        w = wp[i] + (wq[i] if q[i] >= 0 else 0.0)
+        A[i, 0] = w
+        t[i] = c[i] - w * y_mean
+        for j in range(nf):
+            if not colok[j + 1]:
+                A[i, j + 1] = 0.0
+                continue
+            row = values[feat[j]]
+            v = wp[i] * (row[n_train + p[i]] - means[j])
+            if q[i] >= 0:
+                v += wq[i] * (row[n_train + q[i]] - means[j])
+            A[i, j + 1] = v
+
+
+@njit(cache=True, nogil=True, fastmath=_FAST)
+def _objectives(values, feat, n_train, yc, means, colok, theta, A, t, positive, g, r):
+    """``(C_t, C_c)`` of the coefficients ``theta``; ``g`` receives the raw gaps."""
+    nf = feat.shape[0]
+    for s in range(n_train):
+        r[s] = yc[s] - theta[0]
+    for j in range(nf):
+        if colok[j + 1] and theta[j + 1] != 0.0:
+            row = values[feat[j]]
+            b = theta[j + 1]
+            m = means[j]
+            for s in range(n_train):
+                r[s] -= b * (row[s] - m)
+    rss = 0.0
+    for s in range(n_train):
+        rss += r[s] * r[s]
+    n_c = positive.shape[0]
+    viol = 0.0
+    for i in range(n_c):
+        acc = -t[i]
+        for j in range(nf + 1):
+            acc += A[i, j] * theta[j]
+        g[i] = acc
+        if positive[i] and acc < 0.0:
+            acc = 0.0
+        viol += acc * acc
+    c_c = np.sqrt(viol / n_c) if n_c > 0 else 0.0
+    return np.sqrt(rss / n_train), c_c
+
+
+@njit(cache=True, nogil=True)
+def _solve(H, rhs, colok, lsq, kept, order, theta):
+    n = H.shape[0]
+    Lm = lsq[:, :n]
+    scale = lsq[:, n]
+    z = lsq[:, n + 1]
+    m = _cholesky_drop(H, colok, scale, Lm, kept, order)
+    _cholesky_solve(Lm, m, order, scale, rhs, theta, z)
+
+
+@njit(cache=True, nogil=True, fastmath=_FAST)
+def _weighted_system(G, rhs0, A, t, active, lam, H, rhs):
+    """``H = G + lam/n_c sum_active a a^T``, ``rhs = rhs0 + lam/n_c sum_active a t``."""
+    n = G.shape[0]
+    H[:, :] = G
+    rhs[:] = rhs0
+    w = lam / active.shape[0]
+    for i in range(active.shape[0]):
+        if not active[i]:
+            continue
+        for j in range(n):
+            aij = A[i, j] * w
+            if aij == 0.0:
+                continue
+            rhs[j] += aij * t[i]
+            for k in range(j, n):
+                H[j, k] += aij * A[i, k]
+    for j in range(n):
+        for k in range(j):
+            H[j, k] = H[k, j]
+
+
+@njit(cache=True, nogil=True)
+def tune(values, feat, n_train, yc, cons, params, tw, out):
+    """Domination-aware coefficients of the model ``feat``; returns ``(C_t, C_c)``.
+
+    ``out`` (length ``n_features + 1``) receives ``[b0', beta]`` of the centred model
+    ``f = y_mean + b0' + sum_j beta_j (F_j - mean_j)``; unusable columns get 0.
+    """
+    means, colok, A, t, g, active, G, H, rhs, theta, lsq, kept, order, r = tw
+    positive = cons[5]
+    n_c = positive.shape[0]
+    nf1 = feat.shape[0] + 1
+    Gs, Hs = G[:nf1, :nf1], H[:nf1, :nf1]
+    rhs0, rhs1 = rhs[0, :nf1], rhs[1, :nf1]
+    cur = theta[1, :nf1]
+    _gram(values, feat, n_train, yc, means, colok, Gs, rhs0)
+    _solve(Gs, rhs0, colok[:nf1], lsq[:nf1], kept[:nf1], order[:nf1], out[:nf1])
+    if n_c == 0:
+        c_t, _ = _objectives(values, feat, n_train, yc, means, colok, out, A, t, positive, g, r)
+        return c_t, 0.0
+    _constraint_rows(values, feat, n_train, means, colok, cons, params[Y_MEAN], A, t)
+    best_t, best_c = _objectives(values, feat, n_train, yc, means, colok, out, A, t, positive,
+                                 g, r)
+    if best_c == 0.0:
+        return best_t, best_c
+    for i in range(n_c):
+        active[i] = (not positive[i]) or g[i] > 0.0
+    prev = best_t + best_c
+    for lam in LADDER:
+        for _ in range(ACTIVE_PASSES):
+            _weighted_system(Gs, rhs0, A, t, active, lam, Hs, rhs1)
+            _solve(Hs, rhs1, colok[:nf1], lsq[:nf1], kept[:nf1], order[:nf1], cur)
+            c_t, c_c = _objectives(values, feat, n_train, yc, means, colok, cur, A, t,
+                                   positive, g, r)
+            grown = False
+            for i in range(n_c):
+                if positive[i] and g[i] > 0.0 and not active[i]:
+                    active[i] = True
+                    grown = True
+            if not grown:
+                break
+        if c_t + c_c < best_t + best_c:
+            best_t, best_c = c_t, c_c
+            out[:nf1] = cur
+        elif c_t + c_c > prev:
+            # the ladder's sum has turned up: heavier weights only trade more C_t
+            break
+        prev = c_t + c_c
+        if c_c <= params[QUANTUM]:
+            break
+    return best_t, best_c
+
+
+@njit(cache=True, nogil=True)
+def dominates(a, b, quantum):
+    """Whether objective vector ``a`` dominates ``b`` (quantised; equal: simpler wins)."""
+    at, ac = np.floor(a[C_T] / quantum), np.floor(a[C_C] / quantum)
+    bt, bc = np.floor(b[C_T] / quantum), np.floor(b[C_C] / quantum)
+    if at > bt or ac > bc:
+        return False
+    if at < bt or ac < bc:
+        return True
+    return a[CX] < b[CX]
+
+
+@njit(cache=True, nogil=True)
+def model_complexity(nodes, feat, theta):
+    total = 0
+    for j in range(feat.shape[0]):
+        if theta[j + 1] != 0.0:
+            total += nodes[SIZE, feat[j]]
+    return total
+
+
+@njit(cache=True, nogil=True)
+def evaluate_model(nodes, values, feat, n_train, yc, cons, params, tw, theta, obj):
+    """Tune the model's coefficients into ``theta`` and its objectives into ``obj``."""
+    c_t, c_c = tune(values, feat, n_train, yc, cons, params, tw, theta)
+    obj[C_T] = c_t if np.isfinite(c_t) else np.inf
+    obj[C_C] = c_c if np.isfinite(c_c) else np.inf
+    obj[CX] = model_complexity(nodes, feat, theta)
+
+
+@njit(cache=True, nogil=True)
+def _accept(parent, trial, child, quantum):
+    return not dominates(parent, trial, quantum) and not dominates(child, trial, quantum)
+
+
+@njit(cache=True, nogil=True)
+def _try_feature(rng, nodes, flags, values, X, constants, feat, n_train, yc, cons, params,
+                 tw, counters, cone_list, parent, obj, theta, trial_obj, trial_theta):
+    n_vars = counters[N_VARS]
+    n_terminals = counters[N_TERMINALS]
+    n_fixed = counters[N_FIXED]
+    if n_fixed >= feat.shape[0]:
+        return False
+    slot = n_fixed + randbelow(rng, feat.shape[0] - n_fixed)
+    r = randbelow(rng, n_vars + nodes.shape[1] - n_terminals)
+    target = r if r < n_vars else n_terminals + r - n_vars
+    if target == feat[slot]:
+        return False
+    counters[N_EVALS] += refresh(nodes, flags, values, X, constants, target) * X.shape[0]
+    old = feat[slot]
+    feat[slot] = target
+    evaluate_model(nodes, values, feat, n_train, yc, cons, params, tw, trial_theta, trial_obj)
+    if _accept(parent, trial_obj, obj, params[QUANTUM]):
+        obj[:] = trial_obj
+        theta[:] = trial_theta
+        counters[N_CONE] = compute_cone(nodes, flags, feat, n_terminals, cone_list)
+        return True
+    feat[slot] = old
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _try_node(rng, nodes, flags, values, X, constants, feat, func_ops, n_train, yc, cons,
+              params, tw, state, counters, scratch, parent, obj, theta, trial_obj,
+              trial_theta):
+    """SNGP's node mutation (:func:`symid.sr._local_search.mutate_node`), BO acceptance."""
+    _, changed, old_shape, _, cone_list = scratch
+    n_terminals = counters[N_TERMINALS]
+    max_depth = counters[MAX_DEPTH]
+    n_cone = counters[N_CONE]
+    if n_cone > 0 and rng.random() < state[P_CONE]:
+        i = cone_list[randbelow(rng, n_cone)]
+    else:
+        i = n_terminals + randbelow(rng, nodes.shape[1] - n_terminals)
+    op, a0, a1 = nodes[OP, i], nodes[A0, i], nodes[A1, i]
+    _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, state[P_TERMINAL])
+    n = _propagate_shape(nodes, flags, i, changed, old_shape, max_depth)
+    if n < 0:
+        _undo_shape(nodes, flags, changed, old_shape, -n - 1)
+        nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
+        return False
+    if not flags[CONE, i]:
+        for p in range(n):
+            flags[STALE, changed[p]] = True
+            flags[MARK, changed[p]] = False
+        return True
+    n_in_cone = 0
+    for p in range(n):
+        n_in_cone += flags[CONE, changed[p]]
+    if n_in_cone > scratch[0].shape[0]:
+        _undo_shape(nodes, flags, changed, old_shape, n)
+        nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
+        return False
+    n_staled, evals = _reevaluate(nodes, flags, values, X, constants, i, n, scratch)
+    counters[N_EVALS] += evals * X.shape[0]
+    evaluate_model(nodes, values, feat, n_train, yc, cons, params, tw, trial_theta, trial_obj)
+    if _accept(parent, trial_obj, obj, params[QUANTUM]):
+        for p in range(n):
+            flags[MARK, changed[p]] = False
+        obj[:] = trial_obj
+        theta[:] = trial_theta
+        counters[N_CONE] = compute_cone(nodes, flags, feat, n_terminals, cone_list)
+        return True
+    _undo_values(flags, values, n, n_staled, scratch)
+    _undo_shape(nodes, flags, changed, old_shape, n)
+    nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
+    return False
+
+
+@njit(cache=True, nogil=True)
+def iterate_child(rng, n_iterations, nodes, flags, values, X, constants, feat, func_ops,
+                  n_train, yc, cons, params, tw, state, counters, scratch, parent, obj, theta,
+                  trial_obj, trial_theta):
+    """Lines 11-18 of Algorithm 1 on a clone of the parent; returns the mutations kept."""
+    kept = 0
+    cone_list = scratch[4]
+    for _ in range(n_iterations):
+        if rng.random() < state[P_FEATURE]:
+            ok = _try_feature(rng, nodes, flags, values, X, constants, feat, n_train, yc, cons,
+                              params, tw, counters, cone_list, parent, obj, theta, trial_obj,
+                              trial_theta)
+        else:
+            ok = _try_node(rng, nodes, flags, values, X, constants, feat, func_ops, n_train,
+                           yc, cons, params, tw, state, counters, scratch, parent, obj, theta,
+                           trial_obj, trial_theta)
+        kept += ok
+    return kept
+

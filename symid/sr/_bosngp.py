@@ -1,0 +1,313 @@
+"""``BOSNGPRegressor``: bi-objective SNGP with prior knowledge (BOSNGP-1p / BOSNGP-2p)."""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils.validation import check_is_fitted
+
+from symid._utils._model_estimator import LinearModelEstimatorMixin
+from symid._utils._params import Interval, check_params
+from symid._utils._random import check_random_state, spawn
+from symid.expr import (
+    DEFAULT_FUNCTIONS,
+    LinearModel,
+    compile_trees,
+    resolve_functions,
+    sanitize_names,
+)
+from symid.prior import ConstraintSamples, PriorFeature, PriorKnowledge, data_bounds
+from symid.sr import _nsga
+from symid.sr._bosngp_search import BOConfig, BOResult, RawCandidate, run_bosngp
+from symid.sr._prior_features import as_prior_features, prior_columns, substitute
+from symid.sr._progress import epoch_progress
+from symid.sr._sngp import _check_constants, _check_functions, _plain
+
+PAPER_GENERATIONS = {1: (100, 0), 2: (50, 50)}
+"""``(G_I, G_II)`` of BOSNGP-1p and -2p (Kubalik, Derner & Babuska 2021, Sec. 5.4)."""
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One final model of a bi-objective run.
+
+    Attributes
+    ----------
+    model : LinearModel
+    c_t : float
+        Training RMSE.
+    c_c : float
+        Constraint violation on the training constraint samples.
+    phase : int
+        1 (mutation-based) or 2 (feature mixing).
+    ancestor : int
+        Index of the initial model it descends from.
+    """
+
+    model: LinearModel
+    c_t: float
+    c_c: float
+    phase: int
+    ancestor: int
+
+
+def _check_prior(value):
+    if value is None or isinstance(value, PriorKnowledge):
+        return None
+    return "must be None or a symid.prior.PriorKnowledge"
+
+
+def _check_prior_features(value):
+    if value is None or isinstance(value, str | PriorFeature) or (
+            isinstance(value, list | tuple) and all(isinstance(f, str | PriorFeature)
+                                                    for f in value)):
+        return None
+    return "must be None, an expression, a PriorFeature or a sequence of them"
+
+
+def choose_index(c_t, c_c) -> int:
+    """Algorithm 2 with ``c_t`` as the error: best ``c_t`` among ``c_c <= median``."""
+    c_t, c_c = np.asarray(c_t, dtype=float), np.asarray(c_c, dtype=float)
+    median = np.median(c_c)
+    for i in np.argsort(c_t, kind="stable"):
+        if c_c[i] <= median:
+            return int(i)
+    return int(np.argmin(c_t))
+
+
+class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
+    """Bi-objective SNGP: models accurate on the data and consistent with prior knowledge.
+
+    Minimises the training RMSE ``C_t`` and the constraint violation ``C_c`` of a
+    :class:`symid.prior.PriorKnowledge` (Algorithm 1 of Kubalik, Derner & Babuska
+    2021).  ``phases=1`` is BOSNGP-1p (mutation-based phase only), ``phases=2`` is
+    BOSNGP-2p (plus the feature-mixing phase).  A run returns a set of models; the
+    estimator keeps all of them (``candidates_``) and predicts with one
+    (``model_``), chosen as in Algorithm 2 with the training RMSE in place of the
+    validation RMSE_sim.  :class:`symid.dynamics.StateSpaceModel` chooses with
+    Algorithm 2 proper when given validation data.
+
+    Parameters
+    ----------
+    prior : PriorKnowledge or None, default=None
+        Constraints over the columns of ``X`` (DataFrame names, else ``x0, x1, ...``).
+        Constraint samples are drawn in the training data's bounds unless the prior
+        gives a domain.  Without a prior every model has ``C_c = 0``.
+    phases : {1, 2}, default=2
+    functions, n_features, max_depth, population_size, constants
+        As for :class:`symid.SNGPRegressor` (each model's SNGP population).
+    n_models : int, default=50
+        ``M``, models in the population.
+    ancestor_limit : int, default=5
+        ``A``, most models in the population that descend from one initial model.
+    n_iterations : int, default=50
+        ``I``, mutations tried to turn a parent into its child.
+    n_generations, n_mixing_generations : int or None, default=None
+        ``G_I`` and ``G_II``; ``None`` takes the paper's (100, 0) for one phase and
+        (50, 50) for two.
+    prior_features : sequence of PriorFeature or str, optional
+        Expressions held in every model (as in ``SNGPRegressor``).
+    n_jobs : int, default=1
+        Threads growing the children of a generation.  The result does not depend on it.
+    time_limit : float or None, default=None
+        Seconds after which the run stops at the next generation.
+    random_state : int, Generator or None, default=None
+    verbose : int, default=0
+
+    Attributes
+    ----------
+    candidates_ : list of Candidate
+        Every final model of both phases.
+    pareto_front_ : list of Candidate
+        The candidates not dominated in ``(c_t, c_c)``.
+    model_ : LinearModel
+        The model used by ``predict``.
+    c_t_, c_c_ : float
+        Objectives of ``model_``.
+    constraint_samples_ : ConstraintSamples or None
+        The training constraint samples.
+    result_ : BOResult
+        Run statistics (evaluations, times, why it stopped).
+
+    References
+    ----------
+    .. [1] J. Kubalik, E. Derner, R. Babuska, "Multi-objective symbolic regression for
+       physics-aware dynamic modeling", Expert Systems with Applications, 2021.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import pandas as pd
+    >>> from symid.prior import Invariant, PriorKnowledge
+    >>> rng = np.random.default_rng(0)
+    >>> X = pd.DataFrame({"x": rng.uniform(-1, 1, 40), "v": rng.uniform(0.5, 1, 40)})
+    >>> y = X.x + 0.1 * X.v
+    >>> pk = PriorKnowledge([Invariant("x", pinned={"v": 0.0})])
+    >>> est = BOSNGPRegressor(prior=pk, n_models=8, population_size=40, n_iterations=10,
+    ...                       n_generations=5, n_mixing_generations=3, random_state=0)
+    >>> bool(est.fit(X, y).c_c_ < 1e-6 and est.score(X, y) > 0.999)
+    True
+    """
+
+    _parameter_constraints = {
+        "prior": _check_prior,
+        "phases": lambda v: None if v in (1, 2) and not isinstance(v, bool) else "must be 1 or 2",
+        "functions": _check_functions,
+        "n_features": Interval(int, 1, None),
+        "max_depth": Interval(int, 1, 64),
+        "population_size": Interval(int, 1, None),
+        "n_models": Interval(int, 2, None),
+        "ancestor_limit": Interval(int, 1, None),
+        "n_iterations": Interval(int, 1, None),
+        "n_generations": Interval(int, 0, None, allow_none=True),
+        "n_mixing_generations": Interval(int, 0, None, allow_none=True),
+        "constants": _check_constants,
+        "prior_features": _check_prior_features,
+        "n_jobs": Interval(int, 1, None),
+        "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
+        "verbose": Interval(int, 0, None),
+    }
+
+    def __init__(self, prior=None, phases=2, functions=DEFAULT_FUNCTIONS, n_features=10,
+                 max_depth=7, population_size=400, n_models=50, ancestor_limit=5,
+                 n_iterations=50, n_generations=None, n_mixing_generations=None,
+                 constants=(0.5, 1.0, 2.0), prior_features=None, n_jobs=1, time_limit=None,
+                 random_state=None, verbose=0):
+        self.prior = prior
+        self.phases = phases
+        self.functions = functions
+        self.n_features = n_features
+        self.max_depth = max_depth
+        self.population_size = population_size
+        self.n_models = n_models
+        self.ancestor_limit = ancestor_limit
+        self.n_iterations = n_iterations
+        self.n_generations = n_generations
+        self.n_mixing_generations = n_mixing_generations
+        self.constants = constants
+        self.prior_features = prior_features
+        self.n_jobs = n_jobs
+        self.time_limit = time_limit
+        self.random_state = random_state
+        self.verbose = verbose
+
+    # ------------------------------------------------------------------ fit
+    def fit(self, X, y):
+        """Evolve the set of models of ``y`` from ``X``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_variables) or DataFrame
+        y : array-like of shape (n_samples,)
+
+        Returns
+        -------
+        self : BOSNGPRegressor
+        """
+        check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
+        X, y, names, target = self._fit_data(X, y)
+        user_vars = list(names or [f"x{i}" for i in range(X.shape[1])])
+        variables = sanitize_names(user_vars)
+        rng = check_random_state(self.random_state)
+        sample_rng, run_rng = spawn(rng, 2)
+        samples = None
+        if self.prior is not None:
+            samples = self.prior.samples(user_vars, data_bounds(X, user_vars), seed=sample_rng)
+        stacked = (samples.linear() if samples is not None
+                   else ConstraintSamples(tuple(user_vars), (), ()).linear())
+        p_trees, p_cols, p_names = prior_columns(as_prior_features(self.prior_features), X,
+                                                 variables)
+        if p_names:
+            at_points = compile_trees(p_trees, variables).evaluate(stacked.points).T \
+                if stacked.points.shape[0] else np.zeros((0, len(p_names)))
+            stacked = dataclasses.replace(stacked, points=np.hstack([stacked.points, at_points]))
+        self.constraint_samples_ = samples
+        if np.ptp(y) == 0:
+            raw = [RawCandidate((), np.zeros(0), float(y[0]), 0.0, 0.0, 1, 0)]
+            self.result_ = BOResult(tuple(raw), 0, 0, 0.0, (0.0, 0.0), "constant_target")
+        else:
+            config = self._config(X.shape[0], len(p_names))
+            with epoch_progress(self.verbose, config.n_generations + config.n_mixing_generations,
+                                label="BOSNGP", unit="generations") as advance:
+                self.result_ = run_bosngp(np.hstack([X, p_cols]), y, variables + p_names,
+                                          stacked, config, run_rng, advance)
+            raw = self.result_.candidates
+            if self.result_.stopped_by == "interrupted":
+                warnings.warn("the fit was interrupted: the models are the best found so far",
+                              UserWarning, stacklevel=2)
+        mapping = dict(zip(p_names, p_trees, strict=True))
+        self.history_ = np.asarray(self.result_.history or (0.0,))
+        self.n_generations_ = len(self.result_.history)
+        self.n_evaluations_ = self.result_.n_evaluations
+        self.candidates_ = [self._candidate(c, mapping, variables, target, X.shape[0])
+                            for c in raw]
+        objectives = np.array([[c.c_t, c.c_c] for c in self.candidates_])
+        self.pareto_front_ = [self.candidates_[i] for i in _nsga.pareto_indices(objectives)]
+        return self.use_candidate(choose_index(objectives[:, 0], objectives[:, 1]))
+
+    def _generations(self) -> tuple[int, int]:
+        g1, g2 = PAPER_GENERATIONS[self.phases]
+        if self.n_generations is not None:
+            g1 = self.n_generations
+        if self.phases == 2 and self.n_mixing_generations is not None:
+            g2 = self.n_mixing_generations
+        return g1, (g2 if self.phases == 2 else 0)
+
+    def _config(self, n_samples: int, n_prior: int) -> BOConfig:
+        n_features = self.n_features
+        if n_samples <= n_features + n_prior:
+            n_features = max(1, n_samples - 1 - n_prior)
+            warnings.warn(
+                f"only {n_samples} samples for n_features={self.n_features}: the models "
+                f"use at most {n_features} feature(s)", UserWarning, stacklevel=3)
+        g1, g2 = self._generations()
+        return BOConfig(
+            opcodes=tuple(f.opcode for f in resolve_functions(self.functions)),
+            constants=tuple(float(c) for c in np.asarray(self.constants, float).reshape(-1)),
+            n_features=n_features, n_fixed=n_prior, max_depth=self.max_depth,
+            population_size=self.population_size, n_models=self.n_models,
+            ancestor_limit=self.ancestor_limit, n_iterations=self.n_iterations,
+            n_generations=g1, n_mixing_generations=g2, time_limit=self.time_limit,
+            n_jobs=self.n_jobs,
+        )
+
+    def _candidate(self, raw: RawCandidate, mapping, variables, target, n_samples) -> Candidate:
+        features = tuple(substitute(t, mapping) for t in raw.features)
+        meta = {
+            "estimator": type(self).__name__,
+            "params": {k: _plain(v) for k, v in self.get_params().items() if k != "prior"},
+            "prior": repr(self.prior) if self.prior is not None else None,
+            "n_samples": int(n_samples),
+            "train_rmse": raw.c_t,
+            "c_c": raw.c_c,
+            "phase": raw.phase,
+            "stopped_by": self.result_.stopped_by,
+        }
+        model = LinearModel(raw.intercept, raw.coefficients, features, variables, target=target,
+                            metadata=meta)
+        return Candidate(model, raw.c_t, raw.c_c, raw.phase, raw.ancestor)
+
+    def use_candidate(self, index: int) -> BOSNGPRegressor:
+        """Make ``candidates_[index]`` the model that ``predict`` uses.
+
+        Returns
+        -------
+        self : BOSNGPRegressor
+        """
+        check_is_fitted(self, "candidates_")
+        if not 0 <= index < len(self.candidates_):
+            raise IndexError(f"candidate index {index} out of range: the fit has "
+                             f"{len(self.candidates_)} candidates")
+        chosen = self.candidates_[index]
+        self.candidate_index_ = int(index)
+        self.model_ = chosen.model
+        self.equation_ = chosen.model.to_string(precision=6)
+        self.complexity_ = chosen.model.complexity
+        self.rmse_ = chosen.c_t
+        self.c_t_, self.c_c_ = chosen.c_t, chosen.c_c
+        self.n_features_used_ = chosen.model.n_features
+        return self
