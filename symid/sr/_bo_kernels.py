@@ -73,13 +73,14 @@ class TuneWork:
         n = n_features + 1
         self.means = np.zeros(n_features)
         self.colok = np.zeros(n, dtype=np.bool_)
-        self.A = np.zeros((max(n_cons, 1), n))
+        self.A = np.zeros((n, max(n_cons, 1)))
         self.t = np.zeros(max(n_cons, 1))
         self.g = np.zeros(max(n_cons, 1))
-        self.active = np.zeros(max(n_cons, 1), dtype=np.bool_)
+        self.active = np.zeros(max(n_cons, 1))
         self.G = np.zeros((n, n))
         self.H = np.zeros((n, n))
-        self.rhs = np.zeros((2, n))
+        self.rhs = np.zeros((4, n))
+        self.C = np.zeros((2, n, n))
         self.theta = np.zeros((2, n))
         self.lsq = np.zeros((n, n + 3))
         self.kept = np.zeros(n, dtype=np.bool_)
@@ -88,7 +89,7 @@ class TuneWork:
 
     def arrays(self):
         return (self.means, self.colok, self.A, self.t, self.g, self.active, self.G, self.H,
-                self.rhs, self.theta, self.lsq, self.kept, self.order, self.residual)
+                self.rhs, self.theta, self.lsq, self.kept, self.order, self.residual, self.C)
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
@@ -141,22 +142,26 @@ def _gram(values, feat, n_train, yc, means, colok, G, rhs):
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
 def _constraint_rows(values, feat, n_train, means, colok, cons, y_mean, A, t):
-    """Row ``i`` of ``A`` and ``t``: violation ``g_i = A[i] . theta - t[i]``."""
+    """Column ``i`` of ``A`` (a row per coefficient) and ``t``: ``g_i = A[:, i] theta - t_i``."""
     p, q, wp, wq, c = cons[0], cons[1], cons[2], cons[3], cons[4]
     nf = feat.shape[0]
-    for i in range(p.shape[0]):
+    n_c = p.shape[0]
+    for i in range(n_c):
         w = wp[i] + (wq[i] if q[i] >= 0 else 0.0)
-        A[i, 0] = w
+        A[0, i] = w
         t[i] = c[i] - w * y_mean
-        for j in range(nf):
-            if not colok[j + 1]:
-                A[i, j + 1] = 0.0
-                continue
-            row = values[feat[j]]
-            v = wp[i] * (row[n_train + p[i]] - means[j])
+    for j in range(nf):
+        out = A[j + 1]
+        if not colok[j + 1]:
+            out[:n_c] = 0.0
+            continue
+        k = feat[j]
+        m = means[j]
+        for i in range(n_c):
+            v = wp[i] * (values[k, n_train + p[i]] - m)
             if q[i] >= 0:
-                v += wq[i] * (row[n_train + q[i]] - means[j])
-            A[i, j + 1] = v
+                v += wq[i] * (values[k, n_train + q[i]] - m)
+            out[i] = v
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
@@ -167,24 +172,29 @@ def _objectives(values, feat, n_train, yc, means, colok, theta, A, t, positive, 
         r[s] = yc[s] - theta[0]
     for j in range(nf):
         if colok[j + 1] and theta[j + 1] != 0.0:
-            row = values[feat[j]]
+            k = feat[j]
             b = theta[j + 1]
             m = means[j]
             for s in range(n_train):
-                r[s] -= b * (row[s] - m)
+                r[s] -= b * (values[k, s] - m)
     rss = 0.0
     for s in range(n_train):
         rss += r[s] * r[s]
     n_c = positive.shape[0]
+    for i in range(n_c):
+        g[i] = -t[i]
+    for j in range(nf + 1):
+        b = theta[j]
+        if b != 0.0:
+            row = A[j]
+            for i in range(n_c):
+                g[i] += row[i] * b
     viol = 0.0
     for i in range(n_c):
-        acc = -t[i]
-        for j in range(nf + 1):
-            acc += A[i, j] * theta[j]
-        g[i] = acc
-        if positive[i] and acc < 0.0:
-            acc = 0.0
-        viol += acc * acc
+        v = g[i]
+        if positive[i] and v < 0.0:
+            v = 0.0
+        viol += v * v
     c_c = np.sqrt(viol / n_c) if n_c > 0 else 0.0
     return np.sqrt(rss / n_train), c_c
 
@@ -200,25 +210,32 @@ def _solve(H, rhs, colok, lsq, kept, order, theta):
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
-def _weighted_system(G, rhs0, A, t, active, lam, H, rhs):
-    """``H = G + lam/n_c sum_active a a^T``, ``rhs = rhs0 + lam/n_c sum_active a t``."""
-    n = G.shape[0]
-    H[:, :] = G
-    rhs[:] = rhs0
-    w = lam / active.shape[0]
-    for i in range(active.shape[0]):
-        if not active[i]:
-            continue
-        for j in range(n):
-            aij = A[i, j] * w
-            if aij == 0.0:
-                continue
-            rhs[j] += aij * t[i]
-            for k in range(j, n):
-                H[j, k] += aij * A[i, k]
+def _accumulate(A, t, weight, lo, hi, C, crhs):
+    """``C = sum_i w_i a_i a_i^T``, ``crhs = sum_i w_i a_i t_i`` over columns ``lo..hi-1``."""
+    n = C.shape[0]
     for j in range(n):
-        for k in range(j):
-            H[j, k] = H[k, j]
+        aj = A[j]
+        acc = 0.0
+        for i in range(lo, hi):
+            acc += weight[i] * aj[i] * t[i]
+        crhs[j] = acc
+        for k in range(j, n):
+            ak = A[k]
+            acc = 0.0
+            for i in range(lo, hi):
+                acc += weight[i] * aj[i] * ak[i]
+            C[j, k] = acc
+            C[k, j] = acc
+
+
+@njit(cache=True, nogil=True)
+def _weighted_system(G, rhs0, C_eq, r_eq, C_in, r_in, w, H, rhs):
+    """``H = G + w (C_eq + C_in)``, ``rhs = rhs0 + w (r_eq + r_in)``."""
+    n = G.shape[0]
+    for j in range(n):
+        rhs[j] = rhs0[j] + w * (r_eq[j] + r_in[j])
+        for k in range(n):
+            H[j, k] = G[j, k] + w * (C_eq[j, k] + C_in[j, k])
 
 
 @njit(cache=True, nogil=True)
@@ -226,15 +243,14 @@ def tune(values, feat, n_train, yc, cons, params, tw, out):
     """Domination-aware coefficients of the model ``feat``; returns ``(C_t, C_c)``.
 
     ``out`` (length ``n_features + 1``) receives ``[b0', beta]`` of the centred model
-    ``f = y_mean + b0' + sum_j beta_j (F_j - mean_j)``; unusable columns get 0.
+    ``f = y_mean + b0' + sum_j beta_j (F_j - mean_j)``; unusable columns get 0.  The
+    equality rows' normal equations are formed once; inequality rows only while active.
     """
-    means, colok, A, t, g, active, G, H, rhs, theta, lsq, kept, order, r = tw
+    means, colok, A, t, g, active, G, H, rhs, theta, lsq, kept, order, r, C = tw
     positive = cons[5]
     n_c = positive.shape[0]
     nf1 = feat.shape[0] + 1
-    Gs, Hs = G[:nf1, :nf1], H[:nf1, :nf1]
-    rhs0, rhs1 = rhs[0, :nf1], rhs[1, :nf1]
-    cur = theta[1, :nf1]
+    Gs, rhs0 = G[:nf1, :nf1], rhs[0, :nf1]
     _gram(values, feat, n_train, yc, means, colok, Gs, rhs0)
     _solve(Gs, rhs0, colok[:nf1], lsq[:nf1], kept[:nf1], order[:nf1], out[:nf1])
     if n_c == 0:
@@ -245,25 +261,57 @@ def tune(values, feat, n_train, yc, cons, params, tw, out):
                                  g, r)
     if best_c == 0.0:
         return best_t, best_c
-    for i in range(n_c):
-        active[i] = (not positive[i]) or g[i] > 0.0
+    # rows are ordered equalities first (see _Problem): their system is formed once
+    n_eq = 0
+    while n_eq < n_c and not positive[n_eq]:
+        active[n_eq] = 1.0
+        n_eq += 1
+    _accumulate(A, t, active, 0, n_eq, C[0, :nf1, :nf1], rhs[2, :nf1])
+    for i in range(n_eq, n_c):
+        active[i] = 1.0 if g[i] > 0.0 else 0.0
+    C[1] = 0.0
+    rhs[3] = 0.0
+    return _ladder(values, feat, n_train, yc, params, tw, positive, n_eq, best_t, best_c,
+                   out[:nf1])
+
+
+@njit(cache=True, nogil=True)
+def _active_set_solve(values, feat, n_train, yc, tw, positive, n_eq, lam, cur):
+    """Weighted least squares at ``lam``, growing the active inequality rows; ``(C_t, C_c)``."""
+    means, colok, A, t, g, active, G, H, rhs, theta, lsq, kept, order, r, C = tw
+    n_c = positive.shape[0]
+    nf1 = cur.shape[0]
+    C_eq, C_in = C[0, :nf1, :nf1], C[1, :nf1, :nf1]
+    c_t, c_c = np.inf, np.inf
+    for _ in range(ACTIVE_PASSES):
+        if n_eq < n_c:
+            _accumulate(A, t, active, n_eq, n_c, C_in, rhs[3, :nf1])
+        _weighted_system(G[:nf1, :nf1], rhs[0, :nf1], C_eq, rhs[2, :nf1], C_in, rhs[3, :nf1],
+                         lam / n_c, H[:nf1, :nf1], rhs[1, :nf1])
+        _solve(H[:nf1, :nf1], rhs[1, :nf1], colok[:nf1], lsq[:nf1], kept[:nf1], order[:nf1],
+               cur)
+        c_t, c_c = _objectives(values, feat, n_train, yc, means, colok, cur, A, t, positive, g,
+                               r)
+        grown = False
+        for i in range(n_eq, n_c):
+            if g[i] > 0.0 and active[i] == 0.0:
+                active[i] = 1.0
+                grown = True
+        if not grown:
+            break
+    return c_t, c_c
+
+
+@njit(cache=True, nogil=True)
+def _ladder(values, feat, n_train, yc, params, tw, positive, n_eq, best_t, best_c, out):
+    """Try the weights of :data:`LADDER`; keep the smallest ``C_t + C_c`` in ``out``."""
+    cur = tw[9][1, :out.shape[0]]
     prev = best_t + best_c
     for lam in LADDER:
-        for _ in range(ACTIVE_PASSES):
-            _weighted_system(Gs, rhs0, A, t, active, lam, Hs, rhs1)
-            _solve(Hs, rhs1, colok[:nf1], lsq[:nf1], kept[:nf1], order[:nf1], cur)
-            c_t, c_c = _objectives(values, feat, n_train, yc, means, colok, cur, A, t,
-                                   positive, g, r)
-            grown = False
-            for i in range(n_c):
-                if positive[i] and g[i] > 0.0 and not active[i]:
-                    active[i] = True
-                    grown = True
-            if not grown:
-                break
+        c_t, c_c = _active_set_solve(values, feat, n_train, yc, tw, positive, n_eq, lam, cur)
         if c_t + c_c < best_t + best_c:
             best_t, best_c = c_t, c_c
-            out[:nf1] = cur
+            out[:] = cur
         elif c_t + c_c > prev:
             # the ladder's sum has turned up: heavier weights only trade more C_t
             break

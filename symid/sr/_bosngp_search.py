@@ -91,12 +91,14 @@ class _Problem:
         y_scale = max(float(np.std(y)), 1e-300)
         self.quantum = QUANTUM_REL * y_scale
         self.params = np.array([self.quantum, self.y_mean])
-        self.cons = (np.ascontiguousarray(stacked.p, dtype=np.int64),
-                     np.ascontiguousarray(stacked.q, dtype=np.int64),
-                     np.ascontiguousarray(stacked.wp, dtype=np.float64),
-                     np.ascontiguousarray(stacked.wq, dtype=np.float64),
-                     np.ascontiguousarray(stacked.c, dtype=np.float64),
-                     np.ascontiguousarray(stacked.positive, dtype=np.bool_))
+        # equality rows first: the coefficient tuning forms their system once
+        order = np.argsort(stacked.positive, kind="stable")
+        self.cons = (np.ascontiguousarray(stacked.p[order], dtype=np.int64),
+                     np.ascontiguousarray(stacked.q[order], dtype=np.int64),
+                     np.ascontiguousarray(stacked.wp[order], dtype=np.float64),
+                     np.ascontiguousarray(stacked.wq[order], dtype=np.float64),
+                     np.ascontiguousarray(stacked.c[order], dtype=np.float64),
+                     np.ascontiguousarray(stacked.positive[order], dtype=np.bool_))
         self.n_cons = stacked.n_samples
         self.constants = np.asarray(config.constants, dtype=np.float64)
         self.n_terminals = self.n_vars + self.constants.shape[0]
