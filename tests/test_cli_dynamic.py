@@ -1,6 +1,7 @@
 """``symid simulate``, ``symid fit`` of dynamic models and ``symid show`` of them."""
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -107,3 +108,85 @@ def test_simulate_errors(tmp_path, capsys):
                  str(tmp_path / "a.csv")]) == 2
     assert "KEY=VALUE" in capsys.readouterr().err
     assert main(["simulate", "pendulum"]) == 2
+
+
+SMALL_BOSNGP = ["--method", "bosngp", "--n-models", "4", "--population-size", "30",
+                "--n-iterations", "5", "--n-generations", "3", "--n-mixing-generations", "2",
+                "-q"]
+
+ROBOT_PRIOR = """
+[[constraint]]
+type = "invariant"
+variable = "x"
+pinned = {vf = 0.0, va = 0.0}
+target = "x"
+
+[[constraint]]
+type = "invariant"
+variable = "phi"
+pinned = {va = 0.0}
+target = "phi"
+"""
+
+
+def test_fit_bosngp_with_a_prior_file_selects_on_validation(robot_log, tmp_path, capsys):
+    prior = tmp_path / "prior.toml"
+    prior.write_text(ROBOT_PRIOR)
+    out = tmp_path / "model.json"
+    code = main(["fit", str(robot_log), "--states", "x,y,phi", "--inputs", "vf,va",
+                 "--angles", "phi", "--validation", "0.25", "--prior", str(prior),
+                 "--out", str(out), *SMALL_BOSNGP])
+    text = capsys.readouterr().out
+    assert code == 0, text
+    assert "also selected the final models" in text
+    assert text.count("selected (validation RMSE_sim") == 3
+    doc = json.loads(out.read_text())
+    selection = doc["meta"]["selection_"]
+    assert set(selection) == {"x", "y", "phi"}
+    assert all(v == 0.0 for v in selection["y"]["c_c"])   # no constraint targets y
+    model = symid.load(out)
+    assert model.selection_["x"].index == selection["x"]["index"]
+
+
+def test_fit_table_with_a_prior_file(tmp_path, capsys):
+    rng = np.random.default_rng(3)
+    frame = pd.DataFrame({"x": rng.uniform(-1, 1, 40), "vf": rng.uniform(-1, 1, 40)})
+    frame["x_next"] = frame.x + 0.05 * frame.vf
+    path = tmp_path / "table.csv"
+    frame.to_csv(path, index=False)
+    prior = tmp_path / "prior.toml"
+    prior.write_text('[[constraint]]\ntype = "invariant"\nvariable = "x"\npinned = {vf = 0.0}\n'
+                     'target = "x_next"\n\n[[feature]]\nexpression = "vf"\n')
+    code = main(["fit", str(path), "--target", "x_next", "--prior", str(prior), *SMALL_BOSNGP])
+    text = capsys.readouterr().out
+    assert code == 0, text
+    assert "constraint violation C_c" in text and "x_next =" in text
+
+
+@pytest.mark.parametrize(("spec", "args", "message"), [
+    ('[[constraint]]\ntype = "invariant"\nvariable = "x"\ntarget = "z"\n', [],
+     r"prior.toml line 1 \(constraint 1\): unknown target 'z'.*\['x', 'y', 'phi'\]"),
+    ('\n[[constraint]]\ntype = "invariant"\nvariable = "x"\npinned = {vz = 0.0}\n', [],
+     r"prior.toml line 2 \(constraint 1\), model of 'x'.*\['vz'\]"),
+    ('[[constraint]]\ntype = "invariant"\nvariable = "x"\n', ["--method", "sngp"],
+     r"need --method bosngp.*\[\[feature\]\]"),
+    ('[[constraint]]\ntype = "invariant"\nvariable = "x"\n', ["--narx", "1,1"], "not with NARX"),
+    ("[[constraint]\n", [], "prior.toml"),
+])
+def test_bad_prior_files_get_one_line_errors(robot_log, tmp_path, capsys, spec, args, message):
+    prior = tmp_path / "prior.toml"
+    prior.write_text(spec)
+    code = main(["fit", str(robot_log), "--states", "x,y,phi", "--inputs", "vf,va",
+                 "--prior", str(prior), *SMALL_BOSNGP, *args])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert re.search(message, err) and "Traceback" not in err
+
+
+def test_fit_method_and_missing_prior_file(robot_log, tmp_path, capsys):
+    assert main(["fit", str(robot_log), "--states", "x", "--inputs", "vf,va",
+                 "--method", "gplearn", "-q"]) == 2
+    assert "--method must be one of ['sngp', 'bosngp']" in capsys.readouterr().err
+    assert main(["fit", str(robot_log), "--states", "x", "--inputs", "vf,va", "--prior",
+                 str(tmp_path / "none.toml"), *SMALL_BOSNGP]) == 2
+    assert "no such prior-knowledge file" in capsys.readouterr().err

@@ -15,8 +15,10 @@ from symid.prior import (
     PriorKnowledge,
     Symmetric,
     drone_prior,
+    load_target_priors,
     magman_prior,
     parse_prior,
+    parse_target_priors,
     turtlebot_prior,
 )
 
@@ -170,3 +172,60 @@ def test_prior_feature_decomposes_and_checks_its_domain():
     with pytest.raises(ValueError, match="not finite on part of the data domain"):
         PriorFeature("sqrt(x - 0.5)").check_domain(("x",), {"x": (0.0, 1.0)})
     PriorFeature("sqrt(x)").check_domain(("x",), {"x": (0.0, 1.0)})
+
+
+TARGET_SPEC = """
+[domain]
+phi = [-3.14159, 3.14159]
+
+[[constraint]]
+type = "invariant"
+variable = "x"
+pinned = {vf = 0.0, va = 0.0}
+target = "x"
+
+[[constraint]]
+type = "equality"
+value = 0.0
+at = {vf = 0.0, va = 0.0, x = 0.0, y = 0.0}
+
+[[constraint]]
+target = "phi"
+type = "invariant"
+variable = "phi"
+pinned = {va = 0.0}
+"""
+
+
+def test_toml_target_key_gives_one_prior_per_state():
+    priors, features = parse_target_priors(TARGET_SPEC, "prior.toml", ["x", "y", "phi"], ROBOT)
+    assert features == []
+    assert [c.label for c in priors["x"].constraints] == ["Invariant(x)", "Equality(0)"]
+    assert [c.label for c in priors["y"].constraints] == ["Equality(0)"]
+    assert [c.label for c in priors["phi"].constraints] == ["Equality(0)", "Invariant(phi)"]
+    assert all(pk.domain == {"phi": (-3.14159, 3.14159)} for pk in priors.values())
+    only = parse_target_priors(TARGET_SPEC, "prior.toml", ["x", "y", "phi"],
+                               {"x": ["x", "phi", "vf", "va", "y"], "y": ROBOT,
+                                "phi": ["phi", "va", "vf", "x", "y"]})[0]
+    assert len(only["phi"]) == 2
+
+
+def test_toml_target_errors_name_the_file_line_and_states(tmp_path):
+    with pytest.raises(ValueError, match=r"prior.toml line 16 \(constraint 3\): unknown target "
+                                         r"'phi'; .*\['x', 'y'\]"):
+        parse_target_priors(TARGET_SPEC, "prior.toml", ["x", "y"])
+    with pytest.raises(ValueError, match=r"line 5 \(constraint 1\): 'target' picks"):
+        parse_prior(TARGET_SPEC, "prior.toml")
+    narrow = {"x": ["x", "vf", "va"], "y": ROBOT, "phi": ROBOT}
+    with pytest.raises(ValueError, match=r"line 10 \(constraint 2\), model of 'x'.*\['y'\]"):
+        parse_target_priors(TARGET_SPEC.replace("[domain]\nphi = [-3.14159, 3.14159]", ""),
+                            "prior.toml", ["x", "y", "phi"], narrow)
+    with pytest.raises(ValueError, match=r"target must be the name of a state"):
+        parse_target_priors(TARGET_SPEC.replace('target = "x"', "target = 1"), "p", ["x"])
+    with pytest.raises(ValueError, match=r"line 2 \(feature 1\).*expression and decompose"):
+        parse_prior('\n[[feature]]\nexpression = "x"\ntarget = "x"\n', "prior.toml")
+    path = tmp_path / "prior.toml"
+    path.write_text(TARGET_SPEC)
+    assert len(load_target_priors(path, ["x", "y", "phi"])[0]["x"]) == 2
+    with pytest.raises(FileNotFoundError, match="no such prior-knowledge file"):
+        load_target_priors(tmp_path / "none.toml", ["x"])

@@ -1,10 +1,13 @@
 """Final model selection (Algorithm 2): low RMSE_sim among the physically plausible half."""
 
+import json
+
 import numpy as np
 import pytest
 
 from symid.baselines import GrayBoxRegressor
 from symid.dynamics import StateSpaceModel, select_model
+from symid.dynamics._selection import check_validation
 from symid.prior import turtlebot_prior
 from symid.systems import make
 
@@ -42,3 +45,24 @@ def test_selection_input_errors():
         select_model([], robot.collect("random", seed=0), "x", turtlebot_prior("x"))
     assert np.isfinite(select_model([model], robot.collect("random", seed=0), "x",
                                     turtlebot_prior("x")).rmse_sim).all()
+
+
+def test_selection_without_prior_is_by_rmse_sim_and_round_trips_as_json():
+    robot = make("mobile-robot")
+    train = robot.collect("turtlebot", seed=0, n_sequences=1)
+    val = robot.collect("turtlebot", seed=1, n_sequences=1)
+    candidates = [_fit(["x"], train), _fit(["x", "vf*cos(phi)"], train)]
+    sel = select_model(candidates, val, "x")
+    assert sel.index == 1 and np.all(sel.c_c == 0.0) and sel.median_c_c == 0.0
+    back = type(sel).from_dict(json.loads(json.dumps(sel.to_dict())))
+    assert back.index == sel.index
+    np.testing.assert_array_equal(back.rmse_sim, sel.rmse_sim)
+    inf = type(sel).from_dict({**sel.to_dict(), "rmse_sim": ["inf", 1.0]})
+    assert inf.rmse_sim[0] == np.inf
+
+
+def test_validation_lacking_a_column_is_refused():
+    robot = make("mobile-robot")
+    val = robot.collect("turtlebot", seed=1, n_sequences=1)
+    with pytest.raises(ValueError, match=r"lack the column\(s\) \['z'\]"):
+        check_validation(val, ["x", "z"])

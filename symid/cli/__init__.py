@@ -12,9 +12,10 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 import symid
-from symid.cli._common import UserError, out, read_csv, sngp
+from symid.cli._common import UserError, make_regressor, out, read_csv
 from symid.cli._demo import demo
 from symid.cli._experiments import report, reproduce, runs
 from symid.cli._show import show
@@ -66,7 +67,14 @@ def fit(
                                     "column.")] = None,
     drop_nan: Annotated[bool, Opt(help="Drop rows with missing values (counted).")] = False,
     validation: Annotated[str | None, Opt(help="A fraction held out (rows of a table, whole "
-                                          "sequences of a trajectory log) or a CSV file.")] = None,
+                                          "sequences of a trajectory log) or a CSV file; with "
+                                          "--method bosngp and --states it also selects the "
+                                          "final model (Algorithm 2).")] = None,
+    method: Annotated[str, Opt(help="Learner: sngp, or bosngp (bi-objective: accuracy and "
+                               "the constraints of --prior).")] = "sngp",
+    prior: Annotated[Path | None, Opt(help="Prior-knowledge TOML file: constraints (need "
+                                      "--method bosngp; 'target' picks a state) and "
+                                      "[[feature]] entries.")] = None,
     functions: Annotated[str, Opt(help="Comma-separated function set.")] = "+,-,*,sin,cos",
     n_features: Annotated[int, Opt(help="Maximum number of features.")] = 10,
     max_depth: Annotated[int, Opt(help="Maximum feature depth.")] = 7,
@@ -74,28 +82,41 @@ def fit(
     n_epochs: Annotated[int, Opt(help="Number of epochs.")] = 30,
     epoch_length: Annotated[int, Opt(help="Generations per epoch.")] = 1000,
     n_restarts: Annotated[int, Opt(help="Independent runs; the best is kept.")] = 1,
-    n_jobs: Annotated[int | None, Opt(help="Parallel threads for restarts.")] = None,
+    n_jobs: Annotated[int | None, Opt(help="Parallel threads (SNGP restarts, BOSNGP "
+                                      "children).")] = None,
+    phases: Annotated[int, Opt(help="BOSNGP phases: 1 or 2 (feature mixing).")] = 2,
+    n_models: Annotated[int, Opt(help="BOSNGP models in the population.")] = 50,
+    n_iterations: Annotated[int, Opt(help="BOSNGP mutations tried per child.")] = 50,
+    n_generations: Annotated[int | None, Opt(help="BOSNGP generations of phase I (default: "
+                                             "the paper's).")] = None,
+    n_mixing_generations: Annotated[int | None, Opt(help="BOSNGP generations of phase II "
+                                                    "(default: the paper's).")] = None,
     seed: Annotated[int, Opt(help="Random seed.")] = 0,
     out_path: Annotated[Path | None, Opt("--out", "-o", help="Save the model as JSON.")] = None,
     quiet: Annotated[bool, Opt("--quiet", "-q", help="No progress bar.")] = False,
 ):
     """Learn a model: one column of a table, or a dynamic model of logged trajectories."""
     frame = read_csv(data)
-    est = sngp(functions, n_features, max_depth, population_size, n_epochs, epoch_length,
-               n_restarts, n_jobs, seed, quiet)
+    est = make_regressor(
+        method, dict(functions=functions, n_features=n_features, max_depth=max_depth,
+                     population_size=population_size, n_jobs=n_jobs, random_state=seed,
+                     verbose=0 if quiet else 1),
+        sngp=dict(n_epochs=n_epochs, epoch_length=epoch_length, n_restarts=n_restarts),
+        bosngp=dict(phases=phases, n_models=n_models, n_iterations=n_iterations,
+                    n_generations=n_generations, n_mixing_generations=n_mixing_generations))
     if states or outputs or narx:
         from symid.cli._dynamic import fit_dynamic
 
         fit_dynamic(frame, data, states=states, inputs=inputs, outputs=outputs, narx=narx,
                     target=target or "next", validation=validation, time=time,
                     sequence=sequence, ts=ts, angles=angles, drop_nan=drop_nan, estimator=est,
-                    seed=seed, out_path=out_path)
+                    seed=seed, out_path=out_path, prior=prior)
         return
     if target is None:
         raise UserError("give --target COLUMN (a table) or --states x,y,... (a dynamic model)")
     from symid.cli._table import fit_table
 
-    fit_table(frame, data, target, inputs, validation, est, seed, out_path)
+    fit_table(frame, data, target, inputs, validation, est, seed, out_path, prior)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -107,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except (UserError, ValueError, FileNotFoundError, SimulationDiverged) as exc:
-        Console(stderr=True, highlight=False, soft_wrap=True).print(f"[red]error:[/red] {exc}")
+        Console(stderr=True, highlight=False, soft_wrap=True).print(
+            f"[red]error:[/red] {escape(str(exc))}")
         return 2
     return 0
 

@@ -37,11 +37,46 @@ def names(text: str | None) -> list[str]:
     return [c.strip() for c in (text or "").split(",") if c.strip()]
 
 
-def sngp(functions, n_features, max_depth, population_size, n_epochs, epoch_length,
-         n_restarts, n_jobs, seed, quiet):
+METHODS = ("sngp", "bosngp")
+
+
+def make_regressor(method: str, common: dict, sngp: dict, bosngp: dict):
+    """The learner of ``symid fit``: :class:`symid.SNGPRegressor` or the bi-objective
+    :class:`symid.BOSNGPRegressor` (which takes the constraints of ``--prior``).
+
+    ``common`` holds the settings both take (``n_jobs=None`` is one thread for BOSNGP,
+    ``-1`` all cores); ``sngp`` and ``bosngp`` those of one method.
+    """
+    import os
+
     import symid
 
-    return symid.SNGPRegressor(
-        functions=functions, n_features=n_features, max_depth=max_depth,
-        population_size=population_size, n_epochs=n_epochs, epoch_length=epoch_length,
-        n_restarts=n_restarts, n_jobs=n_jobs, random_state=seed, verbose=0 if quiet else 1)
+    if method not in METHODS:
+        raise UserError(f"--method must be one of {list(METHODS)}, got {method!r}")
+    if method == "sngp":
+        return symid.SNGPRegressor(**common, **sngp)
+    n_jobs = common["n_jobs"]
+    n_jobs = 1 if n_jobs is None else (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
+    return symid.BOSNGPRegressor(**{**common, "n_jobs": n_jobs}, **bosngp)
+
+
+def read_prior(path: Path, targets, variables, estimator):
+    """``({target: PriorKnowledge or None}, [PriorFeature])`` of a ``--prior`` TOML file.
+
+    The features go into ``estimator`` (every model); the constraints need an
+    estimator with a ``prior`` parameter (``--method bosngp``).  Errors in the file
+    name the file and the line (``ValueError``, exit code 2).
+    """
+    from symid.prior import load_target_priors
+
+    try:
+        priors, features = load_target_priors(path, targets, variables)
+    except FileNotFoundError as exc:
+        raise UserError(str(exc)) from None
+    if features:
+        estimator.set_params(prior_features=features)
+    priors = {t: pk if len(pk) else None for t, pk in priors.items()}
+    if any(priors.values()) and "prior" not in estimator.get_params(deep=False):
+        raise UserError(f"{path} has constraints: they need --method bosngp (the sngp "
+                        "method uses only the file's [[feature]] entries)")
+    return priors, features

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from symid.cli._common import UserError, names, out
+from symid.cli._common import UserError, names, out, read_prior
 
 
 def select_columns(frame, target: str, inputs: str | None, path: Path):
@@ -45,9 +45,17 @@ def _rmse(est, X, y) -> float:
 
 
 def fit_table(frame, path: Path, target: str, inputs: str | None, validation: str | None,
-              estimator, seed: int, out_path: Path | None) -> None:
-    """Fit ``target`` from the input columns; hold out a random fraction of rows."""
+              estimator, seed: int, out_path: Path | None, prior: Path | None = None) -> None:
+    """Fit ``target`` from the input columns; hold out a random fraction of rows.
+
+    ``prior``: a TOML file whose constraints (those without ``target`` or with
+    ``target`` = the target column) go to ``estimator``'s ``prior``.
+    """
     X, y = select_columns(frame, target, inputs, path)
+    if prior is not None:
+        pk = read_prior(prior, [target], list(X.columns), estimator)[0][target]
+        if pk is not None:
+            estimator.set_params(prior=pk)
     try:
         fraction = float(validation or 0.0)
     except ValueError:
@@ -68,6 +76,9 @@ def fit_table(frame, path: Path, target: str, inputs: str | None, validation: st
     else:
         out.print("validation RMSE -  (no rows held out; --validation 0.2 holds out a fifth)")
     out.print(f"complexity {est.complexity_}, {est.model_.n_features} feature(s)")
+    if getattr(est, "constraint_samples_", None) is not None:
+        out.print(f"constraint violation C_c {est.c_c_:.4g}  "
+                  f"({est.constraint_samples_.n_samples} constraint samples)")
     if out_path is not None:
         est.save(out_path)
         out.print(f"saved to {out_path}")

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 from sklearn.base import BaseEstimator, clone
 
 from symid.data import Dataset, wrap_angle
 from symid.dynamics._predictor import Predictor
 from symid.expr import write_json
+from symid.prior import PriorKnowledge
 
 
 def default_regressor():
@@ -24,16 +27,68 @@ def check_dataset(data, what: str = "data") -> Dataset:
     return data
 
 
+def resolve_priors(prior, modelled, columns) -> dict:
+    """``{variable: PriorKnowledge or None}`` from a model's ``prior`` parameter.
+
+    Parameters
+    ----------
+    prior : PriorKnowledge, dict of str to PriorKnowledge, or None
+        One prior for every modelled variable, or one per variable (missing ones get none).
+    modelled : sequence of str
+    columns : dict of str to sequence of str
+        Each variable's model inputs; every constraint must name only these.
+    """
+    if prior is None or isinstance(prior, PriorKnowledge):
+        priors = dict.fromkeys(modelled, prior)
+    elif isinstance(prior, Mapping):
+        unknown = [k for k in prior if k not in modelled]
+        if unknown:
+            raise ValueError(f"prior names variable(s) {unknown} that are not modelled; "
+                             f"modelled: {list(modelled)}")
+        priors = {name: prior.get(name) for name in modelled}
+    else:
+        raise TypeError("prior must be a PriorKnowledge, a dict {variable: PriorKnowledge} or "
+                        f"None, got {type(prior).__name__}")
+    for name, pk in priors.items():
+        if pk is not None and not isinstance(pk, PriorKnowledge):
+            raise TypeError(f"prior[{name!r}] must be a PriorKnowledge, got {type(pk).__name__}")
+        if pk is None:
+            continue
+        try:
+            pk.check(list(columns[name]))
+        except ValueError as exc:
+            raise ValueError(f"prior of the model of {name!r}: {exc}") from None
+    return priors
+
+
+def takes_prior(regressor) -> bool:
+    """Whether ``regressor`` has a ``prior`` parameter (e.g. :class:`symid.BOSNGPRegressor`)."""
+    return "prior" in regressor.get_params(deep=False)
+
+
+def offers_candidates(regressor) -> bool:
+    """Whether ``regressor`` keeps candidate models (``candidates_`` and ``use_candidate``)."""
+    return callable(getattr(regressor, "use_candidate", None))
+
+
 class DynamicModelBase(BaseEstimator):
     """Shared ritual; subclasses say which variables they model and from which columns."""
 
-    def _fit_variables(self, X, Y, columns: dict[str, list[str]]) -> None:
-        """Fit one clone of ``regressor`` per target column of ``Y``."""
-        base = self.regressor if self.regressor is not None else default_regressor()
+    def _base_regressor(self):
+        return self.regressor if self.regressor is not None else default_regressor()
+
+    def _fit_variables(self, X, Y, columns: dict[str, list[str]], params=None) -> None:
+        """Fit one clone of ``regressor`` per target column of ``Y``.
+
+        ``params`` maps a variable to the ``set_params`` keywords of its clone.
+        """
+        base = self._base_regressor()
         self.models_ = {}
         self.predictors_ = {}
         for name in Y.columns:
             est = clone(base)
+            if (params or {}).get(name):
+                est.set_params(**params[name])
             cols = columns[name]
             est.fit(X[cols], Y[name].to_numpy())
             self.models_[name] = est
@@ -73,7 +128,8 @@ class DynamicModelBase(BaseEstimator):
 
     def to_dict(self) -> dict:
         self._check_fitted()
-        params = {k: v for k, v in self.get_params(deep=False).items() if k != "regressor"}
+        params = {k: v for k, v in self.get_params(deep=False).items()
+                  if k not in ("regressor", "prior")}
         return {"params": params, "meta": self._meta(),
                 "models": {n: p.to_dict() for n, p in self.predictors_.items()}}
 

@@ -3,15 +3,19 @@
 Sort the candidate models by validation RMSE_sim; take the first whose validation
 constraint violation ``C_c`` is at most the median ``C_c`` of all candidates.  The
 chosen model is non-dominated in (RMSE_sim, C_c) among the candidates.
+``select_candidates`` runs it inside ``StateSpaceModel.fit(data, validation)`` on the
+candidate models a regressor keeps (``candidates_``, e.g. :class:`symid.BOSNGPRegressor`).
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
 
 from symid.dynamics._base import check_dataset
+from symid.dynamics._predictor import Predictor
 from symid.integrate import SimulationDiverged
 from symid.prior import PriorKnowledge, data_bounds
 
@@ -29,6 +33,16 @@ class Selection:
     def order(self) -> np.ndarray:
         """Candidates by increasing validation RMSE_sim."""
         return np.argsort(self.rmse_sim, kind="stable")
+
+    def to_dict(self) -> dict:
+        """JSON-safe summary (non-finite values are written as text by the JSON writer)."""
+        return {"index": self.index, "rmse_sim": [float(v) for v in self.rmse_sim],
+                "c_c": [float(v) for v in self.c_c], "median_c_c": float(self.median_c_c)}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Selection:
+        return cls(int(data["index"]), np.array(data["rmse_sim"], dtype=float),
+                   np.array(data["c_c"], dtype=float), float(data["median_c_c"]))
 
 
 def _rmse_sim(model, data, variable) -> float:
@@ -48,7 +62,27 @@ def _violation(model, variable, prior: PriorKnowledge, data, seed) -> float:
     return samples.violation(predictor.predict)
 
 
-def select_model(candidates, validation, variable: str, prior: PriorKnowledge,
+def check_validation(validation, columns=()):
+    """``validation`` as a Dataset whose every sequence is long enough for RMSE_sim.
+
+    Parameters
+    ----------
+    validation : symid.data.Dataset
+    columns : sequence of str, optional
+        Columns the models need (their states and inputs).
+    """
+    validation = check_dataset(validation, "validation")
+    short = [sid for sid, a, b in validation._bounds() if b - a < 3]
+    if short:
+        raise ValueError(f"validation sequence(s) {short[:5]} have fewer than 3 samples: too "
+                         "short for RMSE_sim")
+    missing = [c for c in columns if c not in validation.frame.columns]
+    if missing:
+        raise ValueError(f"validation data lack the column(s) {missing} of the training data")
+    return validation
+
+
+def select_model(candidates, validation, variable: str, prior: PriorKnowledge | None = None,
                  seed: int = 0) -> Selection:
     """Choose one of ``candidates`` (fitted state-space models of ``variable``).
 
@@ -58,8 +92,10 @@ def select_model(candidates, validation, variable: str, prior: PriorKnowledge,
     validation : symid.data.Dataset
         Validation sequence(s), each with at least two transitions.
     variable : str
-    prior : PriorKnowledge
-        Its constraint samples are drawn in the validation data's bounds (``seed``).
+    prior : PriorKnowledge, optional
+        Its constraint samples are drawn in the validation data's bounds (``seed``; the
+        same samples judge every candidate).  Without one every ``C_c`` is 0 and the
+        candidate with the lowest validation RMSE_sim wins.
 
     Returns
     -------
@@ -70,13 +106,10 @@ def select_model(candidates, validation, variable: str, prior: PriorKnowledge,
     ----------
     Kubalik, Derner & Babuska (2021), Sec. 4.2, Algorithm 2.
     """
-    validation = check_dataset(validation, "validation")
+    validation = check_validation(validation)
     if not candidates:
         raise ValueError("select_model needs at least one candidate")
-    short = [sid for sid, a, b in validation._bounds() if b - a < 3]
-    if short:
-        raise ValueError(f"validation sequence(s) {short[:5]} have fewer than 3 samples: too "
-                         "short for RMSE_sim")
+    prior = prior if prior is not None else PriorKnowledge([])
     rmse = np.array([_rmse_sim(m, validation, variable) for m in candidates])
     cc = np.array([_violation(m, variable, prior, validation, seed) for m in candidates])
     median = float(np.median(cc))
@@ -84,3 +117,54 @@ def select_model(candidates, validation, variable: str, prior: PriorKnowledge,
         if cc[i] <= median:
             return Selection(int(i), rmse, cc, median)
     raise AssertionError("unreachable: some C_c is at most the median")
+
+
+def candidate_views(model, variable: str) -> list:
+    """One shallow copy of ``model`` per candidate of ``variable``'s fitted regressor.
+
+    Each view shares everything with ``model`` except the predictor of ``variable``,
+    built from a shallow copy of the regressor on which ``use_candidate(i)`` was called.
+    """
+    estimator = model.models_[variable]
+    columns = model.predictors_[variable].columns
+    views = []
+    for i in range(len(estimator.candidates_)):
+        chosen = copy.copy(estimator)
+        chosen.use_candidate(i)
+        view = copy.copy(model)
+        view.predictors_ = {**model.predictors_,
+                            variable: Predictor.from_estimator(chosen, columns)}
+        views.append(view)
+    return views
+
+
+def select_candidates(model, validation, priors: dict, seed: int = 0) -> dict:
+    """Algorithm 2 for every modelled variable whose regressor kept ``candidates_``.
+
+    Installs the chosen candidate in ``model`` (``use_candidate`` on its regressor, a
+    new predictor) and returns ``{variable: Selection}``.
+
+    Parameters
+    ----------
+    model : StateSpaceModel
+        Fitted; its ``models_`` are the per-variable regressors.
+    validation : symid.data.Dataset
+    priors : dict of str to PriorKnowledge or None
+        The prior of each variable; for ``None`` the regressor's own ``prior`` if it
+        has one, else selection by RMSE_sim alone.
+    seed : int
+        Seed of the validation constraint samples.
+    """
+    selections = {}
+    for name, estimator in model.models_.items():
+        if not getattr(estimator, "candidates_", None):
+            continue
+        prior = priors.get(name)
+        if prior is None and isinstance(getattr(estimator, "prior", None), PriorKnowledge):
+            prior = estimator.prior  # the regressor's own prior (StateSpaceModel prior=None)
+        sel = select_model(candidate_views(model, name), validation, name, prior, seed)
+        estimator.use_candidate(sel.index)
+        model.predictors_[name] = Predictor.from_estimator(
+            estimator, model.predictors_[name].columns)
+        selections[name] = sel
+    return selections

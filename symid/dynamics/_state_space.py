@@ -6,7 +6,14 @@ import numpy as np
 
 from symid import integrate
 from symid.dynamics import _jacobian
-from symid.dynamics._base import DynamicModelBase, check_dataset
+from symid.dynamics._base import (
+    DynamicModelBase,
+    check_dataset,
+    offers_candidates,
+    resolve_priors,
+    takes_prior,
+)
+from symid.dynamics._selection import Selection, check_validation, select_candidates
 from symid.expr import register_kind
 
 TARGETS = ("next", "delta", "derivative")
@@ -39,6 +46,18 @@ class StateSpaceModel(DynamicModelBase):
     model_inputs : dict of str to sequence of str, optional
         Regressor columns of a state's model (default: every state and input), e.g.
         ``{"vx": ["vx", "theta", "phi", "psi"]}`` for the drone.
+    prior : PriorKnowledge or dict of str to PriorKnowledge, optional
+        Prior knowledge of every modelled state, or of some (``{state: prior}``; the
+        others get none).  Its constraints name the state model's inputs (the columns
+        ``model_inputs[state]``) and constrain the regressor's output (for
+        ``target="next"`` the next value).  Each state's clone of ``regressor`` gets
+        ``set_params(prior=...)``; a regressor without a ``prior`` parameter is refused
+        unless ``fit`` gets validation data and the regressor keeps candidate models,
+        in which case the prior serves final model selection only.  When ``None`` the
+        regressor's own ``prior`` is left as it is.  Not saved by :meth:`save`.
+    random_state : int, default=0
+        Seed of the constraint samples drawn on the validation data for final model
+        selection (the same samples judge every candidate of a state).
 
     Attributes
     ----------
@@ -46,11 +65,15 @@ class StateSpaceModel(DynamicModelBase):
         The fitted regressor of each modelled state.
     states_, inputs_, angles_ : tuple of str
     Ts_ : float
+    selection_ : dict of str to Selection
+        Final model selection of each state whose regressor kept candidates, when
+        ``fit`` got validation data (empty otherwise); saved with the model.
 
     References
     ----------
     Kubalik, Derner & Babuska (2021), "Toward physically plausible data-driven
-    models", Sec. 3.1 (model structure) and Eq. (4) (RMSE_sim).
+    models", Sec. 3.1 (model structure), Eq. (4) (RMSE_sim) and Algorithm 2 (final
+    model selection).
 
     Examples
     --------
@@ -63,7 +86,8 @@ class StateSpaceModel(DynamicModelBase):
     """
 
     def __init__(self, regressor=None, target="next", integrator="euler", substeps=1,
-                 derivative="forward", filter_cutoff=None, states=None, model_inputs=None):
+                 derivative="forward", filter_cutoff=None, states=None, model_inputs=None,
+                 prior=None, random_state=0):
         self.regressor = regressor
         self.target = target
         self.integrator = integrator
@@ -72,16 +96,24 @@ class StateSpaceModel(DynamicModelBase):
         self.filter_cutoff = filter_cutoff
         self.states = states
         self.model_inputs = model_inputs
+        self.prior = prior
+        self.random_state = random_state
 
     # ------------------------------------------------------------------ fit
-    def fit(self, data, y=None) -> StateSpaceModel:
+    def fit(self, data, validation=None) -> StateSpaceModel:
         """Fit one regressor per state variable on the one-step transitions of ``data``.
 
         Parameters
         ----------
         data : symid.data.Dataset
-        y : None
-            Ignored (targets come from the dataset).
+        validation : symid.data.Dataset, optional
+            Validation sequence(s) (each of at least 3 samples) for final model
+            selection (:func:`select_model`, Algorithm 2): for every state whose fitted
+            regressor kept ``candidates_`` (e.g. :class:`symid.BOSNGPRegressor`), the
+            candidate with the lowest validation RMSE_sim among those whose validation
+            ``C_c`` is at most the median is installed (``use_candidate``).  A state
+            without prior knowledge has ``C_c = 0`` for all: the lowest RMSE_sim wins.
+            Needs a regressor that keeps candidates.
         """
         data = check_dataset(data)
         self._check_params(data)
@@ -93,7 +125,16 @@ class StateSpaceModel(DynamicModelBase):
         self.Ts_ = float(data.Ts)
         modelled = list(self.states) if self.states is not None else list(data.states)
         columns = {s: list((self.model_inputs or {}).get(s, X.columns)) for s in modelled}
-        self._fit_variables(X, Y[modelled], columns)
+        priors = resolve_priors(self.prior, modelled, columns)
+        base = self._base_regressor()
+        _check_prior_use(base, priors, validation)
+        if validation is not None:
+            validation = check_validation(validation, self.states_ + self.inputs_)
+        params = ({s: {"prior": pk} for s, pk in priors.items()}
+                  if self.prior is not None and takes_prior(base) else None)
+        self._fit_variables(X, Y[modelled], columns, params)
+        self.selection_ = ({} if validation is None else
+                           select_candidates(self, validation, priors, int(self.random_state)))
         return self
 
     def _check_params(self, data) -> None:
@@ -102,6 +143,8 @@ class StateSpaceModel(DynamicModelBase):
         integrate.scheme(self.integrator)
         if not (isinstance(self.substeps, int | np.integer) and self.substeps >= 1):
             raise ValueError(f"substeps must be an integer >= 1, got {self.substeps!r}")
+        if not (isinstance(self.random_state, int | np.integer) and self.random_state >= 0):
+            raise ValueError(f"random_state must be an integer >= 0, got {self.random_state!r}")
         regressors = set(data.states) | set(data.inputs)
         bad = [s for s in (self.states or ()) if s not in data.states]
         for name, cols in (self.model_inputs or {}).items():
@@ -116,8 +159,14 @@ class StateSpaceModel(DynamicModelBase):
             self.target]
 
     def _meta_items(self):
+        selection = {s: sel.to_dict() for s, sel in getattr(self, "selection_", {}).items()}
         return [("states_", self.states_), ("inputs_", self.inputs_),
-                ("angles_", self.angles_), ("Ts_", self.Ts_)]
+                ("angles_", self.angles_), ("Ts_", self.Ts_), ("selection_", selection)]
+
+    def _set_meta(self, meta: dict) -> None:
+        super()._set_meta({k: v for k, v in meta.items() if k != "selection_"})
+        self.selection_ = {s: Selection.from_dict(d)
+                           for s, d in meta.get("selection_", {}).items()}
 
     # ------------------------------------------------------------------ prediction
     def _regressors(self, X, U) -> np.ndarray:
@@ -310,6 +359,21 @@ class StateSpaceModel(DynamicModelBase):
             idx = [names.index(c) for c in p.columns]
             out[:, i, idx] = p.gradient(Z[:, idx])
         return out
+
+
+def _check_prior_use(regressor, priors: dict, validation) -> None:
+    """Refuse validation data or a prior that the regressor cannot use."""
+    name = type(regressor).__name__
+    if validation is not None and not offers_candidates(regressor):
+        raise ValueError(f"validation data serve final model selection among a regressor's "
+                         f"candidate models, and {name} keeps none (no use_candidate); fit "
+                         "without validation and judge the model with rmse_sim(validation)")
+    if validation is None and any(p is not None for p in priors.values()) and not takes_prior(
+            regressor):
+        raise ValueError(f"a prior is given but {name} has no 'prior' parameter; use a "
+                         "regressor that takes prior knowledge (symid.BOSNGPRegressor), or "
+                         "give validation data to a regressor that keeps candidate models to "
+                         "use the prior in final model selection only")
 
 
 def _padded(arrays):

@@ -17,18 +17,28 @@
     bound = 0.0                    # a number or an expression of the inputs
     domain = {d = [0.001, 0.075]}
 
-    [[feature]]                    # prior features
+    [[constraint]]
+    target = "phi"                 # optional: only the model of state phi
+    type = "invariant"
+    variable = "phi"
+    pinned = {va = 0.0}
+
+    [[feature]]                    # prior features (every model)
     expression = "vf*cos(phi)"
 
-Errors name the file, the line of the offending ``[[constraint]]`` and, for an
-unknown variable, the model's inputs.  (YAML is not read: TOML is in the standard
-library.)
+A constraint without ``target`` holds for every modelled variable.  A file with
+``target`` keys serves a whole state-space model: read it with
+:func:`load_target_priors` (``{state: PriorKnowledge}``); :func:`load_prior` reads
+files without them.  Errors name the file, the line of the offending
+``[[constraint]]`` and, for an unknown variable or target, the model's inputs or the
+known targets.  (YAML is not read: TOML is in the standard library.)
 """
 
 from __future__ import annotations
 
 import re
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 
 from symid.prior._constraints import Equality, Inequality, Invariant, Monotonic, Symmetric
@@ -55,22 +65,24 @@ def _constraint(entry: dict, where: str):
     if kind not in _TYPES:
         raise ValueError(f"{where}: type must be one of {sorted(_TYPES)}, got {kind!r}")
     cls, allowed = _TYPES[kind]
-    extra = sorted(set(entry) - allowed - {"type"})
+    extra = sorted(set(entry) - allowed - {"type", "target"})
     if extra:
         raise ValueError(f"{where}: unknown key(s) {extra} for {kind}; allowed: "
-                         f"{sorted(allowed)}")
-    args = {k: v for k, v in entry.items() if k != "type"}
+                         f"{sorted(allowed | {'target'})}")
+    target = entry.get("target")
+    if target is not None and not isinstance(target, str):
+        raise ValueError(f"{where}: target must be the name of a state, got {target!r}")
+    args = {k: v for k, v in entry.items() if k not in ("type", "target")}
     for key in ("domain",):
         if key in args:
             args[key] = {v: tuple(r) for v, r in args[key].items()}
     try:
-        return cls(**args)
+        return cls(**args), target
     except TypeError as exc:
         raise ValueError(f"{where}: {exc}") from None
 
 
-def parse_prior(text: str, source: str = "prior spec", variables=None):
-    """``(PriorKnowledge, [PriorFeature])`` from TOML text; checked against ``variables``."""
+def _document(text: str, source: str) -> dict:
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -79,20 +91,54 @@ def parse_prior(text: str, source: str = "prior spec", variables=None):
     if unknown:
         raise ValueError(f"{source}: unknown section(s) {unknown}; known: constraint, domain, "
                          "feature")
+    return doc
+
+
+def _entries(text: str, doc: dict, source: str) -> list[tuple[object, str | None, str]]:
+    """``(constraint, target or None, where)`` of every ``[[constraint]]``."""
     lines = _lines_of(text, "constraint")
-    constraints = []
+    out = []
     for i, entry in enumerate(doc.get("constraint", [])):
         where = f"{source} line {lines[i] if i < len(lines) else '?'} (constraint {i + 1})"
-        c = _constraint(entry, where)
-        if variables is not None:
-            try:
-                c.check(variables)
-            except ValueError as exc:
-                raise ValueError(f"{where}: {exc}") from None
-        constraints.append(c)
+        out.append((*_constraint(entry, where), where))
+    return out
+
+
+def _features(text: str, doc: dict, source: str) -> list[PriorFeature]:
+    lines = _lines_of(text, "feature")
+    out = []
+    for i, f in enumerate(doc.get("feature", [])):
+        if set(f) - {"expression", "decompose"} or "expression" not in f:
+            raise ValueError(f"{source} line {lines[i] if i < len(lines) else '?'} (feature "
+                             f"{i + 1}): a [[feature]] has the keys expression and decompose "
+                             f"(it goes into every model), got {sorted(f)}")
+        out.append(PriorFeature(f["expression"], bool(f.get("decompose", False))))
+    return out
+
+
+def _checked(constraint, variables, where: str):
+    if variables is not None:
+        try:
+            constraint.check(variables)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+    return constraint
+
+
+def parse_prior(text: str, source: str = "prior spec", variables=None):
+    """``(PriorKnowledge, [PriorFeature])`` from TOML text; checked against ``variables``.
+
+    A file with ``target`` keys is read by :func:`parse_target_priors` instead.
+    """
+    doc = _document(text, source)
+    entries = _entries(text, doc, source)
+    targeted = [where for _, target, where in entries if target is not None]
+    if targeted:
+        raise ValueError(f"{targeted[0]}: 'target' picks the model of one state; read this "
+                         "file with load_target_priors(path, states) (symid fit --states)")
+    constraints = [_checked(c, variables, where) for c, _, where in entries]
     domain = {v: tuple(r) for v, r in doc.get("domain", {}).items()}
-    features = [PriorFeature(f["expression"], bool(f.get("decompose", False)))
-                for f in doc.get("feature", [])]
+    features = _features(text, doc, source)
     pk = PriorKnowledge(constraints, domain)
     if variables is not None:
         pk.check(variables)
@@ -101,11 +147,94 @@ def parse_prior(text: str, source: str = "prior spec", variables=None):
     return pk, features
 
 
-def load_prior(path, variables=None):
-    """Read a prior-knowledge TOML file (see the module docstring)."""
+def _inputs_of(targets: list[str], variables) -> dict | None:
+    """``{target: inputs}`` from one input list for all or a mapping; ``None`` unchecked."""
+    if variables is None:
+        return None
+    if isinstance(variables, Mapping):
+        missing = [t for t in targets if t not in variables]
+        if missing:
+            raise ValueError(f"variables gives no inputs for target(s) {missing}")
+        return {t: list(variables[t]) for t in targets}
+    return dict.fromkeys(targets, list(variables))
+
+
+def _target_domain(doc: dict, source: str, inputs: dict | None) -> dict:
+    domain = {v: tuple(r) for v, r in doc.get("domain", {}).items()}
+    known = None if inputs is None else {v for cols in inputs.values() for v in cols}
+    unknown = [v for v in domain if known is not None and v not in known]
+    if unknown:
+        raise ValueError(f"{source}: [domain] names unknown variable(s) {unknown}; the "
+                         f"models' inputs are {sorted(known)}")
+    return domain
+
+
+def parse_target_priors(text: str, source: str = "prior spec", targets=(), variables=None):
+    """``({target: PriorKnowledge}, [PriorFeature])`` from TOML text with ``target`` keys.
+
+    A ``[[constraint]]`` with ``target = "x"`` goes into the prior of ``x`` only; one
+    without goes into every target's.  The ``[domain]`` ranges go into every prior
+    (restricted to that target's inputs); the features are for every model.
+
+    Parameters
+    ----------
+    text : str
+    source : str
+        Name of the file, for messages.
+    targets : sequence of str
+        The modelled variables (a state-space model's states; a table's target).
+    variables : sequence of str or dict of str to sequence of str, optional
+        The inputs of every target's model, or of each; constraints are then checked
+        against them (messages name the line and the target).
+
+    Raises
+    ------
+    ValueError
+        Naming the file and line, for an unknown target (listing ``targets``) or an
+        unknown variable (listing the model's inputs).
+    """
+    targets = list(targets)
+    if not targets:
+        raise ValueError("parse_target_priors needs the names of the modelled targets")
+    doc = _document(text, source)
+    inputs = _inputs_of(targets, variables)
+    per_target = {t: [] for t in targets}
+    for c, target, where in _entries(text, doc, source):
+        if target is not None and target not in per_target:
+            raise ValueError(f"{where}: unknown target {target!r}; the modelled "
+                             f"states/targets are {targets}")
+        for name in [target] if target is not None else targets:
+            per_target[name].append(_checked(c, None if inputs is None else inputs[name],
+                                             f"{where}, model of {name!r}"))
+    domain = _target_domain(doc, source, inputs)
+    features = _features(text, doc, source)
+    for cols in (inputs or {}).values():
+        for f in features:
+            f.trees(cols)
+    return {t: PriorKnowledge(cs, {v: r for v, r in domain.items()
+                                   if inputs is None or v in inputs[t]})
+            for t, cs in per_target.items()}, features
+
+
+def _read(path) -> tuple[str, str]:
     path = Path(path)
     try:
-        text = path.read_text()
+        return path.read_text(), str(path)
     except FileNotFoundError:
         raise FileNotFoundError(f"no such prior-knowledge file: {path}") from None
-    return parse_prior(text, str(path), variables)
+
+
+def load_prior(path, variables=None):
+    """Read a prior-knowledge TOML file without ``target`` keys (see the module docstring)."""
+    text, source = _read(path)
+    return parse_prior(text, source, variables)
+
+
+def load_target_priors(path, targets, variables=None):
+    """Read a prior-knowledge TOML file as ``({target: PriorKnowledge}, [PriorFeature])``.
+
+    See :func:`parse_target_priors`; e.g. ``StateSpaceModel(prior=load_target_priors(
+    "prior.toml", ["x", "y", "phi"])[0])``.
+    """
+    text, source = _read(path)
+    return parse_target_priors(text, source, targets, variables)
