@@ -50,6 +50,9 @@ def reproduce(
     smoke: Annotated[bool, Opt(help="The small profile of the experiment.")] = False,
     quiet: Annotated[bool, Opt("--quiet", "-q", help="No progress bar.")] = False,
     list_: Annotated[bool, Opt("--list", help="List the shipped experiments.")] = False,
+    problem: Annotated[list[str] | None, Opt(
+        "--problem", help="Only this problem of the experiment (repeatable), e.g. "
+                          "--problem drone.")] = None,
 ):
     """Run an experiment (resumable: stored runs are skipped), then report it."""
     from symid.experiments._library import get_experiment
@@ -63,6 +66,7 @@ def reproduce(
     exp = get_experiment(name)
     if smoke:
         exp = exp.smoke_profile()
+    exp = exp.select(problem)
     with _open_store(db, create=True) as store:
         summary = run_experiment(exp, store, runs=runs, jobs=jobs, scheduler=scheduler,
                                  dask_local=dask_local, quiet=quiet)
@@ -74,17 +78,23 @@ def reproduce(
             out.print("[yellow]failed runs are tried again on the next invocation; "
                       f"symid runs {db} --failed shows their errors[/yellow]")
         if out_dir is not None and not summary.interrupted:
-            _write_report(store, exp.name, out_dir, exp.report, exp)
+            _write_report(store, exp.name, out_dir, exp.report, exp, problems=problem)
     if summary.interrupted:
         raise typer.Exit(130)
 
 
-def _write_report(store, experiment: str, out_dir: Path, hints: dict, spec=None) -> None:
+def _write_report(store, experiment: str, out_dir: Path, hints: dict, spec=None,
+                  problems=None) -> None:
     from symid.experiments._grid import grid_report
     from symid.experiments._report import write_report
 
     frame = store.frame(experiment)
-    paths = write_report(frame, out_dir, metrics=hints.get("metrics"), title=experiment)
+    if problems:  # --problem: the report covers the chosen problems
+        frame = frame[frame["problem"].isin([p.name for p in spec.problems])]
+    metrics = hints.get("metrics")
+    if metrics is not None:  # a study's metrics that these runs have
+        metrics = [m for m in metrics if m in frame.columns]
+    paths = write_report(frame, out_dir, metrics=metrics, title=experiment)
     if hints.get("heatmaps"):
         text, maps = grid_report(frame, out_dir, hints["heatmaps"])
         grid = out_dir / "grid.md"
@@ -94,6 +104,10 @@ def _write_report(store, experiment: str, out_dir: Path, hints: dict, spec=None)
         from symid.experiments._traces import trace_plots
 
         paths += trace_plots(store, spec, out_dir)
+        if hints.get("study"):
+            from symid.experiments._library import study_report
+
+            paths += study_report(hints["study"])(store, spec, out_dir, frame=frame)
     out.print(f"report: {len(paths)} file(s) in {out_dir}")
 
 

@@ -3,7 +3,11 @@
 ``execute(run)`` depends only on the run's problem, method, variable and seed: the
 training data use the seed, test set ``i`` uses ``seed + 1000 (i + 1)``, the
 estimator's ``random_state`` is the seed.  The same seed gives every method the same
-data, so methods are compared on paired samples.
+data, so methods are compared on paired samples.  A problem with a ``data_seed`` (the
+papers' one measured data set) gives every run the same data; only the learner's seed
+changes.  A problem's ``prior`` names the paper's prior knowledge of each variable; a
+regressor that keeps candidate models (BOSNGP) gets the final model selection of
+Algorithm 2 on the problem's ``model["validation"]`` set.
 """
 
 from __future__ import annotations
@@ -52,16 +56,76 @@ class BusyRegressor:
         return np.full(len(X), self.mean_)
 
 
-def make_estimator(method, seed: int):
-    """The estimator of a method, seeded."""
-    if method.estimator == "sngp":
+ESTIMATORS = ("sngp", "bosngp", "graybox", "busy")
+
+
+def _estimator_class(name: str, method_name: str):
+    if name == "sngp":
         from symid.sr import SNGPRegressor
 
-        return SNGPRegressor(random_state=seed, n_jobs=1, **method.params)
-    if method.estimator == "busy":
-        return BusyRegressor(random_state=seed, **method.params)
-    raise ValueError(f"unknown estimator {method.estimator!r} in method {method.name!r}; "
-                     "known: 'sngp', 'busy'")
+        return SNGPRegressor, {"n_jobs": 1}
+    if name == "bosngp":
+        from symid.sr import BOSNGPRegressor
+
+        return BOSNGPRegressor, {"n_jobs": 1}
+    if name == "graybox":
+        from symid.baselines import GrayBoxRegressor
+
+        return GrayBoxRegressor, None
+    if name == "busy":
+        return BusyRegressor, {}
+    raise ValueError(f"unknown estimator {name!r} in method {method_name!r}; "
+                     f"known: {', '.join(repr(e) for e in ESTIMATORS)}")
+
+
+def estimator_params(method, problem=None, variable: str | None = None) -> dict:
+    """The settings a method's estimator gets on a problem and variable.
+
+    The problem's ``estimator`` settings that the estimator takes, then the method's
+    ``params``, then its ``per_variable[variable]`` (later ones win).
+    """
+    cls, _ = _estimator_class(method.estimator, method.name)
+    accepted = cls().get_params(deep=False) if problem is not None and problem.estimator else {}
+    shared = {k: v for k, v in (problem.estimator if problem is not None else {}).items()
+              if k in accepted}
+    return {**shared, **method.params, **method.per_variable.get(variable, {})}
+
+
+def make_estimator(method, seed: int, problem=None, variable: str | None = None):
+    """The estimator of a method, seeded (``random_state``; deterministic learners none).
+
+    With ``problem`` and ``variable`` it also gets the problem's shared settings and
+    the method's settings for the variable (:func:`estimator_params`).
+    """
+    cls, fixed = _estimator_class(method.estimator, method.name)
+    params = estimator_params(method, problem, variable)
+    if fixed is None:  # deterministic: no seed
+        return cls(**params)
+    return cls(**{**fixed, **params, "random_state": seed})
+
+
+def _paper_prior(system: str, variable: str):
+    from symid.prior import drone_prior, magman_prior, turtlebot_prior
+
+    if system == "magman":
+        if variable != "y":
+            raise ValueError(f"the magman prior is for y; got {variable!r}")
+        return magman_prior()
+    return {"turtlebot": turtlebot_prior, "drone": drone_prior}[system](variable)
+
+
+PAPER_PRIORS = ("turtlebot", "drone", "magman")
+"""Names of the prior knowledge of Kubalik, Derner & Babuska (2021), Secs. 5.1.3-5.3.3."""
+
+
+def prior_of(problem, variable: str):
+    """The problem's prior knowledge of ``variable`` (``problem.prior``), or None."""
+    if problem is None or problem.prior is None:
+        return None
+    if problem.prior not in PAPER_PRIORS:
+        raise ValueError(f"unknown prior {problem.prior!r} in problem {problem.name!r}; "
+                         f"known: {list(PAPER_PRIORS)}")
+    return _paper_prior(problem.prior, variable)
 
 
 def make_data(problem, seed: int):
@@ -69,7 +133,9 @@ def make_data(problem, seed: int):
 
     Every method and variable of a seed uses the same data, so a worker process keeps
     the last few data sets (simulating a pendulum log costs more than fitting it).
+    A problem with a ``data_seed`` gives every run the data of that seed.
     """
+    seed = seed if getattr(problem, "data_seed", None) is None else int(problem.data_seed)
     key = (json.dumps(problem.config(), sort_keys=True, default=str), seed)
     if key not in _DATA_CACHE:
         if len(_DATA_CACHE) >= DATA_CACHE_SIZE:
@@ -93,20 +159,30 @@ def _make_data(problem, seed: int):
         return parts[0], dict(zip(names, parts[1:], strict=True))
     tests = {}
     for i, (name, test) in enumerate(problem.tests.items()):
+        if "protocol" not in test:
+            raise ValueError(f"problem {problem.name!r}: test {name!r} has no protocol "
+                             "(only the parts of a split may go without)")
         tests[name] = system.collect(test["protocol"], seed=seed + TEST_SEED_STRIDE * (i + 1),
                                      **test.get("options", {}))
     return data, tests
 
 
 def make_model(problem, variable: str, estimator):
+    """The dynamic model of one variable; a state-space model gets the problem's prior
+    when its regressor can use it (takes a prior, or keeps candidates to select from)."""
     from symid.dynamics import NARXModel, StateSpaceModel
+    from symid.dynamics._base import offers_candidates, takes_prior
 
     opts = dict(problem.model)
     kind = opts.pop("kind", "state-space")
     opts.pop("horizon", None)
+    opts.pop("validation", None)
     if kind == "state-space":
         inputs = opts.pop("model_inputs", {})
         model_inputs = {variable: inputs[variable]} if variable in inputs else None
+        prior = prior_of(problem, variable)
+        if prior is not None and (takes_prior(estimator) or offers_candidates(estimator)):
+            opts["prior"] = {variable: prior}
         return StateSpaceModel(estimator, states=[variable], model_inputs=model_inputs, **opts)
     if kind == "narx":
         return NARXModel(regressor=estimator, outputs=[variable], **opts)
@@ -126,20 +202,154 @@ def _sim(model, data, variable: str, horizon) -> float:
     return value if np.isfinite(value) else float("inf")
 
 
-def metrics_of(model, variable: str, train, tests: dict, horizon=None) -> dict:
-    """Training RMSE, and one-step RMSE and RMSE_sim on every test set."""
+DEFAULT_SET_METRICS = ("rmse", "rmse_sim")
+SET_METRICS = ("rmse", "rmse_sim", "c_c", "ed", "offset", "rmse_sim_end")
+C_C_SEED = 0
+"""Seed of the constraint samples of the ``c_c`` metric (as final model selection's)."""
+
+
+def set_metrics(problem, name: str) -> tuple[str, ...]:
+    """What to measure on test set ``name`` of ``problem`` (its entry's ``"metrics"``)."""
+    entry = problem.tests.get(name, {}) if problem is not None else {}
+    wanted = tuple(entry.get("metrics", DEFAULT_SET_METRICS))
+    unknown = [m for m in wanted if m not in SET_METRICS]
+    if unknown:
+        raise ValueError(f"problem {problem.name!r}, test {name!r}: unknown metric(s) "
+                         f"{unknown}; known: {list(SET_METRICS)}")
+    return wanted
+
+
+def c_c_on(model, variable: str, prior, data, seed: int = C_C_SEED) -> float:
+    """``C_c`` of ``variable``'s model on constraint samples drawn in ``data``'s bounds."""
+    from symid.prior import data_bounds
+
+    predictor = model.predictors_[variable]
+    cols = list(predictor.columns)
+    samples = prior.samples(cols, data_bounds(data.frame[cols].to_numpy(), cols), seed=seed)
+    with np.errstate(all="ignore"):
+        return samples.violation(predictor.predict)
+
+
+def _feedback(model, data, variable: str):
+    """The fed-back runs of Eq. (4), or None when the simulation diverges."""
+    from symid.integrate import SimulationDiverged
+
+    try:
+        with np.errstate(all="ignore"):
+            preds, truths = model.feedback_runs(data, variable)
+    except SimulationDiverged:
+        return None
+    if not all(np.all(np.isfinite(p)) for p in preds):
+        return None
+    return preds, truths
+
+
+def settle_offset(model, data, variable: str, rest: float = 0.0) -> float:
+    """``|y_sim(end) - rest|`` of the fed-back simulation (Eq. 4), averaged over sequences.
+
+    Magman (Kubalik et al. 2021, Fig. 10): the ball released near the active coil
+    should settle above it, at ``y = 0``; a model that settles elsewhere (or drifts)
+    has a large offset.  Infinite when the simulation diverges.
+    """
+    runs = _feedback(model, data, variable)
+    if runs is None:
+        return float("inf")
+    return float(np.mean([abs(p[-1] - rest) for p in runs[0]]))
+
+
+def rmse_sim_end(model, data, variable: str, window: float = 1.5) -> float:
+    """RMSE of the fed-back simulation over the last ``window`` seconds of each sequence."""
+    runs = _feedback(model, data, variable)
+    if runs is None:
+        return float("inf")
+    n = max(1, int(round(window / data.Ts)))
+    err = np.concatenate([model._error(p[-n:], t[-n:], variable)
+                          for p, t in zip(*runs, strict=True)])
+    return float(np.sqrt(np.mean(err ** 2)))
+
+
+def metrics_of(model, variable: str, train, tests: dict, horizon=None, problem=None) -> dict:
+    """Training RMSE, and one-step RMSE and RMSE_sim on every test set.
+
+    With ``problem``, each test set gets the metrics its entry asks for
+    (:func:`set_metrics`): ``{name}_rmse``, ``{name}_rmse_sim``, ``{name}_c_c`` (needs
+    ``problem.prior``), ``{name}_offset``, ``{name}_rmse_sim_end``, and ``test_ed``: the
+    one-step error as a forward-difference derivative error (RMSE / Ts), pooled over
+    the sets that ask for ``"ed"`` (the seed's ``e_d^test``).
+    """
     with np.errstate(all="ignore"):
         out = {"train_rmse": model.rmse_step(train)[variable]}
+    prior = prior_of(problem, variable)
+    ed_sum, ed_n = 0.0, 0
     for name, data in tests.items():
-        with np.errstate(all="ignore"):
-            out[f"{name}_rmse"] = model.rmse_step(data)[variable]
+        wanted = set_metrics(problem, name)
+        entry = problem.tests.get(name, {}) if problem is not None else {}
+        if "rmse" in wanted or "ed" in wanted:
+            with np.errstate(all="ignore"):
+                step = model.rmse_step(data)[variable]
+            if "rmse" in wanted:
+                out[f"{name}_rmse"] = step
+            if "ed" in wanted:
+                n = len(data.transitions("next")[0])
+                ed_sum, ed_n = ed_sum + n * (step / data.Ts) ** 2, ed_n + n
         lengths = [len(a) for a in data.arrays(data.variables[:1])]
-        if min(lengths) > getattr(model, "lag", 1) + 1:
+        long_enough = min(lengths) > getattr(model, "lag", 1) + 1
+        if "rmse_sim" in wanted and long_enough:
             out[f"{name}_rmse_sim"] = _sim(model, data, variable, horizon)
+        if "c_c" in wanted and prior is not None:
+            out[f"{name}_c_c"] = c_c_on(model, variable, prior, data)
+        if "offset" in wanted:
+            out[f"{name}_offset"] = settle_offset(model, data, variable,
+                                                  float(entry.get("rest", 0.0)))
+        if "rmse_sim_end" in wanted:
+            out[f"{name}_rmse_sim_end"] = rmse_sim_end(model, data, variable,
+                                                       float(entry.get("window", 1.5)))
+    if ed_n:
+        out["test_ed"] = float(np.sqrt(ed_sum / ed_n))
     est = model.models_[variable]
     for attr, name in (("complexity_", "complexity"), ("n_features_used_", "n_features_used")):
         if hasattr(est, attr):
             out[name] = float(getattr(est, attr))
+    return out
+
+
+def pool_metrics(model, variable: str) -> dict:
+    """Where a multi-model learner's candidates and choices come from (Table 1, Fig. 8).
+
+    For a regressor with ``candidates_`` (BOSNGP): ``n_candidates_p1/_p2`` (final models
+    of phase I / II), ``n_front_p1/_p2`` (of them on the training Pareto front in
+    ``(C_t, C_c)``), ``n_model_evaluations``; after final model selection on validation data
+    also ``n_vfront_p1/_p2`` (on the validation front in ``(RMSE_sim, C_c)``),
+    ``selected_phase`` and ``pool``: JSON text of every candidate's ``phase``, training
+    ``c_t`` and ``c_c`` and validation ``rmse_sim`` and ``c_c``.  Empty otherwise.
+    """
+    est = model.models_[variable]
+    cands = getattr(est, "candidates_", None)
+    if not cands:
+        return {}
+    phase = np.array([c.phase for c in cands])
+    front = {id(c) for c in getattr(est, "pareto_front_", ())}
+    on_front = np.array([id(c) in front for c in cands])
+    out = {f"n_candidates_p{k}": float(np.sum(phase == k)) for k in (1, 2)}
+    out.update({f"n_front_p{k}": float(np.sum(on_front & (phase == k))) for k in (1, 2)})
+    result = getattr(est, "result_", None)
+    if hasattr(result, "n_model_evaluations"):
+        out["n_model_evaluations"] = float(result.n_model_evaluations)
+    pool = {"phase": phase.tolist(), "c_t": [float(c.c_t) for c in cands],
+            "train_c_c": [float(c.c_c) for c in cands]}
+    selection = getattr(model, "selection_", {}).get(variable)
+    if selection is not None:
+        from symid.sr import _nsga
+
+        rmse, cc = np.asarray(selection.rmse_sim, float), np.asarray(selection.c_c, float)
+        finite = np.where(np.isfinite(rmse), rmse, np.finfo(float).max)
+        vfront = np.zeros(len(cands), dtype=bool)
+        vfront[list(_nsga.pareto_indices(np.column_stack([finite, cc])))] = True
+        out.update({f"n_vfront_p{k}": float(np.sum(vfront & (phase == k))) for k in (1, 2)})
+        out["selected_phase"] = float(phase[selection.index])
+        pool.update({"rmse_sim": rmse.tolist(), "c_c": cc.tolist(),
+                     "selected": int(selection.index)})
+    out["pool"] = json.dumps(pool, allow_nan=True)
     return out
 
 
@@ -176,10 +386,23 @@ def execute(run: RunSpec) -> RunRecord:
 
 
 def _fit_and_measure(run: RunSpec, wall: float):
-    train, tests = make_data(run.problem, run.seed)
-    model = make_model(run.problem, run.variable, make_estimator(run.method, run.seed))
-    model.fit(train)
-    metrics = metrics_of(model, run.variable, train, tests, run.problem.model.get("horizon"))
+    from symid.dynamics._base import offers_candidates
+
+    problem = run.problem
+    train, tests = make_data(problem, run.seed)
+    estimator = make_estimator(run.method, run.seed, problem, run.variable)
+    model = make_model(problem, run.variable, estimator)
+    validation = problem.model.get("validation")
+    if validation is not None and validation not in tests:
+        raise ValueError(f"problem {problem.name!r}: validation set {validation!r} is not "
+                         f"one of its test sets {list(tests)}")
+    if validation is not None and offers_candidates(estimator):
+        model.fit(train, validation=tests[validation])   # Algorithm 2 picks the model
+    else:
+        model.fit(train)
+    metrics = metrics_of(model, run.variable, train, tests, problem.model.get("horizon"),
+                         problem=problem)
+    metrics.update(pool_metrics(model, run.variable))
     metrics["fit_s"] = time.perf_counter() - wall
     try:
         model_doc = model.to_dict()

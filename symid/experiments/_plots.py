@@ -216,11 +216,11 @@ def plot_heatmap(frame, x: str, y: str, metric: str, out_path, title: str | None
     return _save(fig, out_path)
 
 
-def _reference_limits(t_y) -> tuple[float, float] | None:
+def _reference_limits(t_y, widen: float = 1.0) -> tuple[float, float] | None:
     y = t_y[1][np.isfinite(t_y[1])]
     if not y.size:
         return None
-    span = max(float(y.max() - y.min()), 1e-12)
+    span = widen * max(float(y.max() - y.min()), 1e-12)
     return (float(y.min()) - span, float(y.max()) + span)
 
 
@@ -293,3 +293,134 @@ def distribution_plots(frame, by, metrics, plot_dir) -> list[tuple[str, Path]]:
                                       by_value=group_label(by, key))
             written.append((f"{group_label(by, key)}: {metric}", path))
     return written
+
+
+def _axes_limits(ax, reference, widen: float = 1.0) -> None:
+    """Limit the y axis to ``reference``'s range widened by ``widen`` spans (see plot_traces)."""
+    limits = _reference_limits(reference, widen)
+    low, high = ax.get_ylim()
+    if limits is not None and (low < limits[0] or high > limits[1]):
+        ax.set_ylim(max(low, limits[0]), min(high, limits[1]))
+
+
+def plot_trace_grid(panels: dict, out_path, title: str | None = None,
+                    last: float | None = None, hline: float | None = None,
+                    widen: float = 1.0) -> Path:
+    """A grid of trace panels (Figs. 9 and 10 of Kubalik et al. 2021).
+
+    Parameters
+    ----------
+    panels : dict of (str, str) to dict of str to (t, y)
+        ``(row, column)`` -> traces as for :func:`plot_traces` (the first, measured
+        one is the grey reference).  Rows and columns keep their order of first
+        appearance; the row names label the y axes, the column names the titles.
+    out_path : str or Path
+    title : str, optional
+    last : float, optional
+        Show only the last ``last`` seconds of every trace (Fig. 10: 1.5 s).
+    hline : float, optional
+        A dashed horizontal line (e.g. the rest position ``y = 0``).
+    widen : float, default=1.0
+        The y axis of a panel spans at most the reference's range widened by ``widen``
+        times its span on each side (a diverging simulation does not flatten the others).
+
+    Returns
+    -------
+    Path
+        A label keeps its colour in every panel; one legend for all of them.
+    """
+    if not panels:
+        raise ValueError("plot_trace_grid needs at least one panel")
+    rows = list(dict.fromkeys(r for r, _ in panels))
+    cols = list(dict.fromkeys(c for _, c in panels))
+    firsts = {next(iter(traces)) for traces in panels.values() if traces}
+    labels = [lb for traces in panels.values() for lb in list(traces)[1:] if lb not in firsts]
+    colors = {lb: f"C{i % 10}" for i, lb in enumerate(dict.fromkeys(labels))}
+    fig = _figure(3.6 * len(cols) + 0.6, 2.6 * len(rows) + 0.9)
+    axes = fig.subplots(len(rows), len(cols), squeeze=False)
+    legend = {}
+    for (r, c), traces in panels.items():
+        ax = axes[rows.index(r)][cols.index(c)]
+        reference = None
+        for i, (label, (t, y)) in enumerate(traces.items()):
+            t, y = np.asarray(t, float).ravel(), np.asarray(y, float).ravel()
+            if last is not None and t.size:
+                keep = t >= t[-1] - last
+                t, y = t[keep], y[keep]
+            style = ({"color": "0.35", "lw": 2.2, "zorder": 2} if i == 0
+                     else {"color": colors.get(label, "C0"), "lw": 1.2, "zorder": 3})
+            (line,) = ax.plot(t, y, label=label, **style)
+            legend.setdefault(label, line)
+            reference = (t, y) if i == 0 else reference
+        if hline is not None:
+            ax.axhline(hline, color="k", lw=0.7, ls="--", zorder=1)
+        if reference is not None:
+            _axes_limits(ax, reference, widen)
+        ax.set_title(str(c), fontsize=9)
+        ax.set_ylabel(str(r))
+        ax.set_xlabel("time [s]")
+    fig.legend(list(legend.values()), list(legend), loc="outside lower center",
+               ncols=min(len(legend), 5), fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return _save(fig, out_path)
+
+
+def _log_floor(values) -> float:
+    """Where zeros go on a log axis: a decade below the smallest positive value."""
+    positive = values[np.isfinite(values) & (values > 0)]
+    return float(positive.min()) / 10.0 if positive.size else 1e-12
+
+
+def plot_pool_scatter(pools: dict, out_path, title: str | None = None,
+                      xlabel: str = "validation RMSE_sim",
+                      ylabel: str = "validation C_c") -> Path:
+    """Models of several pools in the (RMSE_sim, C_c) plane, log-log (Fig. 8).
+
+    Parameters
+    ----------
+    pools : dict of str to (x, y)
+        Label to arrays of shape (n,) each (e.g. every final model of 50 runs).  Each
+        pool's median-median point (median x, median y) is drawn as a red marker.
+    out_path : str or Path
+    title : str, optional
+
+    Returns
+    -------
+    Path
+        Zeros (a model without violation) are drawn a decade below the smallest positive
+        value; diverged models (infinite x) are left out and counted in the legend.
+    """
+    fig = _figure(5.5, 4.2)
+    ax = fig.add_subplot()
+    arrays = {k: (np.asarray(x, float).ravel(), np.asarray(y, float).ravel())
+              for k, (x, y) in pools.items()}
+    every_y = np.concatenate([y for _, y in arrays.values()] or [np.empty(0)])
+    floor = _log_floor(every_y)
+    colors = ("tab:green", "tab:blue", "tab:orange", "tab:purple")
+    markers = ("o", "s", "D", "^")
+    for i, (label, (x, y)) in enumerate(arrays.items()):
+        ok = np.isfinite(x) & np.isfinite(y)
+        shown_y = np.where(y[ok] > 0, y[ok], floor)
+        k = int((~ok).sum())
+        ax.scatter(x[ok], shown_y, s=9, alpha=0.45, color=colors[i % 4],
+                   label=f"{label} ({ok.sum()} models" + (f", {k} diverged)" if k else ")"))
+        if ok.any():
+            mx, my = quartiles(x[ok])[1], quartiles(y[ok])[1]
+            ax.scatter([mx], [my if my > 0 else floor], s=70, color="red",
+                       marker=markers[i % 4], edgecolor="black", zorder=5,
+                       label=f"{label}: median-median")
+    positive_x = np.concatenate([x[np.isfinite(x) & (x > 0)] for x, _ in arrays.values()]
+                                or [np.empty(0)])
+    if positive_x.size:
+        ax.set_xscale("log")
+    if np.any(every_y[np.isfinite(every_y)] > 0):
+        ax.set_yscale("log")
+        ax.axhline(floor, color="0.6", lw=0.6, ls=":")
+        ax.text(0.01, floor, "C_c = 0", color="0.4", fontsize=7, va="bottom",
+                transform=ax.get_yaxis_transform())
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title or "")
+    return _save(fig, out_path)

@@ -27,6 +27,21 @@ def _label(name: str, combo: dict) -> str:
     return name + "".join(f"/{k}={v}" for k, v in combo.items())
 
 
+def _config(obj, optional: dict) -> dict:
+    """``dataclasses.asdict(obj)`` without the ``optional`` fields left at their defaults.
+
+    Fields added after a study first ran stay out of its run keys while unused, so
+    stored runs are not run again.
+    """
+    return {k: v for k, v in dataclasses.asdict(obj).items()
+            if k not in optional or v != optional[k]}
+
+
+def _matches(name: str, patterns) -> bool:
+    """``name`` is one of ``patterns`` or starts with ``pattern + "/"`` (a grid point)."""
+    return any(name == p or name.startswith(f"{p}/") for p in patterns)
+
+
 def _expand(grid: dict) -> list[dict]:
     if not grid:
         return [{}]
@@ -55,7 +70,27 @@ class Problem:
         ``ny``, ``nu``, ``model_inputs``).
     split : tuple of int, optional
         Split the training protocol's sequences into parts (train first, then the
-        ``split_names`` of the others) instead of collecting test protocols.
+        ``split_names`` of the others) instead of collecting test protocols.  The
+        ``tests`` may then name split parts without a protocol, to give their
+        ``metrics``.
+    prior : str, optional
+        The paper's prior knowledge of the modelled variables, by system:
+        ``"turtlebot"``, ``"drone"`` or ``"magman"``
+        (:func:`symid.experiments._execute.prior_of`).  It drives the BOSNGP search,
+        the final model selection and the ``c_c`` metric.
+    estimator : dict
+        Settings for every method's estimator on this problem that it takes (e.g. the
+        function set and ``n_features`` a paper fixes per problem); a method's own
+        params win.
+    data_seed : int, optional
+        Every run uses the data of this seed (one data set, as measured once in the
+        papers); by default each run's data come from its own seed.
+
+    A test entry may carry ``"metrics"``: what to measure on it, from ``"rmse"``,
+    ``"rmse_sim"`` (the default pair), ``"c_c"`` (constraint violation of the prior),
+    ``"ed"`` (the one-step error as a derivative error, pooled over the sets that ask
+    into ``test_ed``) and ``"offset"`` (``|y_sim(end) - rest|`` of the fed-back
+    simulation, ``"rest"`` default 0).
     """
 
     name: str
@@ -68,21 +103,42 @@ class Problem:
     split: tuple[int, ...] | None = None
     split_names: tuple[str, ...] = ()
     params: dict = field(default_factory=dict)
+    prior: str | None = None
+    estimator: dict = field(default_factory=dict)
+    data_seed: int | None = None
 
     def config(self) -> dict:
-        return dataclasses.asdict(self)
+        return _config(self, {"prior": None, "estimator": {}, "data_seed": None})
 
 
 @dataclass(frozen=True)
 class Method:
-    """A learner and its settings (``estimator`` is ``"sngp"`` or ``"busy"``)."""
+    """A learner and its settings.
+
+    Parameters
+    ----------
+    name : str
+    estimator : str
+        ``"sngp"``, ``"bosngp"``, ``"graybox"`` or ``"busy"``.
+    params : dict
+        Estimator settings.
+    problems : tuple of str, optional
+        Run only on these problems (a name also matches its grid points); default all.
+    per_variable : dict of str to dict
+        Settings for one modelled variable only (e.g. its prior features).
+    """
 
     name: str
     estimator: str = "sngp"
     params: dict = field(default_factory=dict)
+    problems: tuple[str, ...] | None = None
+    per_variable: dict = field(default_factory=dict)
 
     def config(self) -> dict:
-        return dataclasses.asdict(self)
+        return _config(self, {"problems": None, "per_variable": {}})
+
+    def runs_on(self, problem: str) -> bool:
+        return self.problems is None or _matches(problem, self.problems)
 
 
 @dataclass(frozen=True)
@@ -119,10 +175,12 @@ class Experiment:
     description : str
     smoke : dict
         The small profile (``--smoke``): ``runs``, ``method_params`` merged into every
-        method's settings, ``problems`` / ``methods``: the names to keep.
+        method's settings, ``estimator_params`` (``{estimator: params}``) merged into
+        the methods of that estimator, ``problems`` / ``methods``: the names to keep.
     report : dict
         Hints for the report: ``metrics`` to tabulate, ``heatmaps`` as
-        ``[[x, y, metric], ...]`` over parameter columns.
+        ``[[x, y, metric], ...]`` over parameter columns, ``study``: the name of a
+        study-specific report (:data:`symid.experiments._library.STUDY_REPORTS`).
     """
 
     name: str
@@ -142,6 +200,8 @@ class Experiment:
         n = self.runs if runs is None else runs
         out = []
         for problem, method in itertools.product(self.problems, self.methods):
+            if not method.runs_on(problem.name):
+                continue
             for variable in problem.variables or _states_of(problem.system):
                 out += [RunSpec(self.name, problem, method, variable, s) for s in range(n)]
         return out
@@ -151,12 +211,29 @@ class Experiment:
         s = self.smoke
         keep_m = s.get("methods") or [m.name for m in self.methods]
         keep_p = s.get("problems") or [p.name for p in self.problems]
+        by_estimator = s.get("estimator_params", {})
         methods = tuple(dataclasses.replace(m, params={**m.params,
-                                                       **s.get("method_params", {})})
+                                                       **s.get("method_params", {}),
+                                                       **by_estimator.get(m.estimator, {})})
                         for m in self.methods if m.name in keep_m)
         problems = tuple(p for p in self.problems if p.name in keep_p)
         return dataclasses.replace(self, problems=problems, methods=methods,
                                    runs=s.get("runs", 2))
+
+    def select(self, problems=None) -> Experiment:
+        """The same experiment on some of its problems only (a name matches its grid points).
+
+        Raises ValueError naming the problems when one of ``problems`` matches none.
+        """
+        if not problems:
+            return self
+        names = [p.name for p in self.problems]
+        unknown = [q for q in problems if not any(_matches(n, [q]) for n in names)]
+        if unknown:
+            raise ValueError(f"experiment {self.name!r} has no problem(s) {unknown}; "
+                             f"its problems are {names}")
+        return dataclasses.replace(
+            self, problems=tuple(p for p in self.problems if _matches(p.name, problems)))
 
 
 def _states_of(system: str) -> tuple[str, ...]:
@@ -187,8 +264,11 @@ def methods_from(entry: dict) -> list[Method]:
     """Methods from a spec entry; ``grid`` over estimator settings expands it."""
     entry = dict(entry)
     grid = entry.pop("grid", {})
+    problems = tuple(entry["problems"]) if entry.get("problems") else None
     return [Method(name=_label(entry["name"], combo), estimator=entry.get("estimator", "sngp"),
-                   params={**entry.get("params", {}), **combo}) for combo in _expand(grid)]
+                   params={**entry.get("params", {}), **combo}, problems=problems,
+                   per_variable=dict(entry.get("per_variable", {})))
+            for combo in _expand(grid)]
 
 
 def experiment_from_dict(doc: dict, source: str = "spec") -> Experiment:
