@@ -1,0 +1,156 @@
+"""symid.control: grids, interpolation, value iteration, greedy policy, rollouts, tasks."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from symid.control import (
+    GreedyPolicy,
+    Grid,
+    pendulum_swing_up,
+    rollout,
+    upright_for,
+    value_iteration,
+)
+
+
+# ------------------------------------------------------------------ grid
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-5, 5), st.floats(-5, 5), st.floats(-5, 5))
+def test_interpolation_is_exact_for_multilinear_functions(a, b, c):
+    grid = Grid([(-1.0, 2.0), (0.0, 1.0)], (7, 5))
+
+    def f(P):
+        return a + b * P[:, 0] + c * P[:, 1] + a * b * P[:, 0] * P[:, 1]
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform([-1, 0], [2, 1], size=(50, 2))
+    np.testing.assert_allclose(grid.locate(X)(f(grid.points)), f(X), atol=1e-9)
+
+
+def test_weights_are_a_partition_of_unity_and_grid_points_are_reproduced():
+    grid = Grid([(-np.pi, np.pi), (-3.0, 3.0)], (12, 9), periodic=(True, False))
+    where = grid.locate(grid.points)
+    np.testing.assert_allclose(where.weight.sum(axis=1), 1.0)
+    values = np.arange(grid.n_total, dtype=float)
+    np.testing.assert_allclose(where(values), values)
+
+
+def test_periodic_dimension_wraps():
+    grid = Grid([(-np.pi, np.pi)], 8, periodic=(True,))
+    values = np.cos(grid.points[:, 0])
+    a = grid.locate([[np.pi - 0.1]])(values)
+    b = grid.locate([[-np.pi - 0.1]])(values)
+    c = grid.locate([[3 * np.pi - 0.1]])(values)
+    assert a == pytest.approx(b) and a == pytest.approx(c)
+    # between the last point and the first (across the seam) the weights mix both
+    where = grid.locate([[np.pi - 1e-3]])
+    assert set(where.index[0][where.weight[0] > 1e-6]) == {0, 7}
+
+
+def test_points_outside_or_non_finite_are_clipped_and_counted():
+    grid = Grid([(0.0, 1.0), (0.0, 1.0)], (3, 3))
+    where = grid.locate([[2.0, 0.5], [0.5, 0.5], [np.nan, 0.5], [np.inf, -np.inf]])
+    assert where.n_clipped == 1 and where.n_nonfinite == 2
+    assert np.all(np.isfinite(where.weight))
+    np.testing.assert_allclose(grid.clip([[2.0, -1.0]]), [[1.0, 0.0]])
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"bounds": [(0, 1)], "n_points": 1}, "at least 2"),
+    ({"bounds": [(0, 1)], "n_points": 2, "periodic": (True,)}, "at least 3"),
+    ({"bounds": [(1, 1)], "n_points": 4}, "hi > lo"),
+    ({"bounds": [], "n_points": 4}, "at least one dimension"),
+])
+def test_bad_grids_are_named(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Grid(**kwargs)
+
+
+# ------------------------------------------------------------------ value iteration
+def chain():
+    """A 1-D walk on 0..10 with reward 1 at the right end: V is known in closed form."""
+    grid = Grid([(0.0, 10.0)], 11)
+
+    def step(X, U):
+        return np.clip(X + U, 0.0, 10.0)
+
+    def reward(X, U, Xn):
+        return (Xn[:, 0] >= 10.0).astype(float)
+
+    return grid, step, reward
+
+
+def test_value_iteration_matches_the_closed_form_on_a_chain():
+    grid, step, reward = chain()
+    res = value_iteration(step, reward, grid, [-1.0, 0.0, 1.0], gamma=0.9, tol=1e-10)
+    assert res.converged
+    x = grid.points[:, 0]
+    # from x the goal is reached after 10 - x steps, then reward 1 forever
+    expected = 0.9 ** np.maximum(10 - x - 1, 0) / (1 - 0.9)
+    expected[-1] = 1 / (1 - 0.9)
+    np.testing.assert_allclose(res.V, expected, rtol=1e-8)
+    assert np.all(res.actions[res.policy[:-1], 0] == 1.0)
+
+
+def test_nonfinite_model_never_makes_v_nan():
+    grid, _, reward = chain()
+
+    def broken(X, U):
+        out = X + U
+        out[::3] = np.nan
+        out[1::5] = np.inf
+        return out
+
+    res = value_iteration(broken, reward, grid, [-1.0, 1.0], gamma=0.9)
+    assert np.all(np.isfinite(res.V)) and res.n_nonfinite > 0
+
+
+@pytest.mark.parametrize("actions", [[], np.zeros((0, 1))])
+def test_empty_action_set_is_an_error(actions):
+    grid, step, reward = chain()
+    with pytest.raises(ValueError, match="action set is empty"):
+        value_iteration(step, reward, grid, actions)
+
+
+def test_bad_gamma_is_named():
+    grid, step, reward = chain()
+    with pytest.raises(ValueError, match="gamma"):
+        value_iteration(step, reward, grid, [1.0], gamma=1.0)
+
+
+def test_greedy_policy_walks_to_the_goal():
+    grid, step, reward = chain()
+    res = value_iteration(step, reward, grid, [-1.0, 0.0, 1.0], gamma=0.9)
+    pol = GreedyPolicy(res, step, reward, actions=[-1.0, -0.5, 0.0, 0.5, 1.0])
+    ro = rollout(step, pol, [2.0], 12, reward, gamma=0.9)
+    assert ro.X[-1, 0] == 10.0 and ro.total >= 4.0
+    assert ro.discounted == pytest.approx(float(np.sum(ro.rewards * 0.9 ** np.arange(12))))
+
+
+# ------------------------------------------------------------------ tasks
+def test_pendulum_reward_and_success():
+    task = pendulum_swing_up()
+    up = np.array([[np.pi, 0.0]])
+    down = np.array([[0.0, 0.0]])
+    u0 = np.zeros((1, 1))
+    assert task.reward(down, u0, up)[0] == 0.0
+    assert task.reward(down, u0, down)[0] == pytest.approx(-0.5 * np.pi)
+    assert task.actions.shape == (41, 1) and task.gamma == 0.95 and task.horizon == 200
+    X = np.zeros((30, 2))
+    X[5:26, 0] = -np.pi + 0.05
+    assert upright_for(X) and not upright_for(X[:20])
+    with pytest.raises(ValueError, match="reward"):
+        pendulum_swing_up(reward="cubic")
+
+
+def test_true_pendulum_model_swings_up():
+    from symid.systems import make
+
+    pend = make("pendulum")
+    task = pendulum_swing_up(n_points=(61, 61), n_actions=11)
+    res = value_iteration(pend.step, task.reward, task.grid, task.actions, task.gamma)
+    ro = rollout(pend.step, GreedyPolicy(res, pend.step, task.reward, task.actions), task.start,
+                 task.horizon, task.reward, task.gamma)
+    assert res.converged and task.success(ro.X)
