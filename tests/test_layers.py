@@ -16,7 +16,7 @@ ALLOWED = {
     "testing.py": ANYTHING,
     "__init__.py": ANYTHING,
     "__main__.py": ANYTHING,
-    "control": {"dynamics", "expr"},
+    "control": {"dynamics", "expr", "data", "systems", "sr", "integrate.py"},
     "estimation": {"dynamics", "expr"},
     "sampling": {"dynamics", "sr"},
     "baselines": {"expr", "dynamics", "prior"},
