@@ -154,3 +154,64 @@ def test_true_pendulum_model_swings_up():
     ro = rollout(pend.step, GreedyPolicy(res, pend.step, task.reward, task.actions), task.start,
                  task.horizon, task.reward, task.gamma)
     assert res.converged and task.success(ro.X)
+
+
+# ------------------------------------------------------------------ pipelines, online loop
+def test_swing_up_pipeline_reports_returns_against_the_true_model_policy():
+    from symid.control._pipelines import swing_up_run
+
+    def exact(seed):
+        from symid.sr import SNGPRegressor
+
+        return SNGPRegressor(population_size=60, n_epochs=3, epoch_length=300,
+                             random_state=seed)
+
+    record = swing_up_run(0, n_points=(41, 41), n_actions=9, refine=False, regressor=exact)
+    assert set(record) >= {"success", "discounted", "ratio", "true_discounted", "equations"}
+    assert record["discounted"] < 0 and record["true_discounted"] < 0
+    assert record["ratio"] == pytest.approx(record["true_discounted"] / record["discounted"])
+
+
+def test_online_learner_swaps_in_a_policy_after_min_samples():
+    from symid.control import OnlineLearner
+    from symid.systems import make
+
+    task = pendulum_swing_up(n_points=(41, 41), n_actions=9, duration=4.0)
+    learner = OnlineLearner(make("pendulum"), task, min_samples=60, refit_every=60,
+                            regressor_params={"population_size": 60, "n_epochs": 3,
+                                              "epoch_length": 300},
+                            synchronous=True)
+    out = learner.run(duration=10.0, stop_on_success=False)
+    assert out.swaps and out.swaps[0].n_samples == 60
+    # submitted when the 60th sample is logged, installed at the next sample
+    assert out.swaps[0].sim_time == pytest.approx(61 * 0.05)
+    assert [s.n_samples for s in out.swaps] == sorted(s.n_samples for s in out.swaps)
+    assert [e["end"] for e in out.episodes] == pytest.approx([4.0, 8.0, 10.0])
+    assert all(e["controlled"] for e in out.episodes)   # the policy came at 3.05 s
+    if out.first_success is not None:
+        assert out.first_success > out.swaps[0].sim_time
+    assert out.X.shape[1] == 2 and len(out.U) == 200
+    assert out.sim_seconds == pytest.approx(10.0)
+
+
+def test_online_learner_with_a_worker_process_installs_its_policy():
+    from symid.control import OnlineLearner
+    from symid.systems import make
+
+    task = pendulum_swing_up(n_points=(21, 21), n_actions=5, duration=5.0)
+    learner = OnlineLearner(make("pendulum"), task, speed=2.0, min_samples=40,
+                            regressor_params={"population_size": 30, "n_epochs": 1,
+                                              "epoch_length": 100})
+    out = learner.run(duration=120.0, stop_on_success=False)
+    assert out.swaps, "the worker's policy never arrived"
+    assert out.swaps[0].sim_time >= 40 * 0.05
+
+
+def test_online_learner_bad_settings_are_named():
+    from symid.control import OnlineLearner
+    from symid.systems import make
+
+    with pytest.raises(ValueError, match="speed"):
+        OnlineLearner(make("pendulum"), pendulum_swing_up(), speed=0)
+    with pytest.raises(ValueError, match="refit_every"):
+        OnlineLearner(make("pendulum"), pendulum_swing_up(), refit_every=0)

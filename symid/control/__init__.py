@@ -6,9 +6,27 @@ and actions, the greedy policy, closed-loop rollouts, and the papers' control ta
 """
 
 from symid.control._grid import Grid, Interpolation
+from symid.control._online import OnlineLearner, OnlineResult
+from symid.control._robot_tasks import (
+    NARXLags,
+    NARXTask,
+    hopper_keep_hopping,
+    hopper_reference_model,
+    hopper_rollout,
+    hopper_study,
+    mobile_robot_goal,
+    mobile_robot_study,
+    narx_transition,
+    reached_and_stayed,
+    summarize_study,
+)
 from symid.control._rollout import Rollout, env_rollout, rollout
 from symid.control._tasks import Task, pendulum_swing_up, upright_for
 from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
 
-__all__ = ["GreedyPolicy", "Grid", "Interpolation", "Rollout", "Task", "ValueIterationResult",
-           "env_rollout", "pendulum_swing_up", "rollout", "upright_for", "value_iteration"]
+__all__ = ["GreedyPolicy", "Grid", "Interpolation", "NARXLags", "NARXTask", "OnlineLearner",
+           "OnlineResult", "Rollout", "Task",
+           "ValueIterationResult", "env_rollout", "hopper_keep_hopping",
+           "hopper_reference_model", "hopper_rollout", "hopper_study", "mobile_robot_goal",
+           "mobile_robot_study", "narx_transition", "pendulum_swing_up", "reached_and_stayed",
+           "rollout", "summarize_study", "upright_for", "value_iteration"]

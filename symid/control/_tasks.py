@@ -9,6 +9,7 @@ staying within 0.1 rad of upright for 1 s.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -98,4 +99,4 @@ def pendulum_swing_up(reward: str = "abs", n_points=(101, 101), n_actions: int =
     return Task(name=f"pendulum-swing-up/{reward}", reward=rewards[reward],
                 actions=np.linspace(-2.0, 2.0, n_actions).reshape(-1, 1), grid=grid,
                 gamma=0.95, horizon=int(round(duration / Ts)), start=np.zeros(2),
-                success=lambda X: upright_for(X, 0.1, steps))
+                success=functools.partial(upright_for, tolerance=0.1, steps=steps))

@@ -1,0 +1,138 @@
+"""Learn a model from a few seconds of data, compute a policy on it, run it on the true system.
+
+The pendulum pipeline of Derner et al. ("Real Inverted Pendulum Swing-Up"): 5 s of
+random input (100 samples) -> SNGP state-space model -> value iteration on the
+model -> swing-up executed on the *true* simulator; compared with the policy that
+value iteration computes on the true simulator itself.  Refinement as in the seed:
+the data of several executed swing-ups are added to the random data, the model is
+refitted and the policy recomputed.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+
+import numpy as np
+from joblib import Parallel, delayed
+
+from symid.control._rollout import Rollout, rollout
+from symid.control._tasks import Task, pendulum_swing_up
+from symid.control._value_iteration import GreedyPolicy, value_iteration
+
+REFINE_EXECUTIONS = 3
+"""Executed swing-ups whose data refine the model (one from rest, the others perturbed)."""
+
+
+def default_regressor(seed: int):
+    from symid.sr import SNGPRegressor
+
+    return SNGPRegressor(random_state=seed)
+
+
+def plan(transition, task: Task):
+    """Value iteration on ``transition`` for ``task``; ``(result, greedy policy)``."""
+    result = value_iteration(transition, task.reward, task.grid, task.actions, task.gamma)
+    return result, GreedyPolicy(result, transition, task.reward)
+
+
+def execute(system, policy, task: Task, x0=None) -> Rollout:
+    """The policy in closed loop on the true ``system`` for the task's horizon."""
+    start = task.start if x0 is None else x0
+    return rollout(system.step, policy, start, task.horizon, task.reward, task.gamma)
+
+
+@functools.lru_cache(maxsize=4)
+def _true_reference(task_key: tuple):
+    from symid.systems import make
+
+    system = make("pendulum")
+    task = pendulum_swing_up(*task_key)
+    result, policy = plan(system.step, task)
+    ro = execute(system, policy, task)
+    return {"discounted": ro.discounted, "success": bool(task.success(ro.X)),
+            "sweeps": result.n_sweeps, "seconds": result.timings["total"]}
+
+
+def true_reference(reward="abs", n_points=(101, 101), n_actions=41) -> dict:
+    """Return and success of the policy computed on the true pendulum (cached per task)."""
+    return dict(_true_reference((reward, tuple(np.broadcast_to(n_points, (2,)).tolist()),
+                                 n_actions)))
+
+
+def _runs_of(data):
+    states, inputs = list(data.states), list(data.inputs)
+    return [(X, U[:-1]) for X, U in zip(data.arrays(states), data.arrays(inputs), strict=True)]
+
+
+def _fit_and_plan(system, data, task, seed, regressor):
+    from symid.dynamics import StateSpaceModel
+
+    t0 = time.perf_counter()
+    model = StateSpaceModel(regressor(seed)).fit(data)
+    fit_s = time.perf_counter() - t0
+    result, policy = plan(model.predict_step, task)
+    ro = execute(system, policy, task)
+    return model, policy, ro, fit_s, result
+
+
+def _stage(model, ro, task, fit_s, result, reference) -> dict:
+    return {"success": bool(task.success(ro.X)), "discounted": ro.discounted,
+            "ratio": reference["discounted"] / ro.discounted if ro.discounted < 0 else 1.0,
+            "fit_seconds": fit_s, "vi_seconds": result.timings["total"],
+            "sweeps": result.n_sweeps, "n_clipped": result.n_clipped,
+            "n_nonfinite": result.n_nonfinite, "equations": model.equations()}
+
+
+def swing_up_run(seed: int, reward: str = "abs", n_points=(101, 101), n_actions: int = 41,
+                 refine: bool = True, regressor=default_regressor) -> dict:
+    """One seed of the pendulum pipeline: 5 s of random data, model, policy, true swing-up.
+
+    Returns a JSON-safe record with the first model's results (``success``,
+    ``discounted`` return, ``ratio`` = true-model return / this return -- both are
+    negative, so 1 is parity and less is worse) and, with ``refine``, those of the
+    refined model (key ``refined``).
+    """
+    from symid.systems import make
+
+    system = make("pendulum")
+    task = pendulum_swing_up(reward, n_points, n_actions)
+    reference = true_reference(reward, n_points, n_actions)
+    data = system.collect("random-5s", seed=seed)
+    model, policy, ro, fit_s, result = _fit_and_plan(system, data, task, seed, regressor)
+    record = {"seed": seed, "n_samples": len(data), **_stage(model, ro, task, fit_s, result,
+                                                              reference),
+              "true_discounted": reference["discounted"]}
+    if refine:
+        rng = np.random.default_rng(seed)
+        runs = _runs_of(data)
+        for i in range(REFINE_EXECUTIONS):
+            x0 = task.start + (0 if i == 0 else rng.normal(0.0, [0.3, 1.0]))
+            done = execute(system, policy, task, x0)
+            runs.append((done.X, done.U))
+        more = system.to_dataset(runs)
+        model, policy, ro, fit_s, result = _fit_and_plan(system, more, task, seed, regressor)
+        record["refined"] = {"n_samples": len(more), **_stage(model, ro, task, fit_s, result,
+                                                              reference)}
+    return record
+
+
+def swing_up_study(seeds, n_jobs: int = 1, **options) -> list[dict]:
+    """:func:`swing_up_run` over ``seeds``, in ``n_jobs`` processes (same result for any)."""
+    seeds = list(seeds)
+    if n_jobs == 1 or len(seeds) == 1:
+        return [swing_up_run(s, **options) for s in seeds]
+    return list(Parallel(n_jobs=n_jobs)(delayed(swing_up_run)(s, **options) for s in seeds))
+
+
+def summarize(records) -> dict:
+    """Success count and median return ratio, first and refined models."""
+    out = {"n": len(records),
+           "success": int(sum(r["success"] for r in records)),
+           "median_ratio": float(np.median([r["ratio"] for r in records])),
+           "median_vi_seconds": float(np.median([r["vi_seconds"] for r in records]))}
+    refined = [r["refined"] for r in records if "refined" in r]
+    if refined:
+        out["refined_success"] = int(sum(r["success"] for r in refined))
+        out["refined_median_ratio"] = float(np.median([r["ratio"] for r in refined]))
+    return out

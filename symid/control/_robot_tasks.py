@@ -1,0 +1,618 @@
+"""The mobile robot's goal reaching and the hopper's keep-hopping task, and their studies.
+
+Both follow the seed's scheme (Derner et al., "Model-Based RL Scheme"): a model is
+learned from a small data set, value iteration on a grid gives a V-function, and the
+greedy policy of the learned model runs on the *true* simulator.  A study repeats
+this over seeds and compares it with the policy of a reference model run on the same
+simulator: the return ratio ``R_ref / R_learned`` (returns are negative, so 1 is
+parity and less than 1 means the learned model's policy did worse).
+
+The hopper's state is not measured -- only its body height ``h`` -- so its model is a
+NARX model and value iteration acts on the NARX state: the lagged heights and inputs
+(:class:`NARXLags`).  Its grid coordinates are the height, its successive differences
+and the past inputs -- the regressor vector under an invertible linear map, chosen
+because ``h_k`` and ``h_{k-1}`` differ by at most 6 cm: a grid over the raw lags would
+spend nearly all of its points on pairs that never occur.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from sklearn.base import clone
+
+from symid.control._grid import Grid
+from symid.control._rollout import Rollout, rollout
+from symid.control._tasks import Task
+from symid.control._value_iteration import GreedyPolicy, value_iteration
+from symid.data import lag_names, wrap_angle
+from symid.dynamics import NARXModel, StateSpaceModel
+from symid.sr import SNGPRegressor
+from symid.systems import Hopper, MobileRobot
+
+
+# ------------------------------------------------------------------ mobile robot
+def reached_and_stayed(X, goal, tolerance: float = 0.1, heading_tolerance: float = 0.25,
+                       steps: int = 20) -> bool:
+    """Whether the last ``steps`` poses of ``X`` (shape ``(T + 1, 3)``) are all at ``goal``.
+
+    At the goal means within ``tolerance`` m of its position and ``heading_tolerance``
+    rad of its heading.
+    """
+    X = np.asarray(X, dtype=float)
+    if len(X) < steps:
+        return False
+    tail = X[-steps:]
+    near = np.hypot(tail[:, 0] - goal[0], tail[:, 1] - goal[1]) <= tolerance
+    aligned = np.abs(wrap_angle(tail[:, 2] - goal[2])) <= heading_tolerance
+    return bool(np.all(near & aligned))
+
+
+def mobile_robot_goal(goal=(0.0, 0.0, 0.0), n_points=(21, 21, 24), n_vf: int = 3,
+                      n_va: int = 3, start=(0.8, 0.8, np.pi), heading_weight: float = 0.1,
+                      input_cost: float = 0.01, gamma: float = 0.95, duration: float = 10.0,
+                      tolerance: float = 0.1, heading_tolerance: float = 0.25) -> Task:
+    """Drive the unicycle to a goal pose and stop there.
+
+    The grid spans the robot's sampling ranges (``x, y in [-1, 1]`` m, the data of the
+    ``uniform`` protocol) and ``phi`` periodic; the actions are ``n_vf x n_va`` evenly
+    spaced pairs over the input bounds (``vf in [-1, 1]`` m/s, ``va in [-pi/2, pi/2]``
+    rad/s; odd counts include standing still).  The reward on the next pose is
+    ``-(d + heading_weight |phi - phi_goal|) - input_cost (|vf| / 1 + |va| / (pi/2))``
+    with ``d`` the distance to the goal position: the position dominates, the heading
+    is put right once there, and the input cost makes stopping at the goal optimal.
+    Success: the last second of the episode is within ``tolerance`` m and
+    ``heading_tolerance`` rad of the goal.
+
+    Parameters
+    ----------
+    goal : (float, float, float)
+        ``(x, y, phi)``.
+    n_points : int or (int, int, int)
+        Grid points in ``x``, ``y`` and ``phi``.
+    n_vf, n_va : int
+        Action levels of the forward and angular velocity.
+    start : (float, float, float)
+        Initial pose of an evaluation episode.
+    heading_weight, input_cost : float
+        Reward weights (see above).
+    gamma : float
+    duration : float
+        Length of an episode in seconds (``Ts = 0.05`` s).
+    tolerance, heading_tolerance : float
+        Of the success test.
+
+    Examples
+    --------
+    >>> task = mobile_robot_goal()
+    >>> task.grid, task.actions.shape, task.horizon
+    (Grid(x[-1, 1]x21, y[-1, 1]x21, phi~[-3.14159, 3.14159]x24), (9, 2), 200)
+    """
+    robot = MobileRobot()
+    for name, value in (("n_vf", n_vf), ("n_va", n_va)):
+        if not (isinstance(value, int | np.integer) and value >= 1):
+            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    goal = _pose(goal, "goal")
+    grid = Grid(robot.state_bounds, n_points, periodic=(False, False, True),
+                names=robot.state_names)
+    (vf_lo, vf_hi), (va_lo, va_hi) = robot.input_bounds
+    vf, va = np.meshgrid(np.linspace(vf_lo, vf_hi, n_vf), np.linspace(va_lo, va_hi, n_va),
+                         indexing="ij")
+    actions = np.column_stack([vf.ravel(), va.ravel()])
+
+    def reward(X, U, Xn):
+        d = np.hypot(Xn[:, 0] - goal[0], Xn[:, 1] - goal[1])
+        heading = np.abs(wrap_angle(Xn[:, 2] - goal[2]))
+        effort = np.abs(U[:, 0]) / vf_hi + np.abs(U[:, 1]) / va_hi
+        return -(d + heading_weight * heading) - input_cost * effort
+
+    steps = int(round(1.0 / robot.Ts))
+    return Task(name="mobile-robot-goal", reward=reward, actions=actions, grid=grid,
+                gamma=gamma, horizon=int(round(duration / robot.Ts)),
+                start=_pose(start, "start"),
+                success=lambda X: reached_and_stayed(X, goal, tolerance, heading_tolerance,
+                                                     steps))
+
+
+def _pose(value, name: str) -> np.ndarray:
+    pose = np.asarray(value, dtype=float).reshape(-1)
+    if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+        raise ValueError(f"{name} must be a finite pose (x, y, phi), got {value!r}")
+    return pose
+
+
+#: Initial poses of the mobile-robot study: one in each quadrant, facing every way.
+MOBILE_ROBOT_STARTS = ((0.8, 0.8, np.pi), (-0.8, 0.5, 0.0), (0.7, -0.7, np.pi / 2),
+                       (-0.6, -0.8, -2.5))
+
+
+# ------------------------------------------------------------------ NARX state
+@dataclass(frozen=True)
+class NARXLags:
+    """The state of a single-output, single-input NARX model, in grid coordinates.
+
+    The NARX regressor ``(y_k .. y_{k-ny+1}, u_k .. u_{k-nu+1})`` minus the current
+    input is the state; it is held as ``z = (y_k, y_k - y_{k-1}, ..,
+    y_{k-ny+2} - y_{k-ny+1}, u_{k-1}, .., u_{k-nu+1})`` (``ny + nu - 1`` values), an
+    invertible linear map of the lags.
+
+    Parameters
+    ----------
+    ny, nu : int
+        Output and input lags of the model (``ny >= 1``, ``nu >= 1``).
+    output, input : str
+        Names of the output and the input.
+
+    Examples
+    --------
+    >>> lags = NARXLags(ny=2, nu=2)
+    >>> lags.names, lags.regressor_names
+    (('h', 'dh', 'u_1'), ('h', 'h_1', 'u', 'u_1'))
+    >>> z = lags.from_history([0.31, 0.33], [100.0])
+    >>> lags.regressor(z, [[-300.0]]).round(3).tolist()
+    [[0.33, 0.31, -300.0, 100.0]]
+    >>> lags.shift(z, [[-300.0]], 0.34).round(3).tolist()
+    [[0.34, 0.01, -300.0]]
+    """
+
+    ny: int = 2
+    nu: int = 2
+    output: str = "h"
+    input: str = "u"
+
+    def __post_init__(self):
+        for name, value in (("ny", self.ny), ("nu", self.nu)):
+            if not (isinstance(value, int | np.integer) and value >= 1):
+                raise ValueError(f"NARX state: {name} must be an integer >= 1 (an input lag "
+                                 f"is what lets the action act), got {value!r}")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Names of the state coordinates, e.g. ``("h", "dh", "u_1")``."""
+        y = [self.output] + [f"d{self.output}" + (f"_{i}" if i else "")
+                             for i in range(self.ny - 1)]
+        return tuple(y + [f"{self.input}_{i}" for i in range(1, self.nu)])
+
+    @property
+    def regressor_names(self) -> tuple[str, ...]:
+        """The NARX model's regressor columns (variable-major, as :func:`lag_names`)."""
+        return tuple(lag_names([self.output], self.ny) + lag_names([self.input], self.nu))
+
+    def check_model(self, model) -> None:
+        """Refuse a model whose lags, output or input differ from these."""
+        model._check_fitted()
+        got = (getattr(model, "ny", None), getattr(model, "nu", None))
+        if got != (self.ny, self.nu):
+            raise ValueError(f"the task's NARX state needs a model with ny={self.ny}, "
+                             f"nu={self.nu}; the model has ny={got[0]}, nu={got[1]}")
+        if tuple(model.regressor_names_) != self.regressor_names:
+            raise ValueError(f"the task's NARX state needs regressor columns "
+                             f"{list(self.regressor_names)}; the model has "
+                             f"{list(model.regressor_names_)}")
+
+    def initial(self, y0: float, u0: float = 0.0) -> np.ndarray:
+        """The state after a rest at output ``y0`` under input ``u0``."""
+        return np.array([y0] + [0.0] * (self.ny - 1) + [u0] * (self.nu - 1))
+
+    def from_history(self, y, u) -> np.ndarray:
+        """The state at sample ``k`` from the outputs ``y_0 .. y_k`` and the inputs
+        ``u_0 .. u_{k-1}`` (oldest first; at least ``ny`` and ``nu - 1`` of them)."""
+        y = np.asarray(y, dtype=float).reshape(-1)
+        u = np.asarray(u, dtype=float).reshape(-1)
+        if len(y) < self.ny or len(u) < self.nu - 1:
+            raise ValueError(f"a NARX state with ny={self.ny}, nu={self.nu} needs at least "
+                             f"{self.ny} outputs and {self.nu - 1} past inputs, got "
+                             f"{len(y)} and {len(u)}")
+        recent = y[::-1][:self.ny]
+        past = u[::-1][:self.nu - 1]
+        return np.concatenate([recent[:1], recent[:-1] - recent[1:], past])
+
+    def regressor(self, Z, U) -> np.ndarray:
+        """Regressor rows ``(y_k .. y_{k-ny+1}, u_k .. u_{k-nu+1})`` of states ``Z`` and
+        inputs ``U`` (shapes ``(M, ny + nu - 1)`` and ``(M, 1)``)."""
+        Z, U = self._split(Z, U)
+        ny = self.ny
+        lags = Z[:, :1] - np.concatenate([np.zeros((len(Z), 1)),
+                                          np.cumsum(Z[:, 1:ny], axis=1)], axis=1)
+        return np.concatenate([lags, U, Z[:, ny:]], axis=1)
+
+    def shift(self, Z, U, y_next) -> np.ndarray:
+        """The next states: the new output ``y_next`` (shape ``(M,)``) and input ``U``
+        enter, the oldest lags leave."""
+        Z, U = self._split(Z, U)
+        y_next = np.asarray(y_next, dtype=float).reshape(-1, 1)
+        ny = self.ny
+        diffs = np.concatenate([y_next - Z[:, :1], Z[:, 1:ny]], axis=1)[:, :ny - 1]
+        inputs = np.concatenate([U, Z[:, ny:]], axis=1)[:, :self.nu - 1]
+        return np.concatenate([y_next, diffs, inputs], axis=1)
+
+    def _split(self, Z, U):
+        Z = np.array(Z, dtype=float, ndmin=2)
+        U = np.array(U, dtype=float, ndmin=2).reshape(-1, 1)
+        width = self.ny + self.nu - 1
+        if Z.shape[1] != width or len(U) != len(Z):
+            raise ValueError(f"NARX states need {width} columns {list(self.names)} and one "
+                             f"input per row; got {Z.shape} and {U.shape}")
+        return Z, U
+
+
+def narx_transition(model, lags: NARXLags):
+    """``transition(Z, U) -> Z_next`` of a fitted NARX model on the state ``lags``.
+
+    Builds the regressor rows, predicts the next output with ``model.predict_step``
+    (one batch call) and shifts the lags.
+    """
+    lags.check_model(model)
+
+    def transition(Z, U):
+        y_next = model.predict_step(lags.regressor(Z, U))[:, 0]
+        return lags.shift(Z, U, y_next)
+
+    return transition
+
+
+# ------------------------------------------------------------------ hopper
+@dataclass(frozen=True)
+class NARXTask(Task):
+    """A :class:`Task` on a NARX state, with the true system's initial state.
+
+    Attributes
+    ----------
+    lags : NARXLags
+    system_start : ndarray
+        The simulator's state at the start of an episode (``start`` is its NARX state).
+    """
+
+    lags: NARXLags | None = None
+    system_start: np.ndarray | None = None
+
+
+def hopper_keep_hopping(ny: int = 2, nu: int = 2, h_target: float = 0.35,
+                        n_points=(53, 29), n_actions: int = 5, h_range=(0.15, 0.8),
+                        dh_max: float = 0.07, gamma: float = 0.98, duration: float = 5.0,
+                        min_hops: int = 4, drop: float = 0.1) -> NARXTask:
+    """Keep the hopper hopping, from a drop, on the NARX state of its body height.
+
+    The reward on the next state, ``-max(h_target - h_{k+1}, 0)``, charges every
+    sample the body spends below the target height: the longer and higher the flights
+    the better, and an uncontrolled robot, whose hops die out, pays more and more.
+    Success: at least ``min_hops`` apexes above ``h_target`` in the second half of the
+    episode.  Default ``ny = nu = 2``: the body is a second-order system, so two
+    heights give its position and velocity, and a sampled input held over each step
+    enters the exact discretisation of such a system at two lags
+    (``y_{k+1} = g(y_k, y_{k-1}, u_k, u_{k-1})``).
+
+    Parameters
+    ----------
+    ny, nu : int
+        Lags of the NARX state (``ny >= 2``: the height's change tells up from down).
+    h_target : float
+        Target apex height in m (rest length 0.3 m; the uncontrolled hops from the
+        default drop stay above 0.35 m for three hops only).
+    n_points : (int, int)
+        Grid points in ``h`` and in each height difference; each past input gets
+        ``n_actions`` points, which the actions hit exactly.
+    n_actions : int
+        Evenly spaced stiffness changes in the input bounds ``[-300, 300]`` N/m.
+    h_range : (float, float)
+        Grid range of the height, m.
+    dh_max : float
+        Grid range ``[-dh_max, dh_max]`` of the height differences (m per sample).
+    gamma : float
+    duration : float
+        Length of an episode in seconds (``Ts = 0.02`` s).
+    min_hops : int
+    drop : float
+        The episode starts with the foot ``drop`` m above the ground, the body at rest
+        on the relaxed spring.
+
+    Examples
+    --------
+    >>> task = hopper_keep_hopping()
+    >>> task.grid, task.start.tolist(), task.horizon
+    (Grid(h[0.15, 0.8]x53, dh[-0.07, 0.07]x29, u_1[-300, 300]x5), [0.4, 0.0, 0.0], 250)
+    """
+    lags = NARXLags(ny, nu, "h", "u")
+    if ny < 2:
+        raise ValueError(f"hopper_keep_hopping needs ny >= 2 (the change of the height "
+                         f"tells whether the body rises), got ny={ny}")
+    if not (isinstance(n_actions, int | np.integer) and n_actions >= 2):
+        raise ValueError(f"n_actions must be an integer >= 2, got {n_actions!r}")
+    hopper = Hopper()
+    (u_lo, u_hi), = hopper.input_bounds
+    n_h, n_dh = np.broadcast_to(np.asarray(n_points), (2,))
+    bounds = [tuple(h_range)] + [(-dh_max, dh_max)] * (ny - 1) + [(u_lo, u_hi)] * (nu - 1)
+    sizes = [n_h] + [n_dh] * (ny - 1) + [n_actions] * (nu - 1)
+    grid = Grid(bounds, sizes, names=lags.names)
+    x0 = np.array([drop + hopper.params.L0, drop, 0.0, 0.0])
+
+    def reward(X, U, Xn):
+        return -np.maximum(h_target - Xn[:, 0], 0.0)
+
+    half = int(round(duration / hopper.Ts)) // 2
+    return NARXTask(name="hopper-keep-hopping", reward=reward,
+                    actions=np.linspace(u_lo, u_hi, n_actions).reshape(-1, 1), grid=grid,
+                    gamma=gamma, horizon=int(round(duration / hopper.Ts)),
+                    start=lags.initial(x0[0]),
+                    success=lambda X: len(hopper.apexes(np.asarray(X)[half:, 0], h_target))
+                    >= min_hops,
+                    lags=lags, system_start=x0)
+
+
+def hopper_rollout(policy, task: NARXTask, hopper: Hopper | None = None, x0=None,
+                   n_steps: int | None = None, noise_std: float = 0.0, rng=None) -> Rollout:
+    """Run ``policy`` on the true hopper, fed the NARX state of the measured heights.
+
+    Parameters
+    ----------
+    policy : callable
+        ``policy(Z) -> U`` on the task's NARX state.
+    task : NARXTask
+    hopper : Hopper, optional
+        The simulator (default parameters when omitted).
+    x0 : array_like of shape (4,), optional
+        Initial true state (default ``task.system_start``).
+    n_steps : int, optional
+        Default ``task.horizon``.
+    noise_std : float, default=0
+        Gaussian noise (m) on the measured height.
+    rng : numpy.random.Generator, optional
+        For the noise (needed when ``noise_std > 0``).
+
+    Returns
+    -------
+    Rollout
+        ``X`` holds the NARX states (built from the measurements; before the start the
+        robot rested at its first measured height under ``u = 0``), the rewards are
+        the task's on them.
+    """
+    if not isinstance(task, NARXTask) or task.lags is None or task.system_start is None:
+        raise TypeError("hopper_rollout needs a NARXTask with lags and system_start, e.g. "
+                        f"hopper_keep_hopping(); got {type(task).__name__}")
+    if noise_std > 0 and rng is None:
+        raise ValueError(f"noise_std={noise_std} needs a random generator rng")
+    hopper = Hopper() if hopper is None else hopper
+    lags = task.lags
+    x = np.asarray(task.system_start if x0 is None else x0, dtype=float)
+    n_steps = task.horizon if n_steps is None else int(n_steps)
+
+    def measure(state):
+        h = float(hopper.outputs(state)[0])
+        return h + noise_std * rng.standard_normal() if noise_std > 0 else h
+
+    z = lags.initial(measure(x))
+    Z, U, R = [z], [], []
+    for _ in range(n_steps):
+        u = np.asarray(policy(z[None, :]), dtype=float).reshape(1)
+        x = hopper.step(x, u)
+        z_next = lags.shift(z[None, :], u[None, :], measure(x))[0]
+        R.append(float(task.reward(z[None, :], u[None, :], z_next[None, :])[0]))
+        U.append(u)
+        Z.append(z_next)
+        z = z_next
+    rewards = np.asarray(R)
+    disc = float(np.sum(rewards * task.gamma ** np.arange(len(rewards))))
+    return Rollout(np.asarray(Z), np.asarray(U).reshape(n_steps, 1), rewards, disc)
+
+
+# ------------------------------------------------------------------ studies
+def _sngp(seed: int, functions, n_features: int, population_size: int, n_epochs: int,
+          epoch_length: int):
+    return SNGPRegressor(functions=functions, n_features=n_features, max_depth=5,
+                         population_size=population_size, n_epochs=n_epochs,
+                         epoch_length=epoch_length, random_state=seed, n_jobs=1)
+
+
+def _regressor(regressor, seed: int, default):
+    """A fresh regressor for ``seed``: a clone of ``regressor`` (its ``random_state``
+    set to ``seed`` where it has one) or ``default(seed)``."""
+    if regressor is None:
+        return default(seed)
+    est = clone(regressor)
+    if "random_state" in est.get_params():
+        est.set_params(random_state=seed)
+    return est
+
+
+@dataclass(frozen=True)
+class _Solved:
+    result: object
+    policy: object
+
+
+def _solve(transition, task: Task) -> _Solved:
+    res = value_iteration(transition, task.reward, task.grid, task.actions, task.gamma)
+    return _Solved(res, GreedyPolicy(res, transition, task.reward))
+
+
+def _ratio(reference: float, learned: float) -> float:
+    return float(reference / learned) if learned != 0 else float("nan")
+
+
+def _record(seed: int, solved: _Solved, runs, reference: _Solved, reference_runs, task: Task,
+            fit_seconds: float, model) -> dict:
+    """One seed's JSON-safe record; returns are averaged over the starts."""
+    ok = [bool(task.success(r.X)) for r in runs]
+    ref_ok = [bool(task.success(r.X)) for r in reference_runs]
+    ret = float(np.mean([r.discounted for r in runs]))
+    ret_ref = float(np.mean([r.discounted for r in reference_runs]))
+    res = solved.result
+    return {"seed": int(seed), "success": all(ok), "n_starts_reached": int(sum(ok)),
+            "n_starts": len(ok), "return_learned": ret, "return_reference": ret_ref,
+            "ratio": _ratio(ret_ref, ret), "success_reference": all(ref_ok),
+            "vi_seconds": float(res.timings["total"]), "sweeps": res.n_sweeps,
+            "converged": bool(res.converged), "n_clipped": int(res.n_clipped),
+            "n_nonfinite": int(res.n_nonfinite), "fit_seconds": float(fit_seconds),
+            "vi_seconds_reference": float(reference.result.timings["total"]),
+            "equations": {k: str(v) for k, v in model.equations().items()}}
+
+
+def _mobile_robot_regressor(seed: int):
+    return _sngp(seed, ("+", "-", "*", "sin", "cos"), 4, 200, 10, 500)
+
+
+def mobile_robot_study(seeds, n_samples: int = 24, task: Task | None = None,
+                       starts=MOBILE_ROBOT_STARTS, regressor=None,
+                       dataset=None) -> list[dict]:
+    """Goal reaching with a model learned from ``n_samples`` transitions, per seed.
+
+    Each seed draws ``n_samples`` transitions of the ``uniform`` protocol (the seed's
+    24-sample experiment), fits a :class:`StateSpaceModel` (SNGP by default: 4
+    features, depth 5, 200 nodes, 10 epochs of 500 generations), runs value iteration
+    on it and executes the greedy policy -- which queries the learned model -- on the
+    true robot from every start.  The reference is value iteration on the true model
+    ``MobileRobot().step``, also executed on the true robot.
+
+    Parameters
+    ----------
+    seeds : iterable of int
+        Seeds of the data and of the regressor.
+    n_samples : int, default=24
+    task : Task, optional
+        Default :func:`mobile_robot_goal`.
+    starts : sequence of poses, default=MOBILE_ROBOT_STARTS
+    regressor : scikit-learn regressor, optional
+        Cloned per seed (``random_state`` set to the seed where it has one).
+    dataset : callable, optional
+        ``dataset(seed) -> Dataset`` in place of the uniform draw (e.g. samples
+        chosen by a sample-selection method).
+
+    Returns
+    -------
+    list of dict
+        Per seed: ``success`` (from every start), ``n_starts_reached``,
+        ``return_learned`` and ``return_reference`` (discounted, mean over the
+        starts), ``ratio = return_reference / return_learned``, ``vi_seconds``,
+        ``sweeps``, ``n_clipped``, ``fit_seconds``, the learned ``equations``, ...
+    """
+    task = mobile_robot_goal() if task is None else task
+    robot = MobileRobot()
+
+    def run_all(solved):
+        return [rollout(robot.step, solved.policy, s, task.horizon, task.reward, task.gamma)
+                for s in starts]
+
+    reference = _solve(robot.step, task)
+    reference_runs = run_all(reference)
+    records = []
+    for seed in seeds:
+        data = (robot.collect("uniform", seed=int(seed), n_samples=n_samples)
+                if dataset is None else dataset(int(seed)))
+        t0 = time.perf_counter()
+        model = StateSpaceModel(_regressor(regressor, int(seed), _mobile_robot_regressor))
+        model.fit(data)
+        fit_seconds = time.perf_counter() - t0
+        solved = _solve(model.predict_step, task)
+        records.append(_record(seed, solved, run_all(solved), reference, reference_runs, task,
+                               fit_seconds, model))
+    return records
+
+
+def _hopper_regressor(seed: int):
+    return _sngp(seed, ("+", "-", "*", "sin", "cos", "sign"), 6, 200, 10, 500)
+
+
+def _hopper_reference_regressor(seed: int):
+    return _sngp(seed, ("+", "-", "*", "sin", "cos", "sign"), 10, 400, 20, 1000)
+
+
+#: Seed of the reference hopper model's data and regressor (no study seed uses it).
+HOPPER_REFERENCE_SEED = 10_000
+
+
+def hopper_reference_model(task: NARXTask | None = None, n_sequences: int = 6,
+                           duration: float = 10.0, regressor=None,
+                           seed: int = HOPPER_REFERENCE_SEED):
+    """The hopper study's reference: a NARX model fitted to abundant data.
+
+    The NARX state is not the hopper's state, so there is no true model on it; the
+    reference is the same kind of model fitted to ``n_sequences`` random-input logs
+    of ``duration`` s (default 60 s, six times the study's data) by a larger SNGP run
+    (10 features, 400 nodes, 20 epochs of 1000 generations).
+    """
+    task = hopper_keep_hopping() if task is None else task
+    data = Hopper().collect("random", seed=seed, duration=duration, n_sequences=n_sequences)
+    est = _regressor(regressor, seed, _hopper_reference_regressor)
+    return NARXModel(ny=task.lags.ny, nu=task.lags.nu, regressor=est).fit(data)
+
+
+def hopper_study(seeds, duration: float = 10.0, task: NARXTask | None = None,
+                 regressor=None, reference=None, noise_std: float = 0.0) -> list[dict]:
+    """Keep-hopping with a NARX model learned from ``duration`` s of data, per seed.
+
+    Each seed collects one random-input log (the hopper's ``random`` protocol), fits
+    a :class:`NARXModel` with the task's lags (SNGP by default: 6 features, depth 5,
+    200 nodes, 10 epochs of 500 generations, functions ``+ - * sin cos sign``), runs
+    value iteration on the NARX state and executes the greedy policy on the true
+    hopper, fed the measured heights (:func:`hopper_rollout`).  The reference policy
+    comes from :func:`hopper_reference_model` and runs on the same simulator.
+
+    Parameters
+    ----------
+    seeds : iterable of int
+    duration : float, default=10
+        Seconds of training data (500 samples).
+    task : NARXTask, optional
+        Default :func:`hopper_keep_hopping`.
+    regressor : scikit-learn regressor, optional
+        Cloned per seed.
+    reference : NARXModel, optional
+        A fitted reference model (default :func:`hopper_reference_model` of ``task``).
+    noise_std : float, default=0
+        Noise (m) on the height, in the training data and the measurements.
+
+    Returns
+    -------
+    list of dict
+        As :func:`mobile_robot_study`, plus ``return_passive`` (the robot left alone,
+        ``u = 0``) and the apex heights of the learned policy's episode.
+    """
+    task = hopper_keep_hopping() if task is None else task
+    lags = task.lags
+    hopper = Hopper()
+    reference = hopper_reference_model(task) if reference is None else reference
+
+    def run(policy, seed):
+        return hopper_rollout(policy, task, hopper, noise_std=noise_std,
+                              rng=np.random.default_rng(seed))
+
+    ref = _solve(narx_transition(reference, lags), task)
+    ref_runs = [run(ref.policy, HOPPER_REFERENCE_SEED)]
+    passive = run(lambda z: np.zeros((1, 1)), HOPPER_REFERENCE_SEED)
+    records = []
+    for seed in seeds:
+        data = hopper.collect("random", seed=int(seed), duration=duration, noise_std=noise_std)
+        t0 = time.perf_counter()
+        est = _regressor(regressor, int(seed), _hopper_regressor)
+        model = NARXModel(ny=lags.ny, nu=lags.nu, regressor=est).fit(data)
+        fit_seconds = time.perf_counter() - t0
+        solved = _solve(narx_transition(model, lags), task)
+        runs = [run(solved.policy, int(seed))]
+        rec = _record(seed, solved, runs, ref, ref_runs, task, fit_seconds, model)
+        h = runs[0].X[:, 0]
+        rec["apexes"] = [round(float(v), 4) for v in h[hopper.apexes(h)]]
+        rec["return_passive"] = passive.discounted
+        records.append(rec)
+    return records
+
+
+def summarize_study(records) -> dict:
+    """Medians and success counts of a study's per-seed records (JSON-safe)."""
+    records = list(records)
+    if not records:
+        raise ValueError("summarize_study needs at least one record")
+
+    def median(key):
+        values = np.array([r[key] for r in records], dtype=float)
+        values = values[np.isfinite(values)]
+        return float(np.median(values)) if values.size else float("nan")
+
+    return {"n_seeds": len(records), "n_success": int(sum(r["success"] for r in records)),
+            "success_reference": bool(records[0]["success_reference"]),
+            "median_ratio": median("ratio"),
+            "median_return_learned": median("return_learned"),
+            "return_reference": float(records[0]["return_reference"]),
+            "median_vi_seconds": median("vi_seconds"), "median_sweeps": median("sweeps"),
+            "median_n_clipped": median("n_clipped"), "median_fit_seconds": median("fit_seconds")}
