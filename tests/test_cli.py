@@ -84,8 +84,10 @@ def test_nan_in_data_names_column(tmp_path, capsys):
     assert "'a'" in err and "1 row" in err
 
 
-def test_demo_recovers_the_robot(capsys):
-    assert main(["demo"]) == 0
+def test_demo_recovers_the_robot_and_swings_the_pendulum_up(capsys, tmp_path):
+    assert main(["demo", "--quick", "--out", str(tmp_path / "demo")]) == 0
     text = capsys.readouterr().out
     assert "x_next" in text and "phi_next" in text
     assert "all three models recovered" in text
+    assert "Swing-up from hanging down" in text and "return ratio" in text
+    assert (tmp_path / "demo" / "swing-up.png").stat().st_size > 1000

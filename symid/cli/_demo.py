@@ -15,8 +15,11 @@ def demo(
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
     n_train: Annotated[int, typer.Option(help="Training transitions.")] = 24,
     n_jobs: Annotated[int | None, typer.Option(help="Parallel threads.")] = None,
+    quick: Annotated[bool, typer.Option(help="Coarser value-iteration grid (CI).")] = False,
+    out_dir: Annotated[Path, typer.Option("--out", help="Directory of the plots.")] = Path(
+        "symid-demo"),
 ):
-    """Learn the mobile robot from 24 random transitions and the pendulum from 5 s of data."""
+    """Learn the mobile robot from 24 transitions, the pendulum from 5 s, and swing it up."""
     from symid.experiments import run_demo
 
     out.print(f"Unicycle mobile robot, Euler, Ts = 0.05 s: learning x, y, phi at the next "
@@ -33,6 +36,7 @@ def demo(
     verdict = "all three models recovered" if result.recovered else "not every model recovered"
     out.print(f"{verdict} (criterion: test RMSE < 1e-8)")
     _pendulum(seed, n_jobs)
+    _swing_up(seed, n_jobs, quick, out_dir)
 
 
 def _pendulum(seed: int, n_jobs) -> None:
@@ -53,6 +57,29 @@ def _pendulum(seed: int, n_jobs) -> None:
     out.print(table)
     out.print("RMSE_sim (Eq. 4 of Kubalik et al. 2021) feeds back only the modelled state; "
               "the full simulation feeds back both (alpha in rad, omega in rad/s).")
+
+
+def _swing_up(seed: int, n_jobs, quick: bool, out_dir: Path) -> None:
+    from symid.experiments._swing_up_demo import run_swing_up_demo
+
+    out.print("\nSwing-up: value iteration on the learned model (reward -(0.5|pi - |alpha|| "
+              "+ 0.01|omega|) - 0.05|u|, gamma = 0.95), the greedy policy run on the true "
+              "pendulum ...")
+    r = run_swing_up_demo(seed=seed, quick=quick, out_dir=out_dir, n_jobs=n_jobs)
+    out.print(f"[bold]{r.equations['omega']}[/bold]")
+    table = Table(title=f"Swing-up from hanging down, 10 s ({r.grid})")
+    for col in ("policy computed on", "swung up", "discounted return"):
+        table.add_column(col)
+    table.add_row("model learned from 5 s", "yes" if r.success else "no",
+                  f"{r.learned_return:.3f}")
+    table.add_row("true simulator", "yes" if r.true_success else "no", f"{r.true_return:.3f}")
+    out.print(table)
+    up = f"upright after {r.swing_up_time:.2f} s; " if r.swing_up_time is not None else ""
+    out.print(f"{up}value iteration {r.vi_seconds:.2f} s ({r.sweeps} sweeps), model fit "
+              f"{r.fit_seconds:.2f} s; return ratio true/learned {r.ratio:.3f} (1 = as good "
+              "as the policy computed on the true model)")
+    for path in r.plots:
+        out.print(f"plot: {path}")
 
 
 def _kernels_cached() -> bool:
