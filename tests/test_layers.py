@@ -18,7 +18,7 @@ ALLOWED = {
     "__main__.py": ANYTHING,
     "control": {"dynamics", "expr", "data", "systems", "sr", "integrate.py"},
     "estimation": {"dynamics", "expr"},
-    "sampling": {"dynamics", "sr"},
+    "sampling": {"data", "sr", "dynamics", "systems", "expr"},
     "baselines": {"expr", "dynamics", "prior"},
     "dynamics": {"sr", "prior", "expr", "data", "integrate.py"},
     "systems": {"data", "integrate.py"},

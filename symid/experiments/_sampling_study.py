@@ -1,0 +1,442 @@
+"""The sample-selection study of Derner et al. ("Model Learning with Sample Selection").
+
+Building blocks of ``symid reproduce sample-selection``:
+
+- problems (:data:`PROBLEMS`): the simulated mobile robot -- a 500-sample buffer from a
+  repetitive task with 20 % random input, a test set of fresh random transitions in the
+  operating range, 50 models per iteration -- and the drone -- a buffer of about 1000
+  samples of simulated teleoperation, six state variables, 10 models per iteration;
+  both start from 5 samples and add 1 per variable and iteration;
+- :func:`run_selection`: one (problem, method, seed) -> a JSON-safe record;
+- :func:`selection_curves`, :func:`curves_table`, :func:`plot_selection_curves`: test
+  RMSE against the number of training samples per method (median and IQR over runs);
+- :func:`samples_needed`: the median number of training samples at which the test
+  RMSE first drops below a stated threshold (runs that never get there are counted).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from symid.data import wrap_angle
+from symid.experiments._plots import _figure, _save, _slug
+from symid.experiments._report import DASH, markdown_table, quartiles
+from symid.sampling import METHODS, IterativeSelection, SelectionHistory, make_method
+
+METHOD_LABELS = {"sequential": "Sequential", "random": "Random", "variance": "Max. variance",
+                 "coverage": "Output coverage", "permit": "PERMIT",
+                 "robust-permit": "Robust PERMIT"}
+"""Display names of :data:`symid.sampling.METHODS` in tables and plots."""
+
+STUDY_SR = {"n_features": 4, "max_depth": 5, "population_size": 100, "n_epochs": 4,
+            "epoch_length": 250, "n_jobs": 1}
+"""SNGP settings of the study (ours; the seed does not give them): small and fast."""
+
+
+@dataclass(frozen=True)
+class SelectionProblem:
+    """One system of the study and the algorithm's settings on it.
+
+    ``threshold`` of a variable (for :func:`samples_needed`) is ``rel_threshold`` times
+    the test RMSE of the persistence model ``x_{k+1} = x_k``.  The buffer and the test
+    set come from ``data_seed`` (the same for every run, like the seed's one recorded
+    buffer) or, when it is ``None``, from the run's seed.
+    """
+
+    name: str
+    system: str
+    n_buffer: int
+    n_test: int
+    n0: int = 5
+    n_s: int = 1
+    n_i: int = 15
+    n_r: int = 50
+    data_seed: int | None = 0
+    rel_threshold: float = 0.1
+    options: dict = field(default_factory=dict)
+    regressor: dict = field(default_factory=lambda: dict(STUDY_SR))
+
+    def replace(self, **changes) -> SelectionProblem:
+        return dataclasses.replace(self, **changes)
+
+
+# ------------------------------------------------------------------ the mobile robot
+def lap_inputs(straight: int = 20, turn: int = 20, vf: float = 0.5, vf_turn: float = 0.2,
+               va: float = np.pi / 2, Ts: float = 0.05) -> np.ndarray:
+    """One lap of the repetitive task: a rounded square, four (straight, quarter turn).
+
+    With ``Ts = 0.05`` s a turn of ``turn`` steps at ``va`` turns by ``pi/2`` rad; the lap
+    (160 steps, 8 s) closes.  Returns ``(n_steps, 2)`` inputs ``(vf, va)``.
+    """
+    if not np.isclose(turn * Ts * va, np.pi / 2):
+        raise ValueError(f"a turn of {turn} steps at va={va:g} rad/s turns by "
+                         f"{turn * Ts * va:g} rad, not pi/2: the lap would not close")
+    side = np.vstack([np.tile([vf, 0.0], (straight, 1)), np.tile([vf_turn, va], (turn, 1))])
+    return np.tile(side, (4, 1))
+
+
+def repetitive_task(system, rng, n_samples: int = 500, random_fraction: float = 0.2,
+                    start=(-0.35, -0.45, 0.0)):
+    """The mobile robot repeating :func:`lap_inputs`, each input replaced with probability
+    ``random_fraction`` by one drawn uniformly in the input bounds (noise-free).
+
+    Returns
+    -------
+    X : ndarray of shape (n_samples + 1, 3)
+    U : ndarray of shape (n_samples, 2)
+    """
+    lap = lap_inputs(Ts=system.Ts)
+    U = np.tile(lap, (-(-n_samples // len(lap)), 1))[:n_samples]
+    swap = rng.random(n_samples) < random_fraction
+    U[swap] = system.random_inputs(int(swap.sum()), rng)
+    return system.simulate(np.asarray(start, float), U), U
+
+
+# ------------------------------------------------------------------ the drone
+def teleoperation(system, rng, n_samples: int = 1000, hold=(1.0, 3.0), speed: float = 1.5,
+                  climb: float = 0.5, jitter=(0.01, 0.01, 0.05, 0.05)):
+    """A simulated teleoperated flight (ours; the seed's buffer is a real one).
+
+    The pilot holds an intent for a random time in ``hold`` (s): a horizontal velocity
+    uniform in ``[-speed, speed]`` (hover with probability 0.25), a climb rate uniform in
+    ``[-climb, climb]`` (0 with probability 0.5) and a heading (turned by up to
+    ``pi/2`` with probability 0.5).  The drone's own tracking law turns the intent into
+    stick commands (:func:`symid.systems._drone.track` with velocity feedback only),
+    plus Gaussian stick jitter of ``jitter`` per channel; commands are clipped.
+
+    Returns
+    -------
+    X : ndarray of shape (n_samples + 1, 6)
+    U : ndarray of shape (n_samples, 4)
+    """
+    from symid.systems._drone import TrackingGains, track
+
+    gains = TrackingGains(kp=0.0, kd=1.0, kz=0.0, k_yaw=1.5)
+    bounds = np.asarray(system.input_bounds, float)
+    X = np.zeros((n_samples + 1, system.n_states))
+    X[0, 5] = rng.uniform(-np.pi, np.pi)
+    U = np.zeros((n_samples, system.n_inputs))
+    heading, intent, switch = X[0, 5], np.zeros(3), 0
+    for k in range(n_samples):
+        if k == switch:
+            intent, heading = _intent(rng, speed, climb, heading)
+            switch = k + max(1, int(rng.uniform(*hold) / system.Ts))
+        ref = (np.zeros(3), intent, np.zeros(3))
+        u = track(X[k], np.zeros(3), ref, heading, system.params, bounds, gains)
+        U[k] = np.clip(u + rng.normal(0.0, jitter), bounds[:, 0], bounds[:, 1])
+        X[k + 1] = system.step(X[k], U[k])
+    return X, U
+
+
+def _intent(rng, speed, climb, heading):
+    v = rng.uniform(-speed, speed, 2) * (rng.random() >= 0.25)
+    vz = rng.uniform(-climb, climb) * (rng.random() < 0.5)
+    if rng.random() < 0.5:
+        heading = float(wrap_angle(heading + rng.uniform(-np.pi / 2, np.pi / 2)))
+    return np.array([v[0], v[1], vz]), heading
+
+
+# ------------------------------------------------------------------ problems and data
+def mobile_robot_problem(**changes) -> SelectionProblem:
+    """The simulated mobile robot of the seed (500 samples, 20 % random input, 50 models)."""
+    return SelectionProblem("mobile-robot", "mobile-robot", n_buffer=500, n_test=500,
+                            n_r=50, options={"random_fraction": 0.2}).replace(**changes)
+
+
+def drone_problem(**changes) -> SelectionProblem:
+    """The drone of the seed (about 1000 teleoperation samples, 6 variables, 10 models)."""
+    return SelectionProblem("drone", "drone", n_buffer=1000, n_test=300, n_r=10,
+                            n_i=10).replace(**changes)
+
+
+PROBLEMS = {"mobile-robot": mobile_robot_problem, "drone": drone_problem}
+
+
+def get_problem(name: str, **changes) -> SelectionProblem:
+    """A problem of :data:`PROBLEMS` by name, with settings changed."""
+    if name not in PROBLEMS:
+        raise ValueError(f"unknown sample-selection problem {name!r}; known: {list(PROBLEMS)}")
+    return PROBLEMS[name](**changes)
+
+
+def _frames(system, S, U, S_next):
+    """Transitions ``(x_k, u_k) -> x_{k+1}`` as DataFrames; an angle's target is ``x_k``
+    plus the wrapped change (continuous in ``x_k``, like ``Dataset.transitions``)."""
+    S, nxt = np.asarray(S, float), np.asarray(S_next, float).copy()
+    for name in system.angles:
+        j = system.state_names.index(name)
+        nxt[:, j] = S[:, j] + wrap_angle(nxt[:, j] - S[:, j])
+    inputs = pd.DataFrame(np.hstack([S, U]),
+                          columns=list(system.state_names + system.input_names))
+    return inputs, pd.DataFrame(nxt, columns=list(system.state_names))
+
+
+def _run_frames(system, X, U):
+    return _frames(system, X[:-1], U, X[1:])
+
+
+def problem_data(problem: SelectionProblem, seed: int = 0):
+    """``(buffer_X, buffer_Y, test_X, test_Y)`` of a problem.
+
+    Mobile robot: the buffer is :func:`repetitive_task`; the test set holds states and
+    inputs drawn uniformly in the buffer's range (its operating range), one step each.
+    Drone: the buffer and the test set are two :func:`teleoperation` flights.
+    """
+    from symid.systems import make
+
+    system = make(problem.system)
+    seed = seed if problem.data_seed is None else problem.data_seed
+    rng = np.random.default_rng(seed)
+    if problem.system == "mobile-robot":
+        bX, bY = _run_frames(system, *repetitive_task(system, rng, problem.n_buffer,
+                                                      **problem.options))
+        lo, hi = bX.min().to_numpy(), bX.max().to_numpy()
+        Z = np.random.default_rng(seed + 1000).uniform(lo, hi, (problem.n_test, len(lo)))
+        S, U = Z[:, :system.n_states], Z[:, system.n_states:]
+        return (bX, bY, *_frames(system, S, U, system.step(S, U)))
+    if problem.system == "drone":
+        bX, bY = _run_frames(system, *teleoperation(system, rng, problem.n_buffer,
+                                                    **problem.options))
+        test = teleoperation(system, np.random.default_rng(seed + 1000), problem.n_test,
+                             **problem.options)
+        return (bX, bY, *_run_frames(system, *test))
+    raise ValueError(f"problem {problem.name!r}: no data builder for system "
+                     f"{problem.system!r}; known: 'mobile-robot', 'drone'")
+
+
+def thresholds(problem: SelectionProblem, test_X, test_Y) -> dict[str, float]:
+    """Per variable, ``rel_threshold`` times the test RMSE of ``x_{k+1} = x_k``."""
+    out = {}
+    for v in test_Y.columns:
+        step = test_Y[v].to_numpy() - test_X[v].to_numpy()
+        out[v] = float(problem.rel_threshold * np.sqrt(np.mean(step ** 2)))
+    return out
+
+
+# ------------------------------------------------------------------ one run
+def run_selection(problem: SelectionProblem, method: str, seed: int, n_jobs=None,
+                  client=None) -> dict:
+    """One (problem, method, seed): :class:`~symid.sampling.IterativeSelection` -> a record.
+
+    Parameters
+    ----------
+    problem : SelectionProblem
+    method : str
+        A name of :data:`symid.sampling.METHODS`.
+    seed : int
+        Seeds the SR instances and the random method (and the data when the problem has
+        no ``data_seed``).
+    n_jobs, client
+        Passed to :class:`~symid.sampling.IterativeSelection`.
+
+    Returns
+    -------
+    dict
+        JSON-safe (non-finite numbers are ``None``): ``problem``, ``method``, ``seed``,
+        ``settings``, ``thresholds``, ``history`` (:meth:`SelectionHistory.to_dict`:
+        per step the iteration, variable, training-set size, test RMSE, chosen and
+        refused indices, times), ``equations`` of the final models, ``seconds``.
+    """
+    from symid.sr import SNGPRegressor
+
+    if method not in METHODS:
+        raise ValueError(f"unknown selection method {method!r}; known: {list(METHODS)}")
+    start = time.perf_counter()
+    bX, bY, tX, tY = problem_data(problem, seed)
+    sel = IterativeSelection(make_method(method), SNGPRegressor(**problem.regressor),
+                             n0=problem.n0, n_s=problem.n_s, n_i=problem.n_i, n_r=problem.n_r,
+                             n_jobs=n_jobs, client=client, random_state=seed)
+    history = sel.fit(bX, bY, tX, tY).history_
+    settings = {k: getattr(problem, k) for k in ("n_buffer", "n_test", "n0", "n_s", "n_i",
+                                                  "n_r", "data_seed", "rel_threshold")}
+    return {"problem": problem.name, "method": method, "seed": int(seed),
+            "settings": {**settings, "options": dict(problem.options),
+                         "regressor": dict(problem.regressor)},
+            "thresholds": thresholds(problem, tX, tY), "history": history.to_dict(),
+            "equations": {v: getattr(m, "equation_", None) for v, m in sel.models_.items()},
+            "seconds": time.perf_counter() - start}
+
+
+def _steps(records) -> pd.DataFrame:
+    rows = []
+    for r in records:
+        for s in SelectionHistory.from_dict(r["history"]).steps:
+            rows.append({"problem": r["problem"], "method": r["method"], "seed": r["seed"],
+                         "iteration": s.iteration, "variable": s.variable,
+                         "n_train": s.n_train, "test_rmse": s.test_rmse})
+    return pd.DataFrame(rows, columns=["problem", "method", "seed", "iteration", "variable",
+                                       "n_train", "test_rmse"])
+
+
+# ------------------------------------------------------------------ curves
+def selection_curves(records) -> pd.DataFrame:
+    """Test RMSE against training-set size: median and IQR over runs.
+
+    Returns
+    -------
+    DataFrame
+        Columns ``problem, variable, method, n_train, runs, median, q1, q3``; a model
+        with non-finite output counts as the largest error.
+    """
+    steps = _steps(records)
+    keys = ["problem", "variable", "method", "n_train"]
+    rows = []
+    for key, group in steps.groupby(keys, sort=False):
+        q1, med, q3 = quartiles(group["test_rmse"].to_numpy(float))
+        rows.append({**dict(zip(keys, key, strict=True)), "runs": len(group),
+                     "median": med, "q1": q1, "q3": q3})
+    out = pd.DataFrame(rows, columns=[*keys, "runs", "median", "q1", "q3"])
+    order = {c: {v: i for i, v in enumerate(dict.fromkeys(out[c]))} for c in keys[:3]}
+    return out.sort_values(keys, key=lambda col: col.map(order[col.name]) if col.name in order
+                           else col, kind="stable", ignore_index=True)
+
+
+def _number(x) -> str:
+    return DASH if x is None or np.isnan(x) else ("diverged" if np.isinf(x) else f"{x:.3g}")
+
+
+def curves_table(curves: pd.DataFrame, at=None) -> pd.DataFrame:
+    """Median [q1, q3] test RMSE per (variable, method) at training-set sizes ``at``.
+
+    ``at`` defaults to five sizes spread over those of the curves; a cell shows the
+    curve at the largest size not above the column's.
+    """
+    sizes = np.sort(curves["n_train"].unique())
+    if at is None:
+        at = sizes[np.unique(np.linspace(0, len(sizes) - 1, min(5, len(sizes))).astype(int))]
+    rows = []
+    for (problem, variable, method), c in curves.groupby(["problem", "variable", "method"],
+                                                          sort=False):
+        row = {"problem": problem, "variable": variable, "method": METHOD_LABELS.get(method,
+                                                                                     method)}
+        for n in at:
+            below = c[c["n_train"] <= n]
+            last = below.iloc[-1] if len(below) else None
+            row[f"n = {int(n)}"] = DASH if last is None else (
+                f"{_number(last['median'])} [{_number(last['q1'])}, {_number(last['q3'])}]")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def plot_selection_curves(curves: pd.DataFrame, out_path, problem: str | None = None,
+                          log: bool = True) -> Path:
+    """One panel per variable: median test RMSE of each method vs training-set size,
+    with the interquartile range shaded."""
+    if problem is not None:
+        curves = curves[curves["problem"] == problem]
+    variables = list(dict.fromkeys(curves["variable"]))
+    if not variables:
+        raise ValueError("plot_selection_curves: no curves to plot")
+    cols = min(3, len(variables))
+    rows = -(-len(variables) // cols)
+    fig = _figure(4.2 * cols, 3.2 * rows)
+    for k, variable in enumerate(variables):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        for i, (method, c) in enumerate(curves[curves["variable"] == variable].groupby(
+                "method", sort=False)):
+            n = c["n_train"].to_numpy()
+            ax.plot(n, c["median"], color=f"C{i}", label=METHOD_LABELS.get(method, method))
+            ax.fill_between(n, c["q1"], c["q3"], color=f"C{i}", alpha=0.2, lw=0)
+        ax.set_yscale("log" if log else "linear")
+        ax.set_title(variable)
+        ax.set_xlabel("training samples")
+        ax.set_ylabel("test RMSE")
+        if k == 0:
+            ax.legend(fontsize=7)
+    return _save(fig, out_path)
+
+
+# ------------------------------------------------------------------ samples needed
+def _first_reach(steps: pd.DataFrame, threshold: dict) -> dict:
+    """Per variable and ``all``: the first training-set size with RMSE below threshold."""
+    out = {}
+    for v, s in steps.groupby("variable", sort=False):
+        hit = s[s["test_rmse"] < threshold[v]]
+        out[v] = float(hit["n_train"].min()) if len(hit) else np.inf
+    below = steps.assign(ok=[r < threshold[v] for r, v in zip(
+        steps["test_rmse"], steps["variable"], strict=True)])
+    per_it = below.groupby("iteration").agg(ok=("ok", "all"), n=("n_train", "max"))
+    out["all"] = float(per_it.loc[per_it["ok"], "n"].min()) if per_it["ok"].any() else np.inf
+    return out
+
+
+def samples_needed(records, thresholds: dict | None = None) -> pd.DataFrame:
+    """Training samples at which the test RMSE first drops below a threshold.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        :func:`run_selection` records.
+    thresholds : dict of str to dict of str to float, optional
+        ``{problem: {variable: threshold}}``; default: each record's own thresholds.
+        Variable ``all`` is the first iteration in which every variable is below its
+        threshold (counted as the largest training set of that iteration).
+
+    Returns
+    -------
+    DataFrame
+        Columns ``problem, variable, method, threshold, runs, reached, median, q1, q3``;
+        a run that never gets below counts as ``inf`` (so the median is ``inf`` when
+        fewer than half of the runs reach the threshold).
+    """
+    steps = _steps(records)
+    rows = {}
+    for r in records:
+        limit = (thresholds or {}).get(r["problem"], r["thresholds"])
+        mine = steps[(steps["problem"] == r["problem"]) & (steps["method"] == r["method"])
+                     & (steps["seed"] == r["seed"])]
+        for v, n in _first_reach(mine, limit).items():
+            key = (r["problem"], v, r["method"])
+            rows.setdefault(key, {"threshold": limit.get(v, np.nan), "values": []})
+            rows[key]["values"].append(n)
+    out = []
+    for (problem, variable, method), item in rows.items():
+        values = np.asarray(item["values"], float)
+        q1, med, q3 = quartiles(values)
+        out.append({"problem": problem, "variable": variable, "method": method,
+                    "threshold": item["threshold"], "runs": values.size,
+                    "reached": int(np.isfinite(values).sum()), "median": med, "q1": q1,
+                    "q3": q3})
+    return pd.DataFrame(out, columns=["problem", "variable", "method", "threshold", "runs",
+                                      "reached", "median", "q1", "q3"])
+
+
+def samples_table(needed: pd.DataFrame) -> str:
+    """Markdown of :func:`samples_needed`: ``median [q1, q3] (reached/runs)``."""
+    def cell(row):
+        if np.isinf(row["median"]):
+            return f"not reached ({row['reached']}/{row['runs']} reached)"
+        q = [("not reached" if np.isinf(x) else f"{x:.0f}") for x in (row["q1"], row["q3"])]
+        return f"{row['median']:.0f} [{q[0]}, {q[1]}] ({row['reached']}/{row['runs']})"
+    table = pd.DataFrame({
+        "problem": needed["problem"], "variable": needed["variable"],
+        "threshold": [DASH if np.isnan(t) else f"{t:.3g}" for t in needed["threshold"]],
+        "method": [METHOD_LABELS.get(m, m) for m in needed["method"]],
+        "samples needed": [cell(r) for _, r in needed.iterrows()]})
+    return markdown_table(table)
+
+
+def selection_markdown(records, out_dir=None, at=None) -> str:
+    """The study's report: per problem the curves table, the samples-needed table and,
+    with ``out_dir``, the curve figure (written there)."""
+    curves = selection_curves(records)
+    needed = samples_needed(records)
+    parts = ["# Sample selection (Derner et al., \"Model Learning with Sample Selection\")"]
+    for problem in dict.fromkeys(curves["problem"]):
+        parts.append(f"\n## {problem}\n\nTest RMSE of the best of the n_r models, "
+                     "median [q1, q3] over runs, by training-set size.\n")
+        parts.append(markdown_table(curves_table(curves[curves["problem"] == problem], at)))
+        parts.append("\nSamples needed: first training-set size with test RMSE below the "
+                     "threshold (runs that never reach it count as not reached).\n")
+        parts.append(samples_table(needed[needed["problem"] == problem]))
+        if out_dir is not None:
+            path = plot_selection_curves(curves, Path(out_dir) / f"curves-{_slug(problem)}.png",
+                                         problem)
+            parts.append(f"\n![{problem}]({path.name})")
+    return "\n".join(parts) + "\n"
