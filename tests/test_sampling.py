@@ -506,3 +506,24 @@ def test_report_writes_the_curves_figure(tmp_path):
     text = study.selection_markdown(records, tmp_path)
     assert (tmp_path / "curves-toy.png").stat().st_size > 0
     assert "| toy | x | PERMIT |" in text and "Samples needed" in text
+
+
+def test_reproduce_sample_selection_smoke_writes_curves_and_resumes(tmp_path, capsys):
+    from symid.cli import main
+    from symid.experiments import RunStore
+
+    db, out = tmp_path / "runs.db", tmp_path / "report"
+    args = ["reproduce", "sample-selection", "--problem", "mobile-robot", "--smoke",
+            "--db", str(db), "--out", str(out)]
+    assert main(args) == 0
+    text = (out / "sample-selection.md").read_text()
+    for label in ("PERMIT", "Random", "Sequential", "Max. variance", "Output coverage"):
+        assert label in text
+    assert "Samples needed" in text and (out / "curves-mobile-robot.png").exists()
+    store = RunStore(db)
+    frame = store.frame("sample-selection")
+    assert len(frame) == 6 and set(frame["status"]) == {"done"}
+    assert {"final_rmse:x", "final_rmse:y", "final_rmse:phi", "record"} <= set(frame.columns)
+    capsys.readouterr()
+    assert main(args) == 0   # everything is stored: nothing runs again
+    assert "6 already stored" in capsys.readouterr().out

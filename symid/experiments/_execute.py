@@ -389,6 +389,10 @@ def _fit_and_measure(run: RunSpec, wall: float):
     from symid.dynamics._base import offers_candidates
 
     problem = run.problem
+    if problem.model.get("kind") == "selection":   # an iterative sample-selection run
+        from symid.experiments._sampling_study import selection_metrics
+
+        return selection_metrics(run)
     train, tests = make_data(problem, run.seed)
     estimator = make_estimator(run.method, run.seed, problem, run.variable)
     model = make_model(problem, run.variable, estimator)

@@ -220,8 +220,35 @@ def bosngp() -> Experiment:
                 "offsets": [f"settle{i}_offset" for i in (1, 2, 3)]})
 
 
+def sample_selection() -> Experiment:
+    """Derner et al.: informed sample selection (PERMIT and others) vs uninformed.
+
+    The iterative algorithm of the seed's "Model Learning with Sample Selection" slides
+    on two simulated problems (:mod:`symid.experiments._sampling_study`): the mobile
+    robot (a 500-sample buffer of a repetitive task with 20 % random input, 50 models
+    per iteration) and the drone (about 1000 samples of teleoperation, six state
+    variables, 10 models per iteration); both start with 5 samples and add 1 per
+    variable and iteration.  One run = one (problem, method, seed); the seed drives the
+    SR instances and the random method, the buffer is the same for every run.
+    """
+    problems = tuple(
+        Problem(name=name, system=system, protocol="selection", variables=("all",),
+                model={"kind": "selection", "selection": name})
+        for name, system in (("mobile-robot", "mobile-robot"), ("drone", "drone")))
+    from symid.sampling import METHODS
+
+    labels = {"sequential": "Sequential", "random": "Random", "variance": "MaxVariance",
+              "coverage": "OutputCoverage", "permit": "PERMIT", "robust-permit": "RobustPERMIT"}
+    methods = tuple(Method(labels.get(m, m), "selection", {"method": m}) for m in METHODS)
+    return Experiment(
+        name="sample-selection", problems=problems, methods=methods, runs=10,
+        description=sample_selection.__doc__.split("\n")[0],
+        smoke={"runs": 1, "estimator_params": {"selection": {"n_r": 3, "n_i": 2}}},
+        report={"study": "sample-selection"})
+
+
 EXPERIMENTS = {"bosngp": bosngp, "feature-size": feature_size,
-               "runner-calibration": runner_calibration}
+               "runner-calibration": runner_calibration, "sample-selection": sample_selection}
 
 
 def study_report(name: str):
@@ -230,7 +257,11 @@ def study_report(name: str):
         from symid.experiments._bosngp_study import bosngp_report
 
         return bosngp_report
-    raise ValueError(f"unknown study report {name!r}; known: ['bosngp']")
+    if name == "sample-selection":
+        from symid.experiments._sampling_study import sampling_report
+
+        return sampling_report
+    raise ValueError(f"unknown study report {name!r}; known: ['bosngp', 'sample-selection']")
 
 
 def list_experiments() -> list[str]:

@@ -440,3 +440,42 @@ def selection_markdown(records, out_dir=None, at=None) -> str:
                                          problem)
             parts.append(f"\n![{problem}]({path.name})")
     return "\n".join(parts) + "\n"
+
+
+# ------------------------------------------------------------------ the runner's hooks
+def selection_metrics(run) -> tuple[dict, None]:
+    """``symid reproduce sample-selection``: one run of the experiment runner.
+
+    The run's problem names the study problem (``model["selection"]``) and may change
+    its settings (``options``); the method's params give the selection ``method`` and
+    may change ``n_r``, ``n_i`` (the smoke profile does).  The metrics are the final test
+    RMSE per variable and the whole record as JSON text (``record``).
+    """
+    import json
+
+    changes = {**run.problem.options, **{k: v for k, v in run.method.params.items()
+                                         if k != "method"}}
+    problem = get_problem(run.problem.model["selection"], **changes)
+    record = run_selection(problem, run.method.params["method"], run.seed, n_jobs=1)
+    history = SelectionHistory.from_dict(record["history"])
+    metrics = {f"final_rmse:{v}": float(r) for v, r in history.final_rmse().items()}
+    metrics["samples"] = int(history.steps[-1].n_train) if history.steps else problem.n0
+    metrics["record"] = json.dumps(record, allow_nan=False)
+    return metrics, None
+
+
+def sampling_report(store, experiment, out_dir, plots: bool = True, frame=None) -> list[Path]:
+    """Write ``sample-selection.md`` (curves and samples-needed tables) and the curve plots."""
+    import json
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    frame = store.frame(experiment.name) if frame is None else frame
+    done = frame[(frame["status"] == "done") & frame.get("record", pd.Series(dtype=str)).notna()]
+    records = [json.loads(text) for text in done["record"]] if "record" in done else []
+    if not records:
+        return []
+    text = selection_markdown(records, out_dir if plots else None)
+    path = out_dir / "sample-selection.md"
+    path.write_text(text)
+    return [path, *sorted(out_dir.glob("curves-*.png"))]
