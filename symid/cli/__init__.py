@@ -16,6 +16,7 @@ from rich.markup import escape
 
 import symid
 from symid.cli._common import UserError, make_regressor, out, read_csv
+from symid.cli._control import control
 from symid.cli._demo import demo
 from symid.cli._experiments import report, reproduce, runs
 from symid.cli._show import show
@@ -29,6 +30,7 @@ app.command()(demo)
 app.command()(reproduce)
 app.command()(report)
 app.command()(runs)
+app.command()(control)
 
 __all__ = ["UserError", "app", "main", "run"]
 

@@ -1,0 +1,154 @@
+"""Gymnasium environments as control problems: Box-space checks and observation adapters.
+
+An :class:`ObservationAdapter` turns an observation into the state of the value-function
+grid.  Raw observations work for any env with a Box observation space, but an angle
+observed as ``(cos, sin)`` spends two grid dimensions on a circle (most of their grid
+points are off it): :data:`ADAPTERS` holds compact states for the classic-control envs
+where it matters.
+
+=========================  ===================================================
+environment                state used by ``symid control``
+=========================  ===================================================
+``Pendulum-v1``            ``theta = atan2(sin, cos)`` (periodic), ``theta_dot``
+``MountainCarContinuous``  raw observation ``(position, velocity)`` (compact)
+``CartPole-v1``,           refused: Discrete action space
+``Acrobot-v1``,
+``MountainCar-v0``
+=========================  ===================================================
+
+gymnasium is an optional dependency (``pip install "symid[gym]"``), needed when an
+environment is made from its id or its spaces are checked.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+PLACEHOLDER_BOUND = 1e6
+"""Observation bounds of larger magnitude stand for "unbounded" (some envs write the
+float32 maximum); the grid then spans the data instead."""
+
+
+@dataclass(frozen=True)
+class ObservationAdapter:
+    """How an environment's observations become the states of the value-function grid.
+
+    Attributes
+    ----------
+    state_names : tuple of str
+    periodic : tuple of bool
+        Which states are angles (periodic grid dimensions, wrapped by the model).
+    bounds : tuple of (float, float) or None
+        Grid range of every state; ``None`` spans the data (with a margin), or
+        ``[-pi, pi)`` for a periodic state.
+    to_state : callable, optional
+        ``to_state(obs) -> state`` for observations of shape ``(..., n_obs)``, giving
+        ``(..., n_states)``; the flattened observation when ``None``.
+    input_names : tuple of str, optional
+        Names of the action components (default ``a0, a1, ...``).
+    description : str
+
+    Examples
+    --------
+    >>> adapter = ADAPTERS["Pendulum-v1"]
+    >>> adapter([np.cos(3.0), np.sin(3.0), 0.5]).round(6).tolist()
+    [3.0, 0.5]
+    """
+
+    state_names: tuple[str, ...]
+    periodic: tuple[bool, ...]
+    bounds: tuple
+    to_state: Callable | None = None
+    input_names: tuple[str, ...] = ()
+    description: str = "raw observation"
+
+    def __call__(self, obs) -> np.ndarray:
+        """The state of an observation, shape ``(n_states,)`` (or ``(B, n_states)``)."""
+        obs = np.asarray(obs, dtype=float)
+        if self.to_state is None:
+            return obs.reshape(-1) if obs.ndim <= 1 else obs.reshape(len(obs), -1)
+        return np.asarray(self.to_state(obs), dtype=float)
+
+    @property
+    def angles(self) -> list[str]:
+        """Names of the periodic states."""
+        return [n for n, p in zip(self.state_names, self.periodic, strict=True) if p]
+
+    def inputs(self, n_inputs: int) -> list[str]:
+        """Names of ``n_inputs`` action components."""
+        if len(self.input_names) == n_inputs:
+            return list(self.input_names)
+        return [f"a{j}" for j in range(n_inputs)]
+
+
+def _pendulum_state(obs: np.ndarray) -> np.ndarray:
+    """``(cos theta, sin theta, theta_dot)`` -> ``(theta, theta_dot)``, theta in [-pi, pi]."""
+    return np.stack([np.arctan2(obs[..., 1], obs[..., 0]), obs[..., 2]], axis=-1)
+
+
+ADAPTERS: dict[str, ObservationAdapter] = {
+    # Pendulum-v1 clips theta_dot to [-8, 8] rad/s (gymnasium.envs.classic_control.pendulum)
+    "Pendulum-v1": ObservationAdapter(
+        ("theta", "theta_dot"), (True, False), ((-np.pi, np.pi), (-8.0, 8.0)),
+        _pendulum_state, ("torque",),
+        "theta = atan2(sin, cos) in [-pi, pi) (periodic), theta_dot in [-8, 8] rad/s"),
+}
+"""Compact states of classic-control envs, by gymnasium id."""
+
+
+def env_name(env) -> str:
+    """The env's gymnasium id, else its class name."""
+    spec = getattr(env, "spec", None)
+    return spec.id if spec is not None else type(getattr(env, "unwrapped", env)).__name__
+
+
+def check_box_spaces(env) -> None:
+    """Raise ``ValueError`` naming the space unless observations and actions are Boxes."""
+    from gymnasium import spaces
+
+    for what, space in (("observation", env.observation_space), ("action", env.action_space)):
+        if not isinstance(space, spaces.Box):
+            kind = type(space).__name__
+            shown = repr(space) if repr(space).startswith(kind) else f"{space!r} ({kind})"
+            raise ValueError(f"{env_name(env)}: the {what} space is {shown}, not a Box; "
+                             "symid control needs continuous (Box) observation and action "
+                             "spaces")
+
+
+def observation_adapter(env) -> ObservationAdapter:
+    """The registered adapter of ``env``'s id (:data:`ADAPTERS`), else raw observations.
+
+    Raw observations are named ``o0, o1, ...``; a grid dimension spans the observation
+    space's bounds where they are finite (below :data:`PLACEHOLDER_BOUND`), else the data.
+    """
+    check_box_spaces(env)
+    spec = getattr(env, "spec", None)
+    if spec is not None and spec.id in ADAPTERS:
+        return ADAPTERS[spec.id]
+    space = env.observation_space
+    n = int(np.prod(space.shape))
+    low = space.low.reshape(n).astype(float)
+    high = space.high.reshape(n).astype(float)
+    declared = (np.isfinite(low) & np.isfinite(high) & (high > low)
+                & (np.abs(low) < PLACEHOLDER_BOUND) & (np.abs(high) < PLACEHOLDER_BOUND))
+    bounds = tuple((float(lo), float(hi)) if ok else None
+                   for lo, hi, ok in zip(low, high, declared, strict=True))
+    return ObservationAdapter(tuple(f"o{j}" for j in range(n)), (False,) * n, bounds)
+
+
+def make_env(env):
+    """``env`` itself, or ``gymnasium.make(env)`` for an id; its errors become ``ValueError``."""
+    if not isinstance(env, str):
+        return env
+    try:
+        import gymnasium
+    except ImportError:
+        raise ImportError('controlling a gymnasium env needs gymnasium: pip install '
+                          '"symid[gym]"') from None
+    try:
+        return gymnasium.make(env)
+    except gymnasium.error.Error as exc:
+        raise ValueError(f"cannot make gymnasium environment {env!r}: {exc}") from None

@@ -1,0 +1,173 @@
+"""symid.control on gymnasium envs: adapters, Box checks, learned policies, ``symid control``."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+gymnasium = pytest.importorskip("gymnasium")
+
+from symid.cli import main  # noqa: E402
+from symid.control import (  # noqa: E402
+    ADAPTERS,
+    evaluate_env_policy,
+    learn_env_policy,
+    observation_adapter,
+)
+from symid.control._gym_control import collect_transitions  # noqa: E402
+from symid.sr import SNGPRegressor  # noqa: E402
+
+TINY = dict(grid_points=15, n_actions=5)
+
+
+def tiny_regressor(seed):
+    return SNGPRegressor(population_size=50, n_epochs=2, epoch_length=100, random_state=seed)
+
+
+@pytest.fixture(scope="module")
+def learned():
+    """A policy learned on Pendulum-v1 with tiny settings (shared by the tests below)."""
+    return learn_env_policy("Pendulum-v1", n_samples=60, seed=0, regressor=tiny_regressor(0),
+                            **TINY)
+
+
+class FiveDimensionalEnv(gymnasium.Env):
+    """A Box env with too many state dimensions for a grid."""
+
+    observation_space = gymnasium.spaces.Box(-1.0, 1.0, (5,), dtype=np.float64)
+    action_space = gymnasium.spaces.Box(-1.0, 1.0, (1,), dtype=np.float64)
+    dt = 0.1
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._x = self.np_random.uniform(-1, 1, 5)
+        return self._x.copy(), {}
+
+    def step(self, action):
+        self._x = np.clip(0.9 * self._x + 0.1 * float(action[0]), -1, 1)
+        return self._x.copy(), -float(self._x @ self._x), False, False, {}
+
+
+# ------------------------------------------------------------------ spaces and adapters
+def test_discrete_action_space_is_refused_naming_the_space():
+    with pytest.raises(ValueError, match=r"CartPole-v1.*action space is Discrete\(2\).*Box"):
+        learn_env_policy("CartPole-v1", n_samples=20)
+
+
+def test_discrete_observation_space_is_refused():
+    with pytest.raises(ValueError, match="observation space is Discrete"):
+        learn_env_policy("FrozenLake-v1", n_samples=20)
+
+
+def test_unknown_env_is_a_value_error():
+    with pytest.raises(ValueError, match="Nope-v9"):
+        learn_env_policy("Nope-v9")
+
+
+def test_too_many_state_dimensions_for_a_grid():
+    with pytest.raises(ValueError, match="5 state dimensions.*fewer grid points"):
+        learn_env_policy(FiveDimensionalEnv(), n_samples=20, regressor=tiny_regressor(0))
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-np.pi, np.pi, exclude_max=True), st.floats(-8.0, 8.0))
+def test_pendulum_adapter_round_trips_observations(theta, theta_dot):
+    adapter = ADAPTERS["Pendulum-v1"]
+    state = adapter([np.cos(theta), np.sin(theta), theta_dot])
+    assert np.cos(state[0]) == pytest.approx(np.cos(theta), abs=1e-12)
+    assert np.sin(state[0]) == pytest.approx(np.sin(theta), abs=1e-12)
+    assert -np.pi <= state[0] <= np.pi and state[1] == theta_dot
+
+
+def test_pendulum_adapter_gives_the_env_state():
+    env = gymnasium.make("Pendulum-v1")
+    adapter = observation_adapter(env)
+    obs, _ = env.reset(seed=3)
+    for _ in range(30):
+        obs, *_ = env.step(env.action_space.sample())
+        theta, theta_dot = env.unwrapped.state
+        state = adapter(obs)
+        assert np.angle(np.exp(1j * (state[0] - theta))) == pytest.approx(0.0, abs=1e-5)
+        assert state[1] == pytest.approx(theta_dot, abs=1e-5)
+    assert adapter.periodic == (True, False) and adapter.angles == ["theta"]
+
+
+def test_raw_adapter_spans_the_observation_space():
+    env = gymnasium.make("MountainCarContinuous-v0")
+    adapter = observation_adapter(env)
+    assert adapter.state_names == ("o0", "o1") and adapter.periodic == (False, False)
+    np.testing.assert_allclose(adapter.bounds, [(-1.2, 0.6), (-0.07, 0.07)], rtol=1e-6)
+    cartpole_like = observation_adapter(FiveDimensionalEnv())
+    assert cartpole_like.bounds == ((-1.0, 1.0),) * 5
+
+
+def test_collected_rewards_belong_to_their_transitions():
+    env = gymnasium.make("Pendulum-v1")
+    data, rewards = collect_transitions(env, ADAPTERS["Pendulum-v1"], 250, seed=1)
+    rows = np.concatenate([Z[:-1] for Z in data.arrays(["theta", "theta_dot", "torque"])])
+    cost = rows[:, 0] ** 2 + 0.1 * rows[:, 1] ** 2 + 0.001 * rows[:, 2] ** 2
+    assert len(rewards) == 250 and len(data.sequence_ids) == 2   # episodes end at 200 steps
+    np.testing.assert_allclose(rewards, -cost, atol=1e-4)
+
+
+# ------------------------------------------------------------------ learned policies
+def test_policy_returns_finite_and_actions_in_the_box(learned):
+    rng = np.random.default_rng(0)
+    theta = rng.uniform(-np.pi, np.pi, 200)
+    obs = np.column_stack([np.cos(theta), np.sin(theta), rng.uniform(-8, 8, 200)])
+    U = learned.policy(obs)
+    assert U.shape == (200, 1) and np.all((U >= -2.0) & (U <= 2.0))
+    assert learned.policy(obs[0]).shape == (1,)
+    ev = evaluate_env_policy("Pendulum-v1", learned.policy, episodes=2, seed=0, max_steps=50)
+    assert np.all(np.isfinite(ev.returns)) and np.all(np.isfinite(ev.random_returns))
+    assert set(learned.equations()) == {"theta", "theta_dot", "reward"}
+    assert np.isfinite(learned.reward_rmse())
+
+
+def test_same_seed_same_policy(learned):
+    again = learn_env_policy("Pendulum-v1", n_samples=60, seed=0, regressor=tiny_regressor(0),
+                             **TINY)
+    rng = np.random.default_rng(1)
+    theta = rng.uniform(-np.pi, np.pi, 100)
+    obs = np.column_stack([np.cos(theta), np.sin(theta), rng.uniform(-8, 8, 100)])
+    np.testing.assert_array_equal(learned.policy(obs), again.policy(obs))
+    assert learned.equations() == again.equations()
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_learned_policy_beats_random_actions(seed):
+    # at these settings the learned policy swings up from almost every start (about -150
+    # against -1200 for random actions over ten seeds); the assertion is only "better"
+    result = learn_env_policy("Pendulum-v1", n_samples=100, seed=seed,
+                              regressor=tiny_regressor(seed), **TINY)
+    ev = evaluate_env_policy("Pendulum-v1", result.policy, episodes=3, seed=seed)
+    assert ev.mean > ev.random_mean
+
+
+# ------------------------------------------------------------------ the command
+def test_cli_needs_the_gym_prefix(capsys):
+    assert main(["control", "Pendulum-v1"]) == 2
+    err = capsys.readouterr().err
+    assert "gym:" in err and "Pendulum-v1" in err and "Traceback" not in err
+
+
+def test_cli_unknown_env_and_non_box_space(capsys):
+    assert main(["control", "gym:Nope-v9"]) == 2
+    assert "Nope-v9" in capsys.readouterr().err
+    assert main(["control", "gym:CartPole-v1", "--quick"]) == 2
+    err = capsys.readouterr().err
+    assert "Discrete(2)" in err and "Box" in err and "Traceback" not in err
+
+
+def test_cli_bad_sample_count(capsys):
+    assert main(["control", "gym:Pendulum-v1", "--samples", "3"]) == 2
+    assert "--samples" in capsys.readouterr().err
+
+
+def test_cli_quick_run_reports_models_and_returns(capsys):
+    code = main(["control", "gym:Pendulum-v1", "--samples", "60", "--quick", "--episodes", "1",
+                 "--grid", "11"])
+    text = capsys.readouterr().out
+    assert code == 0
+    assert "theta_next =" in text and "reward =" in text
+    assert "sweeps" in text and "random actions" in text and "mean return" in text
