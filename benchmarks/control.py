@@ -32,7 +32,7 @@ from rich.console import Console
 from rich.table import Table
 
 from symid.control import OnlineLearner, pendulum_swing_up, value_iteration
-from symid.control._pipelines import summarize, swing_up_study
+from symid.control._pipelines import PENDULUM_FUNCTIONS, summarize, swing_up_study
 from symid.systems import make
 
 console = Console(width=None if sys.stdout.isatty() else 140)
@@ -85,7 +85,8 @@ def online(seeds: int) -> None:
         table.add_column(col, justify="right")
     times = []
     for seed in range(seeds):
-        out = OnlineLearner(make("pendulum"), pendulum_swing_up(), seed=seed).run(60.0)
+        out = OnlineLearner(make("pendulum"), pendulum_swing_up(), seed=seed,
+                            regressor_params={"functions": PENDULUM_FUNCTIONS}).run(60.0)
         first = out.swaps[0].sim_time if out.swaps else float("nan")
         times.append(out.first_success if out.first_success is not None else np.inf)
         table.add_row(str(seed), f"{out.first_success}", f"{first:.2f}", str(len(out.swaps)),

@@ -24,10 +24,15 @@ REFINE_EXECUTIONS = 3
 """Executed swing-ups whose data refine the model (one from rest, the others perturbed)."""
 
 
+PENDULUM_FUNCTIONS = ("+", "-", "*", "sin", "cos", "sign")
+"""The pendulum's function set: the default one plus ``sign`` for its Coulomb friction
+(ours; with it the model holds the pendulum upright where static friction does)."""
+
+
 def default_regressor(seed: int):
     from symid.sr import SNGPRegressor
 
-    return SNGPRegressor(random_state=seed)
+    return SNGPRegressor(functions=PENDULUM_FUNCTIONS, random_state=seed)
 
 
 def plan(transition, task: Task):

@@ -231,9 +231,10 @@ def sample_selection() -> Experiment:
     variable and iteration.  One run = one (problem, method, seed); the seed drives the
     SR instances and the random method, the buffer is the same for every run.
     """
+    # 10 iterations: the training set grows to 35 (mobile robot) and 65 (drone) samples
     problems = tuple(
         Problem(name=name, system=system, protocol="selection", variables=("all",),
-                model={"kind": "selection", "selection": name})
+                options={"n_i": 10}, model={"kind": "selection", "selection": name})
         for name, system in (("mobile-robot", "mobile-robot"), ("drone", "drone")))
     from symid.sampling import METHODS
 

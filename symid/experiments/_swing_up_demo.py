@@ -49,7 +49,7 @@ def run_swing_up_demo(seed: int = 0, quick: bool = False, out_dir="symid-demo",
                       plots: bool = True, n_jobs=None) -> SwingUpDemoResult:
     """Learn, plan and swing up; ``quick`` uses a 51 x 51 grid and 11 actions."""
     from symid.control import pendulum_swing_up
-    from symid.control._pipelines import execute, plan
+    from symid.control._pipelines import PENDULUM_FUNCTIONS, execute, plan
     from symid.dynamics import StateSpaceModel
     from symid.sr import SNGPRegressor
     from symid.systems import make
@@ -59,7 +59,8 @@ def run_swing_up_demo(seed: int = 0, quick: bool = False, out_dir="symid-demo",
             else pendulum_swing_up())
     data = pendulum.collect("random-5s", seed=seed)
     start = time.perf_counter()
-    model = StateSpaceModel(SNGPRegressor(random_state=seed, n_jobs=n_jobs)).fit(data)
+    model = StateSpaceModel(SNGPRegressor(functions=PENDULUM_FUNCTIONS, random_state=seed,
+                                          n_jobs=n_jobs)).fit(data)
     fit_s = time.perf_counter() - start
     result, policy = plan(model.predict_step, task)
     learned = execute(pendulum, policy, task)
