@@ -199,12 +199,13 @@ def test_online_learner_with_a_worker_process_installs_its_policy():
     from symid.systems import make
 
     task = pendulum_swing_up(n_points=(21, 21), n_actions=5, duration=5.0)
-    learner = OnlineLearner(make("pendulum"), task, speed=2.0, min_samples=40,
+    learner = OnlineLearner(make("pendulum"), task, speed=10.0, min_samples=40,
                             regressor_params={"population_size": 30, "n_epochs": 1,
                                               "epoch_length": 100})
-    out = learner.run(duration=120.0, stop_on_success=False)
+    out = learner.run(duration=600.0, stop_on_success=False, max_swaps=1)
     assert out.swaps, "the worker's policy never arrived"
-    assert out.swaps[0].sim_time >= 40 * 0.05
+    assert out.swaps[0].sim_time >= 40 * 0.05 and len(out.swaps) == 1
+    assert out.sim_seconds < 600.0       # it stopped at the swap
 
 
 def test_online_learner_bad_settings_are_named():

@@ -163,8 +163,12 @@ class OnlineLearner:
         runs = [(np.asarray(x), np.asarray(u)) for x, u in zip(X, U, strict=True) if len(u)]
         return self.system.to_dataset(runs)
 
-    def run(self, duration: float = 60.0, stop_on_success: bool = True) -> OnlineResult:
+    def run(self, duration: float = 60.0, stop_on_success: bool = True,
+            max_swaps: int | None = None) -> OnlineResult:
         """Control and learn for ``duration`` simulated seconds.
+
+        The run ends early at the first successful episode (``stop_on_success``) or once
+        ``max_swaps`` policies have been installed.
 
         Returns
         -------
@@ -191,18 +195,13 @@ class OnlineLearner:
                     policy, model, seconds = self._policy_from(job.result())
                     out.swaps.append(Swap(k * Ts, job_started_at, seconds, model.equations()))
                     job = None
+                    if max_swaps is not None and len(out.swaps) >= max_swaps:
+                        break
                 n_logged = sum(len(u) for u in episodes_U)
-                if (job is None and n_logged >= self.min_samples
-                        and n_logged - job_started_at >= self.refit_every):
+                if job is None and self._due(n_logged, job_started_at):
                     job = self._submit(pool, episodes_X, episodes_U)
                     job_started_at = n_logged
-                if policy is None:
-                    if k % self.hold == 0:
-                        lo, hi = np.array(self.system.input_bounds).T
-                        u_random = rng.uniform(lo, hi)
-                    u = u_random
-                else:
-                    u = np.asarray(policy(x[None, :])[0], dtype=float)
+                u, u_random = self._action(k, x, policy, rng, u_random)
                 x = np.asarray(self.system.step(x, u), dtype=float)
                 episodes_U[-1].append(u)
                 episodes_X[-1].append(x)
@@ -222,6 +221,19 @@ class OnlineLearner:
         out.wall_seconds = time.perf_counter() - start
         out.sim_seconds = sum(len(u) for u in episodes_U) * Ts
         return out
+
+    def _due(self, n_logged: int, last_start: int) -> bool:
+        """Whether a learning job should start now."""
+        return n_logged >= self.min_samples and n_logged - last_start >= self.refit_every
+
+    def _action(self, k: int, x, policy, rng, u_random):
+        """The policy's input, or the held random one while there is no policy."""
+        if policy is not None:
+            return np.asarray(policy(x[None, :])[0], dtype=float), u_random
+        if k % self.hold == 0:
+            lo, hi = np.array(self.system.input_bounds).T
+            u_random = rng.uniform(lo, hi)
+        return u_random, u_random
 
     def _pace(self, start: float, sim_time: float) -> None:
         wait = start + sim_time / self.speed - time.perf_counter()
