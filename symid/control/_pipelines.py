@@ -24,9 +24,10 @@ REFINE_EXECUTIONS = 3
 """Executed swing-ups whose data refine the model (one from rest, the others perturbed)."""
 
 
-PENDULUM_FUNCTIONS = ("+", "-", "*", "sin", "cos", "sign")
-"""The pendulum's function set: the default one plus ``sign`` for its Coulomb friction
-(ours; with it the model holds the pendulum upright where static friction does)."""
+PENDULUM_FUNCTIONS = ("+", "-", "*", "sin", "cos")
+"""The pendulum models' function set (SNGP's default).  Adding ``sign`` for the Coulomb
+friction was measured and did not help: 14 of 20 first models swung up with it, 16 without
+(``benchmarks/control.py``)."""
 
 
 def default_regressor(seed: int):
