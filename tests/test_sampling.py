@@ -527,3 +527,15 @@ def test_reproduce_sample_selection_smoke_writes_curves_and_resumes(tmp_path, ca
     capsys.readouterr()
     assert main(args) == 0   # everything is stored: nothing runs again
     assert "6 already stored" in capsys.readouterr().out
+
+
+def test_control_check_learns_from_the_selected_samples_only():
+    from symid.experiments._sampling_study import control_check, selected_dataset
+
+    data = selected_dataset("permit", seed=0, n_samples=14, n_r=3)
+    assert len(data.sequence_ids) == 14 and data.n_samples == 28
+    (record,) = control_check([0], "permit", n_samples=14, n_r=3)
+    assert set(record) >= {"success", "ratio", "return_learned", "return_reference"}
+    assert record["return_learned"] < 0 and record["return_reference"] < 0
+    assert record["ratio"] == pytest.approx(record["return_reference"]
+                                            / record["return_learned"])

@@ -479,3 +479,44 @@ def sampling_report(store, experiment, out_dir, plots: bool = True, frame=None) 
     path = out_dir / "sample-selection.md"
     path.write_text(text)
     return [path, *sorted(out_dir.glob("curves-*.png"))]
+
+
+# ------------------------------------------------------------------ the control check
+def selected_dataset(method: str = "permit", seed: int = 0, n_samples: int = 24,
+                     n_r: int = 20, problem: SelectionProblem | None = None):
+    """The ``n_samples`` transitions a selection method picks from the mobile-robot buffer.
+
+    The iterative algorithm adds one sample per state variable and iteration, so it
+    starts from ``n0 = n_samples - 3 n_i`` samples with ``n_i = (n_samples - 5) // 3``
+    (24 samples: 6 to start, 6 iterations).  Returns a :class:`~symid.data.Dataset` of
+    two-row sequences, like the robot's ``uniform`` protocol.
+    """
+    from symid.sr import SNGPRegressor
+    from symid.systems import make
+
+    problem = problem or mobile_robot_problem()
+    n_i = (n_samples - problem.n0) // 3
+    bX, bY, tX, tY = problem_data(problem, seed)
+    sel = IterativeSelection(make_method(method), SNGPRegressor(**problem.regressor),
+                             n0=n_samples - 3 * n_i, n_s=1, n_i=n_i, n_r=n_r, n_jobs=1,
+                             random_state=seed).fit(bX, bY, tX, tY)
+    rows = sel.training_indices_
+    robot = make("mobile-robot")
+    states, inputs = list(robot.state_names), list(robot.input_names)
+    runs = [(np.vstack([bX[states].to_numpy()[i], bY[states].to_numpy()[i]]),
+             bX[inputs].to_numpy()[i:i + 1]) for i in rows]
+    return robot.to_dataset(runs)
+
+
+def control_check(seeds, method: str = "permit", n_samples: int = 24, n_r: int = 20):
+    """Goal reaching with the model learned from ``n_samples`` selected transitions.
+
+    :func:`symid.control.mobile_robot_study` with its data from :func:`selected_dataset`:
+    per seed, the policy computed on the learned model and the one computed on the true
+    model both drive the true robot; ``ratio = R_true / R_learned`` (1 at parity).
+    """
+    from symid.control import mobile_robot_study
+
+    return mobile_robot_study(
+        seeds, n_samples=n_samples,
+        dataset=lambda s: selected_dataset(method, s, n_samples, n_r))
