@@ -12,11 +12,13 @@ Sections:
   ``{-2, 0, 2}`` V and the paper's 41, grids 51^2 .. 301^2: seconds to convergence
   (model transitions, locating them on the grid, sweeps) and the number of sweeps.
   The target is under 2 s on the 101 x 101 grid with 3 actions.
-- ``swing-up``: the pendulum pipeline (5 s of random data -> SNGP model -> value
+- ``swing-up``: the pendulum pipeline (5 s of random data -> model -> value
   iteration on a 101 x 101 grid with 41 actions -> swing-up on the true simulator)
-  over seeds: success (within 0.1 rad of upright for 1 s), discounted return and its
-  ratio to the true-model policy's (returns are negative: ratio = R_true / R_learned,
-  1 at parity), then the same after refinement with the data of executed swing-ups.
+  over seeds, with plain SNGP and with BOSNGP that knows the two equilibria
+  (:func:`symid.prior.pendulum_prior`): success (within 0.1 rad of upright for 1 s),
+  discounted return and its ratio to the true-model policy's (returns are negative:
+  ratio = R_true / R_learned, 1 at parity), then the same after refinement with the
+  data of executed swing-ups.
 - ``online``: the online loop in real time (``OnlineLearner``, speed 1): simulated
   seconds from the start until the first successful swing-up.
 """
@@ -58,9 +60,15 @@ def vi_timing() -> None:
 
 
 def swing_up(seeds: int, jobs: int) -> None:
+    for learner in ("sngp", "bosngp-equilibria"):
+        swing_up_learner(seeds, jobs, learner)
+
+
+def swing_up_learner(seeds: int, jobs: int, learner: str) -> None:
     start = time.perf_counter()
-    records = swing_up_study(range(seeds), n_jobs=jobs)
-    table = Table(title=f"Pendulum swing-up from 5 s of random data ({seeds} seeds)")
+    records = swing_up_study(range(seeds), n_jobs=jobs, learner=learner)
+    table = Table(title=f"Pendulum swing-up from 5 s of random data ({seeds} seeds, "
+                        f"learner {learner})")
     for col in ("seed", "success", "return", "ratio", "refined success", "refined ratio",
                 "fit s", "VI s", "sweeps", "clipped"):
         table.add_column(col, justify="right")

@@ -216,3 +216,38 @@ def test_online_learner_bad_settings_are_named():
         OnlineLearner(make("pendulum"), pendulum_swing_up(), speed=0)
     with pytest.raises(ValueError, match="refit_every"):
         OnlineLearner(make("pendulum"), pendulum_swing_up(), refit_every=0)
+
+
+def test_pendulum_prior_holds_for_the_true_pendulum():
+    from symid.data import wrap_angle
+    from symid.prior import data_bounds, pendulum_prior
+    from symid.systems import make
+
+    pend = make("pendulum")
+    names = ["alpha", "omega", "u"]
+    bounds = data_bounds(np.array([[-3.0, -5.0, -2.0], [3.0, 5.0, 2.0]]), names)
+    for j, state in enumerate(["alpha", "omega"]):
+        samples = pendulum_prior()[state].samples(names, bounds, seed=0)
+
+        def true_next(X, j=j):
+            nxt = pend.step(X[:, :2], X[:, 2:])[:, j]
+            # the models' angle target is continuous: alpha + the wrapped change
+            return X[:, 0] + wrap_angle(nxt - X[:, 0]) if j == 0 else nxt
+
+        assert samples.violation(true_next) < 1e-9
+
+
+def test_swing_up_with_the_physics_aware_learner_runs_and_reports_it():
+    from symid.control._pipelines import swing_up_run
+
+    def small(seed):
+        from symid.sr import BOSNGPRegressor
+
+        return BOSNGPRegressor(n_models=6, population_size=40, n_iterations=8,
+                               n_generations=3, n_mixing_generations=2, random_state=seed)
+
+    record = swing_up_run(1, n_points=(31, 31), n_actions=5, refine=False,
+                          learner="bosngp-equilibria", regressor=small)
+    assert record["learner"] == "bosngp-equilibria" and record["discounted"] < 0
+    with pytest.raises(ValueError, match="unknown learner"):
+        swing_up_run(1, learner="gp")

@@ -36,6 +36,31 @@ def default_regressor(seed: int):
     return SNGPRegressor(functions=PENDULUM_FUNCTIONS, random_state=seed)
 
 
+def physics_regressor(seed: int):
+    """BOSNGP-2p (20 + 20 generations) for :func:`symid.prior.pendulum_prior`."""
+    from symid.sr import BOSNGPRegressor
+
+    return BOSNGPRegressor(functions=PENDULUM_FUNCTIONS, n_generations=20,
+                           n_mixing_generations=20, random_state=seed)
+
+
+LEARNERS = {"sngp": (default_regressor, None), "bosngp-equilibria": (physics_regressor,
+                                                                       "pendulum")}
+"""Model learners of the pipeline: plain SNGP, and bi-objective SNGP that also knows the
+pendulum's two equilibria (:func:`symid.prior.pendulum_prior`)."""
+
+
+def _learner(learner: str):
+    if learner not in LEARNERS:
+        raise ValueError(f"unknown learner {learner!r}; known: {sorted(LEARNERS)}")
+    regressor, prior = LEARNERS[learner]
+    if prior is None:
+        return regressor, None
+    from symid.prior import pendulum_prior
+
+    return regressor, pendulum_prior()
+
+
 def plan(transition, task: Task):
     """Value iteration on ``transition`` for ``task``; ``(result, greedy policy)``."""
     result = value_iteration(transition, task.reward, task.grid, task.actions, task.gamma)
@@ -71,11 +96,11 @@ def _runs_of(data):
     return [(X, U[:-1]) for X, U in zip(data.arrays(states), data.arrays(inputs), strict=True)]
 
 
-def _fit_and_plan(system, data, task, seed, regressor):
+def _fit_and_plan(system, data, task, seed, regressor, prior=None):
     from symid.dynamics import StateSpaceModel
 
     t0 = time.perf_counter()
-    model = StateSpaceModel(regressor(seed)).fit(data)
+    model = StateSpaceModel(regressor(seed), prior=prior).fit(data)
     fit_s = time.perf_counter() - t0
     result, policy = plan(model.predict_step, task)
     ro = execute(system, policy, task)
@@ -91,8 +116,11 @@ def _stage(model, ro, task, fit_s, result, reference) -> dict:
 
 
 def swing_up_run(seed: int, reward: str = "abs", n_points=(101, 101), n_actions: int = 41,
-                 refine: bool = True, regressor=default_regressor) -> dict:
+                 refine: bool = True, regressor=None, learner: str = "sngp") -> dict:
     """One seed of the pendulum pipeline: 5 s of random data, model, policy, true swing-up.
+
+    ``learner`` is a key of :data:`LEARNERS` (``"sngp"`` or ``"bosngp-equilibria"``);
+    ``regressor(seed)``, if given, replaces its regressor.
 
     Returns a JSON-safe record with the first model's results (``success``,
     ``discounted`` return, ``ratio`` = true-model return / this return -- both are
@@ -105,9 +133,11 @@ def swing_up_run(seed: int, reward: str = "abs", n_points=(101, 101), n_actions:
     task = pendulum_swing_up(reward, n_points, n_actions)
     reference = true_reference(reward, n_points, n_actions)
     data = system.collect("random-5s", seed=seed)
-    model, policy, ro, fit_s, result = _fit_and_plan(system, data, task, seed, regressor)
-    record = {"seed": seed, "n_samples": len(data), **_stage(model, ro, task, fit_s, result,
-                                                              reference),
+    base, prior = _learner(learner)
+    regressor = regressor or base
+    model, policy, ro, fit_s, result = _fit_and_plan(system, data, task, seed, regressor, prior)
+    record = {"seed": seed, "learner": learner, "n_samples": len(data),
+              **_stage(model, ro, task, fit_s, result, reference),
               "true_discounted": reference["discounted"]}
     if refine:
         rng = np.random.default_rng(seed)
@@ -117,7 +147,8 @@ def swing_up_run(seed: int, reward: str = "abs", n_points=(101, 101), n_actions:
             done = execute(system, policy, task, x0)
             runs.append((done.X, done.U))
         more = system.to_dataset(runs)
-        model, policy, ro, fit_s, result = _fit_and_plan(system, more, task, seed, regressor)
+        model, policy, ro, fit_s, result = _fit_and_plan(system, more, task, seed, regressor,
+                                                         prior)
         record["refined"] = {"n_samples": len(more), **_stage(model, ro, task, fit_s, result,
                                                               reference)}
     return record

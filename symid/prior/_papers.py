@@ -61,3 +61,21 @@ def drone_prior(variable: str, n_samples: int = 100) -> PriorKnowledge:
 def magman_prior() -> PriorKnowledge:
     """Magman, inputs ``(y, v)``: at rest above the active coil the ball stays there."""
     return PriorKnowledge([Equality(0.0, at={"y": 0.0, "v": 0.0}, n_samples=1)])
+
+
+def pendulum_prior() -> dict[str, PriorKnowledge]:
+    """Pendulum, inputs ``(alpha, omega, u)``: its two equilibria, per next-state model.
+
+    Ours (no paper gives it): hanging down (``alpha = 0``) and upright
+    (``alpha = pi``) at rest with no input, the pendulum stays where it is, so
+    ``alpha_next = alpha`` and ``omega_next = 0`` there.  Five seconds of random input
+    from rest never visit the upright position; the constraint fixes the learned
+    model where the swing-up ends.
+    """
+    rest = {"omega": 0.0, "u": 0.0}
+    return {
+        "alpha": PriorKnowledge([Equality(0.0, at={"alpha": 0.0, **rest}),
+                                 Equality(float(PI), at={"alpha": float(PI), **rest})]),
+        "omega": PriorKnowledge([Equality(0.0, at={"alpha": 0.0, **rest}),
+                                 Equality(0.0, at={"alpha": float(PI), **rest})]),
+    }
