@@ -97,7 +97,8 @@ def online(seeds: int) -> None:
                             regressor_params={"functions": PENDULUM_FUNCTIONS}).run(60.0)
         first = out.swaps[0].sim_time if out.swaps else float("nan")
         times.append(out.first_success if out.first_success is not None else np.inf)
-        table.add_row(str(seed), f"{out.first_success}", f"{first:.2f}", str(len(out.swaps)),
+        success = "never" if out.first_success is None else f"{out.first_success:.2f}"
+        table.add_row(str(seed), success, f"{first:.2f}", str(len(out.swaps)),
                       f"{out.wall_seconds:.1f}")
     console.print(table)
     console.print(f"median simulated seconds to the first swing-up: {np.median(times):.2f}")
