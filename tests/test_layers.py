@@ -16,7 +16,7 @@ ALLOWED = {
     "testing.py": ANYTHING,
     "__init__.py": ANYTHING,
     "__main__.py": ANYTHING,
-    "control": {"dynamics", "expr", "data", "systems", "sr", "integrate.py"},
+    "control": {"dynamics", "expr", "data", "systems", "sr", "prior", "integrate.py"},
     "estimation": {"dynamics", "expr"},
     "sampling": {"data", "sr", "dynamics", "systems", "expr"},
     "baselines": {"expr", "dynamics", "prior"},

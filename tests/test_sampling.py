@@ -9,6 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sklearn.base import BaseEstimator, RegressorMixin
 
+from symid.experiments import _sampling_data as sampling_data
 from symid.experiments import _sampling_study as study
 from symid.sampling import (
     PERMIT,
@@ -89,7 +90,7 @@ class Scale:
 def robot():
     """A 300-sample repetitive-task buffer and a test set of the mobile robot."""
     problem = study.mobile_robot_problem(n_buffer=300, n_test=200)
-    return study.problem_data(problem, seed=0)
+    return sampling_data.problem_data(problem, seed=0)
 
 
 def _buffer(n, nan_rows=()):
@@ -427,10 +428,10 @@ def test_history_round_trips_through_json():
 # ------------------------------------------------------------------ the study
 def test_the_repetitive_task_closes_its_lap_and_randomises_a_fifth():
     robot = MobileRobot()
-    X, U = study.repetitive_task(robot, np.random.default_rng(0), 160, random_fraction=0.0)
+    X, U = sampling_data.repetitive_task(robot, np.random.default_rng(0), 160, random_fraction=0.0)
     assert np.allclose(X[-1], X[0], atol=1e-9)
-    X, U = study.repetitive_task(robot, np.random.default_rng(0), 2000)
-    lap = np.tile(study.lap_inputs(), (13, 1))[:2000]
+    X, U = sampling_data.repetitive_task(robot, np.random.default_rng(0), 2000)
+    lap = np.tile(sampling_data.lap_inputs(), (13, 1))[:2000]
     changed = np.any(U != lap, axis=1).mean()
     assert 0.17 < changed < 0.23
 
@@ -439,7 +440,7 @@ def test_teleoperation_flies_within_the_input_bounds():
     drone = study.get_problem("drone")
     from symid.systems import Drone
 
-    X, U = study.teleoperation(Drone(), np.random.default_rng(1), 300)
+    X, U = sampling_data.teleoperation(Drone(), np.random.default_rng(1), 300)
     bounds = np.asarray(Drone.input_bounds)
     assert np.isfinite(X).all() and X.shape == (301, 6)
     assert (U >= bounds[:, 0]).all() and (U <= bounds[:, 1]).all()
@@ -448,7 +449,7 @@ def test_teleoperation_flies_within_the_input_bounds():
 
 def test_problem_data_have_matching_columns():
     for name, n in (("mobile-robot", 120), ("drone", 100)):
-        bX, bY, tX, tY = study.problem_data(study.get_problem(name, n_buffer=n, n_test=50))
+        bX, bY, tX, tY = sampling_data.problem_data(study.get_problem(name, n_buffer=n, n_test=50))
         assert len(bX) == n and len(tX) == 50
         assert list(bX.columns) == list(tX.columns) and list(bY.columns) == list(tY.columns)
     assert list(bY.columns) == ["vx", "vy", "vz", "theta", "phi", "psi"]

@@ -15,18 +15,20 @@ from symid.control._gym_control import (
     learn_env_policy,
 )
 from symid.control._online import OnlineLearner, OnlineResult
+from symid.control._robot_studies import (
+    hopper_reference_model,
+    hopper_study,
+    mobile_robot_study,
+    summarize_study,
+)
 from symid.control._robot_tasks import (
     NARXLags,
     NARXTask,
     hopper_keep_hopping,
-    hopper_reference_model,
     hopper_rollout,
-    hopper_study,
     mobile_robot_goal,
-    mobile_robot_study,
     narx_transition,
     reached_and_stayed,
-    summarize_study,
 )
 from symid.control._rollout import Rollout, env_rollout, rollout
 from symid.control._tasks import Task, pendulum_swing_up, upright_for

@@ -15,20 +15,21 @@ bosngp``.
   RMSE_sim is closest to the median.
 - Fig. 10: magman, the last 1.5 s of the simulations on the test sets and on the long
   settles, models closest to the median validation RMSE_sim; and the settle offsets.
+  (The figures are drawn in :mod:`symid.experiments._bosngp_figures`.)
 - Results Summary (seed): median one-step derivative error on the test sets
   ``e_d^test`` of Baseline / Constrained (BOSNGP-2p) without and with prior features.
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy.stats import ranksums
 
-from symid.experiments._plots import _slug, plot_distributions, plot_pool_scatter, plot_trace_grid
+from symid.experiments._bosngp_figures import offset_plots, pool_plots, trace_figures
+from symid.experiments._bosngp_pools import ONE_PHASE, TWO_PHASE, pool_frame
 from symid.experiments._report import (
     DAGGER,
     DASH,
@@ -43,7 +44,6 @@ DOUBLE_DAGGER = "\u2021"
 TABLE_NUMBERS = {"turtlebot": 2, "drone": 3, "magman": 4}
 BASE_METRICS = (("train_rmse", "training RMSE"), ("validation_rmse_sim", "validation RMSE_sim"),
                 ("validation_c_c", "validation C_c"))
-ONE_PHASE, TWO_PHASE = "BOSNGP-1p", "BOSNGP-2p"
 NOT_INCLUDED = "Not included"
 
 
@@ -155,40 +155,6 @@ def problem_metrics(tests) -> list[tuple[str, str]]:
 
 
 # ------------------------------------------------------------------ Table 1
-def pool_frame(frame) -> pd.DataFrame:
-    """Every final model of every run that kept candidates (the ``pool`` metric).
-
-    Returns
-    -------
-    DataFrame
-        Columns ``problem, variable, method, seed, candidate, phase, c_t, train_c_c,
-        rmse_sim, c_c, selected`` (validation ``rmse_sim`` and ``c_c``).
-    """
-    done = _done(frame)
-    if "pool" not in done.columns:
-        return pd.DataFrame(columns=["problem", "variable", "method", "seed", "candidate",
-                                     "phase", "c_t", "train_c_c", "rmse_sim", "c_c",
-                                     "selected"])
-    parts = []
-    for _, run in done[done["pool"].notna()].iterrows():
-        pool = json.loads(run["pool"])
-        n = len(pool["phase"])
-        part = pd.DataFrame({
-            "problem": run["problem"], "variable": run["variable"], "method": run["method"],
-            "seed": run["seed"], "candidate": np.arange(n), "phase": pool["phase"],
-            "c_t": pool["c_t"], "train_c_c": pool["train_c_c"],
-            "rmse_sim": pool.get("rmse_sim", [np.nan] * n),
-            "c_c": pool.get("c_c", [np.nan] * n)})
-        part["selected"] = part["candidate"] == pool.get("selected", -1)
-        parts.append(part)
-    if not parts:
-        return pool_frame(done.drop(columns=["pool"]))
-    out = pd.concat(parts, ignore_index=True)
-    for col in ("c_t", "train_c_c", "rmse_sim", "c_c"):
-        out[col] = pd.to_numeric(out[col], errors="coerce").astype(float)
-    return out
-
-
 def pool_table(frame, one: str = ONE_PHASE, two: str = TWO_PHASE,
                alpha: float = 0.05) -> pd.DataFrame:
     """Table 1: the pools of phase I (``one``) and phase II (of ``two``) per problem and variable.
@@ -333,129 +299,6 @@ def results_summary(frame, mapping: dict, metric: str = "test_ed",
                          f"median {metric}": f"{fmt(med)} [{fmt(q1)}, {fmt(q3)}]",
                          "vs not included": versus})
     return pd.DataFrame(rows)
-
-
-# ------------------------------------------------------------------ figures
-def pool_plots(frame, out_dir, one: str = ONE_PHASE, two: str = TWO_PHASE) -> list[Path]:
-    """Fig. 8 per problem and variable: the BOSNGP-1p pool and the phase-II pool of -2p."""
-    pools = pool_frame(frame)
-    paths = []
-    for (problem, variable), group in pools.groupby(["problem", "variable"], sort=False):
-        first = group[group["method"] == one]
-        second = group[(group["method"] == two) & (group["phase"] == 2)]
-        shown = {f"{one}": (first["rmse_sim"], first["c_c"]),
-                 f"{two} phase II": (second["rmse_sim"], second["c_c"])}
-        shown = {k: v for k, v in shown.items() if len(v[0]) and v[0].notna().any()}
-        if not shown:
-            continue
-        path = Path(out_dir) / "figures" / _slug(f"fig8_{problem}_{variable}.png")
-        paths.append(plot_pool_scatter(shown, path,
-                                       title=f"{problem}, {variable}: final models of all runs"))
-    return paths
-
-
-def _closest(runs, metric: str):
-    values = pd.to_numeric(runs[metric], errors="coerce").to_numpy(float)
-    finite = np.isfinite(values)
-    if not finite.any():
-        return None
-    med = np.median(values[finite])
-    return runs.iloc[int(np.argmin(np.where(finite, np.abs(values - med), np.inf)))]
-
-
-def _fed_back(record, problem, variable: str, set_name: str):
-    """``(t, measured, simulated)`` of the first sequence of a run's data set, or None."""
-    from symid.experiments._execute import make_data
-    from symid.experiments._traces import _loaded
-    from symid.integrate import SimulationDiverged
-
-    model = _loaded(record.model)
-    _, tests = make_data(problem, record.seed)
-    data = tests[set_name]
-    try:
-        with np.errstate(all="ignore"):
-            preds, truths = model.feedback_runs(data, variable)
-    except SimulationDiverged:
-        return None
-    t = np.arange(len(truths[0])) * data.Ts
-    return t, truths[0], preds[0]
-
-
-def _panels(store, problem, group, variable, sets, pick, methods) -> dict:
-    """Trace panels ``(variable, set) -> {label: (t, y)}``; ``pick(set)`` names the metric
-    whose median chooses each method's run."""
-    panels = {}
-    for set_name in sets:
-        metric = pick(set_name)
-        if metric not in group.columns:
-            continue
-        traces = {}
-        for method in [m for m in methods if m in set(group["method"])]:
-            runs = group[(group["method"] == method) & group[metric].notna()]
-            row = _closest(runs, metric) if len(runs) else None
-            record = store.get(row["key"]) if row is not None else None
-            if record is None or record.model is None:
-                continue
-            trace = _fed_back(record, problem, variable, set_name)
-            if trace is None:
-                continue
-            t, measured, simulated = trace
-            traces.setdefault("measured", (t, measured))
-            traces[f"{method} (seed {record.seed})"] = (t, simulated)
-        if len(traces) > 1:
-            panels[variable, set_name] = traces
-    return panels
-
-
-def trace_figures(store, experiment, frame, out_dir, methods, tests: dict) -> list[Path]:
-    """Fig. 9 per problem (test RMSE_sim medians) and Fig. 10 for the magman."""
-    problems = {p.name: p for p in experiment.problems}
-    done = _done(frame)
-    paths = []
-    out = Path(out_dir) / "figures"
-    for name, group in done.groupby("problem", sort=False):
-        problem = problems.get(name)
-        sets = tests.get(name, [])
-        if problem is None or not sets:
-            continue
-        panels = {}
-        for variable, rows in group.groupby("variable", sort=False):
-            panels.update(_panels(store, problem, rows, variable, sets,
-                                  lambda s: f"{s}_rmse_sim", methods))
-        if panels:
-            paths.append(plot_trace_grid(
-                panels, out / _slug(f"fig9_{name}.png"),
-                title=f"{name}: fed-back simulations, models closest to the median test "
-                      "RMSE_sim"))
-        settles = [s for s in problem.tests if "offset" in problem.tests[s].get("metrics", ())]
-        if not settles:
-            continue
-        for label, shown in (("tests", sets), ("settle", settles)):
-            panels = {}
-            for variable, rows in group.groupby("variable", sort=False):
-                panels.update(_panels(store, problem, rows, variable, shown,
-                                      lambda s: "validation_rmse_sim", methods))
-            if panels:
-                paths.append(plot_trace_grid(
-                    panels, out / _slug(f"fig10_{name}_{label}.png"), last=1.5, hline=0.0,
-                    widen=20.0,
-                    title=f"{name}: last 1.5 s of the simulations ({label}), models closest "
-                          "to the median validation RMSE_sim"))
-    return paths
-
-
-def offset_plots(frame, out_dir, offsets) -> list[Path]:
-    """Box plots of the settle offsets per method (one per offset metric and variable)."""
-    done = _done(frame)
-    paths = []
-    for (problem, variable), group in done.groupby(["problem", "variable"], sort=False):
-        for metric in offsets:
-            if metric in group.columns and group[metric].notna().any():
-                path = Path(out_dir) / "figures" / _slug(f"offset_{problem}_{variable}_"
-                                                         f"{metric}.png")
-                paths.append(plot_distributions(group[group[metric].notna()], metric, path,
-                                                by_value=f"{problem}, {variable}"))
-    return paths
 
 
 # ------------------------------------------------------------------ the report

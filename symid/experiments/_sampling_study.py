@@ -7,6 +7,8 @@ Building blocks of ``symid reproduce sample-selection``:
   operating range, 50 models per iteration -- and the drone -- a buffer of about 1000
   samples of simulated teleoperation, six state variables, 10 models per iteration;
   both start from 5 samples and add 1 per variable and iteration;
+- the buffers and test sets of the problems (:func:`problem_data`, built in
+  :mod:`symid.experiments._sampling_data`);
 - :func:`run_selection`: one (problem, method, seed) -> a JSON-safe record;
 - :func:`selection_curves`, :func:`curves_table`, :func:`plot_selection_curves`: test
   RMSE against the number of training samples per method (median and IQR over runs);
@@ -24,9 +26,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from symid.data import wrap_angle
 from symid.experiments._plots import _figure, _save, _slug
 from symid.experiments._report import DASH, markdown_table, quartiles
+from symid.experiments._sampling_data import problem_data
 from symid.sampling import METHODS, IterativeSelection, SelectionHistory, make_method
 
 METHOD_LABELS = {"sequential": "Sequential", "random": "Random", "variance": "Max. variance",
@@ -66,83 +68,7 @@ class SelectionProblem:
         return dataclasses.replace(self, **changes)
 
 
-# ------------------------------------------------------------------ the mobile robot
-def lap_inputs(straight: int = 20, turn: int = 20, vf: float = 0.5, vf_turn: float = 0.2,
-               va: float = np.pi / 2, Ts: float = 0.05) -> np.ndarray:
-    """One lap of the repetitive task: a rounded square, four (straight, quarter turn).
-
-    With ``Ts = 0.05`` s a turn of ``turn`` steps at ``va`` turns by ``pi/2`` rad; the lap
-    (160 steps, 8 s) closes.  Returns ``(n_steps, 2)`` inputs ``(vf, va)``.
-    """
-    if not np.isclose(turn * Ts * va, np.pi / 2):
-        raise ValueError(f"a turn of {turn} steps at va={va:g} rad/s turns by "
-                         f"{turn * Ts * va:g} rad, not pi/2: the lap would not close")
-    side = np.vstack([np.tile([vf, 0.0], (straight, 1)), np.tile([vf_turn, va], (turn, 1))])
-    return np.tile(side, (4, 1))
-
-
-def repetitive_task(system, rng, n_samples: int = 500, random_fraction: float = 0.2,
-                    start=(-0.35, -0.45, 0.0)):
-    """The mobile robot repeating :func:`lap_inputs`, each input replaced with probability
-    ``random_fraction`` by one drawn uniformly in the input bounds (noise-free).
-
-    Returns
-    -------
-    X : ndarray of shape (n_samples + 1, 3)
-    U : ndarray of shape (n_samples, 2)
-    """
-    lap = lap_inputs(Ts=system.Ts)
-    U = np.tile(lap, (-(-n_samples // len(lap)), 1))[:n_samples]
-    swap = rng.random(n_samples) < random_fraction
-    U[swap] = system.random_inputs(int(swap.sum()), rng)
-    return system.simulate(np.asarray(start, float), U), U
-
-
-# ------------------------------------------------------------------ the drone
-def teleoperation(system, rng, n_samples: int = 1000, hold=(1.0, 3.0), speed: float = 1.5,
-                  climb: float = 0.5, jitter=(0.01, 0.01, 0.05, 0.05)):
-    """A simulated teleoperated flight (ours; the seed's buffer is a real one).
-
-    The pilot holds an intent for a random time in ``hold`` (s): a horizontal velocity
-    uniform in ``[-speed, speed]`` (hover with probability 0.25), a climb rate uniform in
-    ``[-climb, climb]`` (0 with probability 0.5) and a heading (turned by up to
-    ``pi/2`` with probability 0.5).  The drone's own tracking law turns the intent into
-    stick commands (:func:`symid.systems._drone.track` with velocity feedback only),
-    plus Gaussian stick jitter of ``jitter`` per channel; commands are clipped.
-
-    Returns
-    -------
-    X : ndarray of shape (n_samples + 1, 6)
-    U : ndarray of shape (n_samples, 4)
-    """
-    from symid.systems._drone import TrackingGains, track
-
-    gains = TrackingGains(kp=0.0, kd=1.0, kz=0.0, k_yaw=1.5)
-    bounds = np.asarray(system.input_bounds, float)
-    X = np.zeros((n_samples + 1, system.n_states))
-    X[0, 5] = rng.uniform(-np.pi, np.pi)
-    U = np.zeros((n_samples, system.n_inputs))
-    heading, intent, switch = X[0, 5], np.zeros(3), 0
-    for k in range(n_samples):
-        if k == switch:
-            intent, heading = _intent(rng, speed, climb, heading)
-            switch = k + max(1, int(rng.uniform(*hold) / system.Ts))
-        ref = (np.zeros(3), intent, np.zeros(3))
-        u = track(X[k], np.zeros(3), ref, heading, system.params, bounds, gains)
-        U[k] = np.clip(u + rng.normal(0.0, jitter), bounds[:, 0], bounds[:, 1])
-        X[k + 1] = system.step(X[k], U[k])
-    return X, U
-
-
-def _intent(rng, speed, climb, heading):
-    v = rng.uniform(-speed, speed, 2) * (rng.random() >= 0.25)
-    vz = rng.uniform(-climb, climb) * (rng.random() < 0.5)
-    if rng.random() < 0.5:
-        heading = float(wrap_angle(heading + rng.uniform(-np.pi / 2, np.pi / 2)))
-    return np.array([v[0], v[1], vz]), heading
-
-
-# ------------------------------------------------------------------ problems and data
+# ------------------------------------------------------------------ problems
 def mobile_robot_problem(**changes) -> SelectionProblem:
     """The simulated mobile robot of the seed (500 samples, 20 % random input, 50 models)."""
     return SelectionProblem("mobile-robot", "mobile-robot", n_buffer=500, n_test=500,
@@ -163,51 +89,6 @@ def get_problem(name: str, **changes) -> SelectionProblem:
     if name not in PROBLEMS:
         raise ValueError(f"unknown sample-selection problem {name!r}; known: {list(PROBLEMS)}")
     return PROBLEMS[name](**changes)
-
-
-def _frames(system, S, U, S_next):
-    """Transitions ``(x_k, u_k) -> x_{k+1}`` as DataFrames; an angle's target is ``x_k``
-    plus the wrapped change (continuous in ``x_k``, like ``Dataset.transitions``)."""
-    S, nxt = np.asarray(S, float), np.asarray(S_next, float).copy()
-    for name in system.angles:
-        j = system.state_names.index(name)
-        nxt[:, j] = S[:, j] + wrap_angle(nxt[:, j] - S[:, j])
-    inputs = pd.DataFrame(np.hstack([S, U]),
-                          columns=list(system.state_names + system.input_names))
-    return inputs, pd.DataFrame(nxt, columns=list(system.state_names))
-
-
-def _run_frames(system, X, U):
-    return _frames(system, X[:-1], U, X[1:])
-
-
-def problem_data(problem: SelectionProblem, seed: int = 0):
-    """``(buffer_X, buffer_Y, test_X, test_Y)`` of a problem.
-
-    Mobile robot: the buffer is :func:`repetitive_task`; the test set holds states and
-    inputs drawn uniformly in the buffer's range (its operating range), one step each.
-    Drone: the buffer and the test set are two :func:`teleoperation` flights.
-    """
-    from symid.systems import make
-
-    system = make(problem.system)
-    seed = seed if problem.data_seed is None else problem.data_seed
-    rng = np.random.default_rng(seed)
-    if problem.system == "mobile-robot":
-        bX, bY = _run_frames(system, *repetitive_task(system, rng, problem.n_buffer,
-                                                      **problem.options))
-        lo, hi = bX.min().to_numpy(), bX.max().to_numpy()
-        Z = np.random.default_rng(seed + 1000).uniform(lo, hi, (problem.n_test, len(lo)))
-        S, U = Z[:, :system.n_states], Z[:, system.n_states:]
-        return (bX, bY, *_frames(system, S, U, system.step(S, U)))
-    if problem.system == "drone":
-        bX, bY = _run_frames(system, *teleoperation(system, rng, problem.n_buffer,
-                                                    **problem.options))
-        test = teleoperation(system, np.random.default_rng(seed + 1000), problem.n_test,
-                             **problem.options)
-        return (bX, bY, *_run_frames(system, *test))
-    raise ValueError(f"problem {problem.name!r}: no data builder for system "
-                     f"{problem.system!r}; known: 'mobile-robot', 'drone'")
 
 
 def thresholds(problem: SelectionProblem, test_X, test_Y) -> dict[str, float]:
