@@ -176,3 +176,35 @@ def test_bosngp_state_space_model_with_a_prior_per_state(robot):
         assert fitted.candidate_index_ == sel.index
         assert model.rmse_sim(val, state) == pytest.approx(sel.rmse_sim[sel.index])
     assert np.all(model.selection_["y"].c_c == 0.0)   # no prior for y: RMSE_sim alone
+
+
+def test_narx_model_takes_a_prior_and_selects_on_validation(tmp_path):
+    import numpy as np
+    import pandas as pd
+
+    from symid import BOSNGPRegressor, NARXModel
+    from symid.data import Dataset
+    from symid.expr import load
+    from symid.prior import Equality, PriorKnowledge
+
+    def log(seed, n=80):
+        rng = np.random.default_rng(seed)
+        u = rng.uniform(-1, 1, n)
+        y = np.zeros(n)
+        for k in range(n - 1):
+            y[k + 1] = 0.8 * y[k] - 0.1 * y[k - 1] * (k > 0) + 0.5 * u[k] + 1e-3 * rng.normal()
+        return Dataset(pd.DataFrame({"y": y, "u": u}), outputs=["y"], inputs=["u"], Ts=0.1)
+
+    prior = PriorKnowledge([Equality(0.0, at={"y": 0.0, "y_1": 0.0, "u": 0.0})])
+    reg = BOSNGPRegressor(n_models=6, population_size=30, n_iterations=8, n_generations=3,
+                          n_mixing_generations=2, functions=("+", "-", "*"), random_state=0)
+    model = NARXModel(ny=2, nu=1, regressor=reg, prior=prior).fit(log(0), validation=log(1))
+    sel = model.selection_["y"]
+    assert sel.c_c[sel.index] <= sel.median_c_c
+    assert model.models_["y"].prior is prior
+    path = tmp_path / "narx.json"
+    model.save(path)
+    assert load(path).selection_["y"].index == sel.index
+    bad = PriorKnowledge([Equality(0.0, at={"y_5": 0.0})])
+    with pytest.raises(ValueError, match="y_5"):
+        NARXModel(ny=2, nu=1, regressor=reg, prior=bad).fit(log(0))

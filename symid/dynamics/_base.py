@@ -147,3 +147,18 @@ class DynamicModelBase(BaseEstimator):
     def _set_meta(self, meta: dict) -> None:
         for k, v in meta.items():
             setattr(self, k, tuple(v) if isinstance(v, list) else v)
+
+
+def check_prior_use(regressor, priors: dict, validation) -> None:
+    """Refuse validation data or a prior that the regressor cannot use."""
+    name = type(regressor).__name__
+    if validation is not None and not offers_candidates(regressor):
+        raise ValueError(f"validation data serve final model selection among a regressor's "
+                         f"candidate models, and {name} keeps none (no use_candidate); fit "
+                         "without validation and judge the model with rmse_sim(validation)")
+    if validation is None and any(p is not None for p in priors.values()) and not takes_prior(
+            regressor):
+        raise ValueError(f"a prior is given but {name} has no 'prior' parameter; use a "
+                         "regressor that takes prior knowledge (symid.BOSNGPRegressor), or "
+                         "give validation data to a regressor that keeps candidate models to "
+                         "use the prior in final model selection only")

@@ -6,7 +6,14 @@ import numpy as np
 
 from symid import integrate
 from symid.data import lag_names
-from symid.dynamics._base import DynamicModelBase, check_dataset
+from symid.dynamics._base import (
+    DynamicModelBase,
+    check_dataset,
+    check_prior_use,
+    resolve_priors,
+    takes_prior,
+)
+from symid.dynamics._selection import Selection, check_validation, select_candidates
 from symid.expr import register_kind
 
 TARGETS = ("next", "delta")
@@ -32,6 +39,11 @@ class NARXModel(DynamicModelBase):
         The modelled outputs (default: the dataset's outputs, else its states).
     target : {"next", "delta"}, default="next"
         ``y_{k+1}`` or ``y_{k+1} - y_k``.
+    prior : PriorKnowledge or dict of str to PriorKnowledge, optional
+        As for :class:`StateSpaceModel`; constraints name the regressor columns
+        (``h``, ``h_1``, ``u``, ...) and constrain the regressor's output.
+    random_state : int, default=0
+        Seed of the validation constraint samples of final model selection.
 
     Attributes
     ----------
@@ -39,6 +51,8 @@ class NARXModel(DynamicModelBase):
     regressor_names_ : tuple of str
         Columns of the regressor vector, outputs' lags then inputs' lags.
     Ts_ : float
+    selection_ : dict of str to Selection
+        Final model selection per output when ``fit`` got validation data.
 
     Examples
     --------
@@ -55,19 +69,27 @@ class NARXModel(DynamicModelBase):
     0.0
     """
 
-    def __init__(self, ny=2, nu=1, regressor=None, outputs=None, target="next"):
+    def __init__(self, ny=2, nu=1, regressor=None, outputs=None, target="next", prior=None,
+                 random_state=0):
         self.ny = ny
         self.nu = nu
         self.regressor = regressor
         self.outputs = outputs
         self.target = target
+        self.prior = prior
+        self.random_state = random_state
 
-    def fit(self, data, y=None) -> NARXModel:
-        """Fit one regressor per output on the lagged regressors of ``data``."""
+    def fit(self, data, validation=None) -> NARXModel:
+        """Fit one regressor per output on the lagged regressors of ``data``.
+
+        ``validation`` (a Dataset) runs final model selection per output, as in
+        :meth:`StateSpaceModel.fit`, for regressors that keep candidate models.
+        """
         data = check_dataset(data)
         if self.target not in TARGETS:
             raise ValueError(f"target must be one of {list(TARGETS)}, got {self.target!r}")
-        for name, value, low in (("ny", self.ny, 1), ("nu", self.nu, 0)):
+        for name, value, low in (("ny", self.ny, 1), ("nu", self.nu, 0),
+                                 ("random_state", self.random_state, 0)):
             if not (isinstance(value, int | np.integer) and value >= low):
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
         outs = list(self.outputs) if self.outputs is not None else list(
@@ -82,7 +104,17 @@ class NARXModel(DynamicModelBase):
         self.angles_ = tuple(a for a in data.angles if a in outs)
         self.Ts_ = float(data.Ts)
         self.regressor_names_ = tuple(X.columns)
-        self._fit_variables(X, Y, {o: list(X.columns) for o in outs})
+        columns = {o: list(X.columns) for o in outs}
+        priors = resolve_priors(self.prior, outs, columns)
+        base = self._base_regressor()
+        check_prior_use(base, priors, validation)
+        if validation is not None:
+            validation = check_validation(validation, self.outputs_ + self.inputs_)
+        params = ({o: {"prior": pk} for o, pk in priors.items()}
+                  if self.prior is not None and takes_prior(base) else None)
+        self._fit_variables(X, Y, columns, params)
+        self.selection_ = ({} if validation is None else
+                           select_candidates(self, validation, priors, int(self.random_state)))
         return self
 
     @property
@@ -94,9 +126,15 @@ class NARXModel(DynamicModelBase):
         return f"{name}_next" if self.target == "next" else f"delta_{name}"
 
     def _meta_items(self):
+        selection = {s: sel.to_dict() for s, sel in getattr(self, "selection_", {}).items()}
         return [("outputs_", self.outputs_), ("inputs_", self.inputs_),
                 ("angles_", self.angles_), ("Ts_", self.Ts_),
-                ("regressor_names_", self.regressor_names_)]
+                ("regressor_names_", self.regressor_names_), ("selection_", selection)]
+
+    def _set_meta(self, meta: dict) -> None:
+        super()._set_meta({k: v for k, v in meta.items() if k != "selection_"})
+        self.selection_ = {s: Selection.from_dict(d)
+                           for s, d in meta.get("selection_", {}).items()}
 
     # ------------------------------------------------------------------ prediction
     def _next_of(self, name: str, Z: np.ndarray) -> np.ndarray:

@@ -54,10 +54,17 @@ def _rmse_sim(model, data, variable) -> float:
     return value if np.isfinite(value) else np.inf
 
 
+def _regressor_frame(model, data):
+    """The columns a model's regressors see: the data, or their lags for a NARX model."""
+    if hasattr(model, "regressor_names_"):
+        return data.lagged(model.ny, model.nu, list(model.outputs_))[0]
+    return data.frame
+
+
 def _violation(model, variable, prior: PriorKnowledge, data, seed) -> float:
     predictor = model.predictors_[variable]
     cols = list(predictor.columns)
-    bounds = data_bounds(data.frame[cols].to_numpy(), cols)
+    bounds = data_bounds(_regressor_frame(model, data)[cols].to_numpy(), cols)
     samples = prior.samples(cols, bounds, seed=seed)
     return samples.violation(predictor.predict)
 

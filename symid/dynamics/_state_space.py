@@ -9,7 +9,7 @@ from symid.dynamics import _jacobian
 from symid.dynamics._base import (
     DynamicModelBase,
     check_dataset,
-    offers_candidates,
+    check_prior_use,
     resolve_priors,
     takes_prior,
 )
@@ -127,7 +127,7 @@ class StateSpaceModel(DynamicModelBase):
         columns = {s: list((self.model_inputs or {}).get(s, X.columns)) for s in modelled}
         priors = resolve_priors(self.prior, modelled, columns)
         base = self._base_regressor()
-        _check_prior_use(base, priors, validation)
+        check_prior_use(base, priors, validation)
         if validation is not None:
             validation = check_validation(validation, self.states_ + self.inputs_)
         params = ({s: {"prior": pk} for s, pk in priors.items()}
@@ -359,21 +359,6 @@ class StateSpaceModel(DynamicModelBase):
             idx = [names.index(c) for c in p.columns]
             out[:, i, idx] = p.gradient(Z[:, idx])
         return out
-
-
-def _check_prior_use(regressor, priors: dict, validation) -> None:
-    """Refuse validation data or a prior that the regressor cannot use."""
-    name = type(regressor).__name__
-    if validation is not None and not offers_candidates(regressor):
-        raise ValueError(f"validation data serve final model selection among a regressor's "
-                         f"candidate models, and {name} keeps none (no use_candidate); fit "
-                         "without validation and judge the model with rmse_sim(validation)")
-    if validation is None and any(p is not None for p in priors.values()) and not takes_prior(
-            regressor):
-        raise ValueError(f"a prior is given but {name} has no 'prior' parameter; use a "
-                         "regressor that takes prior knowledge (symid.BOSNGPRegressor), or "
-                         "give validation data to a regressor that keeps candidate models to "
-                         "use the prior in final model selection only")
 
 
 def _padded(arrays):
