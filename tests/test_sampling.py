@@ -540,3 +540,15 @@ def test_control_check_learns_from_the_selected_samples_only():
     assert record["return_learned"] < 0 and record["return_reference"] < 0
     assert record["ratio"] == pytest.approx(record["return_reference"]
                                             / record["return_learned"])
+
+
+def test_repetitive_task_noise_is_measurement_noise():
+    from symid.experiments._sampling_data import repetitive_task
+    from symid.systems import make
+
+    robot = make("mobile-robot")
+    clean, U = repetitive_task(robot, np.random.default_rng(3), 200)
+    noisy, U2 = repetitive_task(robot, np.random.default_rng(3), 200, noise_std=1e-3)
+    np.testing.assert_array_equal(U, U2)
+    err = noisy[:, :2] - clean[:, :2]
+    assert 0.5e-3 < np.std(err) < 2e-3 and abs(np.mean(err)) < 3e-4

@@ -31,9 +31,13 @@ def lap_inputs(straight: int = 20, turn: int = 20, vf: float = 0.5, vf_turn: flo
 
 
 def repetitive_task(system, rng, n_samples: int = 500, random_fraction: float = 0.2,
-                    start=(-0.35, -0.45, 0.0)):
+                    start=(-0.35, -0.45, 0.0), noise_std: float = 0.0):
     """The mobile robot repeating :func:`lap_inputs`, each input replaced with probability
-    ``random_fraction`` by one drawn uniformly in the input bounds (noise-free).
+    ``random_fraction`` by one drawn uniformly in the input bounds.
+
+    ``noise_std`` adds Gaussian measurement noise to the recorded poses (each pose is
+    measured once, so it is the same in the transition it ends and the one it starts;
+    angles wrapped again).  The default is noise-free, as in the seed's simulation.
 
     Returns
     -------
@@ -44,7 +48,10 @@ def repetitive_task(system, rng, n_samples: int = 500, random_fraction: float = 
     U = np.tile(lap, (-(-n_samples // len(lap)), 1))[:n_samples]
     swap = rng.random(n_samples) < random_fraction
     U[swap] = system.random_inputs(int(swap.sum()), rng)
-    return system.simulate(np.asarray(start, float), U), U
+    X = system.simulate(np.asarray(start, float), U)
+    if noise_std > 0:
+        X = system.wrap(X + noise_std * rng.standard_normal(X.shape))
+    return X, U
 
 
 # ------------------------------------------------------------------ the drone
