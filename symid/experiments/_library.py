@@ -224,18 +224,24 @@ def sample_selection() -> Experiment:
     """Derner et al.: informed sample selection (PERMIT and others) vs uninformed.
 
     The iterative algorithm of the seed's "Model Learning with Sample Selection" slides
-    on two simulated problems (:mod:`symid.experiments._sampling_study`): the mobile
+    on simulated problems (:mod:`symid.experiments._sampling_study`): the mobile
     robot (a 500-sample buffer of a repetitive task with 20 % random input, 50 models
-    per iteration) and the drone (about 1000 samples of teleoperation, six state
-    variables, 10 models per iteration); both start with 5 samples and add 1 per
+    per iteration; noise-free, and with measured poses noisy) and the drone (about
+    1000 samples of teleoperation, six state variables, 10 models per iteration); both
+    start with 5 samples and add 1 per
     variable and iteration.  One run = one (problem, method, seed); the seed drives the
     SR instances and the random method, the buffer is the same for every run.
     """
-    # 10 iterations: the training set grows to 35 (mobile robot) and 65 (drone) samples
+    # 10 iterations: the training set grows to 35 (mobile robot) and 65 (drone) samples;
+    # mobile-robot-noisy: poses measured with noise of std 2 mm / 2 mrad (ours), where
+    # the noise-free robot is learned exactly from about 10 samples of any method
+    noisy = {"n_i": 12, "options": {"random_fraction": 0.2, "noise_std": 0.002}}
     problems = tuple(
         Problem(name=name, system=system, protocol="selection", variables=("all",),
-                options={"n_i": 10}, model={"kind": "selection", "selection": name})
-        for name, system in (("mobile-robot", "mobile-robot"), ("drone", "drone")))
+                options=options, model={"kind": "selection", "selection": system})
+        for name, system, options in (("mobile-robot", "mobile-robot", {"n_i": 10}),
+                                      ("mobile-robot-noisy", "mobile-robot", noisy),
+                                      ("drone", "drone", {"n_i": 10})))
     from symid.sampling import METHODS
 
     labels = {"sequential": "Sequential", "random": "Random", "variance": "MaxVariance",
