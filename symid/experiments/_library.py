@@ -228,8 +228,9 @@ def sample_selection() -> Experiment:
     robot (a 500-sample buffer of a repetitive task with 20 % random input, 50 models
     per iteration; noise-free, and with measured poses noisy) and the drone (about
     1000 samples of teleoperation, six state variables, 10 models per iteration); both
-    start with 5 samples and add 1 per variable and iteration.  One run = one (problem, method, seed); the seed drives the
-    SR instances and the random method, the buffer is the same for every run.
+    start with 5 samples and add 1 per variable and iteration.  One run = one (problem,
+    method, seed); the seed drives the SR instances and the random method, the buffer
+    is the same for every run.
     """
     # 10 iterations: the training set grows to 35 (mobile robot) and 65 (drone) samples;
     # mobile-robot-noisy: poses measured with noise of std 2 mm / 2 mrad (ours), where
