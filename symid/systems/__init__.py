@@ -6,6 +6,8 @@ Nothing here learns.  ``make(name, **params)`` builds a registered system;
 
 from symid.systems._base import System, describe_params, wrap_angle
 from symid.systems._drone import Drone, DroneParams
+from symid.systems._free_flying import FreeFlyingObject
+from symid.systems._free_flying_params import FreeFlyingParams
 from symid.systems._hopper import Hopper, HopperParams
 from symid.systems._magman import Magman, MagmanParams
 from symid.systems._mobile_robot import MobileRobot, MobileRobotParams
@@ -23,7 +25,8 @@ def __getattr__(name):
 
 
 __all__ = [
-    "Drone", "DroneParams", "Hopper", "HopperParams", "Magman", "MagmanParams", "MobileRobot",
-    "MobileRobotParams", "Pendulum", "PendulumParams", "System", "SystemEnv", "collect",
-    "describe_params", "list_systems", "make", "register", "system_class", "wrap_angle",
+    "Drone", "DroneParams", "FreeFlyingObject", "FreeFlyingParams", "Hopper", "HopperParams",
+    "Magman", "MagmanParams", "MobileRobot", "MobileRobotParams", "Pendulum", "PendulumParams",
+    "System", "SystemEnv", "collect", "describe_params", "list_systems", "make", "register",
+    "system_class", "wrap_angle",
 ]
