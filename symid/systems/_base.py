@@ -105,13 +105,21 @@ class System:
                 x[..., j] = wrap_angle(x[..., j])
         return x
 
+    def _inputs(self, U, lead: tuple) -> np.ndarray:
+        """``U`` reshaped to ``lead + (n_inputs,)``; a system without inputs keeps the
+        leading dimensions ``U`` has (``-1`` cannot be inferred from zero elements)."""
+        U = np.asarray(U, dtype=float)
+        if self.n_inputs == 0:
+            return U.reshape(U.shape[:len(lead)] + (0,))
+        return U.reshape(*lead, self.n_inputs)
+
     def simulate(self, x0, U) -> np.ndarray:
         """Free run from ``x0`` under inputs ``U`` (shape ``(T, m)``); returns ``(T + 1, n)``.
 
         Raises :class:`symid.integrate.SimulationDiverged` naming the step and
         variable when the state stops being finite.
         """
-        U = np.asarray(U, dtype=float).reshape(-1, self.n_inputs)
+        U = self._inputs(U, (-1,))
         X = np.empty((U.shape[0] + 1, self.n_states))
         X[0] = np.asarray(x0, dtype=float)
         integrate.check_finite_state(X[0], 0, self.state_names)
@@ -126,7 +134,7 @@ class System:
         Returns ``(B, T + 1, n)``; one vectorised step per sample time for the whole batch.
         """
         X0 = np.asarray(X0, dtype=float).reshape(-1, self.n_states)
-        U = np.asarray(U, dtype=float).reshape(len(X0), -1, self.n_inputs)
+        U = self._inputs(U, (len(X0), -1))
         X = np.empty((len(X0), U.shape[1] + 1, self.n_states))
         X[:, 0] = X0
         integrate.check_finite_state(X0, 0, self.state_names)

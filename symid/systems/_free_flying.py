@@ -126,22 +126,7 @@ class FreeFlyingObject(System):
         Raises :class:`symid.integrate.SimulationDiverged` when a state stops being finite.
         """
         X0 = np.asarray(X0, dtype=float).reshape(-1, self.n_states)
-        X = np.empty((len(X0), n_steps + 1, self.n_states))
-        X[:, 0] = X0
-        integrate.check_finite_state(X0, 0, self.state_names)
-        for k in range(n_steps):
-            X[:, k + 1] = self.step(X[:, k])
-            integrate.check_finite_state(X[:, k + 1], k + 1, self.state_names)
-        return X
-
-    # System.simulate/simulate_many reshape U to (-1, n_inputs), impossible with no inputs
-    def simulate(self, x0, U) -> np.ndarray:
-        """Free flight from ``x0`` for ``len(U)`` steps (``U`` of shape ``(T, 0)``)."""
-        return self.simulate_throws(x0, np.shape(U)[0])[0]
-
-    def simulate_many(self, X0, U) -> np.ndarray:
-        """Free flights of ``X0`` ``(B, 13)`` for ``U.shape[1]`` steps (``U`` ``(B, T, 0)``)."""
-        return self.simulate_throws(X0, np.shape(U)[1])
+        return self.simulate_many(X0, np.zeros((len(X0), n_steps, 0)))
 
     # -------------------------------------------------------------- body points
     def body_offset(self, X, point) -> np.ndarray:
