@@ -1,5 +1,7 @@
-"""Baseline regressors beside SR: the gray-box model (least squares on physical features)."""
+"""Baseline regressors beside SR: the gray-box model (least squares on physical features),
+and the free-flight study's regressors with analytic Jacobians (SVR so far)."""
 
 from symid.baselines._gray_box import GrayBoxRegressor
+from symid.baselines._svr import SVRModel
 
-__all__ = ["GrayBoxRegressor"]
+__all__ = ["GrayBoxRegressor", "SVRModel"]

@@ -1,0 +1,116 @@
+"""``SVRModel``: support vector regression per output with an analytic Jacobian.
+
+The free-flying-objects study (Kim & Billard 2012, Table 1) needs every model's
+Jacobian ``df/dx`` for the EKF.  scikit-learn's :class:`~sklearn.svm.SVR` is fitted per
+output; the Jacobian follows from its dual form ``f(x) = sum_i a_i k(s_i, x) + b``:
+
+* RBF, ``k = exp(-g |x - s|^2)``: ``df/dx = -2 g sum_i a_i k_i (x - s_i)``;
+* polynomial, ``k = (g s.x + c)^p``: ``df/dx = p g sum_i a_i (g s_i.x + c)^(p-1) s_i``.
+
+``gamma`` is resolved to a number at fit time (``"scale"``: ``1 / (n_features var(X))``,
+as scikit-learn does) so the Jacobian uses exactly the fitted kernel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.svm import SVR
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+KERNELS = ("rbf", "poly")
+
+
+class SVRModel(RegressorMixin, BaseEstimator):
+    """Support vector regression, one SVR per output, with :meth:`jacobian`.
+
+    Parameters
+    ----------
+    kernel : {"rbf", "poly"}, default="rbf"
+    C, epsilon : float
+        As for :class:`sklearn.svm.SVR`.
+    gamma : {"scale", "auto"} or float, default="scale"
+    degree : int, default=3
+        Degree of the polynomial kernel.
+    coef0 : float, default=1.0
+        Constant of the polynomial kernel.
+
+    Attributes
+    ----------
+    estimators_ : list of SVR
+        One per output.
+    gamma_ : float
+        The kernel width used.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.random.default_rng(0).uniform(-1, 1, (60, 2))
+    >>> est = SVRModel(C=10.0, epsilon=0.01).fit(X, np.sin(X[:, 0]) + X[:, 1] ** 2)
+    >>> est.jacobian(X[:3]).shape
+    (3, 1, 2)
+    """
+
+    def __init__(self, kernel="rbf", C=1.0, epsilon=0.1, gamma="scale", degree=3, coef0=1.0):
+        self.kernel = kernel
+        self.C = C
+        self.epsilon = epsilon
+        self.gamma = gamma
+        self.degree = degree
+        self.coef0 = coef0
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        return tags
+
+    def _gamma(self, X) -> float:
+        if self.gamma == "scale":
+            var = float(X.var())
+            return 1.0 / (X.shape[1] * var) if var > 0 else 1.0
+        if self.gamma == "auto":
+            return 1.0 / X.shape[1]
+        value = float(self.gamma)
+        if not value > 0:
+            raise ValueError(f"SVRModel: gamma must be 'scale', 'auto' or > 0, got {self.gamma!r}")
+        return value
+
+    def fit(self, X, y):
+        """Fit one SVR per column of ``y`` (shape ``(n,)`` or ``(n, m)``)."""
+        if self.kernel not in KERNELS:
+            raise ValueError(f"SVRModel: kernel must be one of {list(KERNELS)}, "
+                             f"got {self.kernel!r}")
+        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        Y = y.reshape(len(y), -1)
+        self.n_outputs_ = Y.shape[1]
+        self._single = y.ndim == 1
+        self.gamma_ = self._gamma(X)
+        self.estimators_ = [SVR(kernel=self.kernel, C=self.C, epsilon=self.epsilon,
+                                gamma=self.gamma_, degree=self.degree, coef0=self.coef0)
+                            .fit(X, Y[:, j]) for j in range(self.n_outputs_)]
+        return self
+
+    def predict(self, X):
+        """Predictions of shape ``(n,)`` (one output) or ``(n, m)``."""
+        check_is_fitted(self, "estimators_")
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        out = np.column_stack([e.predict(X) for e in self.estimators_])
+        return out[:, 0] if self._single else out
+
+    def jacobian(self, X) -> np.ndarray:
+        """``df_j/dx_k`` at every row of ``X``: shape ``(n, n_outputs, n_features)``."""
+        check_is_fitted(self, "estimators_")
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        g = self.gamma_
+        J = np.empty((len(X), self.n_outputs_, X.shape[1]))
+        for j, est in enumerate(self.estimators_):
+            S, a = est.support_vectors_, est.dual_coef_[0]
+            if self.kernel == "rbf":
+                diff = X[:, None, :] - S[None, :, :]
+                k = np.exp(-g * np.sum(diff ** 2, axis=2))
+                J[:, j] = -2.0 * g * np.einsum("ns,nsd->nd", k * a, diff)
+            else:
+                base = g * X @ S.T + self.coef0
+                w = self.degree * g * a * base ** (self.degree - 1)
+                J[:, j] = w @ S
+        return J
