@@ -1,7 +1,8 @@
 """Baseline regressors beside SR: the gray-box model (least squares on physical features),
-and the free-flight study's regressors with analytic Jacobians (SVR so far)."""
+and the free-flight study's regressors with analytic Jacobians (SVR and GMR so far)."""
 
+from symid.baselines._gmr import GMRModel
 from symid.baselines._gray_box import GrayBoxRegressor
 from symid.baselines._svr import SVRModel
 
-__all__ = ["GrayBoxRegressor", "SVRModel"]
+__all__ = ["GMRModel", "GrayBoxRegressor", "SVRModel"]
