@@ -23,6 +23,21 @@ def all_estimators() -> dict[str, type]:
     return dict(ESTIMATORS)
 
 
+def numeric_jacobian(predict, X, h: float = 1e-6) -> np.ndarray:
+    """Central differences of ``predict`` at the rows of ``X``: ``(n, n_outputs, n_features)``.
+
+    The reference that analytic Jacobians (SR models, baselines) are checked against.
+    """
+    X = np.asarray(X, dtype=float)
+    cols = []
+    for k in range(X.shape[1]):
+        e = np.zeros(X.shape[1])
+        e[k] = h
+        diff = (np.asarray(predict(X + e)) - np.asarray(predict(X - e))) / (2 * h)
+        cols.append(diff.reshape(len(X), -1))
+    return np.stack(cols, axis=-1)
+
+
 def small_settings(name: str) -> dict:
     """Constructor arguments that make an estimator fast enough for a test."""
     if name == "bosngp":

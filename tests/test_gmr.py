@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from symid.baselines import GMRModel
+from symid.testing import numeric_jacobian
 
 
 def data(seed=0, n=300):
@@ -16,22 +17,13 @@ def data(seed=0, n=300):
     return X, Y + 0.01 * rng.standard_normal(Y.shape)
 
 
-def numeric_jacobian(est, X, h=1e-6):
-    cols = []
-    for k in range(X.shape[1]):
-        e = np.zeros(X.shape[1])
-        e[k] = h
-        cols.append((est.predict(X + e) - est.predict(X - e)) / (2 * h))
-    return np.stack(cols, axis=-1)
-
-
 @settings(max_examples=10, deadline=None)
 @given(st.integers(0, 100), st.integers(1, 6))
 def test_jacobian_equals_finite_differences(seed, k):
     X, Y = data(seed)
     est = GMRModel(n_components=k, random_state=seed).fit(X, Y)
     Xq = np.random.default_rng(seed + 1).uniform(-1.5, 1.5, (7, 2))
-    np.testing.assert_allclose(est.jacobian(Xq), numeric_jacobian(est, Xq), rtol=1e-4,
+    np.testing.assert_allclose(est.jacobian(Xq), numeric_jacobian(est.predict, Xq), rtol=1e-4,
                                atol=1e-6)
 
 

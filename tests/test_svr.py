@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from symid.baselines import SVRModel
+from symid.testing import numeric_jacobian
 
 
 def data(seed=0, n=80):
@@ -16,22 +17,13 @@ def data(seed=0, n=80):
     return X, Y
 
 
-def numeric_jacobian(est, X, h=1e-6):
-    cols = []
-    for k in range(X.shape[1]):
-        e = np.zeros(X.shape[1])
-        e[k] = h
-        cols.append((est.predict(X + e) - est.predict(X - e)) / (2 * h))
-    return np.stack(cols, axis=-1)
-
-
 @settings(max_examples=10, deadline=None)
 @given(st.sampled_from(["rbf", "poly"]), st.integers(0, 100), st.floats(0.1, 3.0))
 def test_jacobian_equals_finite_differences(kernel, seed, gamma):
     X, Y = data(seed)
     est = SVRModel(kernel=kernel, C=5.0, epsilon=0.01, gamma=gamma, degree=3).fit(X, Y)
     Xq = np.random.default_rng(seed + 1).uniform(-1, 1, (7, 3))
-    np.testing.assert_allclose(est.jacobian(Xq), numeric_jacobian(est, Xq), rtol=1e-5,
+    np.testing.assert_allclose(est.jacobian(Xq), numeric_jacobian(est.predict, Xq), rtol=1e-5,
                                atol=1e-7)
 
 
