@@ -7,6 +7,7 @@ import sys
 import textwrap
 import threading
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -147,6 +148,24 @@ def test_interrupted_run_resumes_to_the_same_database(tmp_path):
     with RunStore(tmp_path / "straight.db") as store:
         run_experiment(exp, store, jobs=1, quiet=True)
         assert resumed.equals(_table(store, "tiny"))
+
+
+def test_a_search_shortened_by_ctrl_c_is_never_stored_as_done(tmp_path, monkeypatch):
+    # SNGP turns Ctrl-C into "best model so far" + FitInterrupted; the runner must not
+    # record that shortened run as finished (it would differ from an uninterrupted one)
+    from symid.experiments import _execute
+    from symid.sr import FitInterrupted
+
+    def interrupted_fit(run, wall):
+        warnings.warn("the fit was interrupted", FitInterrupted, stacklevel=1)
+        return {"test_rmse": 1.0}, None
+
+    monkeypatch.setattr(_execute, "_fit_and_measure", interrupted_fit)
+    exp = experiment_from_dict(dict(TINY, runs=1))
+    with RunStore(tmp_path / "i.db") as store:
+        summary = run_experiment(exp, store, jobs=1, quiet=True)
+        assert summary.interrupted and summary.done == 0
+        assert store.records("tiny") == []
 
 
 def test_a_failed_run_is_stored_with_its_error_and_retried(tmp_path):

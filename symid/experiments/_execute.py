@@ -22,6 +22,7 @@ import numpy as np
 
 from symid.experiments._spec import RunSpec
 from symid.experiments._store import RunRecord
+from symid.sr._interrupt import FitInterrupted
 
 TEST_SEED_STRIDE = 1000
 
@@ -375,6 +376,9 @@ def execute(run: RunSpec) -> RunRecord:
             metrics, model_doc = _fit_and_measure(run, wall)
         except Exception:  # noqa: BLE001 -- a failed run is data: stored with its traceback
             status, error = "failed", traceback.format_exc()
+    if any(issubclass(w.category, FitInterrupted) for w in caught):
+        # Ctrl-C shortened a search: the run is unfinished, not done with a worse model
+        raise KeyboardInterrupt
     if caught:  # kept with the run instead of flooding the terminal of a parallel runner
         metrics["warnings"] = "; ".join(sorted({str(w.message) for w in caught}))[:2000]
     return RunRecord(

@@ -23,6 +23,7 @@ from symid.expr import (
 from symid.prior import ConstraintSamples, PriorFeature, PriorKnowledge, data_bounds
 from symid.sr import _nsga
 from symid.sr._bosngp_search import BOConfig, BOResult, RawCandidate, run_bosngp
+from symid.sr._interrupt import FitInterrupted
 from symid.sr._prior_features import as_prior_features, prior_columns, substitute
 from symid.sr._progress import epoch_progress
 from symid.sr._sngp import _check_constants, _check_functions, _plain
@@ -238,7 +239,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
             raw = self.result_.candidates
             if self.result_.stopped_by == "interrupted":
                 warnings.warn("the fit was interrupted: the models are the best found so far",
-                              UserWarning, stacklevel=2)
+                              FitInterrupted, stacklevel=2)
         mapping = dict(zip(p_names, p_trees, strict=True))
         self.history_ = np.asarray(self.result_.history or (0.0,))
         self.n_generations_ = len(self.result_.history)

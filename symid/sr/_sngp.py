@@ -13,6 +13,7 @@ from symid._utils._params import Interval, check_params
 from symid._utils._random import check_random_state, spawn
 from symid.expr import DEFAULT_FUNCTIONS, LinearModel, resolve_functions, sanitize_names
 from symid.prior import PriorFeature
+from symid.sr._interrupt import FitInterrupted
 from symid.sr._prior_features import as_prior_features, prior_columns, restore
 from symid.sr._progress import epoch_progress
 from symid.sr._search import QUANTUM_REL, SNGPConfig, SNGPResult, run_sngp
@@ -178,7 +179,7 @@ class SNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
             results = [restore(r, p_names, p_trees) for r in results]
         if any(r.stopped_by == "interrupted" for r in results):
             warnings.warn("the fit was interrupted: the model is the best one found so far",
-                          UserWarning, stacklevel=2)
+                          FitInterrupted, stacklevel=2)
         best = min(range(len(results)), key=lambda i: _rank(results[i], y))
         self.results_ = results
         self._set_model(results[best], variables, target, X.shape[0])
