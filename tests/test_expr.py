@@ -20,7 +20,7 @@ from symid.expr import (
     parse,
     tree_from_nodes,
 )
-from symid.expr._kernels import apply_op
+from symid.expr._kernels import apply_op, run_program_point
 
 VARIABLES = ["x", "y", "phi", "vf", "va"]
 BINARY = sorted(n for n, f in FUNCTIONS.items() if f.arity == 2)
@@ -146,6 +146,32 @@ def test_compiled_program_matches_reference_and_rebuilds_trees(es):
         rebuilt = tree_from_nodes(prog.ops, prog.arg0, prog.arg1, prog.constants, VARIABLES,
                                   prog.roots[i])
         assert rebuilt == e
+
+
+@settings(deadline=None)
+@given(es=st.lists(trees(), min_size=1, max_size=4))
+def test_one_point_evaluation_equals_the_vectorised_one(es):
+    # the compiled one-state evaluator (trajectories, filtering) computes exactly what
+    # the sample-vectorised evaluator does, protections included
+    data = _data(np.random.default_rng(3), n=9, low=-3.0, high=3.0)
+    X = np.column_stack([data[v] for v in VARIABLES])
+    X[0] = [0.0, 1e6, -1e-13, 800.0, -0.0]      # protection bands, far trig arguments
+    prog = compile_trees(es, VARIABLES)
+    expected = prog.evaluate(X)
+    values = np.empty(prog.ops.shape[0])
+    for s, x in enumerate(X):
+        run_program_point(prog.ops, prog.arg0, prog.arg1, prog.constants, x.copy(), values)
+        np.testing.assert_array_equal(values[prog.roots], expected[:, s])
+
+
+def test_gradient_is_the_exact_derivative():
+    m = LinearModel(0.5, [1.0, 0.05, -2.0], ["x", "vf * cos(phi)", "square(va)"],
+                    ["x", "vf", "phi", "va"])
+    Z = np.array([[1.0, 2.0, 0.3, -0.4], [0.0, -1.0, 2.0, 0.7]])
+    expected = np.column_stack([np.ones(2), 0.05 * np.cos(Z[:, 2]),
+                                -0.05 * Z[:, 1] * np.sin(Z[:, 2]), -4.0 * Z[:, 3]])
+    np.testing.assert_allclose(m.gradient(Z), expected, rtol=1e-13, atol=1e-15)
+    assert LinearModel(1.0, [], [], ["x"]).gradient([[3.0]]).tolist() == [[0.0]]
 
 
 def test_compile_shares_subtrees():

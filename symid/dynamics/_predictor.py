@@ -11,8 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from symid.expr import Const, LinearModel, compile_trees, derivative
-from symid.expr._diff import add, mul
+from symid.expr import LinearModel
 
 
 class Predictor:
@@ -31,7 +30,6 @@ class Predictor:
         self.model = model
         self.columns = tuple(columns)
         self.estimator = estimator
-        self._gradient = None
 
     @classmethod
     def from_estimator(cls, estimator, columns) -> Predictor:
@@ -72,9 +70,7 @@ class Predictor:
         Z = np.asarray(Z, dtype=float).reshape(-1, len(self.columns))
         if not self.is_symbolic:
             return _central_differences(self.predict, Z)
-        if self._gradient is None:
-            self._gradient = gradient_program(self.model)
-        return self._gradient.evaluate(Z).T
+        return self.model.gradient(Z)
 
     def to_dict(self) -> dict:
         if not self.is_symbolic:
@@ -85,17 +81,6 @@ class Predictor:
     @classmethod
     def from_dict(cls, data: dict) -> Predictor:
         return cls(LinearModel.from_dict(data["model"]), data["columns"])
-
-
-def gradient_program(model: LinearModel):
-    """One compiled program whose roots are ``d model / d v`` for every variable ``v``."""
-    trees = []
-    for v in model.variables:
-        total = Const(0.0)
-        for b, f in zip(model.coefficients, model.features, strict=True):
-            total = add(total, mul(Const(float(b)), derivative(f, v)))
-        trees.append(total)
-    return compile_trees(trees, model.variables)
 
 
 def _central_differences(f, Z: np.ndarray) -> np.ndarray:

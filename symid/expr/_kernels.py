@@ -1,8 +1,11 @@
-"""Compiled, sample-vectorised evaluation of one operation.
+"""Compiled, sample-vectorised evaluation of one operation, and its one-point twin.
 
 :func:`apply_op` is the single place where the numeric meaning of every opcode
 lives; the SNGP engine and :class:`~symid.expr.LinearModel` prediction both call
-it, so a model predicts exactly what the search measured.
+it, so a model predicts exactly what the search measured.  :func:`op_point` is
+the same meaning for one value (it calls the very same scalar sine and cosine),
+for compiled loops that evaluate a model at one state at a time (trajectory
+integration, filtering), where the per-sample loops would only cost overhead.
 """
 
 import numpy as np
@@ -10,7 +13,7 @@ from numba import njit
 
 from symid.expr import _opcodes as oc
 from symid.expr._functions import DIV_EPS, EXP_MAX
-from symid.expr._trig import cos_into, sin_into
+from symid.expr._trig import FAST_LIMIT, _sin_or_cos, cos_into, sin_into
 
 _ADD, _SUB, _MUL, _DIV = oc.ADD, oc.SUB, oc.MUL, oc.DIV
 _SQUARE, _CUBE, _SIN, _COS, _TAN = oc.SQUARE, oc.CUBE, oc.SIN, oc.COS, oc.TAN
@@ -109,3 +112,55 @@ def run_program(ops, arg0, arg1, constants, X, values):
             values[k, :] = constants[arg0[k]]
         else:
             apply_op(op, values[arg0[k]], values[arg1[k]], values[k])
+
+
+@njit(cache=True, nogil=True)
+def op_point(op, a, b):  # noqa: C901 - the same flat dispatch as apply_op
+    """``op(a, b)`` (or ``op(a)``) of two floats, exactly as :func:`apply_op` computes it."""
+    if op == _ADD:
+        return a + b
+    if op == _SUB:
+        return a - b
+    if op == _MUL:
+        return a * b
+    if op == _DIV:
+        return a / b if abs(b) >= DIV_EPS else 1.0
+    if op == _SQUARE:
+        return a * a
+    if op == _CUBE:
+        return a * a * a
+    if op == _SIN or op == _COS:
+        shift = 0.0 if op == _SIN else 1.0
+        if abs(a) <= FAST_LIMIT:
+            return _sin_or_cos(a, shift)
+        return np.sin(a) if op == _SIN else np.cos(a)
+    if op == _TAN:
+        return np.tan(a)
+    if op == _SIGN:
+        return _sign(a)
+    if op == _EXP:
+        return np.exp(min(a, EXP_MAX))
+    if op == _LOG:
+        v = abs(a)
+        return np.log(v) if v != 0.0 else 0.0
+    if op == _SQRT:
+        return np.sqrt(abs(a))
+    if op == _TANH:
+        return np.tanh(a)
+    return np.nan
+
+
+@njit(cache=True, nogil=True)
+def run_program_point(ops, arg0, arg1, constants, x, values):
+    """:func:`run_program` at one point ``x`` of shape ``(n_variables,)``.
+
+    ``values`` of shape ``(n_nodes,)`` receives every node's value.
+    """
+    for k in range(ops.shape[0]):
+        op = ops[k]
+        if op == oc.VAR:
+            values[k] = x[arg0[k]]
+        elif op == oc.CONST:
+            values[k] = constants[arg0[k]]
+        else:
+            values[k] = op_point(op, values[arg0[k]], values[arg1[k]])

@@ -7,9 +7,10 @@ import numbers
 import numpy as np
 import sympy
 
+from symid.expr._diff import add, derivative, mul
 from symid.expr._io import register_kind, write_json
 from symid.expr._names import sanitize_names
-from symid.expr._tree import Expr, compile_trees, parse
+from symid.expr._tree import Const, Expr, compile_trees, parse
 
 DEBRIS_MAX = 1e-12
 
@@ -66,6 +67,7 @@ class LinearModel:
         self.units = dict(units) if units else None
         self.metadata = dict(metadata) if metadata else {}
         self._program = None
+        self._gradient = None
 
     # ---------------------------------------------------------------- basics
     @property
@@ -123,6 +125,31 @@ class LinearModel:
         if self._program is None:
             self._program = compile_trees(self.features, self.variables)
         return self._program.evaluate(X).T
+
+    def gradient(self, X) -> np.ndarray:
+        """Exact partial derivatives ``d model / d v`` of every variable ``v`` at each row.
+
+        The derivative trees of the features (:func:`symid.expr.derivative`) run in
+        the compiled evaluator, so a gradient costs about as much as a prediction.
+
+        Returns
+        -------
+        ndarray of shape (n_samples, n_variables)
+        """
+        X = self._as_matrix(X)
+        if self._gradient is None:
+            self._gradient = compile_trees(self.gradient_trees(), self.variables)
+        return self._gradient.evaluate(X).T
+
+    def gradient_trees(self) -> list[Expr]:
+        """``d model / d v`` as one expression tree per variable (in ``variables`` order)."""
+        trees = []
+        for v in self.variables:
+            total: Expr = Const(0.0)
+            for b, f in zip(self.coefficients, self.features, strict=True):
+                total = add(total, mul(Const(float(b)), derivative(f, v)))
+            trees.append(total)
+        return trees
 
     def _as_matrix(self, X) -> np.ndarray:
         if hasattr(X, "columns"):
