@@ -3,6 +3,7 @@
 from symid.sr._bosngp import BOSNGPRegressor, Candidate
 from symid.sr._bosngp_search import BOConfig, BOResult, run_bosngp
 from symid.sr._interrupt import FitInterrupted
+from symid.sr._multi_output import MultiOutputSR
 from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
 from symid.sr._sngp import SNGPRegressor
 
@@ -10,4 +11,4 @@ ESTIMATORS = {"sngp": SNGPRegressor, "bosngp": BOSNGPRegressor}
 """Registry of the SR estimators (conformance-tested in ``tests/test_common.py``)."""
 
 __all__ = ["BOConfig", "BOResult", "BOSNGPRegressor", "Candidate", "ESTIMATORS", "FitInterrupted",
-           "SNGPConfig", "SNGPRegressor", "SNGPResult", "run_bosngp", "run_sngp"]
+           "MultiOutputSR", "SNGPConfig", "SNGPRegressor", "SNGPResult", "run_bosngp", "run_sngp"]
