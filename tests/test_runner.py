@@ -53,6 +53,16 @@ def test_spec_grid_keys_and_smoke_profile():
         get_experiment("nope")
 
 
+def test_selecting_methods_keeps_the_run_keys():
+    exp = experiment_from_dict(TINY)
+    one = exp.select(methods=["sngp/n_features=2"])
+    assert [m.name for m in one.methods] == ["sngp/n_features=2"]
+    assert {s.key for s in one.run_specs()} < {s.key for s in exp.run_specs()}
+    assert len(exp.select(methods=["sngp"]).methods) == 2
+    with pytest.raises(ValueError, match=r"no method\(s\) \['nope'\]"):
+        exp.select(methods=["nope"])
+
+
 def test_toml_spec_errors_name_the_file_and_line(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('name = "x"\nruns = \n')

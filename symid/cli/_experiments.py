@@ -53,6 +53,9 @@ def reproduce(
     problem: Annotated[list[str] | None, Opt(
         "--problem", help="Only this problem of the experiment (repeatable), e.g. "
                           "--problem drone.")] = None,
+    method: Annotated[list[str] | None, Opt(
+        "--method", help="Only this method of the experiment (repeatable), e.g. "
+                         "--method PERMIT.")] = None,
 ):
     """Run an experiment (resumable: stored runs are skipped), then report it."""
     from symid.experiments._library import get_experiment
@@ -66,7 +69,7 @@ def reproduce(
     exp = get_experiment(name)
     if smoke:
         exp = exp.smoke_profile()
-    exp = exp.select(problem)
+    exp = exp.select(problem, method)
     with _open_store(db, create=True) as store:
         summary = run_experiment(exp, store, runs=runs, jobs=jobs, scheduler=scheduler,
                                  dask_local=dask_local, quiet=quiet)
@@ -78,19 +81,21 @@ def reproduce(
             out.print("[yellow]failed runs are tried again on the next invocation; "
                       f"symid runs {db} --failed shows their errors[/yellow]")
         if out_dir is not None and not summary.interrupted:
-            _write_report(store, exp.name, out_dir, exp.report, exp, problems=problem)
+            _write_report(store, exp.name, out_dir, exp.report, exp,
+                          selected=bool(problem or method))
     if summary.interrupted:
         raise typer.Exit(130)
 
 
 def _write_report(store, experiment: str, out_dir: Path, hints: dict, spec=None,
-                  problems=None) -> None:
+                  selected: bool = False) -> None:
     from symid.experiments._grid import grid_report
     from symid.experiments._report import write_report
 
     frame = store.frame(experiment)
-    if problems:  # --problem: the report covers the chosen problems
-        frame = frame[frame["problem"].isin([p.name for p in spec.problems])]
+    if selected:  # --problem / --method: the report covers the chosen ones
+        frame = frame[frame["problem"].isin([p.name for p in spec.problems])
+                      & frame["method"].isin([m.name for m in spec.methods])]
     metrics = hints.get("metrics")
     if metrics is not None:  # a study's metrics that these runs have
         metrics = [m for m in metrics if m in frame.columns]

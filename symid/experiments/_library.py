@@ -227,21 +227,29 @@ def sample_selection() -> Experiment:
     on simulated problems (:mod:`symid.experiments._sampling_study`): the mobile
     robot (a 500-sample buffer of a repetitive task with 20 % random input, 50 models
     per iteration; noise-free, and with measured poses noisy) and the drone (about
-    1000 samples of teleoperation, six state variables, 10 models per iteration); both
+    1000 samples of teleoperation, six state variables, 10 models per iteration;
+    noise-free, and with measured states noisy); all
     start with 5 samples and add 1 per variable and iteration.  One run = one (problem,
     method, seed); the seed drives the SR instances and the random method, the buffer
     is the same for every run.
     """
-    # 10 iterations: the training set grows to 35 (mobile robot) and 65 (drone) samples;
-    # mobile-robot-noisy: poses measured with noise of std 2 mm / 2 mrad (ours), where
-    # the noise-free robot is learned exactly from about 10 samples of any method
-    noisy = {"n_i": 12, "options": {"random_fraction": 0.2, "noise_std": 0.002}}
+    # 10 iterations: the training set grows to 35 (mobile robot) and 65 (drone) samples.
+    # The noise-free robot is learned exactly from about 10 samples whatever the method,
+    # and the noise-free drone's angles and vz too, so the methods separate only on
+    # noisy data, as in the seed's real robots (ours): mobile-robot-noisy measures poses
+    # with noise of std 2 mm / 2 mrad, n_r = 20 (not 50, for compute); drone-noisy
+    # measures states with DRONE_NOISE and counts samples until every variable beats the
+    # persistence model (rel_threshold 1: SR does not get vx, vy much below it here)
+    noisy = {"n_i": 15, "n_r": 20, "options": {"random_fraction": 0.2, "noise_std": 0.002}}
+    noisy_drone = {"n_i": 15, "rel_threshold": 1.0,
+                   "options": {"noise_std": list(DRONE_NOISE)}}
     problems = tuple(
         Problem(name=name, system=system, protocol="selection", variables=("all",),
                 options=options, model={"kind": "selection", "selection": system})
         for name, system, options in (("mobile-robot", "mobile-robot", {"n_i": 10}),
                                       ("mobile-robot-noisy", "mobile-robot", noisy),
-                                      ("drone", "drone", {"n_i": 10})))
+                                      ("drone", "drone", {"n_i": 10}),
+                                      ("drone-noisy", "drone", noisy_drone)))
     from symid.sampling import METHODS
 
     labels = {"sequential": "Sequential", "random": "Random", "variance": "MaxVariance",

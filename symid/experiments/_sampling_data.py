@@ -56,7 +56,7 @@ def repetitive_task(system, rng, n_samples: int = 500, random_fraction: float = 
 
 # ------------------------------------------------------------------ the drone
 def teleoperation(system, rng, n_samples: int = 1000, hold=(1.0, 3.0), speed: float = 1.5,
-                  climb: float = 0.5, jitter=(0.01, 0.01, 0.05, 0.05)):
+                  climb: float = 0.5, jitter=(0.01, 0.01, 0.05, 0.05), noise_std=0.0):
     """A simulated teleoperated flight (ours; the seed's buffer is a real one).
 
     The pilot holds an intent for a random time in ``hold`` (s): a horizontal velocity
@@ -65,6 +65,10 @@ def teleoperation(system, rng, n_samples: int = 1000, hold=(1.0, 3.0), speed: fl
     ``pi/2`` with probability 0.5).  The drone's own tracking law turns the intent into
     stick commands (:func:`symid.systems._drone.track` with velocity feedback only),
     plus Gaussian stick jitter of ``jitter`` per channel; commands are clipped.
+
+    ``noise_std`` (scalar or one per state) adds Gaussian measurement noise to the
+    recorded states after the flight (the pilot's law sees the true state, like an
+    on-board estimator far better than the logged one); angles are wrapped again.
 
     Returns
     -------
@@ -87,6 +91,11 @@ def teleoperation(system, rng, n_samples: int = 1000, hold=(1.0, 3.0), speed: fl
         u = track(X[k], np.zeros(3), ref, heading, system.params, bounds, gains)
         U[k] = np.clip(u + rng.normal(0.0, jitter), bounds[:, 0], bounds[:, 1])
         X[k + 1] = system.step(X[k], U[k])
+    std = np.broadcast_to(np.asarray(noise_std, dtype=float), (system.n_states,))
+    if np.any(std < 0):
+        raise ValueError(f"noise_std must be >= 0 for every state, got {noise_std!r}")
+    if np.any(std > 0):
+        X = system.wrap(X + std * rng.standard_normal(X.shape))
     return X, U
 
 
@@ -120,7 +129,8 @@ def problem_data(problem, seed: int = 0):
 
     Mobile robot: the buffer is :func:`repetitive_task`; the test set holds states and
     inputs drawn uniformly in the buffer's range (its operating range), one step each.
-    Drone: the buffer and the test set are two :func:`teleoperation` flights.
+    Drone: the buffer and the test set are two :func:`teleoperation` flights (a
+    ``noise_std`` option makes the buffer's states noisy; the test flight stays exact).
 
     Parameters
     ----------
@@ -145,8 +155,9 @@ def problem_data(problem, seed: int = 0):
     if problem.system == "drone":
         bX, bY = _run_frames(system, *teleoperation(system, rng, problem.n_buffer,
                                                     **problem.options))
+        clean = {k: v for k, v in problem.options.items() if k != "noise_std"}
         test = teleoperation(system, np.random.default_rng(seed + 1000), problem.n_test,
-                             **problem.options)
+                             **clean)
         return (bX, bY, *_run_frames(system, *test))
     raise ValueError(f"problem {problem.name!r}: no data builder for system "
                      f"{problem.system!r}; known: 'mobile-robot', 'drone'")

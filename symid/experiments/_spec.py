@@ -220,20 +220,27 @@ class Experiment:
         return dataclasses.replace(self, problems=problems, methods=methods,
                                    runs=s.get("runs", 2))
 
-    def select(self, problems=None) -> Experiment:
-        """The same experiment on some of its problems only (a name matches its grid points).
+    def select(self, problems=None, methods=None) -> Experiment:
+        """The same experiment on some of its problems and methods only.
 
-        Raises ValueError naming the problems when one of ``problems`` matches none.
+        A name matches itself and its grid points (``sngp`` matches ``sngp/n_features=1``).
+        Run keys do not depend on the selection, so runs stored by a selection are
+        skipped by the whole experiment and the other way round.
+
+        Raises ValueError naming the problems or methods when one of them matches none.
         """
-        if not problems:
-            return self
-        names = [p.name for p in self.problems]
-        unknown = [q for q in problems if not any(_matches(n, [q]) for n in names)]
-        if unknown:
-            raise ValueError(f"experiment {self.name!r} has no problem(s) {unknown}; "
-                             f"its problems are {names}")
-        return dataclasses.replace(
-            self, problems=tuple(p for p in self.problems if _matches(p.name, problems)))
+        out = self
+        for field_name, wanted in (("problems", problems), ("methods", methods)):
+            if not wanted:
+                continue
+            names = [x.name for x in getattr(out, field_name)]
+            unknown = [q for q in wanted if not any(_matches(n, [q]) for n in names)]
+            if unknown:
+                raise ValueError(f"experiment {self.name!r} has no {field_name[:-1]}(s) "
+                                 f"{unknown}; its {field_name} are {names}")
+            kept = tuple(x for x in getattr(out, field_name) if _matches(x.name, wanted))
+            out = dataclasses.replace(out, **{field_name: kept})
+        return out
 
 
 def _states_of(system: str) -> tuple[str, ...]:
