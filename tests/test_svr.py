@@ -23,8 +23,10 @@ def test_jacobian_equals_finite_differences(kernel, seed, gamma):
     X, Y = data(seed)
     est = SVRModel(kernel=kernel, C=5.0, epsilon=0.01, gamma=gamma, degree=3).fit(X, Y)
     Xq = np.random.default_rng(seed + 1).uniform(-1, 1, (7, 3))
+    # central differences of h = 1e-6 carry rounding of about 1e-16 |f| / h
+    scale = 1e-9 * max(1.0, float(np.max(np.abs(est.predict(Xq)))))
     np.testing.assert_allclose(est.jacobian(Xq), numeric_jacobian(est.predict, Xq), rtol=1e-5,
-                               atol=1e-7)
+                               atol=max(1e-7, scale))
 
 
 def test_multi_output_shapes_and_accuracy():
@@ -47,3 +49,12 @@ def test_bad_parameters_are_named(params, match):
 @parametrize_with_checks([SVRModel()])
 def test_sklearn_contract(estimator, check):
     check(estimator)
+
+
+@pytest.mark.parametrize("kernel", ["rbf", "poly"])
+def test_dense_dual_form_equals_libsvm_per_output(kernel):
+    X, Y = data(3)
+    est = SVRModel(kernel=kernel, C=5.0, epsilon=0.01).fit(X, Y)
+    libsvm = np.column_stack([e.predict(X) for e in est.estimators_])
+    np.testing.assert_allclose(est.predict(X), libsvm, rtol=1e-11, atol=1e-11)
+    assert len(est.support_vectors_) <= len(X) and est.dual_coef_.shape[1] == 2

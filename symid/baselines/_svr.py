@@ -19,6 +19,7 @@ from sklearn.svm import SVR
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 KERNELS = ("rbf", "poly")
+_CHUNK = 2048
 
 
 class SVRModel(RegressorMixin, BaseEstimator):
@@ -88,29 +89,55 @@ class SVRModel(RegressorMixin, BaseEstimator):
         self.estimators_ = [SVR(kernel=self.kernel, C=self.C, epsilon=self.epsilon,
                                 gamma=self.gamma_, degree=self.degree, coef0=self.coef0)
                             .fit(X, Y[:, j]) for j in range(self.n_outputs_)]
+        # every output's support vectors are training rows: one union and one dual matrix
+        support = np.unique(np.concatenate([e.support_ for e in self.estimators_]))
+        self.support_vectors_ = X[support]
+        self.dual_coef_ = np.zeros((len(support), self.n_outputs_))
+        for j, e in enumerate(self.estimators_):
+            self.dual_coef_[np.searchsorted(support, e.support_), j] = e.dual_coef_[0]
+        self.intercept_ = np.array([e.intercept_[0] for e in self.estimators_])
+        self._sv_sq = np.sum(self.support_vectors_ ** 2, axis=1)
         return self
 
     def predict(self, X):
-        """Predictions of shape ``(n,)`` (one output) or ``(n, m)``."""
+        """Predictions of shape ``(n,)`` (one output) or ``(n, m)``.
+
+        Evaluated from the dual form, all outputs at once over the union of their support
+        vectors (dense BLAS kernels, in row chunks): the function of
+        :meth:`sklearn.svm.SVR.predict` without its per-call and per-output overhead,
+        which dominates when a trajectory or a filter asks for one state at a time.
+        """
         check_is_fitted(self, "estimators_")
         X = validate_data(self, X, reset=False, dtype=np.float64)
-        out = np.column_stack([e.predict(X) for e in self.estimators_])
+        out = np.empty((len(X), self.n_outputs_))
+        for lo in range(0, len(X), _CHUNK):
+            rows = X[lo:lo + _CHUNK]
+            out[lo:lo + _CHUNK] = self._kernel(rows)[0] @ self.dual_coef_ + self.intercept_
         return out[:, 0] if self._single else out
+
+    def _kernel(self, X):
+        """Kernel matrix ``(n, n_sv)`` and, for the polynomial kernel, its base."""
+        S = self.support_vectors_
+        if self.kernel == "rbf":
+            d2 = np.sum(X ** 2, axis=1)[:, None] + self._sv_sq[None, :] - 2.0 * X @ S.T
+            return np.exp(-self.gamma_ * np.maximum(d2, 0.0)), None
+        base = self.gamma_ * X @ S.T + self.coef0
+        return base ** self.degree, base
 
     def jacobian(self, X) -> np.ndarray:
         """``df_j/dx_k`` at every row of ``X``: shape ``(n, n_outputs, n_features)``."""
         check_is_fitted(self, "estimators_")
         X = validate_data(self, X, reset=False, dtype=np.float64)
-        g = self.gamma_
+        g, S, A = self.gamma_, self.support_vectors_, self.dual_coef_
         J = np.empty((len(X), self.n_outputs_, X.shape[1]))
-        for j, est in enumerate(self.estimators_):
-            S, a = est.support_vectors_, est.dual_coef_[0]
-            if self.kernel == "rbf":
-                diff = X[:, None, :] - S[None, :, :]
-                k = np.exp(-g * np.sum(diff ** 2, axis=2))
-                J[:, j] = -2.0 * g * np.einsum("ns,nsd->nd", k * a, diff)
-            else:
-                base = g * X @ S.T + self.coef0
-                w = self.degree * g * a * base ** (self.degree - 1)
-                J[:, j] = w @ S
+        for lo in range(0, len(X), _CHUNK):
+            rows = X[lo:lo + _CHUNK]
+            K, base = self._kernel(rows)
+            for j in range(self.n_outputs_):
+                if self.kernel == "rbf":   # -2 g sum_i a_i k_i (x - s_i)
+                    ka = K * A[:, j]
+                    J[lo:lo + _CHUNK, j] = -2.0 * g * (ka.sum(axis=1)[:, None] * rows - ka @ S)
+                else:                      # p g sum_i a_i base_i^(p-1) s_i
+                    J[lo:lo + _CHUNK, j] = (self.degree * g * A[:, j]
+                                            * base ** (self.degree - 1)) @ S
         return J
