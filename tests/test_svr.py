@@ -23,10 +23,10 @@ def test_jacobian_equals_finite_differences(kernel, seed, gamma):
     X, Y = data(seed)
     est = SVRModel(kernel=kernel, C=5.0, epsilon=0.01, gamma=gamma, degree=3).fit(X, Y)
     Xq = np.random.default_rng(seed + 1).uniform(-1, 1, (7, 3))
-    # central differences of h = 1e-6 carry rounding of about 1e-16 |f| / h
-    scale = 1e-9 * max(1.0, float(np.max(np.abs(est.predict(Xq)))))
+    # central differences (h = 1e-6) of a sum over support vectors whose terms exceed
+    # the sum: rounding of about 1e-16 sum|a k| / h, up to ~1e-7 here
     np.testing.assert_allclose(est.jacobian(Xq), numeric_jacobian(est.predict, Xq), rtol=1e-5,
-                               atol=max(1e-7, scale))
+                               atol=1e-6)
 
 
 def test_multi_output_shapes_and_accuracy():

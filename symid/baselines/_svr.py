@@ -20,6 +20,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 KERNELS = ("rbf", "poly")
 _CHUNK = 2048
+_DIRECT = 2_000_000   # rows x support vectors x features below which distances are direct
 
 
 class SVRModel(RegressorMixin, BaseEstimator):
@@ -119,7 +120,10 @@ class SVRModel(RegressorMixin, BaseEstimator):
         """Kernel matrix ``(n, n_sv)`` and, for the polynomial kernel, its base."""
         S = self.support_vectors_
         if self.kernel == "rbf":
-            d2 = np.sum(X ** 2, axis=1)[:, None] + self._sv_sq[None, :] - 2.0 * X @ S.T
+            if X.size * len(S) <= _DIRECT:    # few rows: exact squared distances
+                d2 = np.einsum("nsd,nsd->ns", diff := X[:, None, :] - S[None], diff)
+            else:                             # many rows: BLAS, |x|^2 + |s|^2 - 2 x.s
+                d2 = np.sum(X ** 2, axis=1)[:, None] + self._sv_sq[None, :] - 2.0 * X @ S.T
             return np.exp(-self.gamma_ * np.maximum(d2, 0.0)), None
         base = self.gamma_ * X @ S.T + self.coef0
         return base ** self.degree, base
