@@ -353,7 +353,11 @@ def sampling_report(store, experiment, out_dir, plots: bool = True, frame=None) 
     out_dir.mkdir(parents=True, exist_ok=True)
     frame = store.frame(experiment.name) if frame is None else frame
     done = frame[(frame["status"] == "done") & frame.get("record", pd.Series(dtype=str)).notna()]
-    records = [json.loads(text) for text in done["record"]] if "record" in done else []
+    records = []
+    for name, text in zip(done["problem"], done.get("record", []), strict=False):
+        record = json.loads(text)
+        record["problem"] = name      # the experiment's problem (drone-noisy, not drone)
+        records.append(record)
     if not records:
         return []
     text = selection_markdown(records, out_dir if plots else None)
