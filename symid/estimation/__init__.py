@@ -16,6 +16,7 @@ from symid.estimation._dynamics import (
 )
 from symid.estimation._ekf import (
     ExtendedKalmanFilter,
+    FilterDiverged,
     FilterResult,
     discrete_process_noise,
     ekf_predict,
@@ -23,6 +24,7 @@ from symid.estimation._ekf import (
 )
 from symid.estimation._trajectory import predict_trajectory
 
-__all__ = ["RIGID_BODY_STATE", "CompiledDynamics", "ExtendedKalmanFilter", "FilterResult",
+__all__ = ["RIGID_BODY_STATE", "CompiledDynamics", "ExtendedKalmanFilter", "FilterDiverged",
+           "FilterResult",
            "JacobianUnavailable", "RigidBodyDynamics", "SecondOrderDynamics",
            "discrete_process_noise", "ekf_predict", "ekf_update", "predict_trajectory"]

@@ -1,20 +1,24 @@
 """Compiled trajectory integration of symbolic (SR) second-order models.
 
-A symbolic model of every output is one flat node program (shared subtrees once,
-:func:`symid.expr.compile_trees`); the RK4 loop, the kinematics and the program run
-in one numba function, state by state, without Python in the loop.  This is what
-makes a 1-s, 120-Hz trajectory of an SR model cost well under a millisecond.
+The symbolic models of all outputs become one flat node program (shared subtrees once,
+:func:`symid.expr.compile_trees`), which is written out as straight-line Python source,
+one assignment per node in terms of the scalar helpers of :mod:`symid.expr._kernels`
+(the evaluator's very protections), and compiled by numba together with the
+kinematics.  The RK4 loop runs in numba too and calls it state by state: no Python and
+no per-node dispatch in the loop, which is what makes a 1-s, 120-Hz trajectory of an SR
+model cost a fraction of a millisecond.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
 
-from symid.expr import compile_trees
-from symid.expr._kernels import run_program_point
+from symid.expr import _kernels, compile_trees
+from symid.expr import _opcodes as oc
 
 SECOND_ORDER, RIGID_BODY = 0, 1
 
@@ -35,15 +39,29 @@ class CompiledDynamics:
     intercept: np.ndarray  # (n_out,)
     scale: np.ndarray      # output de-normalisation: y = z * scale + offset
     offset: np.ndarray
+    _deriv: object = field(default=None, repr=False, compare=False)
 
     @classmethod
     def from_dynamics(cls, dynamics) -> CompiledDynamics | None:
-        """The compiled form of a dynamics object with symbolic models, else ``None``."""
-        from symid.estimation._dynamics import RigidBodyDynamics
+        """The compiled form of a dynamics object with symbolic models, else ``None``.
 
+        Kept on ``dynamics`` while its models are the same objects (a refit replaces them).
+        """
         models = dynamics.symbolic_models()
         if models is None:
             return None
+        key = tuple(id(m) for m in models)
+        cached = getattr(dynamics, "_compiled", None)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        built = cls._build(dynamics, models)
+        dynamics._compiled = (key, built)
+        return built
+
+    @classmethod
+    def _build(cls, dynamics, models) -> CompiledDynamics | None:
+        from symid.estimation._dynamics import RigidBodyDynamics
+
         trees, owner, coef = [], [], []
         for j, m in enumerate(models):
             trees += list(m.features)
@@ -61,71 +79,103 @@ class CompiledDynamics:
                    np.asarray(dynamics._scale, dtype=float),
                    np.asarray(dynamics._offset, dtype=float))
 
+    def source(self) -> str:
+        """Python source of ``deriv(z, out)``: ``out[:] = f_AUG(z)``, one line per node."""
+        lines = ["def deriv(z, out):"]
+        for k, op in enumerate(self.ops):
+            a, b = int(self.arg0[k]), int(self.arg1[k])
+            if op == oc.VAR:
+                rhs = f"z[{a}]"
+            elif op == oc.CONST:
+                rhs = _literal(self.constants[a])
+            else:
+                rhs = _kernels.SCALAR_CODE[int(op)].format(f"v{a}", f"v{b}")
+            lines.append(f"    v{k} = {rhs}")
+        n_out = len(self.intercept)
+        first = self.n_state - n_out
+        for j in range(n_out):   # the evaluator's order: intercept, then feature by feature
+            terms = [_literal(self.intercept[j])] + [
+                f"{_literal(c)} * v{int(r)}" for r, o, c in zip(self.roots, self.owner,
+                                                                self.coef, strict=True)
+                if o == j]
+            total = terms[0]
+            for t in terms[1:]:
+                total = f"({total} + {t})"
+            lines.append(f"    out[{first + j}] = {total} * {_literal(self.scale[j])} + "
+                         f"{_literal(self.offset[j])}")
+        lines += _KINEMATICS[self.kind](first)
+        return "\n".join(lines) + "\n"
+
+    def derivative_function(self):
+        """The numba-compiled ``deriv(z, out)`` of :meth:`source` (compiled once)."""
+        if self._deriv is None:
+            object.__setattr__(self, "_deriv", _compiled_source(self.source()))
+        return self._deriv
+
     def trajectory(self, z0, dt: float, n_steps: int) -> np.ndarray:
         """RK4 from ``z0``: shape ``(n_steps + 1, n_state)``."""
         out = np.empty((int(n_steps) + 1, self.n_state))
-        rk4_trajectory(self.kind, self.ops, self.arg0, self.arg1, self.constants, self.roots,
-                       self.owner, self.coef, self.intercept, self.scale, self.offset,
+        rk4_trajectory(self.derivative_function(), self.kind == RIGID_BODY,
                        np.ascontiguousarray(z0, dtype=float), float(dt), out)
         return out
 
 
-@njit(cache=True, nogil=True)
-def _derivative(kind, ops, a0, a1, consts, roots, owner, coef, b, scale, offset, z,
-                values, acc, out):
-    n_state = z.shape[0]
-    n_out = b.shape[0]
-    run_program_point(ops, a0, a1, consts, z, values)
-    for j in range(n_out):
-        acc[j] = b[j]
-    for r in range(roots.shape[0]):
-        acc[owner[r]] += coef[r] * values[roots[r]]
-    first = n_state - n_out
-    for j in range(n_out):
-        out[first + j] = acc[j] * scale[j] + offset[j]
-    if kind == SECOND_ORDER:
-        for i in range(first):
-            out[i] = z[first + i]
-    else:
-        qw, qx, qy, qz = z[3], z[4], z[5], z[6]
-        wx, wy, wz = z[10], z[11], z[12]
-        out[0], out[1], out[2] = z[7], z[8], z[9]
-        out[3] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-        out[4] = 0.5 * (qw * wx + qy * wz - qz * wy)
-        out[5] = 0.5 * (qw * wy - qx * wz + qz * wx)
-        out[6] = 0.5 * (qw * wz + qx * wy - qy * wx)
+@functools.lru_cache(maxsize=64)
+def _compiled_source(source: str):
+    """numba function of a generated source (cached: the same model compiles once, and
+    so does its specialisation of :func:`rk4_trajectory`)."""
+    namespace = {"np": np, "_sign": _kernels._sign,
+                 **{n: getattr(_kernels, n) for n in
+                    ("s_div", "s_sin", "s_cos", "s_exp", "s_log", "s_sqrt")}}
+    exec(compile(source, "<symid f_AUG>", "exec"), namespace)  # noqa: S102
+    return njit(nogil=True)(namespace["deriv"])
 
 
-@njit(cache=True, nogil=True)
-def rk4_trajectory(kind, ops, a0, a1, consts, roots, owner, coef, b, scale, offset, z0, dt,
-                   out):
-    """Classical RK4 of ``f_AUG`` from ``z0`` into ``out`` ``(n_steps + 1, n_state)``;
-    the rigid body's quaternion is renormalised after every step."""
+def _literal(x) -> str:
+    x = float(x)
+    if np.isfinite(x):
+        return repr(x)
+    return "np.nan" if np.isnan(x) else ("np.inf" if x > 0 else "-np.inf")
+
+
+def _second_order_lines(first):
+    return [f"    for i in range({first}):", f"        out[i] = z[{first} + i]"]
+
+
+def _rigid_body_lines(first):
+    return ["    out[0] = z[7]", "    out[1] = z[8]", "    out[2] = z[9]",
+            "    out[3] = 0.5 * (-z[4] * z[10] - z[5] * z[11] - z[6] * z[12])",
+            "    out[4] = 0.5 * (z[3] * z[10] + z[5] * z[12] - z[6] * z[11])",
+            "    out[5] = 0.5 * (z[3] * z[11] - z[4] * z[12] + z[6] * z[10])",
+            "    out[6] = 0.5 * (z[3] * z[12] + z[4] * z[11] - z[5] * z[10])"]
+
+
+_KINEMATICS = {SECOND_ORDER: _second_order_lines, RIGID_BODY: _rigid_body_lines}
+
+
+@njit(nogil=True)
+def rk4_trajectory(deriv, rigid, z0, dt, out):
+    """Classical RK4 of ``deriv`` from ``z0`` into ``out`` ``(n_steps + 1, n_state)``; the
+    rigid body's quaternion (``z[3:7]``) is renormalised after every step."""
     n = z0.shape[0]
-    values = np.empty(ops.shape[0])
-    acc = np.empty(b.shape[0])
     k1, k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     tmp = np.empty(n)
     out[0] = z0
     for t in range(out.shape[0] - 1):
         z = out[t]
-        _derivative(kind, ops, a0, a1, consts, roots, owner, coef, b, scale, offset, z,
-                    values, acc, k1)
+        deriv(z, k1)
         for i in range(n):
             tmp[i] = z[i] + 0.5 * dt * k1[i]
-        _derivative(kind, ops, a0, a1, consts, roots, owner, coef, b, scale, offset, tmp,
-                    values, acc, k2)
+        deriv(tmp, k2)
         for i in range(n):
             tmp[i] = z[i] + 0.5 * dt * k2[i]
-        _derivative(kind, ops, a0, a1, consts, roots, owner, coef, b, scale, offset, tmp,
-                    values, acc, k3)
+        deriv(tmp, k3)
         for i in range(n):
             tmp[i] = z[i] + dt * k3[i]
-        _derivative(kind, ops, a0, a1, consts, roots, owner, coef, b, scale, offset, tmp,
-                    values, acc, k4)
+        deriv(tmp, k4)
         for i in range(n):
             out[t + 1, i] = z[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        if kind == RIGID_BODY:
+        if rigid:
             norm = np.sqrt(out[t + 1, 3] ** 2 + out[t + 1, 4] ** 2 + out[t + 1, 5] ** 2
                            + out[t + 1, 6] ** 2)
             for i in range(3, 7):

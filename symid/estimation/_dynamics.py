@@ -66,9 +66,17 @@ class _LearnedDynamics:
         return Z
 
     def accelerations(self, Z) -> np.ndarray:
-        """The learned outputs at states ``Z`` ``(n, n_state)``, physical units, ``(n, n_out)``."""
+        """The learned outputs at states ``Z`` ``(n, n_state)``, physical units, ``(n, n_out)``.
+
+        Rows that are not finite (a diverged integration) give NaN without reaching the
+        regressor.
+        """
         Z = self._check(Z)
-        out = np.asarray(self.regressor.predict(Z), dtype=float).reshape(len(Z), self.n_out)
+        ok = np.all(np.isfinite(Z), axis=1)
+        out = np.full((len(Z), self.n_out), np.nan)
+        if ok.any():
+            pred = self.regressor.predict(Z if ok.all() else Z[ok])
+            out[ok] = np.asarray(pred, dtype=float).reshape(int(ok.sum()), self.n_out)
         return out * self._scale + self._offset
 
     def acceleration_jacobian(self, Z) -> np.ndarray:

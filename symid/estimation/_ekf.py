@@ -87,6 +87,15 @@ def ekf_update(dynamics, x, P, z, H, R):
     return x_new, 0.5 * (P_new + P_new.T), residual
 
 
+class FilterDiverged(RuntimeError):
+    """The filtered state stopped being finite (a model that blows up between frames)."""
+
+    def __init__(self, frame: int):
+        super().__init__(f"the EKF diverged at frame {frame}: the model's prediction is not "
+                         "finite (an unstable learned model?)")
+        self.frame = frame
+
+
 @dataclass(frozen=True)
 class FilterResult:
     """What :meth:`ExtendedKalmanFilter.filter` returns.
@@ -201,6 +210,8 @@ class ExtendedKalmanFilter:
     def filter(self, measurements, dt: float, x0=None, P0=None) -> FilterResult:
         """Filter a sequence of measurements taken every ``dt`` seconds.
 
+        Raises :class:`FilterDiverged` when the state or covariance stops being finite.
+
         Parameters
         ----------
         measurements : array-like of shape (n_frames, n_measured)
@@ -233,7 +244,10 @@ class ExtendedKalmanFilter:
         start = time.perf_counter()
         for k in range(len(Z)):
             if k > 0:
-                x, P = ekf_predict(self.dynamics, x, P, dt, self.Q, self.n_substeps)
+                with np.errstate(over="ignore", invalid="ignore"):
+                    x, P = ekf_predict(self.dynamics, x, P, dt, self.Q, self.n_substeps)
+                if not (np.all(np.isfinite(x)) and np.all(np.isfinite(P))):
+                    raise FilterDiverged(k)
             if np.all(np.isfinite(Z[k])):
                 x, P, residuals[k] = ekf_update(self.dynamics, x, P, Z[k], self.H, self.R)
             else:

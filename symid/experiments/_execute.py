@@ -397,6 +397,10 @@ def _fit_and_measure(run: RunSpec, wall: float):
         from symid.experiments._sampling_study import selection_metrics
 
         return selection_metrics(run)
+    if problem.model.get("kind") == "free-flight":   # a fold of the free-flying study
+        from symid.experiments._free_flight_study import free_flight_metrics
+
+        return free_flight_metrics(run)
     train, tests = make_data(problem, run.seed)
     estimator = make_estimator(run.method, run.seed, problem, run.variable)
     model = make_model(problem, run.variable, estimator)

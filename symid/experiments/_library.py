@@ -262,8 +262,35 @@ def sample_selection() -> Experiment:
         report={"study": "sample-selection"})
 
 
+def free_flight() -> Experiment:
+    """Kim & Billard 2012: SVR, GMR, ESN, LWPR and SR models of thrown objects (Tables 7-12).
+
+    The five simulated objects (``make("free-flying", object=...)``), 20 throws of 1.5 s at
+    120 Hz each from three markers with 0.1 mm noise (the paper's measured error is
+    0.14 mm); one run = one (object, method, fold) of the 10-fold cross-validation over
+    throws (:mod:`symid.experiments._free_flight_study`): acceleration errors, trajectory
+    prediction 0.1-1.0 s ahead, EKF tracking at 120/60/30 Hz and prediction time.
+    Parameters: the paper's Table-6 optima.
+    """
+    from symid.experiments._free_flight_study import LABELS, OBJECTS
+
+    problems = tuple(Problem(name=o, system="free-flying", protocol="throws",
+                             variables=("all",), options={"noise_std": 1e-4, "n_throws": 20},
+                             model={"kind": "free-flight", "object": o}) for o in OBJECTS)
+    methods = tuple(Method(LABELS[m], "free-flight", {"method": m})
+                    for m in ("svr-rbf", "svr-poly", "gmr", "esn", "lwpr", "sr"))
+    return Experiment(
+        name="free-flight", problems=problems, methods=methods, runs=10,
+        description=free_flight.__doc__.split("\n")[0],
+        smoke={"runs": 1, "problems": ["ball", "hammer"],
+               "estimator_params": {"free-flight": {"n_throws": 4,
+                                                    "measures": ["acc", "pred", "time"]}}},
+        report={"study": "free-flight"})
+
+
 EXPERIMENTS = {"bosngp": bosngp, "feature-size": feature_size,
-               "runner-calibration": runner_calibration, "sample-selection": sample_selection}
+               "runner-calibration": runner_calibration, "sample-selection": sample_selection,
+               "free-flight": free_flight}
 
 
 def study_report(name: str):
@@ -276,7 +303,12 @@ def study_report(name: str):
         from symid.experiments._sampling_study import sampling_report
 
         return sampling_report
-    raise ValueError(f"unknown study report {name!r}; known: ['bosngp', 'sample-selection']")
+    if name == "free-flight":
+        from symid.experiments._free_flight_study import free_flight_report
+
+        return free_flight_report
+    raise ValueError(f"unknown study report {name!r}; known: ['bosngp', 'sample-selection', "
+                     "'free-flight']")
 
 
 def list_experiments() -> list[str]:

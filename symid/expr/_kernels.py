@@ -114,6 +114,48 @@ def run_program(ops, arg0, arg1, constants, X, values):
             apply_op(op, values[arg0[k]], values[arg1[k]], values[k])
 
 
+# ---------------------------------------------------------------- one value
+# The scalar meaning of each function, for op_point and for generated straight-line
+# code (symid.estimation's compiled trajectories): the same protections as apply_op.
+@njit(cache=True, nogil=True, inline="always")
+def s_div(a, b):
+    return a / b if abs(b) >= DIV_EPS else 1.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def s_sin(a):
+    return _sin_or_cos(a, 0.0) if abs(a) <= FAST_LIMIT else np.sin(a)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def s_cos(a):
+    return _sin_or_cos(a, 1.0) if abs(a) <= FAST_LIMIT else np.cos(a)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def s_exp(a):
+    return np.exp(min(a, EXP_MAX))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def s_log(a):
+    v = abs(a)
+    return np.log(v) if v != 0.0 else 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def s_sqrt(a):
+    return np.sqrt(abs(a))
+
+
+SCALAR_CODE = {oc.ADD: "({0} + {1})", oc.SUB: "({0} - {1})", oc.MUL: "({0} * {1})",
+               oc.DIV: "s_div({0}, {1})", oc.SQUARE: "({0} * {0})",
+               oc.CUBE: "({0} * {0} * {0})", oc.SIN: "s_sin({0})", oc.COS: "s_cos({0})",
+               oc.TAN: "np.tan({0})", oc.SIGN: "_sign({0})", oc.EXP: "s_exp({0})",
+               oc.LOG: "s_log({0})", oc.SQRT: "s_sqrt({0})", oc.TANH: "np.tanh({0})"}
+"""Python source of each opcode on scalar operands, in terms of the helpers above."""
+
+
 @njit(cache=True, nogil=True)
 def op_point(op, a, b):  # noqa: C901 - the same flat dispatch as apply_op
     """``op(a, b)`` (or ``op(a)``) of two floats, exactly as :func:`apply_op` computes it."""
@@ -124,27 +166,25 @@ def op_point(op, a, b):  # noqa: C901 - the same flat dispatch as apply_op
     if op == _MUL:
         return a * b
     if op == _DIV:
-        return a / b if abs(b) >= DIV_EPS else 1.0
+        return s_div(a, b)
     if op == _SQUARE:
         return a * a
     if op == _CUBE:
         return a * a * a
-    if op == _SIN or op == _COS:
-        shift = 0.0 if op == _SIN else 1.0
-        if abs(a) <= FAST_LIMIT:
-            return _sin_or_cos(a, shift)
-        return np.sin(a) if op == _SIN else np.cos(a)
+    if op == _SIN:
+        return s_sin(a)
+    if op == _COS:
+        return s_cos(a)
     if op == _TAN:
         return np.tan(a)
     if op == _SIGN:
         return _sign(a)
     if op == _EXP:
-        return np.exp(min(a, EXP_MAX))
+        return s_exp(a)
     if op == _LOG:
-        v = abs(a)
-        return np.log(v) if v != 0.0 else 0.0
+        return s_log(a)
     if op == _SQRT:
-        return np.sqrt(abs(a))
+        return s_sqrt(a)
     if op == _TANH:
         return np.tanh(a)
     return np.nan
