@@ -36,6 +36,9 @@ class SVRModel(RegressorMixin, BaseEstimator):
         Degree of the polynomial kernel.
     coef0 : float, default=1.0
         Constant of the polynomial kernel.
+    max_iter : int, default=-1
+        Cap on libsvm's iterations per output (``-1``: until converged); a capped fit
+        warns (``ConvergenceWarning``) and is still deterministic.
 
     Attributes
     ----------
@@ -53,13 +56,15 @@ class SVRModel(RegressorMixin, BaseEstimator):
     (3, 1, 2)
     """
 
-    def __init__(self, kernel="rbf", C=1.0, epsilon=0.1, gamma="scale", degree=3, coef0=1.0):
+    def __init__(self, kernel="rbf", C=1.0, epsilon=0.1, gamma="scale", degree=3, coef0=1.0,
+                 max_iter=-1):
         self.kernel = kernel
         self.C = C
         self.epsilon = epsilon
         self.gamma = gamma
         self.degree = degree
         self.coef0 = coef0
+        self.max_iter = max_iter
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -88,7 +93,8 @@ class SVRModel(RegressorMixin, BaseEstimator):
         self._single = y.ndim == 1
         self.gamma_ = self._gamma(X)
         self.estimators_ = [SVR(kernel=self.kernel, C=self.C, epsilon=self.epsilon,
-                                gamma=self.gamma_, degree=self.degree, coef0=self.coef0)
+                                gamma=self.gamma_, degree=self.degree, coef0=self.coef0,
+                                max_iter=self.max_iter)
                             .fit(X, Y[:, j]) for j in range(self.n_outputs_)]
         # every output's support vectors are training rows: one union and one dual matrix
         support = np.unique(np.concatenate([e.support_ for e in self.estimators_]))

@@ -177,7 +177,11 @@ def make_method(method: str, obj: str, seed: int, overrides: dict | None = None)
 
     if method in ("svr-rbf", "svr-poly"):
         kernel = "rbf" if method == "svr-rbf" else "poly"
-        return Standardized(baselines.SVRModel(kernel=kernel, epsilon=0.01, **params))
+        # ours: libsvm needs minutes per output on the degree-6 kernel and the capped fit
+        # is no worse on held-out throws (0.42 vs 0.48 normalised RMSE, racket, fold 0)
+        cap = {"max_iter": 20_000} if kernel == "poly" else {}
+        return Standardized(baselines.SVRModel(kernel=kernel, epsilon=0.01,
+                                               **{**cap, **params}))
     if method == "gmr":
         return Standardized(baselines.GMRModel(random_state=seed, **params))
     if method == "esn":
