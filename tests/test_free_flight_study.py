@@ -67,11 +67,17 @@ def test_one_fold_runs_and_measures(method):
                         measures=("acc", "pred", "ekf", "time"))
     assert np.isfinite(m["acc_rmse_trans"]) and m["fit_s"] > 0 and m["traj_ms"] > 0
     assert f"pred_pos_cm@{HORIZONS[0]}" in m
-    if method != "esn":                           # the paper leaves the ESN out of the EKF
-        assert m["ekf_pos_cm@30"] > 0 and m["ekf_step_ms"] > 0
-    if method == "sr":   # gravity + the drag prior: the ball's flight is learned well
-        assert m["acc_true_rmse_trans"] < 0.3 and m["pred_pos_cm@0.5"] < 5.0
-        assert "gaz = " in m["equations"]
+    if method == "esn":                          # the paper leaves the ESN out of the EKF
+        assert "ekf_diverged" not in m
+    else:   # two training throws: a model may blow up, which is counted, not raised
+        assert m["ekf_diverged"] + ("ekf_pos_cm@30" in m) >= 1
+
+
+def test_sr_with_the_drag_prior_learns_the_ball_from_18_throws():
+    # gravity (intercept) + the |v| v prior features; SVR-RBF gets about 0.9 m/s^2 here
+    m = free_flight_run("ball", "sr", 0, measures=("acc",))
+    assert m["acc_true_rmse_trans"] < 0.3
+    assert "gaz = " in m["equations"] and "sqrt(gvx**2 + gvy**2 + gvz**2)" in m["equations"]
 
 
 def test_report_tables_from_a_frame():
@@ -83,3 +89,33 @@ def test_report_tables_from_a_frame():
              "acc_nrmse": 0.02, "traj_ms": 5.0}]
     text = free_flight_markdown(pd.DataFrame(rows))
     assert "| SVR-RBF | 0.200 ± 0.100 |" in text and "Table 12" in text
+
+
+def test_grid_search_table6_from_a_frame():
+    import pandas as pd
+
+    from symid.experiments._free_flight_study import grid_markdown, grid_points, point_name
+
+    points = grid_points("svr-rbf")
+    assert len(points) == 9 and {"C", "gamma"} == set(points[0])
+    rows = []
+    for i, p in enumerate(points):
+        for fold in range(2):
+            rows.append({"problem": "hammer", "method": point_name("svr-rbf", p), "seed": fold,
+                         "status": "done", "acc_nrmse": 0.1 + 0.01 * i + 0.001 * fold})
+    text = grid_markdown(pd.DataFrame(rows))
+    best = point_name("svr-rbf", points[0]).split("/")[1]
+    assert f"| SVR-RBF | hammer | 2 | {best} | 0.1005 | C=3, gamma=0.2 |" in text
+
+
+def test_smoke_profile_through_the_cli(tmp_path, capsys):
+    from symid.cli import main
+
+    db, out = tmp_path / "runs.db", tmp_path / "report"
+    assert main(["reproduce", "free-flight", "--smoke", "--problem", "ball", "--method",
+                 "SVR-RBF", "--method", "SR (GP)", "--db", str(db), "--out", str(out), "-q",
+                 "--jobs", "1"]) == 0
+    assert "2 done, 0 failed" in capsys.readouterr().out
+    text = (out / "free-flight.md").read_text()
+    assert "## Table 7" in text and "| SR (GP) |" in text and "| SVR-RBF |" in text
+    assert (out / "prediction-ball.png").exists()

@@ -288,9 +288,31 @@ def free_flight() -> Experiment:
         report={"study": "free-flight"})
 
 
+def free_flight_grid() -> Experiment:
+    """Kim & Billard 2012, Table 6: grid search of every method's parameters, 10-fold CV.
+
+    The problems of ``free-flight``; one method per grid point of
+    :data:`symid.experiments._free_flight_study.GRID` (inside Table 6's ranges); one run =
+    one (object, point, fold), measuring only the accelerations' normalised RMSE.
+    """
+    from symid.experiments._free_flight_study import GRID, grid_points, point_name
+
+    base = free_flight()
+    methods = tuple(Method(point_name(m, p), "free-flight",
+                           {"method": m, "measures": ["acc"], **p})
+                    for m in GRID for p in grid_points(m))
+    return Experiment(
+        name="free-flight-grid", problems=base.problems, methods=methods, runs=10,
+        description=free_flight_grid.__doc__.split("\n")[0],
+        smoke={"runs": 1, "problems": ["hammer"],
+               "methods": [m.name for m in methods if m.name.startswith(("SVR-RBF", "ESN"))],
+               "estimator_params": {"free-flight": {"n_throws": 4}}},
+        report={"study": "free-flight-grid"})
+
+
 EXPERIMENTS = {"bosngp": bosngp, "feature-size": feature_size,
                "runner-calibration": runner_calibration, "sample-selection": sample_selection,
-               "free-flight": free_flight}
+               "free-flight": free_flight, "free-flight-grid": free_flight_grid}
 
 
 def study_report(name: str):
@@ -307,8 +329,12 @@ def study_report(name: str):
         from symid.experiments._free_flight_study import free_flight_report
 
         return free_flight_report
+    if name == "free-flight-grid":
+        from symid.experiments._free_flight_study import grid_report
+
+        return grid_report
     raise ValueError(f"unknown study report {name!r}; known: ['bosngp', 'sample-selection', "
-                     "'free-flight']")
+                     "'free-flight', 'free-flight-grid']")
 
 
 def list_experiments() -> list[str]:
