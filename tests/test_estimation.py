@@ -96,6 +96,17 @@ def test_rigid_body_jacobian_equals_finite_differences(seed):
                                rtol=1e-6, atol=1e-6)
 
 
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000))
+def test_one_state_compiled_model_and_jacobian_equal_the_batch_ones(seed):
+    dyn = ballistic(drag=0.05)
+    z = throw_state(np.random.default_rng(seed))
+    np.testing.assert_allclose(dyn.derivative(z), dyn.derivative(z[None])[0], rtol=1e-14,
+                               atol=1e-14)
+    np.testing.assert_allclose(dyn.jacobian(z), dyn.jacobian(z[None])[0], rtol=1e-13,
+                               atol=1e-13)
+
+
 def test_normalised_outputs_are_mapped_back_to_physical_units():
     dyn = ballistic(drag=0.05)
     Z = np.stack([throw_state(np.random.default_rng(k)) for k in range(40)])

@@ -39,7 +39,9 @@ class CompiledDynamics:
     intercept: np.ndarray  # (n_out,)
     scale: np.ndarray      # output de-normalisation: y = z * scale + offset
     offset: np.ndarray
+    models: tuple = field(default=(), repr=False, compare=False)
     _deriv: object = field(default=None, repr=False, compare=False)
+    _jac: object = field(default=None, repr=False, compare=False)
 
     @classmethod
     def from_dynamics(cls, dynamics) -> CompiledDynamics | None:
@@ -51,11 +53,11 @@ class CompiledDynamics:
         if models is None:
             return None
         key = tuple(id(m) for m in models)
-        cached = getattr(dynamics, "_compiled", None)
+        cached = getattr(dynamics, "_compiled_cache", None)
         if cached is not None and cached[0] == key:
             return cached[1]
         built = cls._build(dynamics, models)
-        dynamics._compiled = (key, built)
+        dynamics._compiled_cache = (key, built)
         return built
 
     @classmethod
@@ -77,20 +79,11 @@ class CompiledDynamics:
                    np.asarray(owner, dtype=np.int64), np.asarray(coef, dtype=float),
                    np.array([m.intercept for m in models], dtype=float),
                    np.asarray(dynamics._scale, dtype=float),
-                   np.asarray(dynamics._offset, dtype=float))
+                   np.asarray(dynamics._offset, dtype=float), tuple(models))
 
     def source(self) -> str:
         """Python source of ``deriv(z, out)``: ``out[:] = f_AUG(z)``, one line per node."""
-        lines = ["def deriv(z, out):"]
-        for k, op in enumerate(self.ops):
-            a, b = int(self.arg0[k]), int(self.arg1[k])
-            if op == oc.VAR:
-                rhs = f"z[{a}]"
-            elif op == oc.CONST:
-                rhs = _literal(self.constants[a])
-            else:
-                rhs = _kernels.SCALAR_CODE[int(op)].format(f"v{a}", f"v{b}")
-            lines.append(f"    v{k} = {rhs}")
+        lines = ["def deriv(z, out):", *_node_lines(self)]
         n_out = len(self.intercept)
         first = self.n_state - n_out
         for j in range(n_out):   # the evaluator's order: intercept, then feature by feature
@@ -106,6 +99,41 @@ class CompiledDynamics:
         lines += _KINEMATICS[self.kind](first)
         return "\n".join(lines) + "\n"
 
+    def jacobian_source(self) -> str:
+        """Python source of ``jac(z, J)``: the non-zero entries of ``F = d f_AUG / d zeta``
+        into a zeroed ``J`` (the models' exact derivative trees, shared subtrees once)."""
+        n_out = len(self.intercept)
+        first = self.n_state - n_out
+        trees, where = [], []
+        for j, m in enumerate(self.models):
+            for i, tree in enumerate(m.gradient_trees()):
+                trees.append(tree)
+                where.append((first + j, i, self.scale[j]))
+        program = compile_trees(trees, self.models[0].variables)
+        lines = ["def jac(z, J):", *_node_lines(program)]
+        for root, (row, col, scale) in zip(program.roots, where, strict=True):
+            lines.append(f"    J[{row}, {col}] = v{int(root)} * {_literal(scale)}")
+        lines += _KINEMATIC_JACOBIANS[self.kind](first)
+        return "\n".join(lines) + "\n"
+
+    def jacobian_function(self):
+        """The numba-compiled ``jac(z, J)`` of :meth:`jacobian_source` (compiled once)."""
+        if self._jac is None:
+            object.__setattr__(self, "_jac", _compiled_source(self.jacobian_source(), "jac"))
+        return self._jac
+
+    def derivative(self, z) -> np.ndarray:
+        """``f_AUG(z)`` of one state (compiled)."""
+        out = np.empty(self.n_state)
+        self.derivative_function()(np.ascontiguousarray(z, dtype=float), out)
+        return out
+
+    def jacobian(self, z) -> np.ndarray:
+        """``F(z)`` of one state (compiled)."""
+        J = np.zeros((self.n_state, self.n_state))
+        self.jacobian_function()(np.ascontiguousarray(z, dtype=float), J)
+        return J
+
     def derivative_function(self):
         """The numba-compiled ``deriv(z, out)`` of :meth:`source` (compiled once)."""
         if self._deriv is None:
@@ -120,15 +148,30 @@ class CompiledDynamics:
         return out
 
 
+def _node_lines(program) -> list[str]:
+    """One assignment ``v{k} = ...`` per node of a program (``ops, arg0, arg1, constants``)."""
+    lines = []
+    for k, op in enumerate(program.ops):
+        a, b = int(program.arg0[k]), int(program.arg1[k])
+        if op == oc.VAR:
+            rhs = f"z[{a}]"
+        elif op == oc.CONST:
+            rhs = _literal(program.constants[a])
+        else:
+            rhs = _kernels.SCALAR_CODE[int(op)].format(f"v{a}", f"v{b}")
+        lines.append(f"    v{k} = {rhs}")
+    return lines
+
+
 @functools.lru_cache(maxsize=64)
-def _compiled_source(source: str):
-    """numba function of a generated source (cached: the same model compiles once, and
-    so does its specialisation of :func:`rk4_trajectory`)."""
+def _compiled_source(source: str, name: str = "deriv"):
+    """numba function ``name`` of a generated source (cached: the same model compiles once,
+    and so does its specialisation of :func:`rk4_trajectory`)."""
     namespace = {"np": np, "_sign": _kernels._sign,
                  **{n: getattr(_kernels, n) for n in
                     ("s_div", "s_sin", "s_cos", "s_exp", "s_log", "s_sqrt")}}
-    exec(compile(source, "<symid f_AUG>", "exec"), namespace)  # noqa: S102
-    return njit(nogil=True)(namespace["deriv"])
+    exec(compile(source, f"<symid {name}>", "exec"), namespace)  # noqa: S102
+    return njit(nogil=True)(namespace[name])
 
 
 def _literal(x) -> str:
@@ -151,6 +194,26 @@ def _rigid_body_lines(first):
 
 
 _KINEMATICS = {SECOND_ORDER: _second_order_lines, RIGID_BODY: _rigid_body_lines}
+
+
+def _second_order_jacobian_lines(first):
+    return [f"    for i in range({first}):", f"        J[i, {first} + i] = 1.0"]
+
+
+def _rigid_body_jacobian_lines(first):
+    lines = [f"    J[{i}, {7 + i}] = 1.0" for i in range(3)]
+    omega = [[None, "-z[10]", "-z[11]", "-z[12]"], ["z[10]", None, "z[12]", "-z[11]"],
+             ["z[11]", "-z[12]", None, "z[10]"], ["z[12]", "z[11]", "-z[10]", None]]
+    xi = [["-z[4]", "-z[5]", "-z[6]"], ["z[3]", "-z[6]", "z[5]"], ["z[6]", "z[3]", "-z[4]"],
+          ["-z[5]", "z[4]", "z[3]"]]
+    for r in range(4):
+        lines += [f"    J[{3 + r}, {3 + c}] = 0.5 * {e}" for c, e in enumerate(omega[r]) if e]
+        lines += [f"    J[{3 + r}, {10 + c}] = 0.5 * {e}" for c, e in enumerate(xi[r])]
+    return lines
+
+
+_KINEMATIC_JACOBIANS = {SECOND_ORDER: _second_order_jacobian_lines,
+                        RIGID_BODY: _rigid_body_jacobian_lines}
 
 
 @njit(nogil=True)

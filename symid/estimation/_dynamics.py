@@ -99,8 +99,14 @@ class _LearnedDynamics:
 
     # ------------------------------------------------------------------ the whole model
     def derivative(self, Z) -> np.ndarray:
-        """``zeta_dot = f_AUG(zeta)`` at states ``Z`` ``(n, n_state)`` or ``(n_state,)``."""
+        """``zeta_dot = f_AUG(zeta)`` at states ``Z`` ``(n, n_state)`` or ``(n_state,)``.
+
+        One state of a symbolic model runs the compiled model (the EKF's inner loop).
+        """
         single = np.ndim(Z) == 1
+        fast = self._compiled() if single and np.shape(Z) == (self.n_state,) else None
+        if fast is not None and np.all(np.isfinite(Z)):
+            return fast.derivative(Z)
         Z = self._check(Z)
         out = np.empty_like(Z)
         self._kinematics(Z, out)
@@ -108,13 +114,26 @@ class _LearnedDynamics:
         return out[0] if single else out
 
     def jacobian(self, Z) -> np.ndarray:
-        """``F = d f_AUG / d zeta`` (Eq. (19)): ``(n, n_state, n_state)`` or one matrix."""
+        """``F = d f_AUG / d zeta`` (Eq. (19)): ``(n, n_state, n_state)`` or one matrix.
+
+        One state of a symbolic model runs its compiled derivative trees.
+        """
         single = np.ndim(Z) == 1
+        fast = self._compiled() if single and np.shape(Z) == (self.n_state,) else None
+        if fast is not None:
+            return fast.jacobian(Z)
         Z = self._check(Z)
         F = np.zeros((len(Z), self.n_state, self.n_state))
         self._kinematics_jacobian(Z, F)
         F[:, self.n_state - self.n_out:, :] = self.acceleration_jacobian(Z)
         return F[0] if single else F
+
+    def _compiled(self):
+        if self.symbolic_models() is None:
+            return None
+        from symid.estimation._compiled import CompiledDynamics
+
+        return CompiledDynamics.from_dynamics(self)
 
     def normalize(self, Z) -> np.ndarray:
         """A state made valid again (no-op here; unit quaternion for the rigid body)."""

@@ -237,10 +237,10 @@ def sample_selection() -> Experiment:
     # The noise-free robot is learned exactly from about 10 samples whatever the method,
     # and the noise-free drone's angles and vz too, so the methods separate only on
     # noisy data, as in the seed's real robots (ours): mobile-robot-noisy measures poses
-    # with noise of std 2 mm / 2 mrad, n_r = 20 (not 50, for compute); drone-noisy
+    # with noise of std 2 mm / 2 mrad (n_r = 50, the seed's); drone-noisy
     # measures states with DRONE_NOISE and counts samples until every variable beats the
     # persistence model (rel_threshold 1: SR does not get vx, vy much below it here)
-    noisy = {"n_i": 15, "n_r": 20, "options": {"random_fraction": 0.2, "noise_std": 0.002}}
+    noisy = {"n_i": 15, "options": {"random_fraction": 0.2, "noise_std": 0.002}}
     noisy_drone = {"n_i": 15, "rel_threshold": 1.0,
                    "options": {"noise_std": list(DRONE_NOISE)}}
     problems = tuple(
