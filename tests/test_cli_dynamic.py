@@ -108,6 +108,16 @@ def test_simulate_errors(tmp_path, capsys):
                  str(tmp_path / "a.csv")]) == 2
     assert "KEY=VALUE" in capsys.readouterr().err
     assert main(["simulate", "pendulum"]) == 2
+    assert main(["simulate", "free-flying", "--param", "object=spoon", "--out",
+                 str(tmp_path / "a.csv")]) == 2
+    assert "'object' must be one of" in capsys.readouterr().err
+
+
+def test_simulate_a_chosen_free_flying_object(tmp_path, capsys):
+    path = tmp_path / "racket.csv"
+    assert main(["simulate", "free-flying", "--param", "object=racket", "--set", "n_throws=2",
+                 "--out", str(path)]) == 0
+    assert "2 sequence(s)" in capsys.readouterr().out and path.exists()
 
 
 SMALL_BOSNGP = ["--method", "bosngp", "--n-models", "4", "--population-size", "30",

@@ -51,16 +51,27 @@ def simulate(
     set_: Annotated[list[str] | None, typer.Option("--set", help="Protocol option KEY=VALUE "
                                                    "(repeatable).")] = None,
     list_: Annotated[bool, typer.Option("--list", help="List systems and protocols.")] = False,
+    param: Annotated[list[str] | None, typer.Option(
+        "--param", help="System parameter KEY=VALUE (repeatable), e.g. object=hammer for "
+                        "free-flying.")] = None,
 ):
     """Simulate a benchmark robot under one of its protocols and save the log as CSV."""
-    from symid.systems import make
+    from symid.systems import make, system_class
 
     if list_:
         _list_systems()
         return
     if system is None or out_path is None:
         raise UserError("give a SYSTEM and --out data.csv (symid simulate --list shows systems)")
-    sim = make(system)
+    params = _options(param or [])
+    if not params:
+        sim = make(system)
+    else:
+        system_class(system)            # an unknown system is named as such
+        try:
+            sim = make(system, **params)
+        except (TypeError, ValueError) as exc:
+            raise UserError(f"bad --param for {system!r}: {exc}") from None
     try:
         data = sim.collect(protocol, seed=seed, **_options(set_ or []))
     except TypeError as exc:
