@@ -422,24 +422,39 @@ def free_flight_metrics(run) -> tuple[dict, None]:
 
 
 # ------------------------------------------------------------------ report
-def _cell(values, digits=3) -> str:
+def _cell(values, digits=3, stat: str = "mean") -> str:
+    """``mean ± std`` (the paper's form) or ``median [q1, q3]``, over the finite values;
+    ``(k/n finite)`` when some runs diverged."""
     v = np.asarray(values, float)
+    n = v.size
     v = v[np.isfinite(v)]
     if v.size == 0:
-        return "–"
-    return f"{np.mean(v):.{digits}f} ± {np.std(v):.{digits}f}"
+        return "–" if n == 0 else f"diverged ({n}/{n})"
+    if stat == "median":
+        q1, med, q3 = np.percentile(v, [25, 50, 75])
+        text = f"{med:.{digits}g} [{q1:.{digits}g}, {q3:.{digits}g}]"
+    else:
+        text = f"{np.mean(v):.{digits}f} ± {np.std(v):.{digits}f}"
+    return text if v.size == n else f"{text} ({v.size}/{n} finite)"
 
 
-def _table(frame, column, objects, methods, digits=3) -> str:
+def _table(frame, column, objects, methods, digits=3, stat="mean") -> str:
     header = "| method | " + " | ".join(objects) + " |\n|---|" + "---|" * len(objects) + "\n"
     rows = []
     for m in methods:
         cells = []
         for o in objects:
             sel = frame[(frame["problem"] == o) & (frame["method"] == m)]
-            cells.append(_cell(sel[column], digits) if column in sel else "–")
+            cells.append(_cell(sel[column], digits, stat) if column in sel else "–")
         rows.append(f"| {m} | " + " | ".join(cells) + " |")
     return header + "\n".join(rows) + "\n"
+
+
+def _measured_row(frame, column, objects) -> str:
+    """The measurement's own error (the same for every method): one row."""
+    cells = [_cell(frame.loc[frame["problem"] == o, column], 4) if column in frame else "–"
+             for o in objects]
+    return "| measurement | " + " | ".join(cells) + " |\n"
 
 
 def free_flight_markdown(frame: pd.DataFrame) -> str:
@@ -463,11 +478,13 @@ def free_flight_markdown(frame: pd.DataFrame) -> str:
              _table(frame, "acc_rmse_rot_deg", objects[1:] if "ball" in objects else objects,
                     methods, 1),
              "\n## Fig. 5: prediction error at the end of the throw (1.0 s / 0.5 s ahead)\n"]
+    parts.append("\nMedian [quartiles] over folds (integrations that blow up are counted as "
+                 "not finite).\n")
     for h in (1.0, 0.5):
         parts += [f"\nPosition (cm), {h} s ahead:\n",
-                  _table(frame, f"pred_pos_cm@{h}", objects, methods, 2),
+                  _table(frame, f"pred_pos_cm@{h}", objects, methods, 3, "median"),
                   f"\nOrientation (deg), {h} s ahead:\n",
-                  _table(frame, f"pred_ori_deg@{h}", objects, methods, 2)]
+                  _table(frame, f"pred_ori_deg@{h}", objects, methods, 3, "median")]
     parts += ["\n## Table 9: how far ahead (s) the prediction is within 1 cm / 1 deg\n",
               "\nPosition:\n", _table(frame, "early_pos_s", objects, methods, 2),
               "\nOrientation:\n", _table(frame, "early_ori_s", objects, methods, 2)]
@@ -476,8 +493,9 @@ def free_flight_markdown(frame: pd.DataFrame) -> str:
                   "\nPosition (cm):\n", _table(frame, f"ekf_pos_cm@{rate}", objects, methods),
                   "\nOrientation (deg):\n",
                   _table(frame, f"ekf_ori_deg@{rate}", objects, methods),
-                  "\nMeasurement error (cm):\n",
-                  _table(frame, f"meas_pos_cm@{rate}", objects, methods[:1])]
+                  "\nThe measured positions themselves (cm):\n",
+                  "| | " + " | ".join(objects) + " |\n|---|" + "---|" * len(objects) + "\n",
+                  _measured_row(frame, f"meas_pos_cm@{rate}", objects)]
     parts += ["\n## Table 12: time to predict a 1-s trajectory at 120 Hz (ms)\n",
               _table(frame, "traj_ms", objects, methods, 3),
               "\nEKF step (ms):\n", _table(frame, "ekf_step_ms", objects, methods, 3)]
@@ -485,7 +503,7 @@ def free_flight_markdown(frame: pd.DataFrame) -> str:
 
 
 def plot_prediction_errors(frame: pd.DataFrame, out_dir) -> list:
-    """Fig. 5: mean prediction error against the look-ahead, per object and method."""
+    """Fig. 5: median prediction error against the look-ahead, per object and method."""
     from symid.experiments._plots import _figure, _save
 
     frame = frame[frame["status"] == "done"]
@@ -498,7 +516,7 @@ def plot_prediction_errors(frame: pd.DataFrame, out_dir) -> list:
                 cols = [f"pred_{kind}_{'cm' if kind == 'pos' else 'deg'}@{h}" for h in HORIZONS]
                 have = [c for c in cols if c in sel]
                 if have:
-                    ax.plot(HORIZONS[:len(have)], sel[have].mean().to_numpy(), marker="o",
+                    ax.plot(HORIZONS[:len(have)], sel[have].median().to_numpy(), marker="o",
                             label=m)
         axes[0].set(xlabel="look-ahead (s)", ylabel="position error (cm)", yscale="log",
                     title=f"{obj}: position")

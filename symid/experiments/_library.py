@@ -285,7 +285,9 @@ def free_flight() -> Experiment:
         smoke={"runs": 1, "problems": ["ball", "hammer"],
                "estimator_params": {"free-flight": {"n_throws": 4,
                                                     "measures": ["acc", "pred", "time"]}}},
-        report={"study": "free-flight"})
+        report={"study": "free-flight",
+                "metrics": ["acc_nrmse", "acc_rmse_trans", "acc_rmse_rot_deg", "pred_pos_cm@0.5",
+                            "ekf_pos_cm@30", "traj_ms"]})
 
 
 def free_flight_grid() -> Experiment:
@@ -307,7 +309,7 @@ def free_flight_grid() -> Experiment:
         smoke={"runs": 1, "problems": ["hammer"],
                "methods": [m.name for m in methods if m.name.startswith(("SVR-RBF", "ESN"))],
                "estimator_params": {"free-flight": {"n_throws": 4}}},
-        report={"study": "free-flight-grid"})
+        report={"study": "free-flight-grid", "metrics": ["acc_nrmse"]})
 
 
 EXPERIMENTS = {"bosngp": bosngp, "feature-size": feature_size,
