@@ -117,33 +117,33 @@ def run_program(ops, arg0, arg1, constants, X, values):
 # ---------------------------------------------------------------- one value
 # The scalar meaning of each function, for op_point and for generated straight-line
 # code (symid.estimation's compiled trajectories): the same protections as apply_op.
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def s_div(a, b):
     return a / b if abs(b) >= DIV_EPS else 1.0
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def s_sin(a):
     return _sin_or_cos(a, 0.0) if abs(a) <= FAST_LIMIT else np.sin(a)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def s_cos(a):
     return _sin_or_cos(a, 1.0) if abs(a) <= FAST_LIMIT else np.cos(a)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def s_exp(a):
     return np.exp(min(a, EXP_MAX))
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def s_log(a):
     v = abs(a)
     return np.log(v) if v != 0.0 else 0.0
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def s_sqrt(a):
     return np.sqrt(abs(a))
 
