@@ -422,10 +422,16 @@ def free_flight_metrics(run) -> tuple[dict, None]:
 
 
 # ------------------------------------------------------------------ report
-def _cell(values, digits=3, stat: str = "mean") -> str:
-    """``mean ± std`` (the paper's form) or ``median [q1, q3]``, over the finite values;
-    ``(k/n finite)`` when some runs diverged."""
+def _cell(values, digits=3, stat: str = "mean", diverged: bool = False) -> str:
+    """``mean ± std`` (the paper's form) or ``median [q1, q3]`` over the finite values.
+
+    With ``diverged`` (predictions: every run measures them), a value that is not finite
+    is an integration that blew up and is counted, ``(k/n finite)``; otherwise NaN means
+    not measured (the ESN in the EKF) and is left out.
+    """
     v = np.asarray(values, float)
+    if not diverged:
+        v = v[~np.isnan(v)]
     n = v.size
     v = v[np.isfinite(v)]
     if v.size == 0:
@@ -445,7 +451,8 @@ def _table(frame, column, objects, methods, digits=3, stat="mean") -> str:
         cells = []
         for o in objects:
             sel = frame[(frame["problem"] == o) & (frame["method"] == m)]
-            cells.append(_cell(sel[column], digits, stat) if column in sel else "–")
+            cells.append(_cell(sel[column], digits, stat, diverged=column.startswith("pred_"))
+                         if column in sel else "–")
         rows.append(f"| {m} | " + " | ".join(cells) + " |")
     return header + "\n".join(rows) + "\n"
 
