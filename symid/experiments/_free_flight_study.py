@@ -525,10 +525,11 @@ def plot_prediction_errors(frame: pd.DataFrame, out_dir) -> list:
                 if have:
                     ax.plot(HORIZONS[:len(have)], sel[have].median().to_numpy(), marker="o",
                             label=m)
+        # blown-up integrations are off the scale (the tables count them)
         axes[0].set(xlabel="look-ahead (s)", ylabel="position error (cm)", yscale="log",
-                    title=f"{obj}: position")
+                    title=f"{obj}: position", ylim=(None, 1e3))
         axes[1].set(xlabel="look-ahead (s)", ylabel="orientation error (deg)", yscale="log",
-                    title=f"{obj}: orientation")
+                    title=f"{obj}: orientation", ylim=(None, 180.0))
         axes[0].legend(fontsize=8)
         paths.append(_save(fig, Path(out_dir) / f"prediction-{obj}.png"))
     return paths
