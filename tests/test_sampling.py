@@ -552,3 +552,23 @@ def test_repetitive_task_noise_is_measurement_noise():
     np.testing.assert_array_equal(U, U2)
     err = noisy[:, :2] - clean[:, :2]
     assert 0.5e-3 < np.std(err) < 2e-3 and abs(np.mean(err)) < 3e-4
+
+
+def test_teleoperation_noise_is_on_the_buffer_only():
+    from symid.experiments import _sampling_study as study
+    from symid.experiments._sampling_data import teleoperation
+    from symid.systems import make
+
+    drone = make("drone")
+    clean, U = teleoperation(drone, np.random.default_rng(4), 150)
+    noisy, U2 = teleoperation(drone, np.random.default_rng(4), 150, noise_std=[0.01] * 3
+                              + [0.002] * 3)
+    np.testing.assert_array_equal(U, U2)          # the pilot saw the true states
+    assert 0.005 < np.std(noisy[:, 0] - clean[:, 0]) < 0.02
+    with pytest.raises(ValueError, match="noise_std must be >= 0"):
+        teleoperation(drone, np.random.default_rng(4), 10, noise_std=-1.0)
+    quiet = study.drone_problem(n_buffer=120, n_test=40)
+    loud = quiet.replace(options={"noise_std": [0.01] * 3 + [0.002] * 3})
+    _, _, tX, tY = sampling_data.problem_data(quiet)
+    bX, _, tX2, tY2 = sampling_data.problem_data(loud)
+    assert tX.equals(tX2) and tY.equals(tY2)      # the test flight stays exact
