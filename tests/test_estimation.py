@@ -36,12 +36,14 @@ class Symbolic:
 
 
 def ballistic(drag=0.0):
-    """Gravity, quadratic drag ``-k |v| v`` and a gyroscopic-like coupling of the rates."""
+    """Gravity, quadratic drag ``-k |v| v`` and, with drag, the free rigid body's rates."""
     speed = "sqrt(gvx*gvx + gvy*gvy + gvz*gvz)"
     trans = [LinearModel(-G if ax == "z" else 0.0, [-drag] if drag else [],
                          [f"{speed} * gv{ax}"] if drag else [], V) for ax in "xyz"]
-    rot = [LinearModel(0.0, [0.3 * bool(drag)], [f"gw{b} * gw{c}"], V)
-           for b, c in (("y", "z"), ("z", "x"), ("x", "y"))]
+    # torque-free Euler equations of inertias (1, 2, 3): bounded, energy-conserving rates
+    rot = [LinearModel(0.0, [k * bool(drag)], [f"gw{b} * gw{c}"], V)
+           for k, (b, c) in zip((-1.0, 1.0, -1.0 / 3.0), (("y", "z"), ("z", "x"), ("x", "y")),
+                                strict=True)]
     return RigidBodyDynamics(Symbolic(trans + rot))
 
 

@@ -46,6 +46,8 @@ class SVRModel(RegressorMixin, BaseEstimator):
         One per output.
     gamma_ : float
         The kernel width used.
+    n_iter_ : ndarray of shape (n_outputs,)
+        libsvm's iterations per output.
 
     Examples
     --------
@@ -103,6 +105,7 @@ class SVRModel(RegressorMixin, BaseEstimator):
         for j, e in enumerate(self.estimators_):
             self.dual_coef_[np.searchsorted(support, e.support_), j] = e.dual_coef_[0]
         self.intercept_ = np.array([e.intercept_[0] for e in self.estimators_])
+        self.n_iter_ = np.array([int(np.max(e.n_iter_)) for e in self.estimators_])
         self._sv_sq = np.sum(self.support_vectors_ ** 2, axis=1)
         return self
 
