@@ -9,7 +9,7 @@ from symid._version import __version__
 from symid.data import Dataset
 from symid.dynamics import NARXModel, StateSpaceModel
 from symid.expr import LinearModel, load
-from symid.sr import BOSNGPRegressor, SNGPRegressor
+from symid.sr import BOSNGPRegressor, MGGPRegressor, SNGPRegressor
 
-__all__ = ["BOSNGPRegressor", "Dataset", "LinearModel", "NARXModel", "SNGPRegressor",
-           "StateSpaceModel", "__version__", "load"]
+__all__ = ["BOSNGPRegressor", "Dataset", "LinearModel", "MGGPRegressor", "NARXModel",
+           "SNGPRegressor", "StateSpaceModel", "__version__", "load"]

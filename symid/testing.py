@@ -43,6 +43,8 @@ def small_settings(name: str) -> dict:
     if name == "bosngp":
         return {"population_size": 30, "n_models": 6, "n_iterations": 8, "n_generations": 4,
                 "n_mixing_generations": 2, "random_state": 0}
+    if name == "mggp":
+        return {"population_size": 30, "n_generations": 4, "random_state": 0}
     return {"population_size": 40, "n_epochs": 2, "epoch_length": 200, "random_state": 0}
 
 

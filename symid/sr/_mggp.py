@@ -1,0 +1,288 @@
+"""``MGGPRegressor``: scikit-learn estimator around the multi-gene GP engine."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from joblib import Parallel, delayed
+from sklearn.base import BaseEstimator, RegressorMixin
+
+from symid._utils._model_estimator import LinearModelEstimatorMixin
+from symid._utils._params import Interval, check_params
+from symid._utils._random import check_random_state, spawn
+from symid.expr import DEFAULT_FUNCTIONS, LinearModel, resolve_functions, sanitize_names
+from symid.prior import PriorFeature
+from symid.sr._interrupt import FitInterrupted
+from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
+from symid.sr._prior_features import as_prior_features, prior_columns, restore
+from symid.sr._progress import epoch_progress
+from symid.sr._search import QUANTUM_REL
+from symid.sr._sngp import _check_constants, _check_functions, _plain
+
+MAX_DEPTH = 10
+"""Largest ``max_depth``: a gene is stored in ``2**max_depth - 1`` slots."""
+
+
+def _check_n_jobs(value):
+    if value is None or (isinstance(value, int) and not isinstance(value, bool) and value != 0):
+        return None
+    return "must be None or a non-zero int (-1: all cores)"
+
+
+def _check_prior_features(value):
+    if value is None or isinstance(value, str | PriorFeature) or (
+            isinstance(value, list | tuple) and all(isinstance(f, str | PriorFeature)
+                                                    for f in value)):
+        return None
+    return "must be None, an expression, a PriorFeature or a sequence of them"
+
+
+class MGGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
+    """Symbolic regression by Multi-Gene Genetic Programming (MGGP).
+
+    An individual is a set of up to ``max_genes`` trees (*genes*); its model is
+    ``y = b0 + sum_i b_i * gene_i(x)`` with the weights from least squares, as in
+    Searson's GPTIPS [1]_ and the MGGP models of Derner et al. [2]_.  A
+    generation keeps the elites and breeds the rest from tournament-selected
+    parents by high-level crossover (whole genes exchanged), low-level crossover
+    (subtrees of two genes swapped), subtree mutation and point mutation (a
+    function, variable or constant replaced).  Fitness is the training RMSE,
+    ties (differences below ``1e-10`` of the target's standard deviation) going to
+    the model with fewer nodes; a Pareto tournament instead picks at random
+    among the tournament's models that no other one beats in both RMSE and node
+    count.
+
+    Parameters
+    ----------
+    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos")
+        The function set (see :data:`symid.expr.FUNCTIONS`).
+    max_genes : int, default=4
+        Most genes of an individual.
+    max_depth : int, default=4
+        Maximum depth of a gene (a variable has depth 1); at most 10.
+    population_size : int, default=500
+        Individuals per generation.
+    n_generations : int, default=100
+        Generations.  A run stops earlier, 10 generations after it first fits the
+        data exactly (those generations can only simplify the model); after 25
+        generations without a 5 % better RMSE it goes on from a new random
+        population, keeping the best model found so far.
+    tournament_size : int, default=3
+        Individuals drawn per tournament.
+    p_pareto : float, default=0.0
+        Probability that a selection is a Pareto tournament (error vs complexity).
+    elite_fraction : float, default=0.02
+        Share of the best individuals copied unchanged into the next generation.
+    p_crossover : float, default=0.84
+        Probability that a child comes from crossover; otherwise from mutation.
+    p_high_level : float, default=0.2
+        Share of the crossovers that exchange whole genes.
+    constants : sequence of float, default=(0.5, 1.0, 2.0)
+        Constant terminals available inside genes; scale and offset come from
+        least squares.
+    n_restarts : int, default=1
+        Independent runs; the best model (training RMSE, then complexity) wins.
+    n_jobs : int or None, default=None
+        Threads running restarts in parallel (``-1``: all cores).  The result
+        does not depend on it.
+    time_limit : float or None, default=None
+        Seconds after which each run stops at the next generation.
+    random_state : int, Generator or None, default=None
+        Seed; the same seed gives the same model whatever ``n_jobs`` is.
+    verbose : int, default=0
+        If positive, show a progress bar.
+    prior_features : sequence of PriorFeature or str, optional
+        Expressions placed in every model besides the evolved genes (a decomposed
+        feature adds one per term); least squares still tunes their coefficients,
+        and genes may build on them.
+
+    Attributes
+    ----------
+    model_ : LinearModel
+        The selected model (its features are the genes that help).
+    equation_ : str
+        Its readable equation.
+    complexity_ : int
+        Total number of nodes of its feature trees.
+    rmse_ : float
+        Its training RMSE.
+    history_ : ndarray of shape (n_generations_run,)
+        Best training RMSE after each generation of the winning run.
+    n_features_in_ : int
+        Number of input variables.
+    feature_names_in_ : ndarray of str
+        Input column names (only when ``X`` was a DataFrame with string names).
+    results_ : list of MGGPResult
+        What every restart found.
+
+    Notes
+    -----
+    Genes are flat prefix arrays; every gene a variation operator changes is
+    looked up by its structure hash in a column cache and only evaluated when it
+    is new, by compiled code that calls the same opcode kernel as every other
+    symid model, so training columns and ``predict`` agree to the last bit.
+
+    The final model is the best individual refitted: identical genes merged,
+    genes whose removal does not change the quantised RMSE dropped.
+
+    References
+    ----------
+    .. [1] D. P. Searson, "GPTIPS 2: an open-source software platform for symbolic
+       data mining", in Handbook of Genetic Programming Applications, Springer,
+       2015; D. P. Searson, D. E. Leahy, M. J. Willis, "GPTIPS: an open source
+       genetic programming toolbox for multigene symbolic regression", IMECS 2010.
+    .. [2] E. Derner, J. Kubalik, R. Babuska, "Data-driven construction of symbolic
+       process models for reinforcement learning", ICRA 2018, pp. 5105-5112; and
+       E. Derner, "Data-efficient methods for model learning and control in
+       robotics" (symbolic regression algorithms: SNGP and MGGP).
+    .. [3] M. Hinchliffe, H. Hiden, B. McKay, M. Willis, M. Tham, G. Barton,
+       "Modelling chemical process systems using a multi-gene genetic programming
+       algorithm", Genetic Programming Conference, 1996.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> X = rng.uniform(-1, 1, size=(30, 2))
+    >>> y = 3.0 * X[:, 0] * np.cos(X[:, 1]) + 0.5 * X[:, 1]
+    >>> est = MGGPRegressor(population_size=200, random_state=0).fit(X, y)
+    >>> bool(est.score(X, y) > 0.999)
+    True
+    """
+
+    _parameter_constraints = {
+        "functions": _check_functions,
+        "max_genes": Interval(int, 1, None),
+        "max_depth": Interval(int, 1, MAX_DEPTH),
+        "population_size": Interval(int, 2, None),
+        "n_generations": Interval(int, 1, None),
+        "tournament_size": Interval(int, 1, None),
+        "p_pareto": Interval(float, 0, 1),
+        "elite_fraction": Interval(float, 0, 1),
+        "p_crossover": Interval(float, 0, 1),
+        "p_high_level": Interval(float, 0, 1),
+        "constants": _check_constants,
+        "n_restarts": Interval(int, 1, None),
+        "n_jobs": _check_n_jobs,
+        "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
+        "verbose": Interval(int, 0, None),
+        "prior_features": _check_prior_features,
+    }
+
+    def __init__(self, functions=DEFAULT_FUNCTIONS, max_genes=4, max_depth=4,
+                 population_size=500, n_generations=100, tournament_size=3, p_pareto=0.0,
+                 elite_fraction=0.02, p_crossover=0.84, p_high_level=0.2,
+                 constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
+                 random_state=None, verbose=0, prior_features=None):
+        self.functions = functions
+        self.max_genes = max_genes
+        self.max_depth = max_depth
+        self.population_size = population_size
+        self.n_generations = n_generations
+        self.tournament_size = tournament_size
+        self.p_pareto = p_pareto
+        self.elite_fraction = elite_fraction
+        self.p_crossover = p_crossover
+        self.p_high_level = p_high_level
+        self.constants = constants
+        self.n_restarts = n_restarts
+        self.n_jobs = n_jobs
+        self.time_limit = time_limit
+        self.random_state = random_state
+        self.verbose = verbose
+        self.prior_features = prior_features
+
+    # ------------------------------------------------------------------ fit
+    def fit(self, X, y):
+        """Evolve a model of ``y`` from ``X``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_variables) or DataFrame
+            Inputs; DataFrame column names become the variable names.
+        y : array-like of shape (n_samples,)
+            Target.
+
+        Returns
+        -------
+        self : MGGPRegressor
+        """
+        check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
+        X, y, names, target = self._fit_data(X, y)
+        variables = sanitize_names(names or [f"x{i}" for i in range(X.shape[1])])
+        p_trees, p_cols, p_names = prior_columns(as_prior_features(self.prior_features), X,
+                                                 variables)
+        config = self._config(X.shape[0], len(p_names))
+        rng = check_random_state(self.random_state)
+
+        if np.ptp(y) == 0:
+            results = [self._constant_result(y)]
+        else:
+            results = self._run_restarts(np.hstack([X, p_cols]), y, variables + p_names,
+                                         config, rng)
+            results = [restore(r, p_names, p_trees) for r in results]
+        if any(r.stopped_by == "interrupted" for r in results):
+            warnings.warn("the fit was interrupted: the model is the best one found so far",
+                          FitInterrupted, stacklevel=2)
+        best = min(range(len(results)), key=lambda i: _rank(results[i], y))
+        self.results_ = results
+        self._set_model(results[best], variables, target, X.shape[0])
+        return self
+
+    def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
+        max_genes = self.max_genes
+        if n_samples <= max_genes + n_prior:
+            max_genes = max(1, n_samples - 1 - n_prior)
+            warnings.warn(
+                f"only {n_samples} samples for max_genes={self.max_genes}: the model "
+                f"uses at most {max_genes} gene(s)", UserWarning, stacklevel=3)
+        return MGGPConfig(
+            opcodes=tuple(f.opcode for f in resolve_functions(self.functions)),
+            constants=tuple(float(c) for c in np.asarray(self.constants, float).reshape(-1)),
+            max_genes=max_genes, max_depth=self.max_depth,
+            population_size=self.population_size, n_generations=self.n_generations,
+            tournament_size=self.tournament_size, p_pareto=float(self.p_pareto),
+            elite_fraction=float(self.elite_fraction), p_crossover=float(self.p_crossover),
+            p_high_level=float(self.p_high_level), n_fixed=n_prior, time_limit=self.time_limit,
+        )
+
+    def _run_restarts(self, X, y, variables, config, rng) -> list[MGGPResult]:
+        rngs = spawn(rng, self.n_restarts)
+        total = self.n_restarts * config.n_generations
+        with epoch_progress(self.verbose, total, "MGGP", "generations") as advance:
+            if self.n_jobs in (None, 1) or self.n_restarts == 1:
+                return [run_mggp(X, y, variables, config, r, advance) for r in rngs]
+            jobs = (delayed(run_mggp)(X, y, variables, config, r, advance) for r in rngs)
+            return list(Parallel(n_jobs=self.n_jobs, prefer="threads")(jobs))
+
+    @staticmethod
+    def _constant_result(y) -> MGGPResult:
+        return MGGPResult(features=(), coefficients=np.zeros(0), intercept=float(y[0]),
+                          rmse=0.0, complexity=0, history=(0.0,), n_generations=0,
+                          n_evaluations=0, seconds=0.0, stopped_by="constant_target")
+
+    def _set_model(self, result: MGGPResult, variables, target, n_samples) -> None:
+        meta = {
+            "estimator": type(self).__name__,
+            "params": {k: _plain(v) for k, v in self.get_params().items()},
+            "n_samples": int(n_samples),
+            "train_rmse": result.rmse,
+            "generations": result.n_generations,
+            "seconds": result.seconds,
+            "stopped_by": result.stopped_by,
+        }
+        self.model_ = LinearModel(result.intercept, result.coefficients, result.features,
+                                  variables, target=target, metadata=meta)
+        self.equation_ = self.model_.to_string(precision=6)
+        self.complexity_ = self.model_.complexity
+        self.rmse_ = result.rmse
+        self.history_ = np.asarray(result.history)
+        self.n_features_used_ = self.model_.n_features
+        self.n_generations_ = result.n_generations
+        self.n_evaluations_ = result.n_evaluations
+
+
+def _rank(result: MGGPResult, y) -> tuple:
+    quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
+    return (np.floor(result.rmse / quantum), result.complexity)
