@@ -36,7 +36,7 @@ from symid.estimation._compiled import CompiledDynamics
 from symid.experiments._free_flight_study import (
     ESN_HISTORY,
     _esn_paths,
-    _lengths,
+    fit_method,
     folds,
     make_method,
     object_data,
@@ -95,13 +95,7 @@ def bench_method(method, obj, data, test, train):
     X, Y = data["X"], data["Y"]
     learner = make_method(method, obj, 0)
     t = time.perf_counter()
-    if method == "esn":
-        learner.fit(X[train].to_numpy(), Y[train].to_numpy(),
-                    sequence_lengths=_lengths(X[train].index))
-    elif method == "sr":
-        learner.fit(X[train], Y[train])
-    else:
-        learner.fit(X[train].to_numpy(), Y[train].to_numpy())
+    fit_method(learner, method, X[train], Y[train])
     fit_s = time.perf_counter() - t
     dyn = RigidBodyDynamics(learner)
     rows = X.index.get_level_values("sequence") == test[0]

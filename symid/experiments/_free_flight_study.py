@@ -363,6 +363,16 @@ def trajectory_time_ms(dynamics, learner, method, data, test, repeats: int = 20)
 
 
 # ------------------------------------------------------------------ one run
+def fit_method(learner, method: str, X: pd.DataFrame, Y: pd.DataFrame):
+    """Fit a :func:`make_method` learner on training throws: SR on the named columns (its
+    prior features use them), the ESN with one sequence per throw, the others on arrays."""
+    if method == "esn":
+        return learner.fit(X.to_numpy(), Y.to_numpy(), sequence_lengths=_lengths(X.index))
+    if method == "sr":
+        return learner.fit(X, Y)
+    return learner.fit(X.to_numpy(), Y.to_numpy())
+
+
 def free_flight_run(obj: str, method: str, fold: int, *, noise_std: float = 1e-4,
                     n_throws: int = 20, data_seed: int = 0, overrides: dict | None = None,
                     measures=("acc", "pred", "ekf", "time")) -> dict:
@@ -382,13 +392,7 @@ def _run(obj, method, fold, noise_std, n_throws, data_seed, overrides, measures)
     train = ~X.index.get_level_values("sequence").isin(test)
     learner = make_method(method, obj, fold, overrides)
     start = time.perf_counter()
-    if method == "esn":
-        learner.fit(X[train].to_numpy(), Y[train].to_numpy(),
-                    sequence_lengths=_lengths(X[train].index))
-    elif method == "sr":
-        learner.fit(X[train], Y[train])
-    else:
-        learner.fit(X[train].to_numpy(), Y[train].to_numpy())
+    fit_method(learner, method, X[train], Y[train])
     metrics = {"fit_s": time.perf_counter() - start}
     dynamics = RigidBodyDynamics(learner)
     if "acc" in measures:
