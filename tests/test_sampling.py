@@ -230,8 +230,13 @@ def _faulty(robot, faults, magnitudes, variable="x"):
 @FAST
 @given(data=st.data())
 def test_permit_picks_sensor_faults_and_robust_permit_refuses_them(robot, data):
-    slots = data.draw(st.sets(st.integers(1, 29), min_size=1, max_size=8))
-    faults = np.array(sorted(10 * s for s in slots))          # isolated faults
+    # isolated faults: apart in the lap (160 samples) as well as in time, so that no fault
+    # is among another's input-space neighbours (equal faults clustered within one
+    # neighbourhood look consistent with each other, which no neighbour test can catch)
+    slots = sorted(data.draw(st.sets(st.integers(0, 5), min_size=1, max_size=5)))
+    laps = data.draw(st.lists(st.integers(0, 1), min_size=len(slots), max_size=len(slots)))
+    faults = np.array(sorted(5 + 26 * s + 160 * lap for s, lap in zip(slots, laps,
+                                                                      strict=True)))
     size = data.draw(st.lists(st.floats(0.3, 2.0), min_size=len(faults),
                               max_size=len(faults)))
     sign = data.draw(st.lists(st.sampled_from([-1.0, 1.0]), min_size=len(faults),
