@@ -26,7 +26,8 @@ from symid.sr._bosngp_search import BOConfig, BOResult, RawCandidate, run_bosngp
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._prior_features import as_prior_features, prior_columns, substitute
 from symid.sr._progress import epoch_progress
-from symid.sr._sngp import _check_constants, _check_functions, _plain
+from symid.sr._restart_fit import plain as _plain
+from symid.sr._sngp import _check_constants, _check_functions
 
 PAPER_GENERATIONS = {1: (100, 0), 2: (50, 50)}
 """``(G_I, G_II)`` of BOSNGP-1p and -2p (Kubalik, Derner & Babuska 2021, Sec. 5.4)."""

@@ -9,16 +9,14 @@ from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
-from symid._utils._params import Interval, check_params
-from symid._utils._random import check_random_state, spawn
-from symid.expr import DEFAULT_FUNCTIONS, LinearModel, resolve_functions, sanitize_names
+from symid._utils._params import Interval
+from symid._utils._random import spawn
+from symid.expr import DEFAULT_FUNCTIONS, resolve_functions
 from symid.prior import PriorFeature
-from symid.sr._interrupt import FitInterrupted
 from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
-from symid.sr._prior_features import as_prior_features, prior_columns, restore
 from symid.sr._progress import epoch_progress
-from symid.sr._search import QUANTUM_REL
-from symid.sr._sngp import _check_constants, _check_functions, _plain
+from symid.sr._restart_fit import RestartFitMixin
+from symid.sr._sngp import _check_constants, _check_functions
 
 MAX_DEPTH = 10
 """Largest ``max_depth``: a gene is stored in ``2**max_depth - 1`` slots."""
@@ -38,7 +36,8 @@ def _check_prior_features(value):
     return "must be None, an expression, a PriorFeature or a sequence of them"
 
 
-class MGGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
+class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
+                    BaseEstimator):
     """Symbolic regression by Multi-Gene Genetic Programming (MGGP).
 
     An individual is a set of up to ``max_genes`` trees (*genes*); its model is
@@ -151,6 +150,8 @@ class MGGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
     True
     """
 
+    _result_type = MGGPResult
+
     _parameter_constraints = {
         "functions": _check_functions,
         "max_genes": Interval(int, 1, None),
@@ -193,43 +194,6 @@ class MGGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.verbose = verbose
         self.prior_features = prior_features
 
-    # ------------------------------------------------------------------ fit
-    def fit(self, X, y):
-        """Evolve a model of ``y`` from ``X``.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_variables) or DataFrame
-            Inputs; DataFrame column names become the variable names.
-        y : array-like of shape (n_samples,)
-            Target.
-
-        Returns
-        -------
-        self : MGGPRegressor
-        """
-        check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
-        X, y, names, target = self._fit_data(X, y)
-        variables = sanitize_names(names or [f"x{i}" for i in range(X.shape[1])])
-        p_trees, p_cols, p_names = prior_columns(as_prior_features(self.prior_features), X,
-                                                 variables)
-        config = self._config(X.shape[0], len(p_names))
-        rng = check_random_state(self.random_state)
-
-        if np.ptp(y) == 0:
-            results = [self._constant_result(y)]
-        else:
-            results = self._run_restarts(np.hstack([X, p_cols]), y, variables + p_names,
-                                         config, rng)
-            results = [restore(r, p_names, p_trees) for r in results]
-        if any(r.stopped_by == "interrupted" for r in results):
-            warnings.warn("the fit was interrupted: the model is the best one found so far",
-                          FitInterrupted, stacklevel=2)
-        best = min(range(len(results)), key=lambda i: _rank(results[i], y))
-        self.results_ = results
-        self._set_model(results[best], variables, target, X.shape[0])
-        return self
-
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         max_genes = self.max_genes
         if n_samples <= max_genes + n_prior:
@@ -255,34 +219,3 @@ class MGGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
                 return [run_mggp(X, y, variables, config, r, advance) for r in rngs]
             jobs = (delayed(run_mggp)(X, y, variables, config, r, advance) for r in rngs)
             return list(Parallel(n_jobs=self.n_jobs, prefer="threads")(jobs))
-
-    @staticmethod
-    def _constant_result(y) -> MGGPResult:
-        return MGGPResult(features=(), coefficients=np.zeros(0), intercept=float(y[0]),
-                          rmse=0.0, complexity=0, history=(0.0,), n_generations=0,
-                          n_evaluations=0, seconds=0.0, stopped_by="constant_target")
-
-    def _set_model(self, result: MGGPResult, variables, target, n_samples) -> None:
-        meta = {
-            "estimator": type(self).__name__,
-            "params": {k: _plain(v) for k, v in self.get_params().items()},
-            "n_samples": int(n_samples),
-            "train_rmse": result.rmse,
-            "generations": result.n_generations,
-            "seconds": result.seconds,
-            "stopped_by": result.stopped_by,
-        }
-        self.model_ = LinearModel(result.intercept, result.coefficients, result.features,
-                                  variables, target=target, metadata=meta)
-        self.equation_ = self.model_.to_string(precision=6)
-        self.complexity_ = self.model_.complexity
-        self.rmse_ = result.rmse
-        self.history_ = np.asarray(result.history)
-        self.n_features_used_ = self.model_.n_features
-        self.n_generations_ = result.n_generations
-        self.n_evaluations_ = result.n_evaluations
-
-
-def _rank(result: MGGPResult, y) -> tuple:
-    quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
-    return (np.floor(result.rmse / quantum), result.complexity)

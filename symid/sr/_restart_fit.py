@@ -1,0 +1,104 @@
+"""The fit shared by the single-model SR estimators (SNGP, MGGP): restarts, one model.
+
+An estimator using :class:`RestartFitMixin` provides ``_config(n_samples, n_prior)``,
+``_run_restarts(X, y, variables, config, rng)`` and ``_result_type`` (its result class,
+with the fields of :class:`symid.sr.SNGPResult`); the mixin validates the data, adds the
+prior-feature columns, runs the restarts (or takes a constant target as is), warns
+:class:`~symid.sr.FitInterrupted` when Ctrl-C shortened a run, and keeps the best model
+by training RMSE, then complexity.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from symid._utils._params import check_params
+from symid._utils._random import check_random_state
+from symid.expr import LinearModel, sanitize_names
+from symid.sr._interrupt import FitInterrupted
+from symid.sr._prior_features import as_prior_features, prior_columns, restore
+from symid.sr._search import QUANTUM_REL
+
+
+class RestartFitMixin:
+    """``fit`` of an SR estimator whose restarts each return one linear-in-features model."""
+
+    _result_type: type
+
+    def fit(self, X, y):
+        """Evolve a model of ``y`` from ``X``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_variables) or DataFrame
+            Inputs; DataFrame column names become the variable names.
+        y : array-like of shape (n_samples,)
+            Target.
+
+        Returns
+        -------
+        self
+        """
+        check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
+        X, y, names, target = self._fit_data(X, y)
+        variables = sanitize_names(names or [f"x{i}" for i in range(X.shape[1])])
+        p_trees, p_cols, p_names = prior_columns(as_prior_features(self.prior_features), X,
+                                                 variables)
+        config = self._config(X.shape[0], len(p_names))
+        rng = check_random_state(self.random_state)
+
+        if np.ptp(y) == 0:
+            results = [self._constant_result(y)]
+        else:
+            results = self._run_restarts(np.hstack([X, p_cols]), y, variables + p_names,
+                                         config, rng)
+            results = [restore(r, p_names, p_trees) for r in results]
+        if any(r.stopped_by == "interrupted" for r in results):
+            warnings.warn("the fit was interrupted: the model is the best one found so far",
+                          FitInterrupted, stacklevel=2)
+        best = min(range(len(results)), key=lambda i: rank(results[i], y))
+        self.results_ = results
+        self._set_model(results[best], variables, target, X.shape[0])
+        return self
+
+    def _constant_result(self, y):
+        return self._result_type(features=(), coefficients=np.zeros(0), intercept=float(y[0]),
+                                 rmse=0.0, complexity=0, history=(0.0,), n_generations=0,
+                                 n_evaluations=0, seconds=0.0, stopped_by="constant_target")
+
+    def _set_model(self, result, variables, target, n_samples) -> None:
+        meta = {
+            "estimator": type(self).__name__,
+            "params": {k: plain(v) for k, v in self.get_params().items()},
+            "n_samples": int(n_samples),
+            "train_rmse": result.rmse,
+            "generations": result.n_generations,
+            "seconds": result.seconds,
+            "stopped_by": result.stopped_by,
+        }
+        self.model_ = LinearModel(result.intercept, result.coefficients, result.features,
+                                  variables, target=target, metadata=meta)
+        self.equation_ = self.model_.to_string(precision=6)
+        self.complexity_ = self.model_.complexity
+        self.rmse_ = result.rmse
+        self.history_ = np.asarray(result.history)
+        self.n_features_used_ = self.model_.n_features
+        self.n_generations_ = result.n_generations
+        self.n_evaluations_ = result.n_evaluations
+
+
+def rank(result, y) -> tuple:
+    """Training RMSE in quanta of the target's spread (near-ties equal), then complexity."""
+    quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
+    return (np.floor(result.rmse / quantum), result.complexity)
+
+
+def plain(value):
+    """A parameter value as JSON-safe data (``repr`` for objects)."""
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    return repr(value)
