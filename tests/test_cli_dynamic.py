@@ -158,6 +158,23 @@ def test_fit_bosngp_with_a_prior_file_selects_on_validation(robot_log, tmp_path,
     assert model.selection_["x"].index == selection["x"]["index"]
 
 
+def test_fit_state_space_model_with_mggp_and_a_prior_feature(robot_log, tmp_path, capsys):
+    prior = tmp_path / "prior.toml"
+    prior.write_text('[[feature]]\nexpression = "vf*cos(phi)"\n')
+    out = tmp_path / "model.json"
+    code = main(["fit", str(robot_log), "--states", "x,phi", "--inputs", "vf,va",
+                 "--angles", "phi", "--method", "mggp", "--population-size", "200",
+                 "--n-generations", "40", "--max-genes", "3", "--prior", str(prior),
+                 "--out", str(out), "-q"])
+    text = capsys.readouterr().out
+    assert code == 0, text
+    model = symid.load(out)
+    data = symid.Dataset.from_csv(robot_log, states=["x", "y", "phi"], inputs=["vf", "va"],
+                                  angles=["phi"], time="t", sequence="sequence")
+    # both targets are one prior feature or one gene away: learned to within 1e-3 of a step
+    assert max(model.rmse_step(data).values()) < 1e-3
+
+
 def test_fit_table_with_a_prior_file(tmp_path, capsys):
     rng = np.random.default_rng(3)
     frame = pd.DataFrame({"x": rng.uniform(-1, 1, 40), "vf": rng.uniform(-1, 1, 40)})
@@ -180,6 +197,8 @@ def test_fit_table_with_a_prior_file(tmp_path, capsys):
      r"prior.toml line 2 \(constraint 1\), model of 'x'.*\['vz'\]"),
     ('[[constraint]]\ntype = "invariant"\nvariable = "x"\n', ["--method", "sngp"],
      r"need --method bosngp.*\[\[feature\]\]"),
+    ('[[constraint]]\ntype = "invariant"\nvariable = "x"\n', ["--method", "mggp"],
+     r"need --method bosngp \(the sngp and mggp methods"),
     ('[[constraint]]\ntype = "invariant"\nvariable = "x"\n', ["--narx", "1,1"], "not with NARX"),
     ("[[constraint]\n", [], "prior.toml"),
 ])
@@ -196,7 +215,7 @@ def test_bad_prior_files_get_one_line_errors(robot_log, tmp_path, capsys, spec, 
 def test_fit_method_and_missing_prior_file(robot_log, tmp_path, capsys):
     assert main(["fit", str(robot_log), "--states", "x", "--inputs", "vf,va",
                  "--method", "gplearn", "-q"]) == 2
-    assert "--method must be one of ['sngp', 'bosngp']" in capsys.readouterr().err
+    assert "--method must be one of ['sngp', 'bosngp', 'mggp']" in capsys.readouterr().err
     assert main(["fit", str(robot_log), "--states", "x", "--inputs", "vf,va", "--prior",
                  str(tmp_path / "none.toml"), *SMALL_BOSNGP]) == 2
     assert "no such prior-knowledge file" in capsys.readouterr().err

@@ -72,25 +72,32 @@ def fit(
                                           "sequences of a trajectory log) or a CSV file; with "
                                           "--method bosngp and --states it also selects the "
                                           "final model (Algorithm 2).")] = None,
-    method: Annotated[str, Opt(help="Learner: sngp, or bosngp (bi-objective: accuracy and "
-                               "the constraints of --prior).")] = "sngp",
+    method: Annotated[str, Opt(help="Learner: sngp, bosngp (bi-objective: accuracy and "
+                               "the constraints of --prior) or mggp (multi-gene "
+                               "GP).")] = "sngp",
     prior: Annotated[Path | None, Opt(help="Prior-knowledge TOML file: constraints (need "
                                       "--method bosngp; 'target' picks a state) and "
                                       "[[feature]] entries.")] = None,
     functions: Annotated[str, Opt(help="Comma-separated function set.")] = "+,-,*,sin,cos",
-    n_features: Annotated[int, Opt(help="Maximum number of features.")] = 10,
-    max_depth: Annotated[int, Opt(help="Maximum feature depth.")] = 7,
-    population_size: Annotated[int, Opt(help="SNGP population size.")] = 400,
-    n_epochs: Annotated[int, Opt(help="Number of epochs.")] = 30,
-    epoch_length: Annotated[int, Opt(help="Generations per epoch.")] = 1000,
-    n_restarts: Annotated[int, Opt(help="Independent runs; the best is kept.")] = 1,
-    n_jobs: Annotated[int | None, Opt(help="Parallel threads (SNGP restarts, BOSNGP "
-                                      "children).")] = None,
+    n_features: Annotated[int, Opt(help="Maximum number of features (sngp, "
+                                   "bosngp).")] = 10,
+    max_genes: Annotated[int, Opt(help="Maximum number of genes (mggp).")] = 4,
+    max_depth: Annotated[int | None, Opt(help="Maximum feature or gene depth (default: 7, "
+                                         "mggp 4).")] = None,
+    population_size: Annotated[int | None, Opt(help="Population size (default: 400, mggp "
+                                               "500).")] = None,
+    n_epochs: Annotated[int, Opt(help="SNGP epochs.")] = 30,
+    epoch_length: Annotated[int, Opt(help="SNGP generations per epoch.")] = 1000,
+    n_restarts: Annotated[int, Opt(help="Independent runs; the best is kept (sngp, "
+                                   "mggp).")] = 1,
+    n_jobs: Annotated[int | None, Opt(help="Parallel threads (SNGP and MGGP restarts, "
+                                      "BOSNGP children).")] = None,
     phases: Annotated[int, Opt(help="BOSNGP phases: 1 or 2 (feature mixing).")] = 2,
     n_models: Annotated[int, Opt(help="BOSNGP models in the population.")] = 50,
     n_iterations: Annotated[int, Opt(help="BOSNGP mutations tried per child.")] = 50,
-    n_generations: Annotated[int | None, Opt(help="BOSNGP generations of phase I (default: "
-                                             "the paper's).")] = None,
+    n_generations: Annotated[int | None, Opt(help="Generations: of BOSNGP's phase I "
+                                             "(default: the paper's) or of MGGP "
+                                             "(default 100).")] = None,
     n_mixing_generations: Annotated[int | None, Opt(help="BOSNGP generations of phase II "
                                                     "(default: the paper's).")] = None,
     seed: Annotated[int, Opt(help="Random seed.")] = 0,
@@ -100,12 +107,15 @@ def fit(
     """Learn a model: one column of a table, or a dynamic model of logged trajectories."""
     frame = read_csv(data)
     est = make_regressor(
-        method, dict(functions=functions, n_features=n_features, max_depth=max_depth,
-                     population_size=population_size, n_jobs=n_jobs, random_state=seed,
-                     verbose=0 if quiet else 1),
-        sngp=dict(n_epochs=n_epochs, epoch_length=epoch_length, n_restarts=n_restarts),
-        bosngp=dict(phases=phases, n_models=n_models, n_iterations=n_iterations,
-                    n_generations=n_generations, n_mixing_generations=n_mixing_generations))
+        method, dict(functions=functions, max_depth=max_depth, population_size=population_size,
+                     n_jobs=n_jobs, random_state=seed, verbose=0 if quiet else 1),
+        dict(sngp=dict(n_features=n_features, n_epochs=n_epochs, epoch_length=epoch_length,
+                       n_restarts=n_restarts),
+             bosngp=dict(n_features=n_features, phases=phases, n_models=n_models,
+                         n_iterations=n_iterations, n_generations=n_generations,
+                         n_mixing_generations=n_mixing_generations),
+             mggp=dict(max_genes=max_genes, n_generations=n_generations,
+                       n_restarts=n_restarts)))
     if states or outputs or narx:
         from symid.cli._dynamic import fit_dynamic
 

@@ -37,15 +37,17 @@ def names(text: str | None) -> list[str]:
     return [c.strip() for c in (text or "").split(",") if c.strip()]
 
 
-METHODS = ("sngp", "bosngp")
+METHODS = ("sngp", "bosngp", "mggp")
 
 
-def make_regressor(method: str, common: dict, sngp: dict, bosngp: dict):
-    """The learner of ``symid fit``: :class:`symid.SNGPRegressor` or the bi-objective
-    :class:`symid.BOSNGPRegressor` (which takes the constraints of ``--prior``).
+def make_regressor(method: str, common: dict, specific: dict):
+    """The learner of ``symid fit``: :class:`symid.SNGPRegressor`, the bi-objective
+    :class:`symid.BOSNGPRegressor` (which takes the constraints of ``--prior``) or the
+    multi-gene :class:`symid.MGGPRegressor`.
 
-    ``common`` holds the settings both take (``n_jobs=None`` is one thread for BOSNGP,
-    ``-1`` all cores); ``sngp`` and ``bosngp`` those of one method.
+    ``common`` holds the settings all take, ``specific[method]`` those of one method;
+    a setting given as ``None`` is left at the estimator's default.  ``n_jobs=None`` is
+    one thread for BOSNGP, ``-1`` all cores.
     """
     import os
 
@@ -53,11 +55,15 @@ def make_regressor(method: str, common: dict, sngp: dict, bosngp: dict):
 
     if method not in METHODS:
         raise UserError(f"--method must be one of {list(METHODS)}, got {method!r}")
+    params = {k: v for k, v in {**common, **specific.get(method, {})}.items()
+              if v is not None or k == "n_jobs"}
     if method == "sngp":
-        return symid.SNGPRegressor(**common, **sngp)
-    n_jobs = common["n_jobs"]
+        return symid.SNGPRegressor(**params)
+    if method == "mggp":
+        return symid.MGGPRegressor(**params)
+    n_jobs = params["n_jobs"]
     n_jobs = 1 if n_jobs is None else (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
-    return symid.BOSNGPRegressor(**{**common, "n_jobs": n_jobs}, **bosngp)
+    return symid.BOSNGPRegressor(**{**params, "n_jobs": n_jobs})
 
 
 def read_prior(path: Path, targets, variables, estimator):
@@ -78,5 +84,5 @@ def read_prior(path: Path, targets, variables, estimator):
     priors = {t: pk if len(pk) else None for t, pk in priors.items()}
     if any(priors.values()) and "prior" not in estimator.get_params(deep=False):
         raise UserError(f"{path} has constraints: they need --method bosngp (the sngp "
-                        "method uses only the file's [[feature]] entries)")
+                        "and mggp methods use only the file's [[feature]] entries)")
     return priors, features

@@ -57,7 +57,7 @@ class BusyRegressor:
         return np.full(len(X), self.mean_)
 
 
-ESTIMATORS = ("sngp", "bosngp", "graybox", "busy")
+ESTIMATORS = ("sngp", "bosngp", "mggp", "graybox", "busy")
 
 
 def _estimator_class(name: str, method_name: str):
@@ -65,10 +65,10 @@ def _estimator_class(name: str, method_name: str):
         from symid.sr import SNGPRegressor
 
         return SNGPRegressor, {"n_jobs": 1}
-    if name == "bosngp":
-        from symid.sr import BOSNGPRegressor
+    if name in ("bosngp", "mggp"):
+        from symid.sr import ESTIMATORS as SR_ESTIMATORS
 
-        return BOSNGPRegressor, {"n_jobs": 1}
+        return SR_ESTIMATORS[name], {"n_jobs": 1}
     if name == "graybox":
         from symid.baselines import GrayBoxRegressor
 

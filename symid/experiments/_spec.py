@@ -119,7 +119,7 @@ class Method:
     ----------
     name : str
     estimator : str
-        ``"sngp"``, ``"bosngp"``, ``"graybox"`` or ``"busy"``.
+        ``"sngp"``, ``"bosngp"``, ``"mggp"``, ``"graybox"`` or ``"busy"``.
     params : dict
         Estimator settings.
     problems : tuple of str, optional
