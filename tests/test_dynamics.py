@@ -27,10 +27,14 @@ def _linear_data(seed=0, n_seq=2, n=40, a=0.9, b=0.5):
     return Dataset(pd.concat(frames), states=["x"], inputs=["u"], Ts=0.1, sequence="sequence")
 
 
+ENGINES = {"sngp": symid.SNGPRegressor, "mggp": symid.MGGPRegressor}
+
+
+@pytest.mark.parametrize("engine", sorted(ENGINES))
 @pytest.mark.parametrize("target", ["next", "delta", "derivative"])
-def test_mobile_robot_structure_recovered_from_a_short_log(target):
+def test_mobile_robot_structure_recovered_from_a_short_log(target, engine):
     data = MobileRobot().collect("random", seed=3, n_sequences=2, n_steps=30)
-    model = StateSpaceModel(symid.SNGPRegressor(random_state=1), target=target).fit(data)
+    model = StateSpaceModel(ENGINES[engine](random_state=1), target=target).fit(data)
     fresh = MobileRobot().collect("random", seed=99, n_sequences=2, n_steps=50)
     # Euler data: the next/delta models are exact; the derivative model integrated by
     # Euler reproduces the same map
@@ -85,7 +89,8 @@ def test_simulate_is_repeated_predict_step(seed, n_steps):
         assert np.allclose(sim[k + 1], x, rtol=1e-12, atol=1e-14)
 
 
-def test_narx_recovers_a_second_order_linear_system():
+@pytest.mark.parametrize("engine", sorted(ENGINES))
+def test_narx_recovers_a_second_order_linear_system(engine):
     rng = np.random.default_rng(0)
     n = 200
     u = rng.uniform(-1, 1, n)
@@ -93,7 +98,7 @@ def test_narx_recovers_a_second_order_linear_system():
     for k in range(1, n - 1):
         y[k + 1] = 1.5 * y[k] - 0.7 * y[k - 1] + 0.3 * u[k] + 0.1 * u[k - 1]
     data = Dataset(pd.DataFrame({"h": y, "u": u}), outputs=["h"], inputs=["u"], Ts=0.02)
-    model = NARXModel(ny=2, nu=2, regressor=symid.SNGPRegressor(random_state=0)).fit(data)
+    model = NARXModel(ny=2, nu=2, regressor=ENGINES[engine](random_state=0)).fit(data)
     assert model.regressor_names_ == ("h", "h_1", "u", "u_1")
     assert model.rmse_sim(data, "h") < 1e-8
     assert model.rmse_sim(data, "h", horizon=50) < 1e-8
