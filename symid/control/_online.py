@@ -23,29 +23,44 @@ from joblib.externals.loky import ProcessPoolExecutor
 from symid.control._tasks import Task
 from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
 
+LEARNERS = ("sngp", "mggp")
+"""Regressors the worker can fit: :class:`~symid.sr.SNGPRegressor` (the default) and
+:class:`~symid.sr.MGGPRegressor` (``OnlineLearner(learner=...)``)."""
 
-def _learn(data, seed: int, task: Task, regressor_params: dict):
+_WARM_UP = {"sngp": {"population_size": 20, "n_epochs": 1, "epoch_length": 20},
+            "mggp": {"population_size": 20, "n_generations": 1}}
+"""Settings of the tiny fit that loads a learner's compiled kernels in the worker."""
+
+
+def _regressor_class(learner: str):
+    if learner not in LEARNERS:
+        raise ValueError(f"unknown learner {learner!r}; known: {list(LEARNERS)}")
+    from symid.sr import ESTIMATORS
+
+    return ESTIMATORS[learner]
+
+
+def _learn(data, seed: int, task: Task, regressor_params: dict, learner: str = "sngp"):
     """Worker: fit the state-space model and run value iteration; JSON model and V back."""
     from symid.dynamics import StateSpaceModel
-    from symid.sr import SNGPRegressor
 
     t0 = time.perf_counter()
-    model = StateSpaceModel(SNGPRegressor(random_state=seed, **regressor_params)).fit(data)
+    regressor = _regressor_class(learner)(random_state=seed, **regressor_params)
+    model = StateSpaceModel(regressor).fit(data)
     result = value_iteration(model.predict_step, task.reward, task.grid, task.actions,
                              task.gamma)
     return model.to_dict(), result.V, result.policy, result.n_sweeps, time.perf_counter() - t0
 
 
-def _warm_up(task: Task) -> bool:
+def _warm_up(task: Task, learner: str = "sngp") -> bool:
     """Load the worker's compiled kernels on a tiny problem while the loop explores."""
     from symid.control._grid import Grid
     from symid.dynamics import StateSpaceModel
-    from symid.sr import SNGPRegressor
     from symid.systems import make
 
     data = make("pendulum").collect("random-5s", seed=0)
-    model = StateSpaceModel(SNGPRegressor(population_size=20, n_epochs=1, epoch_length=20,
-                                          random_state=0)).fit(data)
+    regressor = _regressor_class(learner)(**_WARM_UP[learner], random_state=0)
+    model = StateSpaceModel(regressor).fit(data)
     grid = Grid(task.grid.bounds, 3, task.grid.periodic)
     value_iteration(model.predict_step, task.reward, grid, task.actions[:2], task.gamma,
                     max_sweeps=2)
@@ -123,16 +138,20 @@ class OnlineLearner:
         New samples needed before the next learning job starts (the worker restarts
         as soon as the previous job is done and this many samples were added).
     regressor_params : dict, optional
-        Settings of the worker's ``SNGPRegressor``.
+        Settings of the worker's regressor (of its ``learner``).
     seed : int, default=0
     synchronous : bool, default=False
         Learn in the calling process, blocking the loop (tests and debugging: the
         schedule of swaps then does not depend on the machine's speed).
+    learner : {"sngp", "mggp"}, default="sngp"
+        The worker's regressor (:data:`LEARNERS`): ``SNGPRegressor`` or
+        ``MGGPRegressor``, with ``regressor_params`` and ``random_state=seed``.
     """
 
     def __init__(self, system, task: Task, speed: float = 1.0, min_samples: int = 100,
                  hold: int = 4, refit_every: int = 100, regressor_params=None,
-                 seed: int = 0, synchronous: bool = False):
+                 seed: int = 0, synchronous: bool = False, learner: str = "sngp"):
+        _regressor_class(learner)       # an unknown name fails here, not in the worker
         if not speed > 0:
             raise ValueError(f"speed must be > 0 (simulated seconds per second), got {speed}")
         if min_samples < 2:
@@ -148,6 +167,7 @@ class OnlineLearner:
         self.regressor_params = dict(regressor_params or {})
         self.seed = int(seed)
         self.synchronous = bool(synchronous)
+        self.learner = learner
 
     def _policy_from(self, payload):
         from symid.dynamics import StateSpaceModel
@@ -187,7 +207,7 @@ class OnlineLearner:
         # ``if __name__ == "__main__"`` guard in the user's script
         with (_Inline() if self.synchronous else ProcessPoolExecutor(max_workers=1)) as pool:
             if not self.synchronous:
-                pool.submit(_warm_up, task)
+                pool.submit(_warm_up, task, self.learner)
             for k in range(n_steps):
                 if not self.synchronous:
                     self._pace(start, k * Ts)
@@ -244,7 +264,8 @@ class OnlineLearner:
         X = [np.asarray(e) for e in episodes_X]
         U = [np.asarray(u).reshape(-1, self.system.n_inputs) for u in episodes_U]
         data = self._dataset(X, U)
-        return pool.submit(_learn, data, self.seed, self.task, self.regressor_params)
+        return pool.submit(_learn, data, self.seed, self.task, self.regressor_params,
+                           self.learner)
 
     def _close_episode(self, out, X, k, Ts, controlled) -> float | None:
         """Record an episode; the simulated time of its success, if it succeeded."""

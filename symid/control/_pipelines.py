@@ -44,10 +44,23 @@ def physics_regressor(seed: int):
                            n_mixing_generations=20, random_state=seed)
 
 
+def mggp_regressor(seed: int):
+    """MGGP with up to 6 genes, otherwise :class:`~symid.sr.MGGPRegressor`'s defaults.
+
+    500 individuals, 100 generations, genes of depth 4: about 0.4-0.5 s a state on the
+    100 samples of ``random-5s``, the one-step test RMSE of the default SNGP's order
+    (which takes 0.5-1 s); 6 genes fit omega better than the default 4 (ours, 3 seeds).
+    """
+    from symid.sr import MGGPRegressor
+
+    return MGGPRegressor(functions=PENDULUM_FUNCTIONS, max_genes=6, random_state=seed)
+
+
 LEARNERS = {"sngp": (default_regressor, None), "bosngp-equilibria": (physics_regressor,
-                                                                       "pendulum")}
-"""Model learners of the pipeline: plain SNGP, and bi-objective SNGP that also knows the
-pendulum's two equilibria (:func:`symid.prior.pendulum_prior`)."""
+                                                                       "pendulum"),
+            "mggp": (mggp_regressor, None)}
+"""Model learners of the pipeline: plain SNGP, bi-objective SNGP that also knows the
+pendulum's two equilibria (:func:`symid.prior.pendulum_prior`), and multi-gene GP."""
 
 
 def _learner(learner: str):
@@ -119,7 +132,8 @@ def swing_up_run(seed: int, reward: str = "abs", n_points=(101, 101), n_actions:
                  refine: bool = True, regressor=None, learner: str = "sngp") -> dict:
     """One seed of the pendulum pipeline: 5 s of random data, model, policy, true swing-up.
 
-    ``learner`` is a key of :data:`LEARNERS` (``"sngp"`` or ``"bosngp-equilibria"``);
+    ``learner`` is a key of :data:`LEARNERS` (``"sngp"``, ``"bosngp-equilibria"`` or
+    ``"mggp"``);
     ``regressor(seed)``, if given, replaces its regressor.
 
     Returns a JSON-safe record with the first model's results (``success``,
@@ -129,11 +143,11 @@ def swing_up_run(seed: int, reward: str = "abs", n_points=(101, 101), n_actions:
     """
     from symid.systems import make
 
+    base, prior = _learner(learner)     # an unknown name fails before any work
     system = make("pendulum")
     task = pendulum_swing_up(reward, n_points, n_actions)
     reference = true_reference(reward, n_points, n_actions)
     data = system.collect("random-5s", seed=seed)
-    base, prior = _learner(learner)
     regressor = regressor or base
     model, policy, ro, fit_s, result = _fit_and_plan(system, data, task, seed, regressor, prior)
     record = {"seed": seed, "learner": learner, "n_samples": len(data),

@@ -40,8 +40,9 @@ def fit_one(seed, regressor, X, y, X_test, y_test) -> FittedModel:
     if "random_state" in model.get_params(deep=False):
         model.set_params(random_state=seed)
     with warnings.catch_warnings():
-        # a training set of 5 samples caps the number of SR features: expected here
-        warnings.filterwarnings("ignore", message=r"only \d+ samples for n_features",
+        # a training set of 5 samples caps the number of SR features (SNGP) or genes
+        # (MGGP): expected here
+        warnings.filterwarnings("ignore", message=r"only \d+ samples for (n_features|max_genes)",
                                 category=UserWarning)
         model.fit(X, y)
     with np.errstate(all="ignore"):
