@@ -523,16 +523,17 @@ def test_reproduce_sample_selection_smoke_writes_curves_and_resumes(tmp_path, ca
             "--db", str(db), "--out", str(out)]
     assert main(args) == 0
     text = (out / "sample-selection.md").read_text()
-    for label in ("PERMIT", "Random", "Sequential", "Max. variance", "Output coverage"):
+    for label in ("PERMIT", "Random", "Sequential", "Max. variance", "Output coverage",
+                  "PERMIT (MGGP)"):
         assert label in text
     assert "Samples needed" in text and (out / "curves-mobile-robot.png").exists()
     store = RunStore(db)
     frame = store.frame("sample-selection")
-    assert len(frame) == 6 and set(frame["status"]) == {"done"}
+    assert len(frame) == 7 and set(frame["status"]) == {"done"}
     assert {"final_rmse:x", "final_rmse:y", "final_rmse:phi", "record"} <= set(frame.columns)
     capsys.readouterr()
     assert main(args) == 0   # everything is stored: nothing runs again
-    assert "6 already stored" in capsys.readouterr().out
+    assert "7 already stored" in capsys.readouterr().out
 
 
 def test_control_check_learns_from_the_selected_samples_only():

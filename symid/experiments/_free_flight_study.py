@@ -20,7 +20,9 @@ ground truth, used its 25-Hz filtered measurements).  Methods: SVR with RBF and
 polynomial kernels, GMR, ESN, LWPR, and the paper's "GP" column filled by symid's SR
 (one SNGP model per output, the Table-6 population size and tree depth, and ballistic
 prior features: quadratic drag ``|v| v_i`` on each translational acceleration, the
-intercept carrying gravity).  Parameters are the paper's Table-6 optima (the ball,
+intercept carrying gravity); ``sr-mggp`` (ours, not in the experiment's methods) is the
+same with symid's multi-gene GP in place of SNGP.  Parameters are the paper's Table-6
+optima (the ball,
 which the paper does not list, takes the full bottle's); the grid search of Table 6
 is :func:`grid_search`.  Inputs of the non-SR methods are standardised and their
 outputs normalised to ``[-0.5, 0.5]`` (Sec. 4.1.2); the Jacobian is mapped back.
@@ -58,11 +60,16 @@ TABLE6 = {
            "half-bottle": {"population_size": 94, "max_depth": 4},
            "hammer": {"population_size": 94, "max_depth": 5},
            "racket": {"population_size": 122, "max_depth": 4}},
+    "sr-mggp": {"bottle": {"population_size": 150, "max_depth": 5},
+                "half-bottle": {"population_size": 94, "max_depth": 4},
+                "hammer": {"population_size": 94, "max_depth": 5},
+                "racket": {"population_size": 122, "max_depth": 4}},
     "lwpr": {"bottle": {"init_D": 1.4}, "half-bottle": {"init_D": 1.1},
              "hammer": {"init_D": 1.1}, "racket": {"init_D": 1.4}},
 }
 """The optimum parameters of the paper's Table 6 (its "GP" column's population size and
-maximum tree depth are SR's here)."""
+maximum tree depth are SR's here; ``sr-mggp`` takes the same, as individuals and gene
+depth, ours)."""
 
 GRID = {
     "svr-rbf": {"gamma": [0.01, 0.16, 0.6], "C": [0.1, 1.0, 3.0]},
@@ -74,8 +81,14 @@ GRID = {
 }
 """Grid of :func:`grid_search` inside the ranges of Table 6 (3-4 values per parameter)."""
 
+EXTRA_GRID = {"sr-mggp": {"population_size": [10, 80, 150], "max_depth": [2, 5]}}
+"""Grids of methods that are not in the ``free-flight-grid`` experiment (which runs every
+method of :data:`GRID`); :func:`grid_points` knows them too."""
+
 LABELS = {"svr-rbf": "SVR-RBF", "svr-poly": "SVR-Poly", "gmr": "GMR", "esn": "ESN",
-          "sr": "SR (GP)", "lwpr": "LWPR"}
+          "sr": "SR (GP)", "lwpr": "LWPR", "sr-mggp": "SR (MGGP)"}
+SR_METHODS = ("sr", "sr-mggp")
+"""The symbolic methods: fitted on named columns, their equations recorded."""
 ESN_FIXED = {"input_scaling": 0.02, "ridge": 1e-3, "leak_rate": 1.0}
 """ESN settings the paper does not give (ours, chosen on one hammer fold): inputs scaled
 small keep the units near their linear range, which generalises across throws; larger
@@ -83,6 +96,10 @@ scalings and reservoirs fit the training throws' reservoir states and generalise
 than a linear model."""
 SR_BUDGET = {"n_features": 10, "n_epochs": 20, "epoch_length": 1000}
 """SNGP run per output (ours): 20,000 generations, 10 features."""
+MGGP_BUDGET = {"max_genes": 10, "n_generations": 150}
+"""MGGP run per output of ``sr-mggp`` (ours): 10 genes like SR's 10 features, 150
+generations of the Table-6 population: about 2 s an output on 18 throws of the bottle
+and the hammer, as :data:`SR_BUDGET` takes (1.7-2.6 s), the test RMSE of the same order."""
 
 
 # ------------------------------------------------------------------ data
@@ -165,13 +182,16 @@ def method_params(method: str, obj: str, overrides: dict | None = None) -> dict:
 def make_method(method: str, obj: str, seed: int, overrides: dict | None = None):
     """The learner of ``method`` for ``obj`` (physical units in and out)."""
     params = method_params(method, obj, overrides)
-    if method == "sr":
+    if method in SR_METHODS:
         from symid.prior import PriorFeature
-        from symid.sr import MultiOutputSR, SNGPRegressor
+        from symid.sr import MGGPRegressor, MultiOutputSR, SNGPRegressor
 
         speed = "sqrt(gvx*gvx + gvy*gvy + gvz*gvz)"
         prior = {f"ga{a}": [PriorFeature(f"{speed} * gv{a}")] for a in "xyz"}
-        base = SNGPRegressor(**{**SR_BUDGET, **params}, random_state=seed)
+        if method == "sr":
+            base = SNGPRegressor(**{**SR_BUDGET, **params}, random_state=seed)
+        else:   # the same function set as "sr": both engines' default
+            base = MGGPRegressor(**{**MGGP_BUDGET, **params}, random_state=seed)
         return MultiOutputSR(base, prior_features=prior)
     from symid import baselines
 
@@ -212,7 +232,7 @@ def acceleration_errors(learner, method, data, test) -> dict:
     rows = X.index.get_level_values("sequence").isin(test)
     Xt, Yt = X[rows], Y[rows]
     kwargs = {"sequence_lengths": _lengths(Xt.index)} if method == "esn" else {}
-    P = np.asarray(learner.predict(Xt.to_numpy() if method != "sr" else Xt, **kwargs))
+    P = np.asarray(learner.predict(Xt if method in SR_METHODS else Xt.to_numpy(), **kwargs))
     err = P - Yt.to_numpy()
     seq = Xt.index.get_level_values("sequence").to_numpy()
     k = Xt.index.get_level_values("k").to_numpy()
@@ -368,7 +388,7 @@ def fit_method(learner, method: str, X: pd.DataFrame, Y: pd.DataFrame):
     prior features use them), the ESN with one sequence per throw, the others on arrays."""
     if method == "esn":
         return learner.fit(X.to_numpy(), Y.to_numpy(), sequence_lengths=_lengths(X.index))
-    if method == "sr":
+    if method in SR_METHODS:
         return learner.fit(X, Y)
     return learner.fit(X.to_numpy(), Y.to_numpy())
 
@@ -403,7 +423,7 @@ def _run(obj, method, fold, noise_std, n_throws, data_seed, overrides, measures)
         metrics.update(tracking_errors(dynamics, data, test, max(noise_std, 1e-5)))
     if "time" in measures:
         metrics["traj_ms"] = trajectory_time_ms(dynamics, learner, method, data, test)
-    if method == "sr":
+    if method in SR_METHODS:
         metrics["equations"] = " | ".join(learner.equations_)
         metrics["complexity"] = float(sum(m.complexity for m in learner.models_))
     return metrics
@@ -553,10 +573,13 @@ def free_flight_report(store, experiment, out_dir, frame=None) -> list:
 
 # ------------------------------------------------------------------ Table 6: grid search
 def grid_points(method: str) -> list[dict]:
-    """Every parameter combination of :data:`GRID` for ``method``."""
+    """Every parameter combination of :data:`GRID` (or :data:`EXTRA_GRID`) for ``method``."""
     import itertools
 
-    grid = GRID[method]
+    grids = {**GRID, **EXTRA_GRID}
+    if method not in grids:
+        raise ValueError(f"no grid for free-flight method {method!r}; known: {sorted(grids)}")
+    grid = grids[method]
     keys = sorted(grid)
     return [dict(zip(keys, values, strict=True))
             for values in itertools.product(*(grid[k] for k in keys))]

@@ -231,7 +231,9 @@ def sample_selection() -> Experiment:
     per iteration; noise-free, and with measured poses noisy) and the drone (about
     1000 samples of teleoperation, six state variables, 10 models per iteration;
     noise-free, and with measured states noisy); all
-    start with 5 samples and add 1 per variable and iteration.  One run = one (problem,
+    start with 5 samples and add 1 per variable and iteration; every selection method
+    learns with SNGP, and "PERMIT (MGGP)" is PERMIT with MGGP models
+    (:func:`symid.experiments._sampling_study.mggp_settings`).  One run = one (problem,
     method, seed); the seed drives the SR instances and the random method, the buffer
     is the same for every run.
     """
@@ -256,7 +258,8 @@ def sample_selection() -> Experiment:
 
     labels = {"sequential": "Sequential", "random": "Random", "variance": "MaxVariance",
               "coverage": "OutputCoverage", "permit": "PERMIT", "robust-permit": "RobustPERMIT"}
-    methods = tuple(Method(labels.get(m, m), "selection", {"method": m}) for m in METHODS)
+    methods = (*(Method(labels.get(m, m), "selection", {"method": m}) for m in METHODS),
+               Method("PERMIT (MGGP)", "selection", {"method": "permit", "learner": "mggp"}))
     return Experiment(
         name="sample-selection", problems=problems, methods=methods, runs=10,
         description=sample_selection.__doc__.split("\n")[0],
@@ -272,7 +275,8 @@ def free_flight() -> Experiment:
     0.14 mm); one run = one (object, method, fold) of the 10-fold cross-validation over
     throws (:mod:`symid.experiments._free_flight_study`): acceleration errors, trajectory
     prediction 0.1-1.0 s ahead, EKF tracking at 120/60/30 Hz and prediction time.
-    Parameters: the paper's Table-6 optima.
+    Parameters: the paper's Table-6 optima; "SR (GP)" is SNGP, "SR (MGGP)" multi-gene GP
+    with the same prior features.
     """
     from symid.experiments._free_flight_study import LABELS, OBJECTS
 
@@ -280,7 +284,7 @@ def free_flight() -> Experiment:
                              variables=("all",), options={"noise_std": 1e-4, "n_throws": 20},
                              model={"kind": "free-flight", "object": o}) for o in OBJECTS)
     methods = tuple(Method(LABELS[m], "free-flight", {"method": m})
-                    for m in ("svr-rbf", "svr-poly", "gmr", "esn", "lwpr", "sr"))
+                    for m in ("svr-rbf", "svr-poly", "gmr", "esn", "lwpr", "sr", "sr-mggp"))
     return Experiment(
         name="free-flight", problems=problems, methods=methods, runs=10,
         description=free_flight.__doc__.split("\n")[0],
@@ -378,7 +382,7 @@ def sngp_vs_mggp() -> Experiment:
                                              "population_size": 60},
                                     "mggp": {"population_size": 60, "n_generations": 10}}},
         report={"study": "sngp-vs-mggp", "metrics": ["train_rmse", *rmse, *sim, "complexity",
-                                                     "fit_s"],
+                                                     "train_s", "fit_s"],
                 "rmse": rmse, "rmse_sim": sim})
 
 

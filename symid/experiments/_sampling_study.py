@@ -10,6 +10,9 @@ Building blocks of ``symid reproduce sample-selection``:
 - the buffers and test sets of the problems (:func:`problem_data`, built in
   :mod:`symid.experiments._sampling_data`);
 - :func:`run_selection`: one (problem, method, seed) -> a JSON-safe record;
+- the problem's model learner (:data:`LEARNERS`): SNGP (the seed's, the default) or
+  MGGP with settings derived from the SNGP ones (:func:`mggp_settings`); a method's
+  ``"learner": "mggp"`` param selects it (:func:`selection_metrics`);
 - :func:`selection_curves`, :func:`curves_table`, :func:`plot_selection_curves`: test
   RMSE against the number of training samples per method (median and IQR over runs);
 - :func:`samples_needed`: the median number of training samples at which the test
@@ -40,6 +43,40 @@ STUDY_SR = {"n_features": 4, "max_depth": 5, "population_size": 100, "n_epochs":
             "epoch_length": 250, "n_jobs": 1}
 """SNGP settings of the study (ours; the seed does not give them): small and fast."""
 
+LEARNERS = ("sngp", "mggp")
+"""Model learners of the selection runs: ``SNGPRegressor`` (the default) and
+``MGGPRegressor`` (:func:`mggp_settings`)."""
+
+SNGP_GENERATIONS_PER_MGGP_GENERATION = 50
+"""The MGGP budget of :func:`mggp_settings`: one MGGP generation (``population_size``
+individuals) per 50 SNGP generations of the problem's settings."""
+
+_SHARED = ("functions", "constants", "n_restarts", "n_jobs", "time_limit")
+
+
+def mggp_settings(sngp: dict) -> dict:
+    """``MGGPRegressor`` settings comparable to the ``SNGPRegressor`` settings ``sngp``.
+
+    The same function set, constants, restarts, jobs and time limit; as many genes as
+    SNGP has features (``max_genes = n_features``), genes as deep as SNGP's features
+    (``max_depth``, at most 10); as many individuals as SNGP has nodes
+    (``population_size``) and one generation per
+    :data:`SNGP_GENERATIONS_PER_MGGP_GENERATION` SNGP generations
+    (``n_epochs * epoch_length``).  For :data:`STUDY_SR` that is 4 genes of depth 5,
+    100 individuals, 20 generations: about 20 ms a fit on the study's training sets
+    of 8-60 samples against SNGP's 17 ms (ours, both problems, median test RMSE no
+    worse).  Missing SNGP settings take ``SNGPRegressor``'s defaults.
+    """
+    from symid.sr import SNGPRegressor
+
+    full = {**SNGPRegressor().get_params(deep=False), **sngp}
+    generations = int(full["n_epochs"]) * int(full["epoch_length"])
+    out = {k: full[k] for k in _SHARED if k in sngp}
+    return {**out, "max_genes": int(full["n_features"]),
+            "max_depth": min(int(full["max_depth"]), 10),
+            "population_size": max(2, int(full["population_size"])),
+            "n_generations": max(1, round(generations / SNGP_GENERATIONS_PER_MGGP_GENERATION))}
+
 
 @dataclass(frozen=True)
 class SelectionProblem:
@@ -49,6 +86,10 @@ class SelectionProblem:
     the test RMSE of the persistence model ``x_{k+1} = x_k``.  The buffer and the test
     set come from ``data_seed`` (the same for every run, like the seed's one recorded
     buffer) or, when it is ``None``, from the run's seed.
+
+    ``learner`` (a name of :data:`LEARNERS`) picks the model learner: ``"sngp"``
+    (``SNGPRegressor(**regressor)``) or ``"mggp"`` (``MGGPRegressor`` with
+    :func:`mggp_settings` of ``regressor``, updated by ``mggp``).
     """
 
     name: str
@@ -63,9 +104,29 @@ class SelectionProblem:
     rel_threshold: float = 0.1
     options: dict = field(default_factory=dict)
     regressor: dict = field(default_factory=lambda: dict(STUDY_SR))
+    learner: str = "sngp"
+    mggp: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.learner not in LEARNERS:
+            raise ValueError(f"unknown learner {self.learner!r} of sample-selection problem "
+                             f"{self.name!r}; known: {list(LEARNERS)}")
 
     def replace(self, **changes) -> SelectionProblem:
         return dataclasses.replace(self, **changes)
+
+    def learner_settings(self) -> dict:
+        """The settings of the learner's regressor (without ``random_state``)."""
+        if self.learner == "sngp":
+            return dict(self.regressor)
+        return {**mggp_settings(self.regressor), **self.mggp}
+
+    def make_regressor(self):
+        """A new unseeded regressor of the learner (``IterativeSelection`` seeds clones)."""
+        from symid.sr import MGGPRegressor, SNGPRegressor
+
+        cls = SNGPRegressor if self.learner == "sngp" else MGGPRegressor
+        return cls(**self.learner_settings())
 
 
 # ------------------------------------------------------------------ problems
@@ -122,33 +183,48 @@ def run_selection(problem: SelectionProblem, method: str, seed: int, n_jobs=None
         JSON-safe (non-finite numbers are ``None``): ``problem``, ``method``, ``seed``,
         ``settings``, ``thresholds``, ``history`` (:meth:`SelectionHistory.to_dict`:
         per step the iteration, variable, training-set size, test RMSE, chosen and
-        refused indices, times), ``equations`` of the final models, ``seconds``.
+        refused indices, times), ``equations`` of the final models, ``seconds``.  With
+        a learner other than SNGP also ``learner``, and ``settings["regressor"]`` are
+        that learner's settings (an SNGP record is unchanged: no ``learner`` key).
     """
-    from symid.sr import SNGPRegressor
-
     if method not in METHODS:
         raise ValueError(f"unknown selection method {method!r}; known: {list(METHODS)}")
     start = time.perf_counter()
     bX, bY, tX, tY = problem_data(problem, seed)
-    sel = IterativeSelection(make_method(method), SNGPRegressor(**problem.regressor),
+    sel = IterativeSelection(make_method(method), problem.make_regressor(),
                              n0=problem.n0, n_s=problem.n_s, n_i=problem.n_i, n_r=problem.n_r,
                              n_jobs=n_jobs, client=client, random_state=seed)
     history = sel.fit(bX, bY, tX, tY).history_
     settings = {k: getattr(problem, k) for k in ("n_buffer", "n_test", "n0", "n_s", "n_i",
                                                   "n_r", "data_seed", "rel_threshold")}
-    return {"problem": problem.name, "method": method, "seed": int(seed),
+    learner = {} if problem.learner == "sngp" else {"learner": problem.learner}
+    return {"problem": problem.name, "method": method, **learner, "seed": int(seed),
             "settings": {**settings, "options": dict(problem.options),
-                         "regressor": dict(problem.regressor)},
+                         "regressor": problem.learner_settings()},
             "thresholds": thresholds(problem, tX, tY), "history": history.to_dict(),
             "equations": {v: getattr(m, "equation_", None) for v, m in sel.models_.items()},
             "seconds": time.perf_counter() - start}
+
+
+def method_key(record) -> str:
+    """A record's method in curves and tables: ``permit``, or ``permit+mggp`` when the
+    learner is not SNGP (so the two learners' runs are never pooled)."""
+    learner = record.get("learner", "sngp")
+    return record["method"] if learner == "sngp" else f"{record['method']}+{learner}"
+
+
+def method_label(key: str) -> str:
+    """Display name of a :func:`method_key`: ``PERMIT``, ``PERMIT (MGGP)``."""
+    method, _, learner = key.partition("+")
+    label = METHOD_LABELS.get(method, method)
+    return f"{label} ({learner.upper()})" if learner else label
 
 
 def _steps(records) -> pd.DataFrame:
     rows = []
     for r in records:
         for s in SelectionHistory.from_dict(r["history"]).steps:
-            rows.append({"problem": r["problem"], "method": r["method"], "seed": r["seed"],
+            rows.append({"problem": r["problem"], "method": method_key(r), "seed": r["seed"],
                          "iteration": s.iteration, "variable": s.variable,
                          "n_train": s.n_train, "test_rmse": s.test_rmse})
     return pd.DataFrame(rows, columns=["problem", "method", "seed", "iteration", "variable",
@@ -194,8 +270,7 @@ def curves_table(curves: pd.DataFrame, at=None) -> pd.DataFrame:
     rows = []
     for (problem, variable, method), c in curves.groupby(["problem", "variable", "method"],
                                                           sort=False):
-        row = {"problem": problem, "variable": variable, "method": METHOD_LABELS.get(method,
-                                                                                     method)}
+        row = {"problem": problem, "variable": variable, "method": method_label(method)}
         for n in at:
             below = c[c["n_train"] <= n]
             last = below.iloc[-1] if len(below) else None
@@ -222,7 +297,7 @@ def plot_selection_curves(curves: pd.DataFrame, out_path, problem: str | None = 
         for i, (method, c) in enumerate(curves[curves["variable"] == variable].groupby(
                 "method", sort=False)):
             n = c["n_train"].to_numpy()
-            ax.plot(n, c["median"], color=f"C{i}", label=METHOD_LABELS.get(method, method))
+            ax.plot(n, c["median"], color=f"C{i}", label=method_label(method))
             ax.fill_between(n, c["q1"], c["q3"], color=f"C{i}", alpha=0.2, lw=0)
         ax.set_yscale("log" if log else "linear")
         ax.set_title(variable)
@@ -270,10 +345,11 @@ def samples_needed(records, thresholds: dict | None = None) -> pd.DataFrame:
     rows = {}
     for r in records:
         limit = (thresholds or {}).get(r["problem"], r["thresholds"])
-        mine = steps[(steps["problem"] == r["problem"]) & (steps["method"] == r["method"])
+        method = method_key(r)
+        mine = steps[(steps["problem"] == r["problem"]) & (steps["method"] == method)
                      & (steps["seed"] == r["seed"])]
         for v, n in _first_reach(mine, limit).items():
-            key = (r["problem"], v, r["method"])
+            key = (r["problem"], v, method)
             rows.setdefault(key, {"threshold": limit.get(v, np.nan), "values": []})
             rows[key]["values"].append(n)
     out = []
@@ -298,7 +374,7 @@ def samples_table(needed: pd.DataFrame) -> str:
     table = pd.DataFrame({
         "problem": needed["problem"], "variable": needed["variable"],
         "threshold": [DASH if np.isnan(t) else f"{t:.3g}" for t in needed["threshold"]],
-        "method": [METHOD_LABELS.get(m, m) for m in needed["method"]],
+        "method": [method_label(m) for m in needed["method"]],
         "samples needed": [cell(r) for _, r in needed.iterrows()]})
     return markdown_table(table)
 
@@ -329,8 +405,10 @@ def selection_metrics(run) -> tuple[dict, None]:
 
     The run's problem names the study problem (``model["selection"]``) and may change
     its settings (``options``); the method's params give the selection ``method`` and
-    may change ``n_r``, ``n_i`` (the smoke profile does).  The metrics are the final test
-    RMSE per variable and the whole record as JSON text (``record``).
+    may change any other field of :class:`SelectionProblem`: ``n_r``, ``n_i`` (the smoke
+    profile does), ``learner`` (``{"method": "permit", "learner": "mggp"}`` learns with
+    MGGP), ``mggp`` (MGGP settings).  The metrics are the final test RMSE per variable
+    and the whole record as JSON text (``record``).
     """
     import json
 
@@ -368,21 +446,25 @@ def sampling_report(store, experiment, out_dir, plots: bool = True, frame=None) 
 
 # ------------------------------------------------------------------ the control check
 def selected_dataset(method: str = "permit", seed: int = 0, n_samples: int = 24,
-                     n_r: int = 20, problem: SelectionProblem | None = None):
+                     n_r: int = 20, problem: SelectionProblem | None = None,
+                     learner: str | None = None):
     """The ``n_samples`` transitions a selection method picks from the mobile-robot buffer.
 
     The iterative algorithm adds one sample per state variable and iteration, so it
     starts from ``n0 = n_samples - 3 n_i`` samples with ``n_i = (n_samples - 5) // 3``
-    (24 samples: 6 to start, 6 iterations).  Returns a :class:`~symid.data.Dataset` of
-    two-row sequences, like the robot's ``uniform`` protocol.
+    (24 samples: 6 to start, 6 iterations).  The models that guide the selection come
+    from ``learner`` (a name of :data:`LEARNERS`; default: the problem's, SNGP).
+    Returns a :class:`~symid.data.Dataset` of two-row sequences, like the robot's
+    ``uniform`` protocol.
     """
-    from symid.sr import SNGPRegressor
     from symid.systems import make
 
     problem = problem or mobile_robot_problem()
+    if learner is not None:
+        problem = problem.replace(learner=learner)
     n_i = (n_samples - problem.n0) // 3
     bX, bY, tX, tY = problem_data(problem, seed)
-    sel = IterativeSelection(make_method(method), SNGPRegressor(**problem.regressor),
+    sel = IterativeSelection(make_method(method), problem.make_regressor(),
                              n0=n_samples - 3 * n_i, n_s=1, n_i=n_i, n_r=n_r, n_jobs=1,
                              random_state=seed).fit(bX, bY, tX, tY)
     rows = sel.training_indices_
@@ -393,15 +475,18 @@ def selected_dataset(method: str = "permit", seed: int = 0, n_samples: int = 24,
     return robot.to_dataset(runs)
 
 
-def control_check(seeds, method: str = "permit", n_samples: int = 24, n_r: int = 20):
+def control_check(seeds, method: str = "permit", n_samples: int = 24, n_r: int = 20,
+                  learner: str | None = None, regressor=None):
     """Goal reaching with the model learned from ``n_samples`` selected transitions.
 
-    :func:`symid.control.mobile_robot_study` with its data from :func:`selected_dataset`:
-    per seed, the policy computed on the learned model and the one computed on the true
-    model both drive the true robot; ``ratio = R_true / R_learned`` (1 at parity).
+    :func:`symid.control.mobile_robot_study` with its data from :func:`selected_dataset`
+    (``learner`` guides the selection): per seed, the policy computed on the learned
+    model -- fitted by ``regressor``, default the study's SNGP -- and the one computed
+    on the true model both drive the true robot; ``ratio = R_true / R_learned`` (1 at
+    parity).
     """
     from symid.control import mobile_robot_study
 
     return mobile_robot_study(
-        seeds, n_samples=n_samples,
-        dataset=lambda s: selected_dataset(method, s, n_samples, n_r))
+        seeds, n_samples=n_samples, regressor=regressor,
+        dataset=lambda s: selected_dataset(method, s, n_samples, n_r, learner=learner))
