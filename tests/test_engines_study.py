@@ -39,10 +39,10 @@ def test_engine_frame_averages_the_test_sets_and_keeps_divergence():
     frame = _runs([
         {"problem": "p", "variable": "v", "method": "SNGP", "seed": 0, "a_rmse": 1.0,
          "b_rmse": 3.0, "a_rmse_sim": 2.0, "b_rmse_sim": float("inf"), "complexity": 5.0,
-         "fit_s": 1.0},
+         "train_s": 1.0},
         {"problem": "p", "variable": "v", "method": "MGGP", "seed": 0, "a_rmse": 2.0,
          "b_rmse": np.nan, "a_rmse_sim": 1.0, "b_rmse_sim": 1.0, "complexity": 7.0,
-         "fit_s": 0.5}])
+         "train_s": 0.5}])
     engines = engine_frame(frame, ["a_rmse", "b_rmse", "missing"], ["a_rmse_sim", "b_rmse_sim"])
     assert engines["rmse"].tolist() == [2.0, 2.0]
     assert np.isinf(engines["rmse_sim"][0]) and engines["rmse_sim"][1] == 1.0
@@ -50,7 +50,7 @@ def test_engine_frame_averages_the_test_sets_and_keeps_divergence():
 
 def test_comparison_table_gives_medians_quartiles_and_the_ratio():
     rows = [{"problem": "p", "variable": "v", "method": m, "seed": s, "rmse": r,
-             "rmse_sim": r * 10, "complexity": c, "fit_s": t}
+             "rmse_sim": r * 10, "complexity": c, "train_s": t}
             for m, r0, c, t in (("SNGP", 1.0, 10.0, 2.0), ("MGGP", 2.0, 5.0, 1.0))
             for s, r in enumerate((r0, 2 * r0, 3 * r0))]
     table = comparison_table(pd.DataFrame(rows))
@@ -58,12 +58,12 @@ def test_comparison_table_gives_medians_quartiles_and_the_ratio():
     assert table.loc[0, "test RMSE"] == "2 [1.5, 2.5]"
     ratio = table.iloc[2]
     assert ratio["test RMSE"] == "2" and ratio["complexity"] == "0.5"
-    assert ratio["run time (s)"] == "0.5"
+    assert ratio["fit time (s)"] == "0.5"
 
 
 def test_ratio_is_a_dash_when_a_median_diverged():
     rows = [{"problem": "p", "variable": "v", "method": m, "seed": 0, "rmse": 1.0,
-             "rmse_sim": sim, "complexity": 3.0, "fit_s": 1.0}
+             "rmse_sim": sim, "complexity": 3.0, "train_s": 1.0}
             for m, sim in (("SNGP", float("inf")), ("MGGP", 1.0))]
     table = comparison_table(pd.DataFrame(rows))
     assert table.iloc[2]["RMSE_sim"] == "-"

@@ -5,8 +5,8 @@ this module condenses them into what the comparison asks for.  Each run's one-st
 test RMSE is the mean over the problem's test sets that measure it, its RMSE_sim the
 mean over those that simulate (infinite when any simulation diverged), and the table
 gives per problem and variable the median over runs of both, of the model complexity
-(nodes of the feature trees) and of the run time, with the MGGP / SNGP ratio of the
-medians.
+(nodes of the feature trees) and of the fit time (the model's ``fit`` alone, without
+data generation and measures), with the MGGP / SNGP ratio of the medians.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import pandas as pd
 from symid.experiments._report import _done, markdown_table, quartiles
 
 QUANTITIES = {"rmse": "test RMSE", "rmse_sim": "RMSE_sim", "complexity": "complexity",
-              "fit_s": "run time (s)"}
+              "train_s": "fit time (s)"}
 """The compared quantities: column -> label."""
 
 
@@ -38,7 +38,7 @@ def engine_frame(frame: pd.DataFrame, rmse_columns, sim_columns) -> pd.DataFrame
     out = done[["problem", "variable", "method", "seed"]].copy()
     out["rmse"] = _mean_of(done, rmse_columns)
     out["rmse_sim"] = _mean_of(done, sim_columns)
-    for name in ("complexity", "fit_s"):
+    for name in ("complexity", "train_s"):
         out[name] = (pd.to_numeric(done[name], errors="coerce") if name in done.columns
                      else np.nan)
     return out.reset_index(drop=True)
@@ -140,7 +140,7 @@ def engines_report(store, experiment, out_dir, frame=None) -> list:
         "Median [first quartile, third quartile] over runs; test RMSE is the one-step "
         "RMSE averaged over the problem's test sets, RMSE_sim the free-run simulation "
         "error averaged likewise (inf: a simulation diverged), complexity the nodes of "
-        "the model's feature trees, run time the wall time of fit and measures.  The "
+        "the model's feature trees, fit time the wall time of the model's fit alone.  The "
         "ratio rows divide the medians.\n\n" + markdown_table(table) + "\n")
     paths = [path]
     try:

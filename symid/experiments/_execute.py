@@ -408,14 +408,17 @@ def _fit_and_measure(run: RunSpec, wall: float):
     if validation is not None and validation not in tests:
         raise ValueError(f"problem {problem.name!r}: validation set {validation!r} is not "
                          f"one of its test sets {list(tests)}")
+    start = time.perf_counter()
     if validation is not None and offers_candidates(estimator):
         model.fit(train, validation=tests[validation])   # Algorithm 2 picks the model
     else:
         model.fit(train)
+    train_s = time.perf_counter() - start
     metrics = metrics_of(model, run.variable, train, tests, problem.model.get("horizon"),
                          problem=problem)
     metrics.update(pool_metrics(model, run.variable))
-    metrics["fit_s"] = time.perf_counter() - wall
+    metrics["fit_s"] = time.perf_counter() - wall   # data, fit and measures
+    metrics["train_s"] = train_s                     # the model's fit alone
     try:
         model_doc = model.to_dict()
     except TypeError:       # a learner without a symbolic model (no JSON form)
