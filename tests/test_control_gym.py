@@ -162,12 +162,16 @@ def test_cli_unknown_env_and_non_box_space(capsys):
 def test_cli_bad_sample_count(capsys):
     assert main(["control", "gym:Pendulum-v1", "--samples", "3"]) == 2
     assert "--samples" in capsys.readouterr().err
+    assert main(["control", "gym:Pendulum-v1", "--method", "gplearn"]) == 2
+    assert "['sngp', 'mggp']" in capsys.readouterr().err
 
 
-def test_cli_quick_run_reports_models_and_returns(capsys):
+@pytest.mark.parametrize("method", ["sngp", "mggp"])
+def test_cli_quick_run_reports_models_and_returns(method, capsys):
     code = main(["control", "gym:Pendulum-v1", "--samples", "60", "--quick", "--episodes", "1",
-                 "--grid", "11"])
+                 "--grid", "11", "--method", method])
     text = capsys.readouterr().out
     assert code == 0
+    assert f"Learned models ({method.upper()})" in text
     assert "theta_next =" in text and "reward =" in text
     assert "sweeps" in text and "random actions" in text and "mean return" in text

@@ -26,10 +26,19 @@ def _env_id(env: str) -> str:
     return env[len(PREFIX):].strip()
 
 
-def _regressor(seed: int, quick: bool):
-    from symid.control._gym_control import default_regressor
-    from symid.sr import SNGPRegressor
+LEARNERS = ("sngp", "mggp")
 
+
+def _regressor(method: str, seed: int, quick: bool):
+    """The SR learner of the models: SNGP or MGGP, at their defaults or a small budget."""
+    from symid.control._gym_control import default_regressor
+    from symid.sr import MGGPRegressor, SNGPRegressor
+
+    if method not in LEARNERS:
+        raise UserError(f"--method must be one of {list(LEARNERS)}, got {method!r}")
+    if method == "mggp":
+        small = {"population_size": 100, "n_generations": 20} if quick else {}
+        return MGGPRegressor(**small, random_state=seed)
     if quick:
         return SNGPRegressor(population_size=100, n_epochs=3, epoch_length=200,
                              random_state=seed)
@@ -57,12 +66,15 @@ def control(
     gamma: Annotated[float, typer.Option(help="Discount factor of value iteration.")] = 0.98,
     quick: Annotated[bool, typer.Option("--quick", help="Small SR budget, grid and "
                                         "evaluation (a smoke run).")] = False,
+    method: Annotated[str, typer.Option(help="SR engine of the models: sngp or "
+                                        "mggp.")] = "sngp",
 ):
     """Learn models of a gymnasium env from random actions, then control the real env."""
     from symid.control import evaluate_env_policy, learn_env_policy
     from symid.control._gym_adapters import make_env
 
     env_id = _env_id(env)
+    regressor = _regressor(method, seed, quick)
     opts = _settings(quick, grid=grid, actions=actions, episodes=episodes)
     for option, value, least in (("--samples", samples, 10), ("--episodes", opts["episodes"], 1),
                                  ("--actions", opts["actions"], 1)):
@@ -77,22 +89,22 @@ def control(
 
             result = learn_env_policy(environment, n_samples=samples, seed=seed,
                                       grid_points=opts["grid"], n_actions=opts["actions"],
-                                      regressor=_regressor(seed, quick), gamma=gamma,
+                                      regressor=regressor, gamma=gamma,
                                       on_stage=stage)
             stage(f"running {opts['episodes']} episodes of the policy and of random actions")
             evaluation = evaluate_env_policy(environment, result.policy, opts["episodes"],
                                              seed=seed)
     finally:
         environment.close()
-    _report(result, evaluation, time.perf_counter() - start)
+    _report(result, evaluation, time.perf_counter() - start, method)
 
 
-def _report(result, evaluation, seconds: float) -> None:
+def _report(result, evaluation, seconds: float, method: str = "sngp") -> None:
     data = result.data
     adapter = result.policy.adapter
     out.print(f"{result.env_id}: {len(result.rewards)} random-action transitions "
               f"({len(data.sequence_ids)} episode(s)); state: {adapter.description}")
-    table = Table(title="Learned models (SNGP)")
+    table = Table(title=f"Learned models ({method.upper()})")
     for col in ("variable", "equation"):
         table.add_column(col)
     for name, eq in result.equations(4).items():
