@@ -24,6 +24,8 @@ ALLOWED = {
     "systems": {"data", "integrate.py"},
     "sr": {"prior", "expr", "_utils"},
     "prior": {"expr"},
+    "metrics": {"expr"},
+    "srbench.py": {"sr", "expr", "metrics"},
     "data": set(),
     "integrate.py": set(),
     "expr": set(),

@@ -1,0 +1,120 @@
+"""symid's entry for SRBench (La Cava et al., 2021): ``est``, ``model``, ``complexity``.
+
+SRBench imports a method's module and uses:
+
+* ``est``: the scikit-learn regressor, fitted with ``est.fit(X, y)``;
+* ``model(est, X)``: the fitted model as a SymPy-compatible string whose variables
+  are the columns of ``X`` (SRBench parses it with ``sympy.parse_expr``);
+* ``complexity(est)``: the model size;
+* ``hyper_params``: the grid of its hyper-parameter tuning;
+* ``eval_kwargs``: keyword arguments of its ``evaluate_model``.
+
+To submit symid, the file ``regressor.py`` of the submission may be just::
+
+    from symid.srbench import complexity, est, eval_kwargs, hyper_params, model
+
+Budget: SRBench tunes with ``HalvingGridSearchCV`` (5-fold CV over
+``hyper_params``, then a refit), about 21 fits for the three settings below.
+With ``time_limit=300`` s per run and ``n_restarts=4`` a fit takes at most about
+20 minutes (each run stops at the first epoch boundary after its time limit),
+so tuning and refit stay within SRBench's 8 hours on one core.
+
+Examples
+--------
+>>> import numpy as np
+>>> import pandas as pd
+>>> from sklearn.base import clone
+>>> rng = np.random.default_rng(0)
+>>> X = pd.DataFrame(rng.uniform(-1, 1, size=(40, 2)), columns=["x", "phi"])
+>>> y = X["x"] + 0.5 * np.cos(X["phi"])
+>>> fitted = clone(est).set_params(population_size=60, n_epochs=2, epoch_length=200,
+...                                n_restarts=1, time_limit=None, random_state=0)
+>>> fitted = fitted.fit(X, y)
+>>> isinstance(model(fitted, X), str), complexity(fitted) == fitted.complexity_
+(True, True)
+"""
+
+from __future__ import annotations
+
+import sympy
+from sklearn.utils.validation import check_is_fitted
+
+from symid.sr import SNGPRegressor
+
+__all__ = ["complexity", "est", "eval_kwargs", "hyper_params", "model"]
+
+FUNCTIONS = ("+", "-", "*", "/", "sin", "cos", "exp", "log", "sqrt")
+"""Function set of the entry; ``/``, ``log`` and ``sqrt`` are protected (see
+:data:`symid.expr.FUNCTIONS`), and their SymPy forms (``log(Abs(a))``,
+``sqrt(Abs(a))``) agree with the numeric ones wherever the protection is off."""
+
+est = SNGPRegressor(
+    functions=FUNCTIONS,
+    n_features=10,
+    max_depth=7,
+    population_size=500,
+    n_epochs=500,           # bound by time_limit in practice
+    epoch_length=1000,
+    n_restarts=4,
+    n_jobs=1,               # SRBench gives a job one core
+    time_limit=300.0,       # seconds per restart
+)
+"""The regressor SRBench fits (SRBench sets ``random_state`` itself)."""
+
+hyper_params = [
+    {"n_features": [5], "max_depth": [5]},
+    {"n_features": [10], "max_depth": [7]},
+    {"n_features": [10], "max_depth": [5], "population_size": [1000]},
+]
+"""Grid of SRBench's hyper-parameter tuning: small and shallow, the default, wide."""
+
+eval_kwargs = {"scale_x": False, "scale_y": False}
+"""No standardisation: least squares supplies the scale and offset of ``y`` anyway,
+and unscaled inputs keep the model in the problem's own variables, the ones the
+true model of a ground-truth problem is written in."""
+
+
+def model(est, X=None) -> str:
+    """The fitted model as a SymPy-compatible string (SRBench's ``model``).
+
+    Parameters
+    ----------
+    est : fitted symid estimator
+        Any estimator whose ``model_`` is a :class:`~symid.expr.LinearModel`.
+    X : DataFrame, optional
+        When given, the model's variables are renamed, by position, to its
+        columns (SRBench's convention: the i-th training column is the i-th
+        variable); an array or ``None`` keeps the model's own names (the
+        training DataFrame's columns, or ``x0, x1, ...``).
+
+    Returns
+    -------
+    str
+        E.g. ``"1.0*x + 0.05*vf*cos(phi)"``; protected functions appear as their
+        SymPy forms (``log(Abs(a))``, ``sqrt(Abs(a))``), numbers at 15 significant
+        digits.
+
+    Raises
+    ------
+    ValueError
+        If ``X`` has a different number of columns from the model's variables.
+    """
+    check_is_fitted(est, "model_")
+    fitted = est.model_
+    expr = fitted.sympy()
+    columns = getattr(X, "columns", None)
+    if columns is not None:
+        if len(columns) != len(fitted.variables):
+            raise ValueError(f"X has {len(columns)} columns, the model has "
+                             f"{len(fitted.variables)} variables {list(fitted.variables)}")
+        symbols = {s.name: s for s in expr.free_symbols}
+        renames = {symbols[v]: sympy.Symbol(str(c))
+                   for v, c in zip(fitted.variables, columns, strict=True) if v in symbols}
+        expr = expr.xreplace(renames)
+    return sympy.sstr(expr)
+
+
+def complexity(est) -> int:
+    """Size of the fitted model: the number of nodes of its feature trees (``complexity_``)."""
+    check_is_fitted(est, "model_")
+    return int(est.complexity_)

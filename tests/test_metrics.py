@@ -1,0 +1,285 @@
+"""SRBench's solution criteria (symid.metrics) and the SRBench entry (symid.srbench)."""
+
+import random
+import re
+import signal
+import threading
+
+import numpy as np
+import pandas as pd
+import pytest
+import sympy
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sklearn.base import clone
+from sympy.parsing.sympy_parser import parse_expr
+
+from symid import srbench
+from symid.expr import LinearModel
+from symid.metrics import (
+    accuracy_solution,
+    expression_size,
+    solution_metrics,
+    symbolic_solution,
+)
+
+ROBOT = "x + 0.05*vf*cos(phi)"
+
+
+# ------------------------------------------------------------------ the criterion
+@pytest.mark.parametrize(("model", "truth"), [
+    (ROBOT, ROBOT),
+    ("x + 0.05*vf*cos(phi) + 3.2", ROBOT),                         # constant offset
+    ("2.5*x + 0.125*vf*cos(phi)", ROBOT),                          # constant factor
+    ("1.2345*x + 0.061725*vf*cos(phi)", ROBOT),                    # a factor that is not round
+    ("1.0000000001*x + 0.05000000002*vf*cos(phi)", ROBOT),         # float noise
+    ("1.0000000002*x + 0.0499999999*vf*cos(phi) + 3e-12", ROBOT),  # noise and debris
+    ("x + 0.05*vf*cos(phi) + 1e-12*vf**2", ROBOT),                 # a debris term
+    ("sin(x)**2", "1 - cos(x)**2"),                                # trig identities
+    ("2*sin(x)*cos(x)", "sin(2*x)"),
+    ("(x + 1)**2 - x**2", "2*x + 1"),
+    ("3.14159*x + y", "pi*x + y"),                                 # constants are numbers
+    ("0.398942*exp(-t**2/2)", "exp(-t**2/2)/sqrt(2*pi)"),
+    ("0.333333*x + 0.5*y", "x/3 + y/2"),
+    ("x + sin(y)**2 + cos(y)**2", "x"),                            # a variable that cancels
+])
+def test_accepts_a_solution(model, truth):
+    assert symbolic_solution(model, truth, 0.99) is True
+
+
+@pytest.mark.parametrize(("model", "truth"), [
+    ("x + 0.05*vf*sin(phi)", ROBOT),                               # wrong structure
+    ("x + 0.06*vf*cos(phi)", ROBOT),                               # wrong coefficient
+    ("0", ROBOT),                                                  # zero ratio
+    ("0*x", "x"),
+    ("x + 0.05*vf*cos(phi) + 0.01*x**2", ROBOT),                   # extra term
+    ("x + 0.05*vf*cos(phi) + 0.001*va", ROBOT),                    # extra variable
+    ("2*x + 0.1*vf*cos(phi) + 1", ROBOT),                          # factor *and* offset
+    ("sqrt(Abs(x))", "sqrt(x)"),                                   # differ for x < 0
+    ("1/(x - x)", "x"),                                            # not finite
+])
+def test_rejects_a_non_solution(model, truth):
+    assert symbolic_solution(model, truth, 0.99) is False
+
+
+@pytest.mark.parametrize("r2", [0.5, 0.2, -3.0, float("nan")])
+def test_a_low_r2_is_not_a_solution_whatever_the_structure(r2):
+    assert symbolic_solution(ROBOT, ROBOT, r2) is False
+    assert symbolic_solution(ROBOT, ROBOT, 0.5000001) is True
+
+
+def test_models_as_sympy_and_linear_model():
+    fitted = LinearModel(3e-13, [1.0000000001, 0.0500000002], ["x", "vf * cos(phi)"],
+                         ["x", "vf", "phi"], target="x_next")
+    assert symbolic_solution(fitted, ROBOT, 0.99)
+    x, vf, phi = sympy.symbols("x vf phi", positive=True)          # matched by name
+    assert symbolic_solution(fitted, x + sympy.Rational(1, 20) * vf * sympy.cos(phi), 0.99)
+    assert symbolic_solution(fitted.sympy(), ROBOT, 0.99)
+
+
+def test_digits_decide_how_close_a_coefficient_must_be():
+    assert symbolic_solution("x + 0.0502*vf*cos(phi)", ROBOT, 0.99, digits=2)
+    assert not symbolic_solution("x + 0.0502*vf*cos(phi)", ROBOT, 0.99, digits=3)
+
+
+def test_accuracy_solution():
+    assert accuracy_solution(0.9995) is True
+    assert accuracy_solution(0.999) is False
+    assert accuracy_solution(float("nan")) is False
+
+
+def test_expression_size_counts_nodes():
+    assert expression_size(ROBOT) == 7
+    assert expression_size(sympy.Symbol("x")) == 1
+
+
+# ------------------------------------------------------------------ property
+TRUTHS = [ROBOT, "sin(x)*y**2", "exp(-x)*sqrt(Abs(y)) + 1.5", "x/(1 + y**2)",
+          "x*y - 2*cos(y)"]
+NONZERO = st.floats(0.1, 10.0) | st.floats(-10.0, -0.1)
+
+
+@settings(max_examples=25, deadline=None)
+@given(truth=st.sampled_from(TRUTHS), a=NONZERO)
+def test_a_scaled_truth_is_a_solution(truth, a):
+    assert symbolic_solution(sympy.Float(a) * parse_expr(truth), truth, 0.9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(truth=st.sampled_from(TRUTHS), b=NONZERO)
+def test_an_offset_truth_is_a_solution(truth, b):
+    assert symbolic_solution(parse_expr(truth) + sympy.Float(b), truth, 0.9)
+
+
+@settings(max_examples=15, deadline=None)
+@given(truth=st.sampled_from(TRUTHS), a=NONZERO.filter(lambda a: abs(a - 1) > 0.05), b=NONZERO)
+def test_a_scaled_and_offset_truth_is_not(truth, a, b):
+    # SRBench's criterion: a constant difference *or* a constant ratio, not both at once
+    model = sympy.Float(a) * parse_expr(truth) + sympy.Float(b)
+    assert not symbolic_solution(model, truth, 0.9)
+
+
+# ------------------------------------------------------------------ bounded run time
+def _random_expr(rng, depth, symbols):
+    if depth == 0 or rng.random() < 0.1:
+        return rng.choice(symbols) if rng.random() < 0.7 else sympy.Float(rng.uniform(-3, 3))
+    op = rng.choice(["+", "*", "-", "/", "sin", "cos", "exp"])
+    if op in ("sin", "cos", "exp"):
+        return getattr(sympy, op)(_random_expr(rng, depth - 1, symbols))
+    a, b = _random_expr(rng, depth - 1, symbols), _random_expr(rng, depth - 1, symbols)
+    return {"+": a + b, "*": a * b, "-": a - b, "/": a / (1 + b**2)}[op]
+
+
+def _big_identity():
+    """A big model equal to a big truth only through a trig identity: hard for SymPy."""
+    x, y = sympy.symbols("x y")
+    rng = random.Random(11)
+    truth = _random_expr(rng, 9, [x, y])
+    inner = _random_expr(rng, 9, [x, y])
+    model = truth + (sympy.sin(x * y + inner)**2 + sympy.cos(x * y + inner)**2 - 1) * (inner + x)
+    return model, truth
+
+
+@pytest.mark.parametrize("max_size", [50, 100_000])
+def test_a_big_expression_returns(max_size):
+    model, truth = _big_identity()
+    assert expression_size(model) > 100
+    before = signal.getsignal(signal.SIGALRM)
+    out = symbolic_solution(model, truth, 0.9, max_size=max_size, timeout=1.0)
+    assert isinstance(out, bool)
+    assert signal.getsignal(signal.SIGALRM) is before
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+
+
+def test_a_big_non_solution_is_rejected_without_simplifying():
+    x, y = sympy.symbols("x y")
+    model = _random_expr(random.Random(3), 9, [x, y])
+    assert symbolic_solution(model, model * sympy.sin(x) + y, 0.9, timeout=None) is False
+
+
+def test_outside_the_main_thread_only_the_size_bounds_the_work():
+    out = []
+    model, truth = _big_identity()
+    worker = threading.Thread(target=lambda: out.append(
+        symbolic_solution(model, truth, 0.9, max_size=50)))
+    worker.start()
+    worker.join()
+    assert out == [False]
+
+
+# ------------------------------------------------------------------ errors
+@pytest.mark.parametrize("truth", ["x +* vf", "x, vf", "", "x = 1"])
+def test_a_truth_that_does_not_parse_is_named(truth):
+    with pytest.raises(ValueError, match=re.escape(f"truth {truth!r}")):
+        symbolic_solution("x", truth, 0.9)
+
+
+def test_unknown_functions_and_reserved_names():
+    with pytest.raises(ValueError, match=r"'arcsin\(x\)'.*\['arcsin'\]"):
+        symbolic_solution("x", "arcsin(x)", 0.9)
+    with pytest.raises(ValueError, match="variables="):
+        symbolic_solution("x", "gamma*x", 0.9)
+    assert symbolic_solution("2*gamma*x", "gamma*x", 0.9, variables=["gamma"])
+    assert symbolic_solution(sympy.Symbol("E") * 2, "E", 0.9)      # named like the model's
+
+
+def test_bad_model_and_settings():
+    with pytest.raises(ValueError, match="model 'x -'"):
+        symbolic_solution("x -", "x", 0.9)
+    with pytest.raises(TypeError, match="model"):
+        symbolic_solution(object(), "x", 0.9)
+    with pytest.raises(ValueError, match="digits"):
+        symbolic_solution("x", "x", 0.9, digits=0)
+    with pytest.raises(ValueError, match="zero_tol"):
+        symbolic_solution("x", "x", 0.9, zero_tol=1.5)
+
+
+# ------------------------------------------------------------------ solution_metrics
+@pytest.fixture(scope="module")
+def robot_data():
+    rng = np.random.default_rng(0)
+    X = pd.DataFrame({"x": rng.uniform(-2, 2, 80), "vf": rng.uniform(-1, 1, 80),
+                      "phi": rng.uniform(-np.pi, np.pi, 80)})
+    y = X["x"] + 0.05 * X["vf"] * np.cos(X["phi"])
+    return X, y.to_numpy()
+
+
+def test_solution_metrics_of_expressions(robot_data):
+    X, y = robot_data
+    out = solution_metrics("1.0000001*x + 0.05*vf*cos(phi)", ROBOT, X, y)
+    assert out == {"r2": pytest.approx(1.0), "symbolic": True, "accuracy": True, "size": 9}
+    noisy = solution_metrics("0.5*x", ROBOT, X.to_numpy(), y, variables=["x", "vf", "phi"])
+    assert 0.5 < noisy["r2"] < 0.999 and not noisy["symbolic"] and not noisy["accuracy"]
+    fitted = LinearModel(0.0, [1.0, 0.05], ["x", "vf * cos(phi)"], ["x", "vf", "phi"])
+    assert solution_metrics(fitted, ROBOT, X, y)["size"] == fitted.complexity
+
+
+def test_solution_metrics_errors_and_non_finite_predictions(robot_data):
+    X, y = robot_data
+    with pytest.raises(ValueError, match="variables="):
+        solution_metrics("x", ROBOT, X.to_numpy(), y)
+    with pytest.raises(ValueError, match=r"\['va'\]"):
+        solution_metrics("x + va", ROBOT, X, y)
+    out = solution_metrics("x/(vf - vf)", ROBOT, X, y)
+    assert out["r2"] == float("-inf") and not out["symbolic"] and not out["accuracy"]
+
+
+# ------------------------------------------------------------------ the SRBench entry
+@pytest.fixture(scope="module")
+def fitted(robot_data):
+    X, y = robot_data
+    est = clone(srbench.est).set_params(population_size=60, n_epochs=3, epoch_length=300,
+                                        n_restarts=1, time_limit=None, random_state=0)
+    return est.fit(X, y)
+
+
+def _evaluate(text, frame):
+    """What SRBench does with the string: parse it over the columns, then evaluate."""
+    symbols = {str(c): sympy.Symbol(str(c)) for c in frame.columns}
+    expr = parse_expr(text, local_dict=symbols)
+    fn = sympy.lambdify(list(symbols.values()), expr, modules="numpy")
+    return np.broadcast_to(fn(*[frame[c].to_numpy() for c in frame.columns]), len(frame))
+
+
+def test_the_entry_is_an_srbench_submission():
+    est = srbench.est
+    assert clone(est).get_params() == est.get_params()
+    assert {"/", "log", "sqrt", "exp"} <= set(est.functions)
+    assert est.time_limit is not None and est.n_restarts > 1
+    for grid in srbench.hyper_params:
+        clone(est).set_params(**{k: v[0] for k, v in grid.items()})
+    assert isinstance(srbench.eval_kwargs, dict)
+
+
+def test_model_string_evaluates_to_the_predictions(fitted, robot_data):
+    X, y = robot_data
+    text = srbench.model(fitted, X)
+    assert isinstance(text, str)
+    assert np.allclose(_evaluate(text, X), fitted.predict(X))
+    assert srbench.model(fitted) == text == srbench.model(fitted, X.to_numpy())
+    size = srbench.complexity(fitted)
+    assert type(size) is int and size > 0 and size == fitted.complexity_
+    out = solution_metrics(fitted, ROBOT, X, y)
+    assert out["r2"] > 0.999 and out["accuracy"] and isinstance(out["symbolic"], bool)
+    assert out["size"] == size
+
+
+def test_model_takes_the_names_of_the_columns_by_position(fitted, robot_data):
+    X, _ = robot_data
+    renamed = X.set_axis(["a", "b", "c"], axis=1)
+    text = srbench.model(fitted, renamed)
+    assert {s.name for s in parse_expr(text).free_symbols} <= {"a", "b", "c"}
+    assert np.allclose(_evaluate(text, renamed), fitted.predict(X))
+    with pytest.raises(ValueError, match="2 columns"):
+        srbench.model(fitted, X[["x", "vf"]])
+
+
+def test_protected_functions_print_as_their_sympy_forms(robot_data):
+    X, _ = robot_data
+    est = clone(srbench.est)
+    est.model_ = LinearModel(0.5, [1.0, 2.0, 3.0, 0.1],
+                             ["log(x)", "sqrt(vf)", "x / phi", "exp(phi)"], ["x", "vf", "phi"])
+    est.complexity_ = est.model_.complexity
+    text = srbench.model(est, X)
+    assert "Abs" in text
+    assert np.allclose(_evaluate(text, X), est.model_.predict(X))
