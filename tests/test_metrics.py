@@ -183,6 +183,13 @@ def test_unknown_functions_and_reserved_names():
     assert symbolic_solution(sympy.Symbol("E") * 2, "E", 0.9)      # named like the model's
 
 
+def test_piecewise_models_are_judged_not_raised():
+    # a protected division written out (e.g. gplearn's) is not the plain quotient
+    model = "Piecewise((x/y, Abs(y) > 0.001), (1, True)) + 2*x"
+    assert symbolic_solution(model, "x/y + 2*x", 0.99) is False
+    assert symbolic_solution("Piecewise((x, y > 0), (x, True))", "x", 0.99) in (True, False)
+
+
 def test_bad_model_and_settings():
     with pytest.raises(ValueError, match="model 'x -'"):
         symbolic_solution("x -", "x", 0.9)

@@ -107,6 +107,8 @@ def evaluate_numeric_subtrees(expr: sympy.Expr) -> sympy.Expr:
     """Replace every maximal subtree without symbols (``sqrt(2)``, ``pi/4``) by a Float."""
     if not expr.args or isinstance(expr, sympy.Number):
         return expr
+    if not isinstance(expr, sympy.Expr):   # Piecewise pairs, conditions: their parts only
+        return expr.func(*[evaluate_numeric_subtrees(a) for a in expr.args])
     if not expr.free_symbols:
         value = expr.evalf()
         if isinstance(value, sympy.Float) and value.is_finite:
