@@ -434,7 +434,7 @@ class PySR(Peer):
     name = "pysr"
     modules = ("pysr",)
     family = "pysr"
-    skip_reason = "needs Julia at first import, offline machine"
+    skip_reason = "needs a Julia download at first import (not offline)"
 
 
 PEER_CLASSES = (SymidSNGP, SymidSNGPBudget, SymidMGGP, SymidBOSNGP, Operon, OperonMO, GPLearn,
