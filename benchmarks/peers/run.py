@@ -50,10 +50,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import peers as peer_module  # noqa: E402
 import problems as problem_module  # noqa: E402
 
-try:  # the solution criteria of issue 10 (item 3)
-    from symid.metrics import accuracy_solution, symbolic_solution
-except ImportError:  # pragma: no cover - only before symid.metrics exists
-    accuracy_solution = symbolic_solution = None
+from symid.metrics import accuracy_solution, symbolic_solution  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parents[1] / "runs" / "peers"
@@ -139,16 +136,15 @@ def score(problem, result, budget: float) -> dict:
             r2 = 1.0 - float(np.sum(resid ** 2)) / ss if ss > 0 else np.nan
         else:
             r2, rmse = -np.inf, np.inf
-        if accuracy_solution is not None:
-            accuracy = accuracy_solution(r2) if np.isfinite(r2) else False
-            if problem.truth is not None and result.model is not None:
-                try:
-                    exact = symbolic_solution(result.model, problem.truth, r2,
-                                              variables=problem.variables)
-                except Exception as exc:  # a failed check is not a solution
-                    exact = False
-                    note = f"[exact check failed: {type(exc).__name__}: {exc}]"
-                    result.error = (result.error + " " + note).strip()[:300]
+        accuracy = accuracy_solution(r2) if np.isfinite(r2) else False
+        if problem.truth is not None and result.model is not None:
+            try:
+                exact = symbolic_solution(result.model, problem.truth, r2,
+                                          variables=problem.variables)
+            except Exception as exc:  # a failed check is not a solution
+                exact = False
+                note = f"[exact check failed: {type(exc).__name__}: {exc}]"
+                result.error = (result.error + " " + note).strip()[:300]
     solved = exact if problem.truth is not None else accuracy
     return {
         "problem": problem.name, "family": problem.family, "budget_s": budget,
@@ -305,8 +301,6 @@ def main(argv=None) -> int:
             print(f"{p.name:40s} n={p.n_train:4d} truth={p.truth}")
         print("peers:", ", ".join(peer_module.PEERS))
         return 0
-    if symbolic_solution is None:
-        print("symid.metrics is not available: exact / accuracy columns left empty")
     names, skipped = select_peers(args.peer)
     start = time.perf_counter()
     problems = {seed: problem_module.make_problems(seed, args.problem)
