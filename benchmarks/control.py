@@ -5,6 +5,7 @@ Run from the repository root::
     python benchmarks/control.py                  # VI timing + 20-seed swing-up study
     python benchmarks/control.py --only vi        # value-iteration timing only
     python benchmarks/control.py --seeds 5 --jobs 2
+    python benchmarks/control.py --only swing-up --learners mggp
 
 Sections:
 
@@ -14,11 +15,11 @@ Sections:
   The target is under 2 s on the 101 x 101 grid with 3 actions.
 - ``swing-up``: the pendulum pipeline (5 s of random data -> model -> value
   iteration on a 101 x 101 grid with 41 actions -> swing-up on the true simulator)
-  over seeds, with plain SNGP and with BOSNGP that knows the two equilibria
-  (:func:`symid.prior.pendulum_prior`): success (within 0.1 rad of upright for 1 s),
-  discounted return and its ratio to the true-model policy's (returns are negative:
-  ratio = R_true / R_learned, 1 at parity), then the same after refinement with the
-  data of executed swing-ups.
+  over seeds, with every learner of the pipeline (``--learners``): plain SNGP, BOSNGP
+  that knows the two equilibria (:func:`symid.prior.pendulum_prior`) and MGGP: success
+  (within 0.1 rad of upright for 1 s), discounted return and its ratio to the
+  true-model policy's (returns are negative: ratio = R_true / R_learned, 1 at parity),
+  then the same after refinement with the data of executed swing-ups.
 - ``online``: the online loop in real time (``OnlineLearner``, speed 1): simulated
   seconds from the start until the first successful swing-up.
 """
@@ -34,7 +35,7 @@ from rich.console import Console
 from rich.table import Table
 
 from symid.control import OnlineLearner, pendulum_swing_up, value_iteration
-from symid.control._pipelines import PENDULUM_FUNCTIONS, summarize, swing_up_study
+from symid.control._pipelines import LEARNERS, PENDULUM_FUNCTIONS, summarize, swing_up_study
 from symid.systems import make
 
 console = Console(width=None if sys.stdout.isatty() else 140)
@@ -59,8 +60,8 @@ def vi_timing() -> None:
     console.print(table)
 
 
-def swing_up(seeds: int, jobs: int) -> None:
-    for learner in ("sngp", "bosngp-equilibria"):
+def swing_up(seeds: int, jobs: int, learners) -> None:
+    for learner in learners:
         swing_up_learner(seeds, jobs, learner)
 
 
@@ -110,12 +111,14 @@ def main(argv=None) -> None:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--online-seeds", type=int, default=3)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--learners", default=",".join(LEARNERS),
+                        help="comma-separated pipeline learners of the swing-up section")
     args = parser.parse_args(argv)
     sections = args.only.split(",")
     if "vi" in sections:
         vi_timing()
     if "swing-up" in sections:
-        swing_up(args.seeds, args.jobs)
+        swing_up(args.seeds, args.jobs, args.learners.split(","))
     if "online" in sections:
         online(args.online_seeds)
 

@@ -1,9 +1,10 @@
 """Learn a model from a few seconds of data, compute a policy on it, run it on the true system.
 
 The pendulum pipeline of Derner et al. ("Real Inverted Pendulum Swing-Up"): 5 s of
-random input (100 samples) -> SNGP state-space model -> value iteration on the
-model -> swing-up executed on the *true* simulator; compared with the policy that
-value iteration computes on the true simulator itself.  Refinement as in the seed:
+random input (100 samples) -> SR state-space model (SNGP by default; BOSNGP with the
+pendulum's equilibria, or MGGP: :data:`LEARNERS`) -> value iteration on the model ->
+swing-up executed on the *true* simulator; compared with the policy that value
+iteration computes on the true simulator itself.  Refinement as in the seed:
 the data of several executed swing-ups are added to the random data, the model is
 refitted and the policy recomputed.
 """
