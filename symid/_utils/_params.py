@@ -63,3 +63,11 @@ def check_params(owner: str, params: dict, table: dict) -> None:
             problem = rule(value)
             if problem:
                 raise ValueError(f"{owner}: parameter {name!r} {problem}, got {value!r}")
+
+
+def check_n_jobs(value):
+    """A parameter check of ``n_jobs``: None when it is None or a non-zero int (-1: all
+    cores), else what it must be."""
+    if value is None or (isinstance(value, int) and not isinstance(value, bool) and value != 0):
+        return None
+    return "must be None or a non-zero int (-1: all cores)"

@@ -20,11 +20,16 @@ from symid.expr import (
     resolve_functions,
     sanitize_names,
 )
-from symid.prior import ConstraintSamples, PriorFeature, PriorKnowledge, data_bounds
+from symid.prior import ConstraintSamples, PriorKnowledge, data_bounds
 from symid.sr import _nsga
 from symid.sr._bosngp_search import BOConfig, BOResult, RawCandidate, run_bosngp
 from symid.sr._interrupt import FitInterrupted
-from symid.sr._prior_features import as_prior_features, prior_columns, substitute
+from symid.sr._prior_features import (
+    as_prior_features,
+    check_prior_features,
+    prior_columns,
+    substitute,
+)
 from symid.sr._progress import epoch_progress
 from symid.sr._restart_fit import plain as _plain
 from symid.sr._sngp import _check_constants, _check_functions
@@ -61,14 +66,6 @@ def _check_prior(value):
     if value is None or isinstance(value, PriorKnowledge):
         return None
     return "must be None or a symid.prior.PriorKnowledge"
-
-
-def _check_prior_features(value):
-    if value is None or isinstance(value, str | PriorFeature) or (
-            isinstance(value, list | tuple) and all(isinstance(f, str | PriorFeature)
-                                                    for f in value)):
-        return None
-    return "must be None, an expression, a PriorFeature or a sequence of them"
 
 
 def choose_index(c_t, c_c) -> int:
@@ -168,7 +165,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         "n_generations": Interval(int, 0, None, allow_none=True),
         "n_mixing_generations": Interval(int, 0, None, allow_none=True),
         "constants": _check_constants,
-        "prior_features": _check_prior_features,
+        "prior_features": check_prior_features,
         "n_jobs": Interval(int, 1, None),
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
         "verbose": Interval(int, 0, None),

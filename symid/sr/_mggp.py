@@ -9,31 +9,17 @@ from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
-from symid._utils._params import Interval
+from symid._utils._params import Interval, check_n_jobs
 from symid._utils._random import spawn
 from symid.expr import DEFAULT_FUNCTIONS, resolve_functions
-from symid.prior import PriorFeature
 from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
+from symid.sr._prior_features import check_prior_features
 from symid.sr._progress import epoch_progress
 from symid.sr._restart_fit import RestartFitMixin
 from symid.sr._sngp import _check_constants, _check_functions
 
 MAX_DEPTH = 10
 """Largest ``max_depth``: a gene is stored in ``2**max_depth - 1`` slots."""
-
-
-def _check_n_jobs(value):
-    if value is None or (isinstance(value, int) and not isinstance(value, bool) and value != 0):
-        return None
-    return "must be None or a non-zero int (-1: all cores)"
-
-
-def _check_prior_features(value):
-    if value is None or isinstance(value, str | PriorFeature) or (
-            isinstance(value, list | tuple) and all(isinstance(f, str | PriorFeature)
-                                                    for f in value)):
-        return None
-    return "must be None, an expression, a PriorFeature or a sequence of them"
 
 
 class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
@@ -165,10 +151,10 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "p_high_level": Interval(float, 0, 1),
         "constants": _check_constants,
         "n_restarts": Interval(int, 1, None),
-        "n_jobs": _check_n_jobs,
+        "n_jobs": check_n_jobs,
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
         "verbose": Interval(int, 0, None),
-        "prior_features": _check_prior_features,
+        "prior_features": check_prior_features,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, max_genes=4, max_depth=4,

@@ -19,6 +19,16 @@ from symid.prior._features import evaluate_expression
 PREFIX = "_prior"
 
 
+def check_prior_features(value):
+    """The estimators' parameter check of ``prior_features``: None when ``value`` is
+    valid, else what it must be."""
+    if value is None or isinstance(value, str | PriorFeature) or (
+            isinstance(value, list | tuple) and all(isinstance(f, str | PriorFeature)
+                                                    for f in value)):
+        return None
+    return "must be None, an expression, a PriorFeature or a sequence of them"
+
+
 def as_prior_features(values) -> list[PriorFeature]:
     """``None``, strings or :class:`PriorFeature` -> a list of PriorFeature."""
     if values is None:

@@ -9,10 +9,10 @@ from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
-from symid._utils._params import Interval
+from symid._utils._params import Interval, check_n_jobs
 from symid._utils._random import spawn
 from symid.expr import DEFAULT_FUNCTIONS, resolve_functions
-from symid.prior import PriorFeature
+from symid.sr._prior_features import check_prior_features
 from symid.sr._progress import epoch_progress
 from symid.sr._restart_fit import RestartFitMixin
 from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
@@ -123,13 +123,10 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "epoch_length": Interval(int, 0, None),
         "constants": _check_constants,
         "n_restarts": Interval(int, 1, None),
-        "n_jobs": lambda v: None if v is None or (isinstance(v, int) and not isinstance(
-            v, bool) and v != 0) else "must be None or a non-zero int (-1: all cores)",
+        "n_jobs": check_n_jobs,
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
         "verbose": Interval(int, 0, None),
-        "prior_features": lambda v: None if v is None or isinstance(v, str | PriorFeature) or (
-            isinstance(v, list | tuple) and all(isinstance(f, str | PriorFeature) for f in v))
-        else "must be None, an expression, a PriorFeature or a sequence of them",
+        "prior_features": check_prior_features,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, n_features=10, max_depth=7,
