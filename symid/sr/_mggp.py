@@ -2,19 +2,13 @@
 
 from __future__ import annotations
 
-import warnings
-
-import numpy as np
-from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_n_jobs
-from symid._utils._random import spawn
-from symid.expr import DEFAULT_FUNCTIONS, resolve_functions
+from symid.expr import DEFAULT_FUNCTIONS
 from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
 from symid.sr._prior_features import check_prior_features
-from symid.sr._progress import epoch_progress
 from symid.sr._restart_fit import RestartFitMixin
 from symid.sr._sngp import _check_constants, _check_functions
 
@@ -137,6 +131,8 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     """
 
     _result_type = MGGPResult
+    _search = staticmethod(run_mggp)
+    _progress = ("MGGP", "generations", "n_generations")
 
     _parameter_constraints = {
         "functions": _check_functions,
@@ -181,27 +177,12 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.prior_features = prior_features
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
-        max_genes = self.max_genes
-        if n_samples <= max_genes + n_prior:
-            max_genes = max(1, n_samples - 1 - n_prior)
-            warnings.warn(
-                f"only {n_samples} samples for max_genes={self.max_genes}: the model "
-                f"uses at most {max_genes} gene(s)", UserWarning, stacklevel=3)
         return MGGPConfig(
-            opcodes=tuple(f.opcode for f in resolve_functions(self.functions)),
-            constants=tuple(float(c) for c in np.asarray(self.constants, float).reshape(-1)),
-            max_genes=max_genes, max_depth=self.max_depth,
+            **self._search_set(),
+            max_genes=self._capped_terms("max_genes", "gene", n_samples, n_prior),
+            max_depth=self.max_depth,
             population_size=self.population_size, n_generations=self.n_generations,
             tournament_size=self.tournament_size, p_pareto=float(self.p_pareto),
             elite_fraction=float(self.elite_fraction), p_crossover=float(self.p_crossover),
             p_high_level=float(self.p_high_level), n_fixed=n_prior, time_limit=self.time_limit,
         )
-
-    def _run_restarts(self, X, y, variables, config, rng) -> list[MGGPResult]:
-        rngs = spawn(rng, self.n_restarts)
-        total = self.n_restarts * config.n_generations
-        with epoch_progress(self.verbose, total, "MGGP", "generations") as advance:
-            if self.n_jobs in (None, 1) or self.n_restarts == 1:
-                return [run_mggp(X, y, variables, config, r, advance) for r in rngs]
-            jobs = (delayed(run_mggp)(X, y, variables, config, r, advance) for r in rngs)
-            return list(Parallel(n_jobs=self.n_jobs, prefer="threads")(jobs))

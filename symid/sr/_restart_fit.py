@@ -1,8 +1,10 @@
 """The fit shared by the single-model SR estimators (SNGP, MGGP): restarts, one model.
 
 An estimator using :class:`RestartFitMixin` provides ``_config(n_samples, n_prior)``,
-``_run_restarts(X, y, variables, config, rng)`` and ``_result_type`` (its result class,
-with the fields of :class:`symid.sr.SNGPResult`); the mixin validates the data, adds the
+``_search`` (the run function ``(X, y, variables, config, rng, advance) -> result``),
+``_progress`` (label, unit and config field of the progress bar) and ``_result_type``
+(its result class, with the fields of :class:`symid.sr.SNGPResult`); the mixin
+validates the data, adds the
 prior-feature columns, runs the restarts (or takes a constant target as is), warns
 :class:`~symid.sr.FitInterrupted` when Ctrl-C shortened a run, and keeps the best model
 by training RMSE, then complexity.
@@ -13,12 +15,14 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from joblib import Parallel, delayed
 
 from symid._utils._params import check_params
-from symid._utils._random import check_random_state
-from symid.expr import LinearModel, sanitize_names
+from symid._utils._random import check_random_state, spawn
+from symid.expr import LinearModel, resolve_functions, sanitize_names
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._prior_features import as_prior_features, prior_columns, restore
+from symid.sr._progress import epoch_progress
 from symid.sr._search import QUANTUM_REL
 
 
@@ -62,6 +66,36 @@ class RestartFitMixin:
         self.results_ = results
         self._set_model(results[best], variables, target, X.shape[0])
         return self
+
+    def _run_restarts(self, X, y, variables, config, rng) -> list:
+        """Every restart's result, in order (threads when ``n_jobs`` allows; the result
+        does not depend on it: each restart has its own spawned generator)."""
+        search = type(self)._search
+        label, unit, field = self._progress
+        rngs = spawn(rng, self.n_restarts)
+        total = self.n_restarts * getattr(config, field)
+        with epoch_progress(self.verbose, total, label, unit) as advance:
+            if self.n_jobs in (None, 1) or self.n_restarts == 1:
+                return [search(X, y, variables, config, r, advance) for r in rngs]
+            jobs = (delayed(search)(X, y, variables, config, r, advance) for r in rngs)
+            return list(Parallel(n_jobs=self.n_jobs, prefer="threads")(jobs))
+
+    def _capped_terms(self, name: str, unit: str, n_samples: int, n_prior: int) -> int:
+        """Parameter ``name`` (features or genes), capped so that the model's terms stay
+        fewer than the samples (with a warning naming it)."""
+        wanted = getattr(self, name)
+        if n_samples > wanted + n_prior:
+            return wanted
+        capped = max(1, n_samples - 1 - n_prior)
+        warnings.warn(f"only {n_samples} samples for {name}={wanted}: the model uses at most "
+                      f"{capped} {unit}(s)", UserWarning, stacklevel=4)
+        return capped
+
+    def _search_set(self) -> dict:
+        """The ``opcodes`` and ``constants`` of the run config."""
+        return {"opcodes": tuple(f.opcode for f in resolve_functions(self.functions)),
+                "constants": tuple(float(c) for c in
+                                   np.asarray(self.constants, float).reshape(-1))}
 
     def _constant_result(self, y):
         return self._result_type(features=(), coefficients=np.zeros(0), intercept=float(y[0]),

@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
-from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_n_jobs
-from symid._utils._random import spawn
 from symid.expr import DEFAULT_FUNCTIONS, resolve_functions
 from symid.sr._prior_features import check_prior_features
-from symid.sr._progress import epoch_progress
 from symid.sr._restart_fit import RestartFitMixin
 from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
 
@@ -113,6 +108,8 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     """
 
     _result_type = SNGPResult
+    _search = staticmethod(run_sngp)
+    _progress = ("SNGP", "epochs", "n_epochs")
 
     _parameter_constraints = {
         "functions": _check_functions,
@@ -148,24 +145,9 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.prior_features = prior_features
 
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
-        n_features = self.n_features
-        if n_samples <= n_features + n_prior:
-            n_features = max(1, n_samples - 1 - n_prior)
-            warnings.warn(
-                f"only {n_samples} samples for n_features={self.n_features}: the model "
-                f"uses at most {n_features} feature(s)", UserWarning, stacklevel=3)
+        n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
         return SNGPConfig(
-            opcodes=tuple(f.opcode for f in resolve_functions(self.functions)),
-            constants=tuple(float(c) for c in np.asarray(self.constants, float).reshape(-1)),
-            n_features=n_features + n_prior, n_fixed=n_prior, max_depth=self.max_depth,
-            population_size=self.population_size, n_epochs=self.n_epochs,
-            epoch_length=self.epoch_length, time_limit=self.time_limit,
+            **self._search_set(), n_features=n_features + n_prior, n_fixed=n_prior,
+            max_depth=self.max_depth, population_size=self.population_size,
+            n_epochs=self.n_epochs, epoch_length=self.epoch_length, time_limit=self.time_limit,
         )
-
-    def _run_restarts(self, X, y, variables, config, rng) -> list[SNGPResult]:
-        rngs = spawn(rng, self.n_restarts)
-        with epoch_progress(self.verbose, self.n_restarts * config.n_epochs) as advance:
-            if self.n_jobs in (None, 1) or self.n_restarts == 1:
-                return [run_sngp(X, y, variables, config, r, advance) for r in rngs]
-            jobs = (delayed(run_sngp)(X, y, variables, config, r, advance) for r in rngs)
-            return list(Parallel(n_jobs=self.n_jobs, prefer="threads")(jobs))
