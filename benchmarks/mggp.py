@@ -55,6 +55,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from _machine import fmt, load_average, median, pin_to_one_cpu
 from rich.console import Console
 from rich.table import Table
 from threadpoolctl import threadpool_limits
@@ -80,28 +81,12 @@ N_TEST = 1000
 console = Console(width=None if sys.stdout.isatty() else 132)
 
 
-def median(values) -> float:
-    values = [v for v in values if v is not None and np.isfinite(v)]
-    return float(np.median(values)) if values else float("nan")
 
 
-def fmt(value, spec: str = ".3g") -> str:
-    return "-" if value is None or not np.isfinite(value) else format(value, spec)
 
 
-def pin_to_one_cpu() -> str:
-    if not hasattr(os, "sched_setaffinity"):
-        return "not pinned (no sched_setaffinity)"
-    allowed = sorted(os.sched_getaffinity(0))
-    os.sched_setaffinity(0, {allowed[-1]})
-    return f"pinned to CPU {allowed[-1]} of {len(allowed)} allowed"
 
 
-def load_average() -> str:
-    try:
-        return " ".join(f"{v:.2f}" for v in os.getloadavg())
-    except OSError:
-        return "n/a"
 
 
 # ------------------------------------------------------------------ 1. recovery

@@ -71,6 +71,7 @@ if NUMBA_CACHE is not None:  # must happen before numba is imported
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
+from _machine import fmt, load_average, median, pin_to_one_cpu  # noqa: E402
 from numba import njit  # noqa: E402
 from rich.console import Console  # noqa: E402
 from rich.panel import Panel  # noqa: E402
@@ -106,13 +107,8 @@ console = Console(width=None if sys.stdout.isatty() else 132)
 
 
 # --------------------------------------------------------------------------- helpers
-def median(values) -> float:
-    values = [v for v in values if v is not None and np.isfinite(v)]
-    return float(np.median(values)) if values else float("nan")
 
 
-def fmt(value: float, spec: str = ".3g") -> str:
-    return "-" if value is None or not np.isfinite(value) else format(value, spec)
 
 
 def loglog_slope(xs, ys) -> float:
@@ -121,20 +117,8 @@ def loglog_slope(xs, ys) -> float:
     return float(slope)
 
 
-def pin_to_one_cpu() -> str:
-    """Pin the process to one CPU (the last allowed one); returns a description."""
-    if not hasattr(os, "sched_setaffinity"):
-        return "not pinned (no sched_setaffinity)"
-    allowed = sorted(os.sched_getaffinity(0))
-    os.sched_setaffinity(0, {allowed[-1]})
-    return f"pinned to CPU {allowed[-1]} of {len(allowed)} allowed"
 
 
-def load_average() -> str:
-    try:
-        return " ".join(f"{v:.2f}" for v in os.getloadavg())
-    except OSError:
-        return "n/a"
 
 
 def git_commit() -> str:
