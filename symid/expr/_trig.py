@@ -58,7 +58,7 @@ def _sin_or_cos(x, shift):
     return (odd * c + (1.0 - odd) * s) * (1.0 - 2.0 * negate)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _into(a, out, shift):
     n = out.shape[0]
     for s in range(n):
@@ -68,13 +68,13 @@ def _into(a, out, shift):
             out[s] = np.sin(a[s]) if shift == 0.0 else np.cos(a[s])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def sin_into(a, out):
     """``out[:] = sin(a)``."""
     _into(a, out, 0.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def cos_into(a, out):
     """``out[:] = cos(a)``."""
     _into(a, out, 1.0)

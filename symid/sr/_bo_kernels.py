@@ -205,8 +205,8 @@ def _solve(H, rhs, colok, lsq, kept, order, theta):
     Lm = lsq[:, :n]
     scale = lsq[:, n]
     z = lsq[:, n + 1]
-    m = _cholesky_drop(H, colok, scale, Lm, kept, order)
-    _cholesky_solve(Lm, m, order, scale, rhs, theta, z)
+    m = _cholesky_drop(H, n, colok, scale, Lm, kept, order)
+    _cholesky_solve(Lm, m, order, scale, rhs, theta, z, n)
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)

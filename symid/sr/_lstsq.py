@@ -62,15 +62,18 @@ def update_gram_row(values, feat, j, yc, G, Fy, means, colok):
 
 
 @njit(cache=True, nogil=True)
-def _cholesky_drop(G, colok, scale, Lm, kept, order):
-    """Cholesky of ``D^-1 G D^-1`` over usable columns, skipping dependent ones.
+def _cholesky_drop(G, nf, colok, scale, Lm, kept, order):
+    """Cholesky of ``D^-1 G D^-1`` over the usable columns of ``G[:nf, :nf]``, skipping
+    dependent ones.
 
     The factor is stored compactly: row/column ``c`` of ``Lm`` belongs to
     feature slot ``order[c]``, and the diagonal holds the reciprocals of the
     factor's diagonal (multiplications instead of divisions in the
-    substitutions).  Returns the number of kept columns.
+    substitutions).  Every array may be larger than ``nf``: only the leading
+    ``nf`` entries are used, so callers pass whole buffers, not views (numba
+    reference-counts each view, which costs more than a small system's
+    arithmetic).  Returns the number of kept columns.
     """
-    nf = G.shape[0]
     for j in range(nf):
         kept[j] = False
         scale[j] = 1.0 / np.sqrt(G[j, j]) if colok[j] else 0.0
@@ -95,11 +98,12 @@ def _cholesky_drop(G, colok, scale, Lm, kept, order):
 
 
 @njit(cache=True, nogil=True)
-def _cholesky_solve(Lm, m, order, scale, rhs, out, z):
+def _cholesky_solve(Lm, m, order, scale, rhs, out, z, nf):
     """Solve ``G x = rhs`` on the kept columns given the compact scaled factor.
 
     Returns ``|z|^2`` for ``z = L^-1 D^-1 rhs``: with ``rhs = Fy`` this is the
-    part of ``|yc|^2`` that the model explains.  Dropped slots get ``out = 0``.
+    part of ``|yc|^2`` that the model explains.  Dropped slots among the first
+    ``nf`` get ``out = 0``.
     """
     explained = 0.0
     for c in range(m):
@@ -108,7 +112,8 @@ def _cholesky_solve(Lm, m, order, scale, rhs, out, z):
             v -= Lm[c, t] * z[t]
         z[c] = v * Lm[c, c]
         explained += z[c] * z[c]
-    out[:] = 0.0
+    for j in range(nf):
+        out[j] = 0.0
     for c in range(m - 1, -1, -1):
         # back substitution in place: z[t] already holds the solution for t > c
         v = z[c]
@@ -120,15 +125,15 @@ def _cholesky_solve(Lm, m, order, scale, rhs, out, z):
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
-def _residual(values, feat, kept, coef, means, yc, r):
+def _residual(values, feat, nf, kept, coef, means, yc, r):
     n = yc.shape[0]
     offset = 0.0
-    for j in range(feat.shape[0]):
+    for j in range(nf):
         if kept[j]:
             offset += coef[j] * means[j]
     for s in range(n):
         r[s] = yc[s] + offset
-    for j in range(feat.shape[0]):
+    for j in range(nf):
         if kept[j]:
             col = values[feat[j]]
             b = coef[j]
@@ -138,6 +143,43 @@ def _residual(values, feat, kept, coef, means, yc, r):
     for s in range(n):
         rss += r[s] * r[s]
     return np.sqrt(rss / n)
+
+
+@njit(cache=True, nogil=True, fastmath=_FAST, inline="always")
+def solve_n(values, feat, nf, yc, y_scale, G, Fy, means, colok, coef, kept, Lm, scale, delta,
+            z, rhs, order, r, reject_above):
+    """:func:`solve` on the first ``nf`` slots of whole buffers (no views, no allocation).
+
+    ``Lm`` is scratch of at least ``(nf, nf)``; ``scale``, ``delta``, ``z``, ``rhs``
+    (float) and ``order`` (int) of at least ``nf``; the other arguments as for
+    :func:`solve`.  For callers that solve many small systems of varying size.
+    """
+    m = _cholesky_drop(G, nf, colok, scale, Lm, kept, order)
+    explained = _cholesky_solve(Lm, m, order, scale, Fy, coef, z, nf)
+    n = yc.shape[0]
+    total = n * y_scale * y_scale
+    rss = total - explained
+    if rss > CHEAP_ABOVE * total:
+        # far from an exact fit the normal-equation identity RSS = |yc|^2 - |z|^2
+        # is accurate to about 1e-8 relative and saves a pass over every column
+        cheap = np.sqrt(rss / n)
+        if cheap > reject_above * (1.0 + CHEAP_MARGIN):
+            return cheap
+    rmse = _residual(values, feat, nf, kept, coef, means, yc, r)
+    if rmse < REFINE_BELOW * y_scale:
+        for j in range(nf):
+            acc = 0.0
+            if kept[j]:
+                col = values[feat[j]]
+                for s in range(r.shape[0]):
+                    acc += (col[s] - means[j]) * r[s]
+            delta[j] = acc
+            rhs[j] = acc
+        _cholesky_solve(Lm, m, order, scale, rhs, delta, z, nf)
+        for j in range(nf):
+            coef[j] += delta[j]
+        rmse = _residual(values, feat, nf, kept, coef, means, yc, r)
+    return rmse
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
@@ -154,35 +196,6 @@ def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r, r
     dropped column.
     """
     nf = feat.shape[0]
-    Lm = work[:, :nf]
-    scale = work[:, nf]
-    delta = work[:, nf + 1]
-    z = work[:, nf + 2]
-    rhs = work[:, nf + 3]
-    order = np.empty(nf, dtype=np.int64)
-    m = _cholesky_drop(G, colok, scale, Lm, kept, order)
-    explained = _cholesky_solve(Lm, m, order, scale, Fy, coef, z)
-    n = yc.shape[0]
-    total = n * y_scale * y_scale
-    rss = total - explained
-    if rss > CHEAP_ABOVE * total:
-        # far from an exact fit the normal-equation identity RSS = |yc|^2 - |z|^2
-        # is accurate to about 1e-8 relative and saves a pass over every column
-        cheap = np.sqrt(rss / n)
-        if cheap > reject_above * (1.0 + CHEAP_MARGIN):
-            return cheap
-    rmse = _residual(values, feat, kept, coef, means, yc, r)
-    if rmse < REFINE_BELOW * y_scale:
-        for j in range(nf):
-            acc = 0.0
-            if kept[j]:
-                col = values[feat[j]]
-                for s in range(r.shape[0]):
-                    acc += (col[s] - means[j]) * r[s]
-            delta[j] = acc
-        rhs[:] = delta
-        _cholesky_solve(Lm, m, order, scale, rhs, delta, z)
-        for j in range(nf):
-            coef[j] += delta[j]
-        rmse = _residual(values, feat, kept, coef, means, yc, r)
-    return rmse
+    return solve_n(values, feat, nf, yc, y_scale, G, Fy, means, colok, coef, kept,
+                   work[:, :nf], work[:, nf], work[:, nf + 1], work[:, nf + 2], work[:, nf + 3],
+                   np.empty(nf, dtype=np.int64), r, reject_above)

@@ -42,7 +42,7 @@ from numba import njit
 
 from symid.expr import _opcodes as oc
 from symid.expr._kernels import apply_op
-from symid.sr._lstsq import _FAST, CONSTANT_TOL, solve
+from symid.sr._lstsq import _FAST, CONSTANT_TOL, solve_n
 from symid.sr._population import randbelow
 
 # columns of ``meta``
@@ -78,7 +78,7 @@ def arity(op):
     return 2 if op < oc.FIRST_UNARY else 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def subtree_end(code, p, g, i):
     """One past the last node of the subtree rooted at node ``i`` of gene ``(p, g)``."""
     need = 1
@@ -89,7 +89,7 @@ def subtree_end(code, p, g, i):
     return j
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def node_levels(code, p, g, length, isc, row):
     """``isc[row, i]``: depth of node ``i`` in its tree (the root has level 1)."""
     isc[STACK, 0] = 1
@@ -103,7 +103,7 @@ def node_levels(code, p, g, length, isc, row):
             sp += 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def node_heights(code, p, g, length, isc, row):
     """``isc[row, i]``: depth of the subtree rooted at node ``i`` (a terminal: 1)."""
     sp = 0
@@ -117,7 +117,7 @@ def node_heights(code, p, g, length, isc, row):
         sp += 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def random_terminal(rng, icfg, fcfg):
     """``(op, arg)`` of a random variable, or a constant with probability ``P_CONSTANT``."""
     if icfg[N_CONSTS] > 0 and rng.random() < fcfg[P_CONSTANT]:
@@ -125,7 +125,7 @@ def random_terminal(rng, icfg, fcfg):
     return oc.VAR, randbelow(rng, icfg[N_VARS])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def random_tree(rng, code, p, g, start, depth, full, func_ops, icfg, fcfg, isc):
     """Write a random tree of depth <= ``depth`` at node ``start`` of gene ``(p, g)``;
     return one past its end.  ``full``: every branch reaches ``depth``; otherwise
@@ -149,7 +149,7 @@ def random_tree(rng, code, p, g, start, depth, full, func_ops, icfg, fcfg, isc):
     return k
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def splice(src, sp, sg, length, i, i_end, don, dp, dg, j, j_end, out, op, og):
     """Gene ``out[op, og]`` = gene ``src[sp, sg]`` (``length`` nodes) with its subtree
     ``[i, i_end)`` replaced by nodes ``[j, j_end)`` of gene ``don[dp, dg]``."""
@@ -166,7 +166,7 @@ def splice(src, sp, sg, length, i, i_end, don, dp, dg, j, j_end, out, op, og):
     return n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def pick_node(rng, code, p, g, length, p_internal):
     """A random node; a function node with probability ``p_internal`` if there is one."""
     n_internal = 0
@@ -184,7 +184,7 @@ def pick_node(rng, code, p, g, length, p_internal):
 
 
 # ------------------------------------------------------------------- variation
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def subtree_mutation(rng, code, p, g, length, tmp, func_ops, icfg, fcfg, isc):
     """Replace a random subtree of gene ``(p, g)`` by a new grown tree that keeps the
     depth limit (in place, through ``tmp``); returns the new length."""
@@ -200,7 +200,7 @@ def subtree_mutation(rng, code, p, g, length, tmp, func_ops, icfg, fcfg, isc):
     return n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def point_mutation(rng, code, p, g, length, func_ops, icfg, fcfg):
     """Change one node of gene ``(p, g)`` in place: a function for another of its arity,
     a terminal for another terminal.  False when the node has no alternative."""
@@ -229,7 +229,7 @@ def point_mutation(rng, code, p, g, length, func_ops, icfg, fcfg):
     return False
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def subtree_crossover(rng, src, a, ga, la, b, gb, lb, out1, i1, g1, out2, i2, g2, icfg, fcfg,
                       isc):
     """Swap random subtrees of genes ``src[a, ga]`` and ``src[b, gb]`` (Koza's 90/10 node
@@ -272,7 +272,7 @@ def _row(code, p, g, k, XT, CT, scratch):
     return scratch[k]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def eval_gene(code, p, g, length, XT, CT, scratch, out, isc):
     """Evaluate gene ``(p, g)`` on every sample into ``out``; returns the nodes computed.
 
@@ -304,7 +304,7 @@ def eval_gene(code, p, g, length, XT, CT, scratch, out, isc):
     return n_func
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def gene_hash(code, p, g, length):
     """64-bit structure hash of gene ``(p, g)`` (splitmix64 over its ``(op, arg)``)."""
     h = _SEED ^ np.uint64(length)
@@ -338,7 +338,7 @@ def fill_stats(cols, cstats, c, yc):
     cstats[c, OK] = 1.0 if ok else 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _find(ccode, cint, table, code, p, g, length, h):
     """``(row, slot)``: the cache row holding gene ``(p, g)`` (-1 if none) and the table
     slot where the search ended."""
@@ -358,7 +358,7 @@ def _find(ccode, cint, table, code, p, g, length, h):
     return -1, slot
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _register(ccode, cint, chash, table, code, p, g, length, h, slot, c):
     """Record that cache row ``c`` now holds gene ``(p, g)``."""
     chash[c] = h
@@ -369,7 +369,7 @@ def _register(ccode, cint, chash, table, code, p, g, length, h, slot, c):
     table[slot, 0], table[slot, 1] = h, np.uint64(c + 1)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def prune(code, meta, p, cstats):
     """Drop the genes of individual ``p`` whose column is unusable or repeats an
     earlier gene's column (identical genes, merged)."""
@@ -468,6 +468,21 @@ def count_dirty(pop):
     return n
 
 
+@njit(cache=True, nogil=True)
+def rank(pop, quantum, key1):
+    """Quantised RMSE of every individual into ``key1`` (NaN counts as +inf); returns the
+    population's order by it, ties to the smaller model (``np.lexsort((cx, key1))``)."""
+    meta, rmse = pop[1], pop[2]
+    n = rmse.shape[0]
+    cx = np.empty(n)
+    for p in range(n):
+        k = np.floor(rmse[p] / quantum)
+        key1[p] = np.inf if np.isnan(k) else k
+        cx[p] = meta[p, CX]
+    by_cx = np.argsort(cx, kind="mergesort")
+    return by_cx[np.argsort(key1[by_cx], kind="mergesort")]
+
+
 # --------------------------------------------------------------- least squares
 @njit(cache=True, nogil=True, fastmath=_FAST)
 def _centred_dot(cols, a, ma, b, mb):
@@ -477,16 +492,15 @@ def _centred_dot(cols, a, ma, b, mb):
     return acc
 
 
-@njit(cache=True, nogil=True)
-def gram_system(cache, pairs, feat, G, Fy, means, colok):
-    """The centred Gram system of the cache rows ``feat``: cached diagonal, means and
+@njit(cache=True, nogil=True, inline="always")
+def gram_system(cache, pairs, feat, k, G, Fy, means, colok):
+    """The centred Gram system of the cache rows ``feat[:k]``: cached diagonal, means and
     right-hand side; one centred dot product per pair of usable columns, remembered in
     the direct-mapped table ``pairs = (keys, values)`` under both rows and their
     versions (a row refilled with another gene gets a new version)."""
     cols, cstats, cint, counters = cache[0], cache[1], cache[3], cache[7]
     keys, values = pairs
     mask = np.uint64(values.shape[0] - 1)
-    k = feat.shape[0]
     for j in range(k):
         c = feat[j]
         means[j], G[j, j], Fy[j] = cstats[c, MEAN], cstats[c, NORM], cstats[c, FY]
@@ -515,18 +529,28 @@ def gram_system(cache, pairs, feat, G, Fy, means, colok):
             G[t, j] = acc
 
 
+def fit_workspace(n_features, n_samples):
+    """Scratch of :func:`fit_population` for models of up to ``n_features`` columns."""
+    k = n_features
+    return (np.zeros(k, np.int64), np.zeros((k, k)), np.zeros(k), np.zeros(k),
+            np.zeros(k, np.bool_), np.zeros(k), np.zeros(k, np.bool_), np.zeros((k, k)),
+            np.zeros((4, k)), np.zeros(k, np.int64), np.zeros(n_samples))
+
+
 @njit(cache=True, nogil=True)
 def fit_population(pop, cache, pairs, yc, y_scale, n_fixed, ws):
     """Least-squares RMSE and complexity of every individual marked ``IDIRTY``.
 
     The model of an individual is intercept + weighted prior columns + weighted
-    genes; :func:`symid.sr._lstsq.solve` drops non-finite, constant and
+    genes; :func:`symid.sr._lstsq.solve_n` drops non-finite, constant and
     collinear columns.  Poor models get the normal-equation RMSE estimate, near
     exact ones the explicit residual.  Complexity is the genes' total node count.
+    ``ws`` comes from :func:`fit_workspace`: whole buffers, never sliced per model.
     """
     code, meta, rmse = pop
     col0 = LEN + code.shape[1]
-    feat_buf, g_buf, fy_buf, mean_buf, ok_buf, coef_buf, kept_buf, work_buf, r = ws
+    feat, G, Fy, means, colok, coef, kept, Lm, vec, order, r = ws
+    scale, delta, z, rhs = vec[0], vec[1], vec[2], vec[3]
     for p in range(meta.shape[0]):
         if meta[p, IDIRTY] == 0:
             continue
@@ -540,13 +564,10 @@ def fit_population(pop, cache, pairs, yc, y_scale, n_fixed, ws):
         if k == 0:
             rmse[p] = y_scale
             continue
-        feat = feat_buf[:k]
         for j in range(n_fixed):
             feat[j] = j
         for g in range(n_genes):
             feat[n_fixed + g] = meta[p, col0 + g]
-        G = g_buf[:k * k].reshape((k, k))
-        Fy, means, colok = fy_buf[:k], mean_buf[:k], ok_buf[:k]
-        gram_system(cache, pairs, feat, G, Fy, means, colok)
-        rmse[p] = solve(cache[0], feat, yc, y_scale, G, Fy, means, colok, coef_buf[:k],
-                        kept_buf[:k], work_buf[:k * (k + 4)].reshape((k, k + 4)), r, 0.0)
+        gram_system(cache, pairs, feat, k, G, Fy, means, colok)
+        rmse[p] = solve_n(cache[0], feat, k, yc, y_scale, G, Fy, means, colok, coef, kept, Lm,
+                          scale, delta, z, rhs, order, r, 0.0)

@@ -90,7 +90,7 @@ class MGGPResult:
 
 
 # --------------------------------------------------------------------- breeding
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def random_gene(rng, code, p, g, func_ops, icfg, fcfg, isc):
     """Ramped half-and-half: a depth in ``1..max_depth``, full or grow alike."""
     depth = 1 + randbelow(rng, icfg[mk.MAX_DEPTH])
@@ -98,7 +98,7 @@ def random_gene(rng, code, p, g, func_ops, icfg, fcfg, isc):
                           isc)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def new_gene(rng, pop, p, g, func_ops, icfg, fcfg, isc):
     code, meta = pop[0], pop[1]
     meta[p, mk.LEN + g] = random_gene(rng, code, p, g, func_ops, icfg, fcfg, isc)
@@ -117,7 +117,7 @@ def init_population(rng, pop, func_ops, icfg, fcfg, isc):
         meta[p, mk.IDIRTY] = 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def copy_gene(s_code, s_meta, a, ga, d_code, d_meta, i, g):
     length = s_meta[a, mk.LEN + ga]
     for t in range(length):
@@ -127,7 +127,7 @@ def copy_gene(s_code, s_meta, a, ga, d_code, d_meta, i, g):
     d_meta[i, col0 + g] = s_meta[a, col0 + ga]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def copy_individual(src, a, dst, i):
     """Individual ``a`` of ``src`` becomes individual ``i`` of ``dst``, fitness included."""
     s_code, s_meta, s_rmse = src
@@ -140,7 +140,7 @@ def copy_individual(src, a, dst, i):
     d_rmse[i] = s_rmse[a]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _pareto_pick(rng, key1, meta, size, cand):
     """A random member of the non-dominated set (error vs complexity) of a tournament."""
     n = key1.shape[0]
@@ -162,7 +162,7 @@ def _pareto_pick(rng, key1, meta, size, cand):
     return cand[size + randbelow(rng, n_front)]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def select(rng, key1, meta, icfg, fcfg, cand):
     """Tournament selection: Pareto tournament with probability ``p_pareto``, else the
     best of ``tournament_size`` by quantised RMSE, ties to the smaller model."""
@@ -178,7 +178,7 @@ def select(rng, key1, meta, icfg, fcfg, cand):
     return best
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def mutate(rng, pop, i, func_ops, icfg, fcfg, tmp, isc):
     """Mutate one gene of individual ``i`` in place (a gene-less individual gets one)."""
     code, meta = pop[0], pop[1]
@@ -197,7 +197,7 @@ def mutate(rng, pop, i, func_ops, icfg, fcfg, tmp, isc):
                                               fcfg, isc)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _choose_genes(rng, sel, row, n):
     """Each of ``n`` genes with probability 1/2, at least one."""
     any_chosen = False
@@ -208,7 +208,7 @@ def _choose_genes(rng, sel, row, n):
         sel[row, randbelow(rng, n)] = 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _assemble(rng, cur, p, q, flip, nxt, i, max_genes, sel):
     """Child ``i``: the genes of ``p`` not chosen plus the chosen genes of ``q`` (rows
     ``flip`` and ``1 - flip`` of ``sel``); random genes dropped down to ``max_genes``."""
@@ -233,7 +233,7 @@ def _assemble(rng, cur, p, q, flip, nxt, i, max_genes, sel):
     n_meta[i, mk.IDIRTY] = 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def high_level_crossover(rng, cur, a, b, nxt, i, second, icfg, sel):
     """Exchange randomly chosen whole genes between parents ``a`` and ``b``."""
     _choose_genes(rng, sel, 0, cur[1][a, mk.NGEN])
@@ -243,7 +243,7 @@ def high_level_crossover(rng, cur, a, b, nxt, i, second, icfg, sel):
         _assemble(rng, cur, b, a, 1, nxt, i + 1, icfg[mk.MAX_GENES], sel)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def low_level_crossover(rng, cur, a, b, nxt, i, second, icfg, fcfg, tmp, isc):
     """Swap subtrees of one random gene of each parent (both parents need a gene)."""
     c_code, c_meta = cur[0], cur[1]
@@ -344,10 +344,7 @@ class _Population:
         self.isc = np.zeros((5, M + 1), np.int64)
         self.tmp = np.zeros((2, 1, 2, M), np.int32)
         self.sel = np.zeros((4, 2 * G), np.int64)
-        k = fixed + G
-        self.ws = (np.zeros(k, np.int64), np.zeros(k * k), np.zeros(k), np.zeros(k),
-                   np.zeros(k, np.bool_), np.zeros(k), np.zeros(k, np.bool_),
-                   np.zeros(k * (k + 4)), np.zeros(n_samples))
+        self.ws = mk.fit_workspace(fixed + G, n_samples)
         self.n_elite = min(P, int(np.ceil(config.elite_fraction * P)))
         self.order = np.arange(P)
         self.key1 = np.zeros(P)
@@ -406,10 +403,7 @@ class _Population:
     def fit(self, pop) -> None:
         mk.fit_population(pop, self.cache, self.pairs, self.yc, self.fcfg[mk.Y_SCALE],
                           self.config.n_fixed, self.ws)
-        with np.errstate(invalid="ignore"):
-            key1 = np.floor(pop[2] / self.quantum)
-        self.key1 = np.where(np.isnan(key1), np.inf, key1)
-        self.order = np.lexsort((pop[1][:, mk.CX], self.key1))
+        self.order = mk.rank(pop, self.quantum, self.key1)
 
     @property
     def best_key(self) -> tuple[float, int]:
