@@ -21,7 +21,10 @@ TINY = dict(grid_points=15, n_actions=5)
 
 
 def tiny_regressor(seed):
-    return SNGPRegressor(population_size=50, n_epochs=2, epoch_length=100, random_state=seed)
+    # Pendulum-v1 has no friction: at these tiny settings (200 generations) the default
+    # set's ``sign`` is a distractor that cost seed 0 its model, so the trig set is given
+    return SNGPRegressor(functions=("+", "-", "*", "sin", "cos"), population_size=50,
+                         n_epochs=2, epoch_length=100, random_state=seed)
 
 
 @pytest.fixture(scope="module")

@@ -20,7 +20,7 @@ of the target), PySINDy's number of non-zero terms.
 Settings (what a fair user would choose, same wall-time budget ``B`` per run)
 ----------------------------------------------------------------------------
 ``symid-sngp``
-    ``symid.SNGPRegressor`` defaults (functions ``+ - * sin cos``, 10 features,
+    ``symid.SNGPRegressor`` defaults (functions ``+ - * sin cos sign``, 10 features,
     depth 7, 400 nodes, 30 epochs x 1000 generations) with ``time_limit=B``,
     ``n_jobs=1``, ``random_state=seed``; fitted on a DataFrame so the model is
     over the variable names.  Model: ``model_.sympy()``; native size ``complexity_``.
@@ -38,7 +38,8 @@ Settings (what a fair user would choose, same wall-time budget ``B`` per run)
 ``operon``, ``operon-mo``
     ``pyoperon.sklearn.SymbolicRegressor`` with ``allowed_symbols =
     "add,sub,mul,div,sin,cos,constant,variable"`` (Operon's default plus sin and
-    cos, the robots' trigonometry), ``optimizer_iterations=5`` (Levenberg-Marquardt
+    cos, the robots' trigonometry; Operon has no ``sign`` primitive, so dry friction is
+    out of its reach, as it is of PySINDy's generic library), ``optimizer_iterations=5`` (Levenberg-Marquardt
     coefficient tuning, the ``local_iterations=5`` of SRBench's Operon), otherwise the
     defaults (population 1000, ``max_length=50``, 1000 generations, 1e6
     evaluations), ``max_time=max(1, int(B))`` (whole seconds), ``n_threads=1``,

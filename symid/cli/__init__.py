@@ -78,7 +78,7 @@ def fit(
     prior: Annotated[Path | None, Opt(help="Prior-knowledge TOML file: constraints (need "
                                       "--method bosngp; 'target' picks a state) and "
                                       "[[feature]] entries.")] = None,
-    functions: Annotated[str, Opt(help="Comma-separated function set.")] = "+,-,*,sin,cos",
+    functions: Annotated[str, Opt(help="Comma-separated function set.")] = "+,-,*,sin,cos,sign",
     n_features: Annotated[int, Opt(help="Maximum number of features (sngp, "
                                    "bosngp).")] = 10,
     max_genes: Annotated[int, Opt(help="Maximum number of genes (mggp).")] = 4,

@@ -133,8 +133,11 @@ BY_OPCODE: dict[int, Function] = {f.opcode: f for f in _FUNCTIONS}
 _ALIASES = {"add": "+", "sub": "-", "mul": "*", "div": "/", "plus": "+", "minus": "-",
             "times": "*", "multiply": "*", "divide": "/", "sq": "square"}
 
-DEFAULT_FUNCTIONS = ("+", "-", "*", "sin", "cos")
-"""The tail function set of the papers (Plus, Minus, Multiply, Sine, Cosine)."""
+DEFAULT_FUNCTIONS = ("+", "-", "*", "sin", "cos", "sign")
+"""The default function set: the papers' tail set (Plus, Minus, Multiply, Sine, Cosine)
+and ``sign``, the Coulomb (dry) friction of robot joints and wheels, which the papers add
+for the TurtleBot and the hopper.  The studies that reproduce the papers set their own
+function sets explicitly."""
 
 
 def get_function(name: str) -> Function:

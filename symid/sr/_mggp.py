@@ -34,7 +34,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
 
     Parameters
     ----------
-    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos")
+    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos", "sign")
         The function set (see :data:`symid.expr.FUNCTIONS`).
     max_genes : int, default=4
         Most genes of an individual.

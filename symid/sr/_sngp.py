@@ -39,7 +39,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
 
     Parameters
     ----------
-    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos")
+    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos", "sign")
         The function set (see :data:`symid.expr.FUNCTIONS`).
     n_features : int, default=10
         Maximum number of features ``n_f``.
