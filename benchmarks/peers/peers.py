@@ -39,10 +39,10 @@ Settings (what a fair user would choose, same wall-time budget ``B`` per run)
     ``pyoperon.sklearn.SymbolicRegressor`` with ``allowed_symbols =
     "add,sub,mul,div,sin,cos,constant,variable"`` (Operon's default plus sin and
     cos, the robots' trigonometry; Operon has no ``sign`` primitive, so dry friction is
-    out of its reach, as it is of PySINDy's generic library), ``optimizer_iterations=5`` (Levenberg-Marquardt
-    coefficient tuning, the ``local_iterations=5`` of SRBench's Operon), otherwise the
-    defaults (population 1000, ``max_length=50``, 1000 generations, 1e6
-    evaluations), ``max_time=max(1, int(B))`` (whole seconds), ``n_threads=1``,
+    out of its reach, as it is of PySINDy's generic library), ``optimizer_iterations=5``
+    (Levenberg-Marquardt coefficient tuning, the ``local_iterations=5`` of SRBench's
+    Operon), otherwise the defaults (population 1000, ``max_length=50``, 1000
+    generations, 1e6 evaluations), ``max_time=max(1, int(B))`` (whole seconds), ``n_threads=1``,
     ``random_state=seed``.  Single-objective: ``objectives=["r2"]``; multi-objective:
     ``objectives=["r2", "length"]`` (NSGA-II) with the default final choice on the
     front, ``model_selection_criterion="minimum_description_length"``.  Model:
