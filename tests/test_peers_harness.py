@@ -270,3 +270,35 @@ def test_cli_runs_end_to_end(tmp_path, capsys):
     assert "skipping pysr" in out
     frame = pd.read_csv(tmp_path / "peers.csv")
     assert frame["status"].tolist() == ["ok"] and bool(frame["exact"].iloc[0])
+
+
+class _Counting(P.Peer):
+    name = "counting-peer"
+    modules = ()
+    calls: list = []
+
+    def _fit(self, X, y, budget, seed, variables, library):
+        self.calls.append(seed)
+        return (lambda Xt: np.full(len(Xt), float(np.mean(y)))), 0, 1
+
+
+def test_an_interrupted_benchmark_resumes_from_its_store(tmp_path, monkeypatch, capsys):
+    counting = _Counting()
+    monkeypatch.setitem(P.PEERS, "counting-peer", counting)
+    argv = ["--peer", "counting-peer", "--problem", "mobile-robot/n=24/x", "--seeds", "2",
+            "--budget", "1", "--no-isolate", "--out", str(tmp_path)]
+    assert R.main(argv) == 0
+    assert sorted(counting.calls) == [0, 1]
+    first = pd.read_csv(tmp_path / "peers.csv")
+    # an interruption that lost seed 1: only that run is done again
+    with R.RunStore(tmp_path / R.STORE_NAME) as store:
+        store._conn.execute('DELETE FROM runs WHERE "key" = ?',
+                            (R.task_key("mobile-robot/n=24/x", "counting-peer", 1, 1.0),))
+    assert R.main(argv) == 0
+    assert sorted(counting.calls) == [0, 1, 1]
+    assert "resuming: 1 of 2 runs" in capsys.readouterr().out
+    again = pd.read_csv(tmp_path / "peers.csv")
+    pd.testing.assert_frame_equal(first.drop(columns="wall_s"), again.drop(columns="wall_s"))
+    assert R.main([*argv, "--rerun"]) == 0 and len(counting.calls) == 5
+    # another budget is another run
+    assert R.main([*argv[:-3], "--budget", "2", *argv[-3:]]) == 0 and len(counting.calls) == 7

@@ -26,10 +26,13 @@ run that solved, where "solved" is the exact solution when the truth is known an
 the accuracy solution otherwise.
 
 Outputs in ``--out`` (default ``runs/peers`` of the repository, git-ignored):
-``peers.csv`` (one row per run) and ``peers.md`` (per family and peer, then per
-problem and peer: exact-solution rate, accuracy-solution rate, median test R^2,
-median test RMSE, median size, median wall time, median time to solution, and the
-count of runs that did not end ``ok``).
+``peers.sqlite`` (symid's :class:`~symid.experiments.RunStore`: every finished run is
+recorded as it arrives, so an interrupted benchmark resumes where it stopped when
+started again with the same ``--out``; ``--rerun`` runs everything again),
+``peers.csv`` (one row per run of this selection) and ``peers.md`` (per family and
+peer, then per problem and peer: exact-solution rate, accuracy-solution rate, median
+test R^2, median test RMSE, median size, median wall time, median time to solution,
+and the count of runs that did not end ``ok``).
 """
 
 from __future__ import annotations
@@ -50,6 +53,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import peers as peer_module  # noqa: E402
 import problems as problem_module  # noqa: E402
 
+from symid.experiments import RunRecord, RunStore  # noqa: E402
 from symid.metrics import accuracy_solution, symbolic_solution  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -65,6 +69,8 @@ COLUMNS = ("problem", "family", "peer", "seed", "budget_s", "status", "r2", "rms
 SUMMARY_COLUMNS = ("runs", "exact rate", "accuracy rate", "median R2", "median RMSE",
                    "median size", "median wall s", "median time to solution s", "not ok")
 PACKAGES = ("symid", "pyoperon", "gplearn", "pysindy", "numpy", "sympy", "scikit-learn")
+EXPERIMENT = "peers"
+STORE_NAME = "peers.sqlite"
 
 
 # ----------------------------------------------------------------------------- one run
@@ -166,6 +172,60 @@ def run_task(problem, peer_name: str, seed: int, budget: float, isolate: bool = 
     return {c: row.get(c) for c in COLUMNS}
 
 
+# ----------------------------------------------------------------------------- the store
+def task_key(problem_name: str, peer_name: str, seed: int, budget: float) -> str:
+    """The store key of one run: a run is the same run only at the same budget."""
+    return f"{EXPERIMENT}/{problem_name}/{peer_name}/seed={seed}/budget={budget:g}"
+
+
+def to_record(row: dict, versions: dict) -> RunRecord:
+    """One harness row as a :class:`~symid.experiments.RunRecord` (the row in ``metrics``)."""
+    wall = row.get("wall_s")
+    return RunRecord(
+        key=task_key(row["problem"], row["peer"], int(row["seed"]), float(row["budget_s"])),
+        experiment=EXPERIMENT, spec_hash=f"budget={float(row['budget_s']):g}",
+        problem=row["problem"], method=row["peer"], variable="", seed=int(row["seed"]),
+        status="done", metrics={c: _plain(row.get(c)) for c in COLUMNS}, model=None,
+        wall_s=float(wall) if wall is not None else float("nan"), cpu_s=float("nan"),
+        versions=versions, host=platform.node(), error=row.get("error") or None,
+        finished_at=time.time(), params={"budget_s": float(row["budget_s"])})
+
+
+def _plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, float) and np.isnan(value):
+        return None
+    return value
+
+
+def run_all(tasks, store: RunStore, *, budget: float, jobs: int, isolate: bool, grace: float,
+            rerun: bool = False, log=print) -> pd.DataFrame:
+    """Every task ``(problem, peer name, seed)``: the stored row, or a new run recorded as
+    soon as it ends (so an interrupted benchmark loses only the runs in flight); returns
+    the rows of all tasks, in task order."""
+    from joblib import Parallel, delayed
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    keys = [task_key(p.name, name, seed, budget) for p, name, seed in tasks]
+    done = set() if rerun else store.done_keys(EXPERIMENT)
+    todo = [t for t, k in zip(tasks, keys, strict=True) if k not in done]
+    if len(todo) < len(tasks):
+        log(f"resuming: {len(tasks) - len(todo)} of {len(tasks)} runs already in {store.path}")
+    runs_versions = versions()
+    columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+               TimeRemainingColumn())
+    with Progress(*columns, transient=not sys.stderr.isatty()) as progress:
+        bar = progress.add_task("peer runs", total=len(todo))
+        rows = Parallel(n_jobs=jobs, return_as="generator")(
+            delayed(run_task)(p, name, seed, budget, isolate, grace) for p, name, seed in todo)
+        for row in rows:
+            store.record(to_record(row, runs_versions))
+            progress.advance(bar)
+    by_key = {r.key: r.metrics for r in store.records(EXPERIMENT)}
+    return pd.DataFrame([by_key[k] for k in keys], columns=list(COLUMNS))
+
+
 # ----------------------------------------------------------------------------- tables
 def _rate(values) -> str:
     v = [bool(x) for x in values if x is not None and not (isinstance(x, float)
@@ -264,6 +324,9 @@ def parse_args(argv=None):
                     help="seconds beyond 1.5 x budget before a run is killed")
     ap.add_argument("--no-isolate", action="store_true",
                     help="fit in the worker itself (no fork, no hard timeout)")
+    ap.add_argument("--rerun", action="store_true",
+                    help="run every selected run again (default: resume, reusing the runs "
+                         "already in OUT/peers.sqlite)")
     ap.add_argument("--list", action="store_true", help="list problems and peers, then exit")
     args = ap.parse_args(argv)
     if args.quick:
@@ -293,8 +356,6 @@ def select_peers(names=None, log=print):
 
 
 def main(argv=None) -> int:
-    from joblib import Parallel, delayed
-
     args = parse_args(argv)
     if args.list:
         for p in problem_module.make_problems(0, args.problem):
@@ -309,10 +370,9 @@ def main(argv=None) -> int:
              for name in names]
     print(f"{len(tasks)} runs: {len(problems[0])} problems x {len(names)} peers x "
           f"{args.seeds} seed(s), budget {args.budget:g} s, {args.jobs} job(s)", flush=True)
-    rows = Parallel(n_jobs=args.jobs, verbose=0)(
-        delayed(run_task)(p, name, seed, args.budget, not args.no_isolate, args.grace)
-        for p, name, seed in tasks)
-    frame = pd.DataFrame(rows, columns=list(COLUMNS))
+    with RunStore(args.out / STORE_NAME) as store:
+        frame = run_all(tasks, store, budget=args.budget, jobs=args.jobs,
+                        isolate=not args.no_isolate, grace=args.grace, rerun=args.rerun)
     settings = {"seeds": args.seeds, "budget per run": f"{args.budget:g} s",
                 "jobs": args.jobs, "machine": f"{platform.machine()}, "
                 f"{multiprocessing.cpu_count()} cores", "python": platform.python_version(),
