@@ -14,6 +14,9 @@ from symid.testing import (
 )
 
 ESTIMATORS = [cls(**small_settings(name)) for name, cls in all_estimators().items()]
+# the held-out choice of the model size is a fit of its own: it keeps the contract too
+ESTIMATORS += [all_estimators()[name](**small_settings(name), **{param: "auto"})
+               for name, param in (("sngp", "n_features"), ("mggp", "max_genes"))]
 
 
 @pytest.mark.parametrize("estimator", ESTIMATORS, ids=lambda e: type(e).__name__)

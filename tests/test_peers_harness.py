@@ -129,7 +129,7 @@ def test_fixed_and_filtered_selection():
 
 # ----------------------------------------------------------------------------- adapters
 @pytest.mark.parametrize("name", ["symid-sngp", "symid-mggp", "symid-bosngp",
-                                  "symid-sngp-budget"])
+                                  "symid-sngp-budget", "symid-sngp-auto", "symid-mggp-auto"])
 def test_symid_adapters_return_a_parsable_model_matching_predict(problems, name):
     p = _tiny(problems, "mobile-robot/n=24/x")
     result = P.PEERS[name].fit(p.X_train, p.y_train, 1.0, 0, variables=p.variables,

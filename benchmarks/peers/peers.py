@@ -29,6 +29,11 @@ Settings (what a fair user would choose, same wall-time budget ``B`` per run)
     these problems, so this variant keeps searching (a stalled run restarts at an
     epoch boundary) until ``time_limit=B``, and spends the budget the other peers
     spend.
+``symid-sngp-auto``, ``symid-mggp-auto``
+    The same engines with the model size chosen on held-out rows
+    (``n_features="auto"``, ``max_genes="auto"``: sizes 1, 2, 3, 5, 10 fitted on three
+    quarters of the rows, the smallest within 10 % of the best held-out RMSE refitted
+    on all rows; ``time_limit`` shared out between the six searches).
 ``symid-mggp``
     ``symid.MGGPRegressor`` defaults (4 genes, depth 4, population 500, 100
     generations) with ``time_limit=B``, ``n_jobs=1``, ``random_state=seed``.
@@ -252,6 +257,26 @@ class SymidMGGP(_SymidPeer):
     estimator = "MGGPRegressor"
 
 
+class SymidSNGPAuto(_SymidPeer):
+    """SNGP with the number of features chosen on held-out rows (``n_features="auto"``)."""
+
+    name = "symid-sngp-auto"
+    estimator = "SNGPRegressor"
+
+    def make(self, budget, seed):
+        return super().make(budget, seed).set_params(n_features="auto")
+
+
+class SymidMGGPAuto(_SymidPeer):
+    """MGGP with the number of genes chosen on held-out rows (``max_genes="auto"``)."""
+
+    name = "symid-mggp-auto"
+    estimator = "MGGPRegressor"
+
+    def make(self, budget, seed):
+        return super().make(budget, seed).set_params(max_genes="auto")
+
+
 class SymidBOSNGP(_SymidPeer):
     name = "symid-bosngp"
     estimator = "BOSNGPRegressor"
@@ -438,6 +463,6 @@ class PySR(Peer):
     skip_reason = "needs a Julia download at first import (not offline)"
 
 
-PEER_CLASSES = (SymidSNGP, SymidSNGPBudget, SymidMGGP, SymidBOSNGP, Operon, OperonMO, GPLearn,
-                SindyGeneric, SindyHand, PySR)
+PEER_CLASSES = (SymidSNGP, SymidSNGPBudget, SymidSNGPAuto, SymidMGGP, SymidMGGPAuto, SymidBOSNGP,
+                Operon, OperonMO, GPLearn, SindyGeneric, SindyHand, PySR)
 PEERS = {cls.name: cls() for cls in PEER_CLASSES}

@@ -7,6 +7,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_n_jobs
 from symid.expr import DEFAULT_FUNCTIONS
+from symid.sr._auto_terms import check_terms
 from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
 from symid.sr._prior_features import check_prior_features
 from symid.sr._restart_fit import RestartFitMixin
@@ -36,8 +37,9 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     ----------
     functions : sequence of str or str, default=("+", "-", "*", "sin", "cos", "sign")
         The function set (see :data:`symid.expr.FUNCTIONS`).
-    max_genes : int, default=4
-        Most genes of an individual.
+    max_genes : int or "auto", default=4
+        Most genes of an individual.  ``"auto"`` chooses it on held-out data, as
+        ``n_features="auto"`` of :class:`SNGPRegressor` does.
     max_depth : int, default=4
         Maximum depth of a gene (a variable has depth 1); at most 10.
     population_size : int, default=500
@@ -88,6 +90,9 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Its training RMSE.
     history_ : ndarray of shape (n_generations_run,)
         Best training RMSE after each generation of the winning run.
+    auto_selection_ : dict or None
+        With ``max_genes="auto"``: the sizes tried, their held-out RMSEs, the size chosen
+        and the number of held-out rows; None otherwise.
     n_features_in_ : int
         Number of input variables.
     feature_names_in_ : ndarray of str
@@ -130,13 +135,14 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     True
     """
 
+    _terms_param = "max_genes"
     _result_type = MGGPResult
     _search = staticmethod(run_mggp)
     _progress = ("MGGP", "generations", "n_generations")
 
     _parameter_constraints = {
         "functions": _check_functions,
-        "max_genes": Interval(int, 1, None),
+        "max_genes": check_terms,
         "max_depth": Interval(int, 1, MAX_DEPTH),
         "population_size": Interval(int, 2, None),
         "n_generations": Interval(int, 1, None),

@@ -2,8 +2,10 @@
 
 An estimator using :class:`RestartFitMixin` provides ``_config(n_samples, n_prior)``,
 ``_search`` (the run function ``(X, y, variables, config, rng, advance) -> result``),
-``_progress`` (label, unit and config field of the progress bar) and ``_result_type``
-(its result class, with the fields of :class:`symid.sr.SNGPResult`); the mixin
+``_progress`` (label, unit and config field of the progress bar), ``_result_type``
+(its result class, with the fields of :class:`symid.sr.SNGPResult`) and
+``_terms_param`` (the parameter that bounds the model's terms, which may be
+``"auto"``: :mod:`symid.sr._auto_terms`); the mixin
 validates the data, adds the
 prior-feature columns, runs the restarts (or takes a constant target as is), warns
 :class:`~symid.sr.FitInterrupted` when Ctrl-C shortened a run, and keeps the best model
@@ -20,6 +22,7 @@ from joblib import Parallel, delayed
 from symid._utils._params import check_params
 from symid._utils._random import check_random_state, spawn
 from symid.expr import LinearModel, resolve_functions, sanitize_names
+from symid.sr._auto_terms import AUTO, fit_auto
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._prior_features import as_prior_features, prior_columns, restore
 from symid.sr._progress import epoch_progress
@@ -30,6 +33,7 @@ class RestartFitMixin:
     """``fit`` of an SR estimator whose restarts each return one linear-in-features model."""
 
     _result_type: type
+    _terms_param: str
 
     def fit(self, X, y):
         """Evolve a model of ``y`` from ``X``.
@@ -46,6 +50,14 @@ class RestartFitMixin:
         self
         """
         check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
+        if getattr(self, self._terms_param) == AUTO:
+            self._fit_data(X, y)   # bad input is reported against the rows as given
+            final = fit_auto(self, X, y, self._terms_param,
+                             len(as_prior_features(self.prior_features)))
+            self.__dict__.update({k: v for k, v in vars(final).items()
+                                  if k.endswith("_") and not k.startswith("_")})
+            return self
+        self.auto_selection_ = None
         X, y, names, target = self._fit_data(X, y)
         variables = sanitize_names(names or [f"x{i}" for i in range(X.shape[1])])
         p_trees, p_cols, p_names = prior_columns(as_prior_features(self.prior_features), X,

@@ -8,6 +8,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_n_jobs
 from symid.expr import DEFAULT_FUNCTIONS, resolve_functions
+from symid.sr._auto_terms import check_terms
 from symid.sr._prior_features import check_prior_features
 from symid.sr._restart_fit import RestartFitMixin
 from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
@@ -41,8 +42,11 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     ----------
     functions : sequence of str or str, default=("+", "-", "*", "sin", "cos", "sign")
         The function set (see :data:`symid.expr.FUNCTIONS`).
-    n_features : int, default=10
-        Maximum number of features ``n_f``.
+    n_features : int or "auto", default=10
+        Maximum number of features ``n_f``.  ``"auto"`` chooses it on held-out data
+        (sizes 1, 2, 3, 5, 10; the smallest within 10 % of the best held-out RMSE),
+        which keeps noisy small data sets from being fitted with extra features; it
+        costs six searches (see :mod:`symid.sr._auto_terms`).
     max_depth : int, default=7
         Maximum depth ``delta`` of a feature tree (a variable has depth 1).
     population_size : int, default=400
@@ -83,6 +87,9 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Its training RMSE.
     history_ : ndarray of shape (n_epochs_run,)
         Best training RMSE after each epoch of the winning run.
+    auto_selection_ : dict or None
+        With ``n_features="auto"``: the sizes tried, their held-out RMSEs, the size chosen
+        and the number of held-out rows; None otherwise.
     n_features_in_ : int
         Number of input variables.
     feature_names_in_ : ndarray of str
@@ -107,13 +114,14 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     True
     """
 
+    _terms_param = "n_features"
     _result_type = SNGPResult
     _search = staticmethod(run_sngp)
     _progress = ("SNGP", "epochs", "n_epochs")
 
     _parameter_constraints = {
         "functions": _check_functions,
-        "n_features": Interval(int, 1, None),
+        "n_features": check_terms,
         "max_depth": Interval(int, 1, 64),
         "population_size": Interval(int, 1, None),
         "n_epochs": Interval(int, 1, None),
