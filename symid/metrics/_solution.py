@@ -279,7 +279,10 @@ def _numerically_offset(m, t, symbols, points) -> bool:
 
 
 def _ratio_estimate(m0, t, symbols, points) -> float | None:
-    """The median of ``m0 / t`` over the points, or None when it is zero or undefined."""
+    """The factor ``f`` of the least-squares fit ``m0 = f t + g`` over the points (the
+    median of ``m0 / t`` when ``t`` is constant there), or None when it is zero or
+    undefined.  Fitting an offset alongside keeps an offset of the model from being
+    read as part of its scale, which rounding could then hide."""
     try:
         mv, ms = _terms(m0, symbols, points)
         tv, _ = _terms(t, symbols, points)
@@ -290,7 +293,12 @@ def _ratio_estimate(m0, t, symbols, points) -> float | None:
         return 1.0
     if np.max(np.abs(mv[ok])) <= _PROBE_RTOL * np.max(ms[ok]):
         return None                                   # the model is zero: the ratio is 0
-    factor = float(np.median(mv[ok] / tv[ok]))
+    tk, mk = tv[ok], mv[ok]
+    if np.ptp(tk) <= _PROBE_RTOL * np.max(np.abs(tk)):
+        factor = float(np.median(mk / tk))
+    else:
+        design = np.column_stack([tk, np.ones_like(tk)])
+        factor = float(np.linalg.lstsq(design, mk, rcond=None)[0][0])
     return factor if factor != 0.0 and np.isfinite(factor) else None
 
 
