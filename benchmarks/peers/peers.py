@@ -213,12 +213,14 @@ class _SymidPeer(Peer):
     modules = ("symid",)
     family = "symid"
     estimator = ""
+    #: settings on top of the estimator's defaults
+    params: dict = {}
 
     def make(self, budget, seed):
         import symid
 
         cls = getattr(symid, self.estimator)
-        return cls(time_limit=budget, random_state=seed, n_jobs=1)
+        return cls(time_limit=budget, random_state=seed, n_jobs=1, **self.params)
 
     def _warm_up(self) -> None:
         # loads numba's cached kernels (about 0.4 s a process), which forked runs inherit
@@ -246,10 +248,7 @@ class SymidSNGPBudget(_SymidPeer):
 
     name = "symid-sngp-budget"
     estimator = "SNGPRegressor"
-
-    def make(self, budget, seed):
-        est = super().make(budget, seed)
-        return est.set_params(n_epochs=UNLIMITED_EPOCHS)
+    params = {"n_epochs": UNLIMITED_EPOCHS}
 
 
 class SymidMGGP(_SymidPeer):
@@ -262,9 +261,7 @@ class SymidSNGPAuto(_SymidPeer):
 
     name = "symid-sngp-auto"
     estimator = "SNGPRegressor"
-
-    def make(self, budget, seed):
-        return super().make(budget, seed).set_params(n_features="auto")
+    params = {"n_features": "auto"}
 
 
 class SymidMGGPAuto(_SymidPeer):
@@ -272,9 +269,7 @@ class SymidMGGPAuto(_SymidPeer):
 
     name = "symid-mggp-auto"
     estimator = "MGGPRegressor"
-
-    def make(self, budget, seed):
-        return super().make(budget, seed).set_params(max_genes="auto")
+    params = {"max_genes": "auto"}
 
 
 class SymidBOSNGP(_SymidPeer):

@@ -263,18 +263,31 @@ def _probe_points(t, m, symbols):
     return None
 
 
-def _numerically_offset(m, t, symbols, points) -> bool:
-    """Whether ``m - t`` may be constant: False only when the values say it is not."""
+def _probe_values(m, t, symbols, points, nonzero_truth: bool):
+    """``(mv, ms, tv, ts)`` of model and truth at the valid probe points (values and
+    largest-term magnitudes; ``nonzero_truth``: only where ``t != 0``), or None when they
+    cannot be evaluated or too few points are valid -- then the values decide nothing."""
     try:
         mv, ms = _terms(m, symbols, points)
         tv, ts = _terms(t, symbols, points)
-    except Exception:  # not evaluable: the values decide nothing
-        return True
+    except Exception:  # not evaluable
+        return None
     ok = np.isfinite(mv) & np.isfinite(tv)
+    if nonzero_truth:
+        ok &= np.abs(tv) > 0
     if ok.sum() < _PROBE_MIN_VALID:
+        return None
+    return mv[ok], ms[ok], tv[ok], ts[ok]
+
+
+def _numerically_offset(m, t, symbols, points) -> bool:
+    """Whether ``m - t`` may be constant: False only when the values say it is not."""
+    probe = _probe_values(m, t, symbols, points, nonzero_truth=False)
+    if probe is None:
         return True
-    d = (mv - tv)[ok]
-    tol = _PROBE_RTOL * float(np.max(ms[ok] + ts[ok]))
+    mv, ms, tv, ts = probe
+    d = mv - tv
+    tol = _PROBE_RTOL * float(np.max(ms + ts))
     return bool(np.max(np.abs(d - np.median(d))) <= tol)
 
 
@@ -283,40 +296,31 @@ def _ratio_estimate(m0, t, symbols, points) -> float | None:
     median of ``m0 / t`` when ``t`` is constant there), or None when it is zero or
     undefined.  Fitting an offset alongside keeps an offset of the model from being
     read as part of its scale, which rounding could then hide."""
-    try:
-        mv, ms = _terms(m0, symbols, points)
-        tv, _ = _terms(t, symbols, points)
-    except Exception:  # not evaluable: the values decide nothing
+    probe = _probe_values(m0, t, symbols, points, nonzero_truth=True)
+    if probe is None:
         return 1.0
-    ok = np.isfinite(mv) & np.isfinite(tv) & (np.abs(tv) > 0)
-    if ok.sum() < _PROBE_MIN_VALID:
-        return 1.0
-    if np.max(np.abs(mv[ok])) <= _PROBE_RTOL * np.max(ms[ok]):
+    mv, ms, tv, _ = probe
+    if np.max(np.abs(mv)) <= _PROBE_RTOL * np.max(ms):
         return None                                   # the model is zero: the ratio is 0
-    tk, mk = tv[ok], mv[ok]
-    if np.ptp(tk) <= _PROBE_RTOL * np.max(np.abs(tk)):
-        factor = float(np.median(mk / tk))
+    if np.ptp(tv) <= _PROBE_RTOL * np.max(np.abs(tv)):
+        factor = float(np.median(mv / tv))
     else:
-        design = np.column_stack([tk, np.ones_like(tk)])
-        factor = float(np.linalg.lstsq(design, mk, rcond=None)[0][0])
+        design = np.column_stack([tv, np.ones_like(tv)])
+        factor = float(np.linalg.lstsq(design, mv, rcond=None)[0][0])
     return factor if factor != 0.0 and np.isfinite(factor) else None
 
 
 def _numerically_scaled(m, t, symbols, points) -> bool:
     """Whether ``m / t`` may be a non-zero constant: False only when the values say not."""
-    try:
-        mv, ms = _terms(m, symbols, points)
-        tv, ts = _terms(t, symbols, points)
-    except Exception:  # not evaluable: the values decide nothing
+    probe = _probe_values(m, t, symbols, points, nonzero_truth=True)
+    if probe is None:
         return True
-    ok = np.isfinite(mv) & np.isfinite(tv) & (np.abs(tv) > 0)
-    if ok.sum() < _PROBE_MIN_VALID:
-        return True
-    c = float(np.median(mv[ok] / tv[ok]))
+    mv, ms, tv, ts = probe
+    c = float(np.median(mv / tv))
     if c == 0.0 or not np.isfinite(c):
         return False
-    residual = np.abs(mv[ok] - c * tv[ok])
-    return bool(np.max(residual) <= _PROBE_RTOL * float(np.max(ms[ok] + abs(c) * ts[ok])))
+    residual = np.abs(mv - c * tv)
+    return bool(np.max(residual) <= _PROBE_RTOL * float(np.max(ms + abs(c) * ts)))
 
 
 # ------------------------------------------------------------------ metrics of a model
