@@ -73,8 +73,9 @@ def choose(sizes, rmse, y_scale: float) -> int:
     return next(k for k, r in zip(sizes, rmse, strict=True) if r <= bound)
 
 
-def fit_auto(estimator, X, y, param: str, n_prior: int):
-    """Fit ``estimator`` (whose ``param`` is ``"auto"``) as the module docstring says.
+def fit_auto(estimator, X, y, param: str, n_prior: int, X_checked: np.ndarray):
+    """Fit ``estimator`` (whose ``param`` is ``"auto"``) as the module docstring says;
+    ``X_checked`` is ``X`` as the estimator's own validation returned it.
 
     Returns the estimator fitted on all rows with the chosen size; its
     ``auto_selection_`` holds the sizes, their held-out RMSEs and the choice.
@@ -100,7 +101,7 @@ def fit_auto(estimator, X, y, param: str, n_prior: int):
     chosen = choose(sizes, scores, max(float(np.std(y_arr)), 1e-300))
     final = clone(estimator).set_params(**{param: chosen, "time_limit": share})
     final.fit(X, y)
-    _keep_better(final, trials[sizes.index(chosen)], estimator._fit_data(X, y)[0], y_arr)
+    _keep_better(final, trials[sizes.index(chosen)], X_checked, y_arr)
     final.auto_selection_ = {"param": param, "sizes": list(sizes),
                              "holdout_rmse": scores, "chosen": chosen,
                              "n_holdout": int(out_rows.shape[0])}

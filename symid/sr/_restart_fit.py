@@ -51,9 +51,9 @@ class RestartFitMixin:
         """
         check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
         if getattr(self, self._terms_param) == AUTO:
-            self._fit_data(X, y)   # bad input is reported against the rows as given
+            checked = self._fit_data(X, y)[0]  # bad input named against the rows as given
             final = fit_auto(self, X, y, self._terms_param,
-                             len(as_prior_features(self.prior_features)))
+                             len(as_prior_features(self.prior_features)), checked)
             self.__dict__.update({k: v for k, v in vars(final).items()
                                   if k.endswith("_") and not k.startswith("_")})
             return self
