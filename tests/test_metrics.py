@@ -4,6 +4,7 @@ import random
 import re
 import signal
 import threading
+import time
 
 import numpy as np
 import pandas as pd
@@ -22,6 +23,7 @@ from symid.metrics import (
     solution_metrics,
     symbolic_solution,
 )
+from symid.metrics._bounded import call_bounded
 
 ROBOT = "x + 0.05*vf*cos(phi)"
 
@@ -147,8 +149,17 @@ def test_a_big_expression_returns(max_size):
     before = signal.getsignal(signal.SIGALRM)
     out = symbolic_solution(model, truth, 0.9, max_size=max_size, timeout=1.0)
     assert isinstance(out, bool)
+    # the caller's process is never interrupted: no signal handler, no timer
     assert signal.getsignal(signal.SIGALRM) is before
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("timeout", [None, 60.0])
+def test_a_solution_that_needs_expanding_is_found(timeout):
+    # numerically equal, not equal by SymPy's automatic evaluation: stage 5 decides,
+    # in the bounded child process (60 s) or in this process (None)
+    assert symbolic_solution("x*(1 + y) + 2", "x + x*y", 0.9, timeout=timeout)
+    assert symbolic_solution("(x + y)*(x - y)", "x**2 - y**2", 0.9, timeout=timeout)
 
 
 def test_a_big_non_solution_is_rejected_without_simplifying():
@@ -157,14 +168,33 @@ def test_a_big_non_solution_is_rejected_without_simplifying():
     assert symbolic_solution(model, model * sympy.sin(x) + y, 0.9, timeout=None) is False
 
 
-def test_outside_the_main_thread_only_the_size_bounds_the_work():
+def test_outside_the_main_thread_the_timeout_bounds_the_work_too():
     out = []
     model, truth = _big_identity()
-    worker = threading.Thread(target=lambda: out.append(
-        symbolic_solution(model, truth, 0.9, max_size=50)))
+
+    def judge():
+        out.append(symbolic_solution(model, truth, 0.9, max_size=100_000, timeout=1.0))
+        out.append(symbolic_solution("x*(1 + y)", "x + x*y", 0.9, timeout=60.0))
+
+    worker = threading.Thread(target=judge)
     worker.start()
-    worker.join()
-    assert out == [False]
+    worker.join(120.0)
+    assert not worker.is_alive()
+    assert isinstance(out[0], bool) and out[1] is True
+
+
+def test_bounded_call_kills_a_child_out_of_time_or_memory():
+    start = time.monotonic()
+    assert call_bounded(time.sleep, (600.0,), timeout=0.5) == (False, None)
+    assert time.monotonic() - start < 300.0      # returned long before the sleep ends
+    assert call_bounded(bytearray, (2**33,), timeout=60.0, memory=2**30) == (False, None)
+    assert call_bounded(int, ("12",), timeout=60.0) == (True, 12)
+    assert call_bounded(int, ("x",), timeout=60.0) == (False, None)   # it raised
+
+
+def test_a_bad_timeout_is_named():
+    with pytest.raises(ValueError, match="timeout"):
+        symbolic_solution("x", "x", 0.9, timeout=0.0)
 
 
 # ------------------------------------------------------------------ errors

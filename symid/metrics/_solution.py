@@ -9,15 +9,15 @@ with test R^2 > 0.999.
 from __future__ import annotations
 
 import numbers
+import time
 
 import numpy as np
 import sympy
 from sklearn.metrics import r2_score
 
 from symid.expr import LinearModel
+from symid.metrics._bounded import call_bounded, can_start_children
 from symid.metrics._sympy_tools import (
-    DeadlineExceeded,
-    deadline,
     evaluate_numeric_subtrees,
     expression_size,
     has_big_power,
@@ -96,8 +96,10 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
         stages only and is otherwise not a solution.
     timeout : float or None, default=5.0
         Wall-clock seconds for the whole decision; an undecided model is not a
-        solution.  Enforced with ``SIGALRM``, so only in the main thread of a
-        POSIX process; elsewhere ``max_size`` alone bounds the work.
+        solution.  The symbolic stages run in a child process that is killed when
+        the time is up (or when it outgrows 4 GiB), so the caller's process is never
+        interrupted.  ``None``, or a daemonic process (which may not start
+        children), runs them in this process, bounded by ``max_size`` alone.
 
     Returns
     -------
@@ -135,7 +137,8 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
        above 12 (expansion explodes) or the pair exceeds ``max_size`` nodes.
     6. *Simplify.*  ``sympy.simplify`` of difference and ratio, same bounds.
 
-    Stages 3-6 run under ``timeout``.
+    Stages 5-6 run in the child process of ``timeout``; stages 1-4 are cheap and
+    run in this one.
 
     References
     ----------
@@ -153,6 +156,7 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
     False
     """
     digits, zero_tol, max_size = _check_settings(digits, zero_tol, max_size)
+    budget = _Budget(timeout)
     names = [str(v) for v in variables] if variables is not None else []
     m_raw = to_sympy(model, what="model", names=names)
     t_raw = to_sympy(truth, what="truth",
@@ -163,11 +167,7 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
     m0 = zero_debris(evaluate_numeric_subtrees(m_raw), zero_tol)
     m = round_numbers(m0, digits)
     symbols = sorted(m.free_symbols | t.free_symbols | m0.free_symbols, key=lambda s: s.name)
-    try:
-        with deadline(timeout):
-            return _decide(m, m0, t, symbols, digits, max_size)
-    except DeadlineExceeded:
-        return False
+    return _decide(m, m0, t, symbols, digits, max_size, budget)
 
 
 def _check_settings(digits, zero_tol, max_size):
@@ -181,7 +181,19 @@ def _check_settings(digits, zero_tol, max_size):
     return int(digits), zero_tol, int(max_size)
 
 
-def _decide(m, m0, t, symbols, digits, max_size) -> bool:
+class _Budget:
+    """The wall time left of a decision's ``timeout`` (``None``: unbounded)."""
+
+    def __init__(self, timeout: float | None):
+        if timeout is not None and not float(timeout) > 0.0:
+            raise ValueError(f"timeout must be None or positive seconds, got {timeout!r}")
+        self.end = None if timeout is None else time.monotonic() + float(timeout)
+
+    def left(self) -> float | None:
+        return None if self.end is None else self.end - time.monotonic()
+
+
+def _decide(m, m0, t, symbols, digits, max_size, budget: _Budget) -> bool:
     """The staged decision of :func:`symbolic_solution` on normalised expressions."""
     want_diff = want_ratio = True
     m_scaled = m
@@ -208,15 +220,36 @@ def _decide(m, m0, t, symbols, digits, max_size) -> bool:
     if (expression_size(m) + expression_size(t) > max_size
             or has_big_power(m, _POWER_LIMIT) or has_big_power(t, _POWER_LIMIT)):
         return False
-    stages = [(diff, sympy.expand, False), (ratio, sympy.cancel, True),
-              (diff, lambda e: sympy.trigsimp(sympy.expand(e)), False),
-              (ratio, lambda e: sympy.trigsimp(sympy.cancel(e)), True),
-              (diff, sympy.simplify, False), (ratio, sympy.simplify, True)]
-    for expr, transform, nonzero in stages:
+    left = budget.left()
+    if left is None or not can_start_children():
+        return simplified_constant(diff, ratio)
+    if left <= 0.0:
+        return False
+    done, found = call_bounded(simplified_constant, (diff, ratio), timeout=left)
+    return bool(done and found)
+
+
+def _trig_expand(e):
+    return sympy.trigsimp(sympy.expand(e))
+
+
+def _trig_cancel(e):
+    return sympy.trigsimp(sympy.cancel(e))
+
+
+_STAGES = ((False, sympy.expand), (True, sympy.cancel), (False, _trig_expand),
+           (True, _trig_cancel), (False, sympy.simplify), (True, sympy.simplify))
+
+
+def simplified_constant(diff, ratio) -> bool:
+    """Stages 5-6 of :func:`symbolic_solution`: whether a transform makes the difference
+    ``diff`` a constant or the ratio ``ratio`` a non-zero constant (``None``: not asked)."""
+    for of_ratio, transform in _STAGES:
+        expr = ratio if of_ratio else diff
         if expr is None:
             continue
         try:
-            if is_constant(transform(expr), nonzero=nonzero):
+            if is_constant(transform(expr), nonzero=of_ratio):
                 return True
         except Exception:  # a SymPy failure leaves this stage undecided
             continue

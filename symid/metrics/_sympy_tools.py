@@ -1,11 +1,8 @@
-"""SymPy helpers of the solution criteria: parsing, normalising, rounding, bounding time."""
+"""SymPy helpers of the solution criteria: parsing, normalising, rounding."""
 
 from __future__ import annotations
 
-import signal
-import threading
 from collections.abc import Iterable
-from contextlib import contextmanager
 
 import sympy
 from sympy.core.function import AppliedUndef
@@ -170,43 +167,3 @@ def is_constant(expr: sympy.Expr, *, nonzero: bool) -> bool:
         return abs(complex(expr.evalf())) > 0.0
     except (TypeError, ValueError):
         return False
-
-
-class DeadlineExceeded(BaseException):
-    """Raised inside a :func:`deadline` block when its time is up.
-
-    A ``BaseException`` so that SymPy's internal ``except Exception`` clauses do
-    not swallow it.
-    """
-
-
-@contextmanager
-def deadline(seconds: float | None):
-    """Raise :class:`DeadlineExceeded` in the block after ``seconds`` of wall time.
-
-    Uses ``SIGALRM``: effective only on POSIX, in the main thread, and when no
-    other interval timer is running; elsewhere the block runs unbounded (the
-    callers bound the work by expression size as well).
-    """
-    usable = (seconds is not None and seconds > 0 and hasattr(signal, "setitimer")
-              and threading.current_thread() is threading.main_thread()
-              and signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0))
-    if not usable:
-        yield
-        return
-    armed = [True]
-
-    def _expire(signum, frame):
-        if armed[0]:
-            raise DeadlineExceeded
-
-    previous = signal.signal(signal.SIGALRM, _expire)
-    signal.setitimer(signal.ITIMER_REAL, float(seconds))
-    try:
-        yield
-    finally:
-        armed[0] = False
-        try:
-            signal.setitimer(signal.ITIMER_REAL, 0.0)
-        finally:
-            signal.signal(signal.SIGALRM, previous)
