@@ -156,7 +156,7 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
     False
     """
     digits, zero_tol, max_size = _check_settings(digits, zero_tol, max_size)
-    budget = _Budget(timeout)
+    end = _end_of(timeout)
     names = [str(v) for v in variables] if variables is not None else []
     m_raw = to_sympy(model, what="model", names=names)
     t_raw = to_sympy(truth, what="truth",
@@ -167,7 +167,7 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
     m0 = zero_debris(evaluate_numeric_subtrees(m_raw), zero_tol)
     m = round_numbers(m0, digits)
     symbols = sorted(m.free_symbols | t.free_symbols | m0.free_symbols, key=lambda s: s.name)
-    return _decide(m, m0, t, symbols, digits, max_size, budget)
+    return _decide(m, m0, t, symbols, digits, max_size, end)
 
 
 def _check_settings(digits, zero_tol, max_size):
@@ -181,19 +181,16 @@ def _check_settings(digits, zero_tol, max_size):
     return int(digits), zero_tol, int(max_size)
 
 
-class _Budget:
-    """The wall time left of a decision's ``timeout`` (``None``: unbounded)."""
-
-    def __init__(self, timeout: float | None):
-        if timeout is not None and not float(timeout) > 0.0:
-            raise ValueError(f"timeout must be None or positive seconds, got {timeout!r}")
-        self.end = None if timeout is None else time.monotonic() + float(timeout)
-
-    def left(self) -> float | None:
-        return None if self.end is None else self.end - time.monotonic()
+def _end_of(timeout) -> float | None:
+    """The monotonic clock's time at which a decision's ``timeout`` is spent (None: never)."""
+    if timeout is None:
+        return None
+    if not float(timeout) > 0.0:
+        raise ValueError(f"timeout must be None or positive seconds, got {timeout!r}")
+    return time.monotonic() + float(timeout)
 
 
-def _decide(m, m0, t, symbols, digits, max_size, budget: _Budget) -> bool:
+def _decide(m, m0, t, symbols, digits, max_size, end: float | None) -> bool:
     """The staged decision of :func:`symbolic_solution` on normalised expressions."""
     want_diff = want_ratio = True
     m_scaled = m
@@ -220,9 +217,9 @@ def _decide(m, m0, t, symbols, digits, max_size, budget: _Budget) -> bool:
     if (expression_size(m) + expression_size(t) > max_size
             or has_big_power(m, _POWER_LIMIT) or has_big_power(t, _POWER_LIMIT)):
         return False
-    left = budget.left()
-    if left is None or not can_start_children():
+    if end is None or not can_start_children():
         return simplified_constant(diff, ratio)
+    left = end - time.monotonic()
     if left <= 0.0:
         return False
     done, found = call_bounded(simplified_constant, (diff, ratio), timeout=left)
