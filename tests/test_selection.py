@@ -66,3 +66,34 @@ def test_validation_lacking_a_column_is_refused():
     val = robot.collect("turtlebot", seed=1, n_sequences=1)
     with pytest.raises(ValueError, match=r"lack the column\(s\) \['z'\]"):
         check_validation(val, ["x", "z"])
+
+
+def _judged(monkeypatch, rmse, cc):
+    """select_model over dummy candidates whose validation RMSE_sim and C_c are given."""
+    from symid.dynamics import _selection
+
+    table = dict(enumerate(zip(rmse, cc, strict=True)))
+    monkeypatch.setattr(_selection, "_rmse_sim", lambda m, data, v: table[m][0])
+    monkeypatch.setattr(_selection, "_violation", lambda m, v, prior, data, seed: table[m][1])
+    val = make("mobile-robot").collect("turtlebot", seed=1, n_sequences=1)
+    span = float(np.ptp(val.frame["x"]))
+    return select_model(list(table), val, "x", turtlebot_prior("x")), span
+
+
+def test_candidates_that_simulate_worse_than_a_constant_take_no_part(monkeypatch):
+    # most of the pool "diverges" inside the float range with a near-zero C_c (magman):
+    # the literal median would pick the second; the one that simulates is chosen
+    sel, span = _judged(monkeypatch, [0.01, 1e3, 2e3, np.inf, 3e3],
+                        [4e-11, 3e-12, 1e-13, 1e-12, 2e-12])
+    assert sel.index == 0
+    assert sel.rmse_bound == pytest.approx(span)
+    assert sel.usable.tolist() == [True, False, False, False, False]
+    assert sel.median_c_c == 4e-11
+
+
+def test_with_no_candidate_within_the_range_every_candidate_takes_part(monkeypatch):
+    sel, _ = _judged(monkeypatch, [1e3, 2e3, np.inf], [5e-12, 1e-13, 1e-12])
+    assert sel.usable.all()
+    assert sel.index == 1 and sel.median_c_c == 1e-12      # Algorithm 2 as printed
+    back = type(sel).from_dict(json.loads(json.dumps(sel.to_dict())))
+    assert back.rmse_bound == sel.rmse_bound

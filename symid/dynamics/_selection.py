@@ -1,8 +1,17 @@
 """Final model selection, Algorithm 2 of Kubalik, Derner & Babuska (2021).
 
 Sort the candidate models by validation RMSE_sim; take the first whose validation
-constraint violation ``C_c`` is at most the median ``C_c`` of all candidates.  The
+constraint violation ``C_c`` is at most the median ``C_c`` of the candidates.  The
 chosen model is non-dominated in (RMSE_sim, C_c) among the candidates.
+
+Ours, where the paper is silent: the candidates whose validation RMSE_sim exceeds the
+range the variable covers in the validation data (``max - min``) take no part, neither
+in the median nor as the choice, unless no candidate is within it.  Such a model
+simulates worse than any constant inside that range (a constant's error is never more
+than the range): its simulation has in effect diverged.  A bi-objective pool can hold
+many of them with a near-zero ``C_c`` (magman: most of the pool, with ``C_c`` of 1e-12,
+against 1e-11 for the model that simulates to 3e-3), and the literal median would then
+pick one of them.
 ``select_candidates`` runs it inside ``StateSpaceModel.fit(data, validation)`` on the
 candidate models a regressor keeps (``candidates_``, e.g. :class:`symid.BOSNGPRegressor`).
 """
@@ -28,6 +37,13 @@ class Selection:
     rmse_sim: np.ndarray
     c_c: np.ndarray
     median_c_c: float
+    rmse_bound: float = np.inf
+
+    @property
+    def usable(self) -> np.ndarray:
+        """Candidates that take part: validation RMSE_sim within ``rmse_bound`` (all of
+        them when none is)."""
+        return _within(self.rmse_sim, self.rmse_bound)
 
     @property
     def order(self) -> np.ndarray:
@@ -37,12 +53,19 @@ class Selection:
     def to_dict(self) -> dict:
         """JSON-safe summary (non-finite values are written as text by the JSON writer)."""
         return {"index": self.index, "rmse_sim": [float(v) for v in self.rmse_sim],
-                "c_c": [float(v) for v in self.c_c], "median_c_c": float(self.median_c_c)}
+                "c_c": [float(v) for v in self.c_c], "median_c_c": float(self.median_c_c),
+                "rmse_bound": float(self.rmse_bound)}
 
     @classmethod
     def from_dict(cls, data: dict) -> Selection:
         return cls(int(data["index"]), np.array(data["rmse_sim"], dtype=float),
-                   np.array(data["c_c"], dtype=float), float(data["median_c_c"]))
+                   np.array(data["c_c"], dtype=float), float(data["median_c_c"]),
+                   float(data.get("rmse_bound", np.inf)))
+
+
+def _within(rmse_sim: np.ndarray, bound: float) -> np.ndarray:
+    within = rmse_sim <= bound
+    return within if within.any() else np.ones_like(within)
 
 
 def _rmse_sim(model, data, variable) -> float:
@@ -107,7 +130,9 @@ def select_model(candidates, validation, variable: str, prior: PriorKnowledge | 
     Returns
     -------
     Selection
-        ``index`` of the chosen candidate, and every candidate's RMSE_sim and C_c.
+        ``index`` of the chosen candidate, every candidate's RMSE_sim and C_c, the median
+        C_c of the candidates that take part and the RMSE_sim bound that decides which do
+        (the variable's range in ``validation``; see the module docstring).
 
     References
     ----------
@@ -119,11 +144,13 @@ def select_model(candidates, validation, variable: str, prior: PriorKnowledge | 
     prior = prior if prior is not None else PriorKnowledge([])
     rmse = np.array([_rmse_sim(m, validation, variable) for m in candidates])
     cc = np.array([_violation(m, variable, prior, validation, seed) for m in candidates])
-    median = float(np.median(cc))
+    bound = float(np.ptp(validation.frame[variable].to_numpy(dtype=float)))
+    usable = _within(rmse, bound)
+    median = float(np.median(cc[usable]))
     for i in np.argsort(rmse, kind="stable"):
-        if cc[i] <= median:
-            return Selection(int(i), rmse, cc, median)
-    raise AssertionError("unreachable: some C_c is at most the median")
+        if usable[i] and cc[i] <= median:
+            return Selection(int(i), rmse, cc, median, bound)
+    raise AssertionError("unreachable: some usable C_c is at most their median")
 
 
 def candidate_views(model, variable: str) -> list:
