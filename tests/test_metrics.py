@@ -3,6 +3,8 @@
 import random
 import re
 import signal
+import subprocess
+import sys
 import threading
 import time
 
@@ -190,6 +192,16 @@ def test_bounded_call_kills_a_child_out_of_time_or_memory():
     assert call_bounded(bytearray, (2**33,), timeout=60.0, memory=2**30) == (False, None)
     assert call_bounded(int, ("12",), timeout=60.0) == (True, 12)
     assert call_bounded(int, ("x",), timeout=60.0) == (False, None)   # it raised
+
+
+def test_an_unguarded_script_is_not_run_again_by_the_child(tmp_path):
+    # a script without ``if __name__ == "__main__"`` whose check needs the child process
+    script = tmp_path / "judge.py"
+    script.write_text("from symid.metrics import symbolic_solution\n"
+                      "print('judged', symbolic_solution('x*(1 + y)', 'x + x*y', 0.9))\n")
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=600, check=True).stdout
+    assert out.splitlines() == ["judged True"]
 
 
 def test_a_bad_timeout_is_named():

@@ -5,17 +5,21 @@ expressions, and it cannot be stopped from inside the process: an exception rais
 it asynchronously (a ``SIGALRM`` handler) lands wherever the interpreter happens to be,
 possibly inside a library's bookkeeping.  A child process can be killed cleanly.
 
-The child comes from a *forkserver* (``spawn`` where there is none): a small server
-process, started on the first call with SymPy and this package imported, forks each
-child.  So the children inherit no threads or locks of the caller, and a call costs a
-fork and two pickles (about 10-30 ms) rather than a fresh interpreter.  Written here
-because the standard library has the pieces (``multiprocessing``) but no call with a
-time limit that kills the worker.
+On Linux the child is a plain ``fork`` of the caller: it starts in milliseconds with
+everything imported, and it does not run the caller's ``__main__`` again (``spawn`` and
+``forkserver`` children do, which re-runs an unguarded script).  It runs only SymPy's
+pure-Python code, so the threads of the caller it leaves behind (numba, joblib) hold
+nothing it needs.  Elsewhere it is a ``spawn`` child, with the usual rule that a script
+guards its entry point with ``if __name__ == "__main__"``.  Written here because the
+standard library has the pieces (``multiprocessing``) but no call with a time limit that
+kills the worker.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import sys
+import warnings
 
 try:
     import resource
@@ -23,21 +27,20 @@ except ImportError:  # not POSIX: no address-space limit for the child
     resource = None
 
 MEMORY_LIMIT = 4 * 2**30
-"""Address space of a child in bytes: past it, its allocations fail (``MemoryError``)."""
-
-_PRELOAD = ["sympy", "symid.metrics._solution"]
-_CONTEXT = None
+"""Address space a child may add in bytes: past it, its allocations fail (``MemoryError``)."""
 
 
 def _context():
-    global _CONTEXT
-    if _CONTEXT is None:
-        methods = multiprocessing.get_all_start_methods()
-        ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-        if ctx.get_start_method() == "forkserver":
-            ctx.set_forkserver_preload(_PRELOAD)
-        _CONTEXT = ctx
-    return _CONTEXT
+    return multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+
+
+def _address_space() -> int:
+    """This process's virtual size in bytes (0 where ``/proc`` does not tell)."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[0]) * resource.getpagesize()
+    except (OSError, ValueError, IndexError):
+        return 0
 
 
 def can_start_children() -> bool:
@@ -49,7 +52,8 @@ def _child(conn, fn, args, memory):
     try:
         if resource is not None:
             _, hard = resource.getrlimit(resource.RLIMIT_AS)
-            limit = memory if hard == resource.RLIM_INFINITY else min(memory, hard)
+            limit = _address_space() + memory   # a forked child starts with the caller's
+            limit = limit if hard == resource.RLIM_INFINITY else min(limit, hard)
             resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
         conn.send((True, fn(*args)))
     except BaseException:  # out of memory or a failure: the caller learns "undecided"
@@ -67,13 +71,12 @@ def call_bounded(fn, args=(), *, timeout: float, memory: int = MEMORY_LIMIT):
     Parameters
     ----------
     fn : callable
-        A module-level function (it is pickled by reference); its arguments and result
-        must pickle too.
+        Its result must pickle; under ``spawn`` (not Linux) ``fn`` and its arguments too.
     args : tuple
     timeout : float
         Wall-clock seconds the child may take, start-up included; then it is killed.
     memory : int, default=:data:`MEMORY_LIMIT`
-        Address-space limit of the child in bytes (POSIX only).
+        Bytes of address space the child may add to what it starts with (POSIX only).
 
     Returns
     -------
@@ -96,7 +99,12 @@ def call_bounded(fn, args=(), *, timeout: float, memory: int = MEMORY_LIMIT):
     ctx = _context()
     receive, send = ctx.Pipe(duplex=False)
     child = ctx.Process(target=_child, args=(send, fn, tuple(args), int(memory)), daemon=True)
-    child.start()
+    with warnings.catch_warnings():
+        # Python >= 3.12 warns of forking a threaded process; the child needs no lock of
+        # those threads (see the module docstring)
+        warnings.filterwarnings("ignore", "This process .* is multi-threaded",
+                                DeprecationWarning)
+        child.start()
     send.close()
     try:
         if receive.poll(max(float(timeout), 0.0)):
