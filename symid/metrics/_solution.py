@@ -97,7 +97,7 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
     timeout : float or None, default=5.0
         Wall-clock seconds for the whole decision; an undecided model is not a
         solution.  The symbolic stages run in a child process that is killed when
-        the time is up (or when it outgrows 4 GiB), so the caller's process is never
+        the time is up (or when it grows by 4 GiB), so the caller's process is never
         interrupted.  ``None``, or a daemonic process (which may not start
         children), runs them in this process, bounded by ``max_size`` alone.
 
