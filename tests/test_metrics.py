@@ -1,5 +1,6 @@
 """SRBench's solution criteria (symid.metrics) and the SRBench entry (symid.srbench)."""
 
+import os
 import random
 import re
 import signal
@@ -187,11 +188,15 @@ def test_outside_the_main_thread_the_timeout_bounds_the_work_too():
 
 def test_bounded_call_kills_a_child_out_of_time_or_memory():
     start = time.monotonic()
-    assert call_bounded(time.sleep, (600.0,), timeout=0.5) == (False, None)
+    assert call_bounded(time.sleep, (600.0,), timeout=0.5).status == "timeout"
     assert time.monotonic() - start < 300.0      # returned long before the sleep ends
-    assert call_bounded(bytearray, (2**33,), timeout=60.0, memory=2**30) == (False, None)
-    assert call_bounded(int, ("12",), timeout=60.0) == (True, 12)
-    assert call_bounded(int, ("x",), timeout=60.0) == (False, None)   # it raised
+    out = call_bounded(bytearray, (2**33,), timeout=60.0, memory=2**30)
+    assert out.status == "raised" and out.value.startswith("MemoryError")
+    assert call_bounded(int, ("12",), timeout=60.0) == ("done", 12, None)
+    out = call_bounded(int, ("x",), timeout=60.0)
+    assert not out.done and out.status == "raised" and "invalid literal" in out.value
+    out = call_bounded(os._exit, (3,), timeout=60.0)
+    assert out.status == "died" and out.exitcode == 3
 
 
 def test_an_unguarded_script_is_not_run_again_by_the_child(tmp_path):

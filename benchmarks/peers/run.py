@@ -55,6 +55,7 @@ import problems as problem_module  # noqa: E402
 
 from symid.experiments import RunRecord, RunStore  # noqa: E402
 from symid.metrics import accuracy_solution, symbolic_solution  # noqa: E402
+from symid.metrics._bounded import call_bounded  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parents[1] / "runs" / "peers"
@@ -74,42 +75,25 @@ STORE_NAME = "peers.sqlite"
 
 
 # ----------------------------------------------------------------------------- one run
-def _child(conn, peer, problem, budget, seed):
-    result = peer.fit(problem.X_train, problem.y_train, budget, seed,
-                      variables=problem.variables, X_test=problem.X_test,
-                      library=problem.library)
-    conn.send(result)
-    conn.close()
+def _fit(peer, problem, budget, seed):
+    return peer.fit(problem.X_train, problem.y_train, budget, seed,
+                    variables=problem.variables, X_test=problem.X_test,
+                    library=problem.library)
 
 
 def fit_isolated(peer, problem, budget: float, seed: int, hard_timeout: float):
-    """``peer.fit`` in a forked child, killed after ``hard_timeout`` seconds."""
-    ctx = multiprocessing.get_context("fork")
-    recv, send = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(send, peer, problem, budget, seed), daemon=True)
+    """``peer.fit`` in a child process (:func:`symid.metrics._bounded.call_bounded`, no
+    memory limit), killed after ``hard_timeout`` seconds."""
     start = time.perf_counter()
-    proc.start()
-    send.close()
-    result = None
-    if recv.poll(hard_timeout):
-        try:
-            result = recv.recv()
-        except EOFError:
-            result = None
+    out = call_bounded(_fit, (peer, problem, budget, seed), timeout=hard_timeout, memory=None)
     waited = time.perf_counter() - start
-    if result is None:
-        alive = proc.is_alive()
-        if alive:
-            proc.kill()
-        proc.join()
-        if alive:
-            return peer_module.Result("timeout", waited,
-                                      error=f"killed after {hard_timeout:.0f} s")
-        return peer_module.Result("crashed", waited,
-                                  error=f"worker died (exit code {proc.exitcode})")
-    proc.join()
-    recv.close()
-    return result
+    if out.done:
+        return out.value
+    if out.status == "timeout":
+        return peer_module.Result("timeout", waited, error=f"killed after {hard_timeout:.0f} s")
+    error = (f"worker died (exit code {out.exitcode})" if out.status == "died"
+             else f"worker raised {out.value}")
+    return peer_module.Result("crashed", waited, error=error)
 
 
 def fit_one(peer, problem, budget: float, seed: int, *, isolate: bool = True,

@@ -20,6 +20,7 @@ from __future__ import annotations
 import multiprocessing
 import sys
 import warnings
+from typing import NamedTuple
 
 try:
     import resource
@@ -43,6 +44,28 @@ def _address_space() -> int:
         return 0
 
 
+class Outcome(NamedTuple):
+    """What a :func:`call_bounded` child did.
+
+    Attributes
+    ----------
+    status : str
+        ``"done"`` (``value`` is the result), ``"raised"`` (``value`` is the exception as
+        text; running out of memory is a ``MemoryError``), ``"timeout"`` (killed) or
+        ``"died"`` (it ended without a word; ``exitcode`` says how).
+    value : object
+    exitcode : int or None
+    """
+
+    status: str
+    value: object = None
+    exitcode: int | None = None
+
+    @property
+    def done(self) -> bool:
+        return self.status == "done"
+
+
 def can_start_children() -> bool:
     """Whether this process may start a child (a daemonic process may not)."""
     return not multiprocessing.current_process().daemon
@@ -50,23 +73,23 @@ def can_start_children() -> bool:
 
 def _child(conn, fn, args, memory):
     try:
-        if resource is not None:
+        if resource is not None and memory is not None:
             _, hard = resource.getrlimit(resource.RLIMIT_AS)
             limit = _address_space() + memory   # a forked child starts with the caller's
             limit = limit if hard == resource.RLIM_INFINITY else min(limit, hard)
             resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
-        conn.send((True, fn(*args)))
-    except BaseException:  # out of memory or a failure: the caller learns "undecided"
+        conn.send(("done", fn(*args)))
+    except BaseException as exc:  # out of memory or a failure: the caller is told
         try:
-            conn.send((False, None))
+            conn.send(("raised", f"{type(exc).__name__}: {exc}"[:300]))
         except BaseException:  # noqa: S110 - nothing left to tell; the parent sees EOF
             pass
     finally:
         conn.close()
 
 
-def call_bounded(fn, args=(), *, timeout: float, memory: int = MEMORY_LIMIT):
-    """``(True, fn(*args))`` from a child process, or ``(False, None)`` when it failed.
+def call_bounded(fn, args=(), *, timeout: float, memory: int | None = MEMORY_LIMIT) -> Outcome:
+    """``fn(*args)`` in a child process that is killed after ``timeout`` seconds.
 
     Parameters
     ----------
@@ -75,13 +98,13 @@ def call_bounded(fn, args=(), *, timeout: float, memory: int = MEMORY_LIMIT):
     args : tuple
     timeout : float
         Wall-clock seconds the child may take, start-up included; then it is killed.
-    memory : int, default=:data:`MEMORY_LIMIT`
-        Bytes of address space the child may add to what it starts with (POSIX only).
+    memory : int or None, default=:data:`MEMORY_LIMIT`
+        Bytes of address space the child may add to what it starts with (POSIX only;
+        ``None``: no limit).
 
     Returns
     -------
-    tuple of (bool, object)
-        ``(False, None)`` when the child ran out of time or memory, raised, or died.
+    Outcome
 
     Raises
     ------
@@ -92,13 +115,14 @@ def call_bounded(fn, args=(), *, timeout: float, memory: int = MEMORY_LIMIT):
     --------
     >>> import operator
     >>> call_bounded(operator.add, (2, 3), timeout=60.0)
-    (True, 5)
+    Outcome(status='done', value=5, exitcode=None)
     """
     if not can_start_children():
         raise RuntimeError("a daemonic process cannot start the child process")
     ctx = _context()
     receive, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=_child, args=(send, fn, tuple(args), int(memory)), daemon=True)
+    memory = None if memory is None else int(memory)
+    child = ctx.Process(target=_child, args=(send, fn, tuple(args), memory), daemon=True)
     with warnings.catch_warnings():
         # Python >= 3.12 warns of forking a threaded process; the child needs no lock of
         # those threads (see the module docstring)
@@ -106,14 +130,17 @@ def call_bounded(fn, args=(), *, timeout: float, memory: int = MEMORY_LIMIT):
                                 DeprecationWarning)
         child.start()
     send.close()
+    outcome = Outcome("timeout")
     try:
         if receive.poll(max(float(timeout), 0.0)):
-            return receive.recv()
-        return False, None
+            outcome = Outcome(*receive.recv())
     except (EOFError, OSError):  # the child died without a word (killed, crashed)
-        return False, None
+        outcome = Outcome("died")
     finally:
         if child.is_alive():
             child.kill()
         child.join()
         receive.close()
+    if outcome.status == "died":
+        outcome = Outcome("died", exitcode=child.exitcode)
+    return outcome

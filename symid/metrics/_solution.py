@@ -222,8 +222,8 @@ def _decide(m, m0, t, symbols, digits, max_size, end: float | None) -> bool:
     left = end - time.monotonic()
     if left <= 0.0:
         return False
-    done, found = call_bounded(simplified_constant, (diff, ratio), timeout=left)
-    return bool(done and found)
+    outcome = call_bounded(simplified_constant, (diff, ratio), timeout=left)
+    return bool(outcome.done and outcome.value)
 
 
 def _trig_expand(e):
