@@ -505,6 +505,52 @@ def test_curves_and_samples_needed():
     assert "not reached (1/2 reached)" in table and "7 [6, 7] (3/3)" in table
 
 
+def _reaching(method, seed, n_reach, th=0.1):
+    """A record whose ``x`` first gets below ``th`` at training size ``n_reach``
+    (``None``: never, within sizes 5-40)."""
+    rmse = [1.0 if n_reach is None or 5 + i < n_reach else 0.01 for i in range(36)]
+    return _record(method, seed, rmse, {"x": th})
+
+
+def test_samples_ratio_is_the_ratio_of_medians_with_an_interval_around_it():
+    permit = [_reaching("permit", s, n) for s, n in enumerate((10, 12, 12, 14, 20))]
+    random = [_reaching("random", s, n) for s, n in enumerate((20, 22, 24, 30, None))]
+    (row,) = study.samples_ratio(permit + random, variable="x").to_dict("records")
+    assert row["method"] == "permit" and row["reference"] == "random"
+    assert row["ratio"] == pytest.approx(12 / 24)
+    assert 0.0 <= row["low"] < row["ratio"] < row["high"] <= 20 / 20
+    assert row["low"] < 12 / 30          # a resample with 3 of random's never-runs: 0
+    again = study.samples_ratio(permit + random, variable="x")
+    assert again.to_dict("records") == [row]                   # seeded resampling
+    wider = study.samples_ratio(permit + random, variable="x", confidence=0.99)
+    assert wider["low"][0] <= row["low"] and wider["high"][0] >= row["high"]
+
+
+def test_samples_ratio_counts_runs_that_never_get_there():
+    never = [_reaching("sequential", s, None) for s in range(3)]
+    permit = [_reaching("permit", s, 10) for s in range(3)]
+    rows = study.samples_ratio(permit + never, reference="sequential", variable="x")
+    assert rows["ratio"].tolist() == [0.0]                     # the reference never does
+    rows = study.samples_ratio(permit + never, reference="permit", variable="x")
+    assert np.isinf(rows["ratio"][0])
+    one = study.samples_ratio(permit + [_reaching("random", 0, 20)], variable="x")
+    assert one["ratio"][0] == 0.5 and np.isnan(one["low"][0])  # one reference run
+    assert study.samples_ratio(permit, variable="x").empty      # no reference runs
+    with pytest.raises(ValueError, match="confidence must be in"):
+        study.samples_ratio(permit + never, confidence=1.5)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.integers(6, 40), min_size=2, max_size=8),
+       st.lists(st.integers(6, 40), min_size=2, max_size=8))
+def test_samples_ratio_interval_stays_within_what_the_runs_allow(a, b):
+    records = ([_reaching("permit", s, n) for s, n in enumerate(a)]
+               + [_reaching("random", s, n) for s, n in enumerate(b)])
+    row = study.samples_ratio(records, variable="x", n_resamples=200).iloc[0]
+    assert row["ratio"] == pytest.approx(np.median(a) / np.median(b))
+    assert min(a) / max(b) - 1e-12 <= row["low"] <= row["high"] <= max(a) / min(b) + 1e-12
+
+
 def test_report_writes_the_curves_figure(tmp_path):
     th = {"x": 0.1}
     records = [_record(m, s, [1.0, 0.1 * (s + 1), 0.01], th)
@@ -512,6 +558,7 @@ def test_report_writes_the_curves_figure(tmp_path):
     text = study.selection_markdown(records, tmp_path)
     assert (tmp_path / "curves-toy.png").stat().st_size > 0
     assert "| toy | x | PERMIT |" in text and "Samples needed" in text
+    assert "| toy | PERMIT | Sequential |" in text and "bootstrap interval" in text
 
 
 def test_reproduce_sample_selection_smoke_writes_curves_and_resumes(tmp_path, capsys):

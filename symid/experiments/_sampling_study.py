@@ -322,6 +322,22 @@ def _first_reach(steps: pd.DataFrame, threshold: dict) -> dict:
     return out
 
 
+def _needed_values(records, thresholds: dict | None = None) -> dict:
+    """``{(problem, variable, method): {"threshold": t, "values": [n per run]}}``."""
+    steps = _steps(records)
+    rows = {}
+    for r in records:
+        limit = (thresholds or {}).get(r["problem"], r["thresholds"])
+        method = method_key(r)
+        mine = steps[(steps["problem"] == r["problem"]) & (steps["method"] == method)
+                     & (steps["seed"] == r["seed"])]
+        for v, n in _first_reach(mine, limit).items():
+            key = (r["problem"], v, method)
+            rows.setdefault(key, {"threshold": limit.get(v, np.nan), "values": []})
+            rows[key]["values"].append(n)
+    return rows
+
+
 def samples_needed(records, thresholds: dict | None = None) -> pd.DataFrame:
     """Training samples at which the test RMSE first drops below a threshold.
 
@@ -341,19 +357,8 @@ def samples_needed(records, thresholds: dict | None = None) -> pd.DataFrame:
         a run that never gets below counts as ``inf`` (so the median is ``inf`` when
         fewer than half of the runs reach the threshold).
     """
-    steps = _steps(records)
-    rows = {}
-    for r in records:
-        limit = (thresholds or {}).get(r["problem"], r["thresholds"])
-        method = method_key(r)
-        mine = steps[(steps["problem"] == r["problem"]) & (steps["method"] == method)
-                     & (steps["seed"] == r["seed"])]
-        for v, n in _first_reach(mine, limit).items():
-            key = (r["problem"], v, method)
-            rows.setdefault(key, {"threshold": limit.get(v, np.nan), "values": []})
-            rows[key]["values"].append(n)
     out = []
-    for (problem, variable, method), item in rows.items():
+    for (problem, variable, method), item in _needed_values(records, thresholds).items():
         values = np.asarray(item["values"], float)
         q1, med, q3 = quartiles(values)
         out.append({"problem": problem, "variable": variable, "method": method,
@@ -362,6 +367,73 @@ def samples_needed(records, thresholds: dict | None = None) -> pd.DataFrame:
                     "q3": q3})
     return pd.DataFrame(out, columns=["problem", "variable", "method", "threshold", "runs",
                                       "reached", "median", "q1", "q3"])
+
+
+def _median_ratio(a, b, axis=-1):
+    """``median(a) / median(b)`` along ``axis``: 0 when only ``b``'s median is ``inf``,
+    ``inf`` when only ``a``'s is, NaN when both are."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.median(a, axis=axis) / np.median(b, axis=axis)
+
+
+def samples_ratio(records, reference: str = "random", variable: str = "all",
+                  thresholds: dict | None = None, confidence: float = 0.95,
+                  n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """Samples needed by each method relative to a reference method, with a bootstrap
+    confidence interval over runs.
+
+    The ratio is ``median(method) / median(reference)`` of :func:`samples_needed`'s
+    per-run counts (a run that never reaches the threshold counts as ``inf``).  Its
+    interval is the percentile bootstrap of that ratio (``scipy.stats.bootstrap``), the
+    runs of the two methods resampled independently: how far the ratio could move
+    with other runs of the same study.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        :func:`run_selection` records.
+    reference : str, default="random"
+        The :func:`method_key` the others are compared with.
+    variable : str, default="all"
+        A modelled variable, or ``all`` (every variable below its threshold).
+    thresholds : dict, optional
+        As in :func:`samples_needed`.
+    confidence : float, default=0.95
+    n_resamples : int, default=2000
+    seed : int, default=0
+        Seeds the resampling (the interval is reproducible).
+
+    Returns
+    -------
+    DataFrame
+        Columns ``problem, method, reference, runs, reference_runs, ratio, low, high``
+        (``low``/``high`` NaN when a method has fewer than two runs); no row for a
+        problem without runs of ``reference``.
+    """
+    from scipy.stats import bootstrap
+
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"samples_ratio: confidence must be in (0, 1), got {confidence!r}")
+    values = _needed_values(records, thresholds)
+    rows = []
+    for (problem, var, method), item in values.items():
+        ref = values.get((problem, var, reference))
+        if var != variable or method == reference or ref is None:
+            continue
+        a, b = np.asarray(item["values"], float), np.asarray(ref["values"], float)
+        low = high = np.nan
+        if a.size > 1 and b.size > 1:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ci = bootstrap((a, b), _median_ratio, vectorized=True, paired=False,
+                               confidence_level=confidence, n_resamples=n_resamples,
+                               method="percentile", rng=np.random.default_rng(seed)
+                               ).confidence_interval
+            low, high = float(ci.low), float(ci.high)
+        rows.append({"problem": problem, "method": method, "reference": reference,
+                     "runs": a.size, "reference_runs": b.size,
+                     "ratio": float(_median_ratio(a, b)), "low": low, "high": high})
+    return pd.DataFrame(rows, columns=["problem", "method", "reference", "runs",
+                                       "reference_runs", "ratio", "low", "high"])
 
 
 def samples_table(needed: pd.DataFrame) -> str:
@@ -379,6 +451,25 @@ def samples_table(needed: pd.DataFrame) -> str:
     return markdown_table(table)
 
 
+REFERENCES = ("random", "sequential")
+"""The uninformed methods the report compares the others with (:func:`samples_ratio`)."""
+
+
+def ratio_table(ratios: pd.DataFrame) -> str:
+    """Markdown of :func:`samples_ratio` rows: ``ratio [low, high]`` per method."""
+    def number(x):
+        return DASH if np.isnan(x) else ("not reached" if np.isinf(x) else f"{x:.2f}")
+    table = pd.DataFrame({
+        "problem": ratios["problem"],
+        "method": [method_label(m) for m in ratios["method"]],
+        "reference": [method_label(m) for m in ratios["reference"]],
+        "ratio": [f"{number(r)} [{number(lo)}, {number(hi)}]" for r, lo, hi in zip(
+            ratios["ratio"], ratios["low"], ratios["high"], strict=True)],
+        "runs": [f"{a} / {b}" for a, b in zip(ratios["runs"], ratios["reference_runs"],
+                                              strict=True)]})
+    return markdown_table(table)
+
+
 def selection_markdown(records, out_dir=None, at=None) -> str:
     """The study's report: per problem the curves table, the samples-needed table and,
     with ``out_dir``, the curve figure (written there)."""
@@ -392,6 +483,14 @@ def selection_markdown(records, out_dir=None, at=None) -> str:
         parts.append("\nSamples needed: first training-set size with test RMSE below the "
                      "threshold (runs that never reach it count as not reached).\n")
         parts.append(samples_table(needed[needed["problem"] == problem]))
+        ratios = pd.concat([samples_ratio(records, reference=ref) for ref in REFERENCES])
+        ratios = ratios[ratios["problem"] == problem]
+        if len(ratios):
+            parts.append("\nSamples needed until every variable is below its threshold, "
+                         "relative to an uninformed method: ratio of the medians "
+                         "[95 % bootstrap interval over runs]; 0 when the "
+                         "reference's median run never gets there.\n")
+            parts.append(ratio_table(ratios))
         if out_dir is not None:
             path = plot_selection_curves(curves, Path(out_dir) / f"curves-{_slug(problem)}.png",
                                          problem)
