@@ -532,7 +532,8 @@ def test_samples_ratio_counts_runs_that_never_get_there():
     rows = study.samples_ratio(permit + never, reference="sequential", variable="x")
     assert rows["ratio"].tolist() == [0.0]                     # the reference never does
     rows = study.samples_ratio(permit + never, reference="permit", variable="x")
-    assert np.isinf(rows["ratio"][0])
+    assert np.isinf(rows[["ratio", "low", "high"]].to_numpy()).all()
+    assert "| toy | Sequential | PERMIT | not reached | 3 / 3 |" in study.ratio_table(rows)
     one = study.samples_ratio(permit + [_reaching("random", 0, 20)], variable="x")
     assert one["ratio"][0] == 0.5 and np.isnan(one["low"][0])  # one reference run
     assert study.samples_ratio(permit, variable="x").empty      # no reference runs

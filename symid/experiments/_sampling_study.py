@@ -376,6 +376,28 @@ def _median_ratio(a, b, axis=-1):
         return np.median(a, axis=axis) / np.median(b, axis=axis)
 
 
+def _interval(bootstrap, a, b, confidence, n_resamples, seed) -> tuple[float, float]:
+    """Percentile interval of the bootstrap distribution of :func:`_median_ratio`.
+
+    The quantiles are order statistics (no interpolation), so a distribution holding
+    ``inf`` (resamples whose reference median never gets there) keeps finite bounds where
+    it can; resamples where both medians are ``inf`` (ratio undefined) are left out.
+    """
+    import warnings
+
+    with warnings.catch_warnings(), np.errstate(divide="ignore", invalid="ignore"):
+        warnings.simplefilter("ignore")
+        dist = bootstrap((a, b), _median_ratio, vectorized=True, paired=False,
+                         n_resamples=n_resamples, method="percentile",
+                         rng=np.random.default_rng(seed)).bootstrap_distribution
+    dist = dist[~np.isnan(dist)]
+    if dist.size == 0:
+        return (np.nan, np.nan)
+    tail = (1.0 - confidence) / 2.0
+    return (float(np.quantile(dist, tail, method="inverted_cdf")),
+            float(np.quantile(dist, 1.0 - tail, method="inverted_cdf")))
+
+
 def samples_ratio(records, reference: str = "random", variable: str = "all",
                   thresholds: dict | None = None, confidence: float = 0.95,
                   n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
@@ -385,8 +407,8 @@ def samples_ratio(records, reference: str = "random", variable: str = "all",
     The ratio is ``median(method) / median(reference)`` of :func:`samples_needed`'s
     per-run counts (a run that never reaches the threshold counts as ``inf``).  Its
     interval is the percentile bootstrap of that ratio (``scipy.stats.bootstrap``), the
-    runs of the two methods resampled independently: how far the ratio could move
-    with other runs of the same study.
+    runs of the two methods resampled independently (:func:`_interval`): how far the
+    ratio could move with other runs of the same study.
 
     Parameters
     ----------
@@ -423,12 +445,7 @@ def samples_ratio(records, reference: str = "random", variable: str = "all",
         a, b = np.asarray(item["values"], float), np.asarray(ref["values"], float)
         low = high = np.nan
         if a.size > 1 and b.size > 1:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ci = bootstrap((a, b), _median_ratio, vectorized=True, paired=False,
-                               confidence_level=confidence, n_resamples=n_resamples,
-                               method="percentile", rng=np.random.default_rng(seed)
-                               ).confidence_interval
-            low, high = float(ci.low), float(ci.high)
+            low, high = _interval(bootstrap, a, b, confidence, n_resamples, seed)
         rows.append({"problem": problem, "method": method, "reference": reference,
                      "runs": a.size, "reference_runs": b.size,
                      "ratio": float(_median_ratio(a, b)), "low": low, "high": high})
@@ -463,8 +480,9 @@ def ratio_table(ratios: pd.DataFrame) -> str:
         "problem": ratios["problem"],
         "method": [method_label(m) for m in ratios["method"]],
         "reference": [method_label(m) for m in ratios["reference"]],
-        "ratio": [f"{number(r)} [{number(lo)}, {number(hi)}]" for r, lo, hi in zip(
-            ratios["ratio"], ratios["low"], ratios["high"], strict=True)],
+        "ratio": ["not reached" if np.isinf(r) and np.isinf(lo) else
+                  f"{number(r)} [{number(lo)}, {number(hi)}]" for r, lo, hi in zip(
+                      ratios["ratio"], ratios["low"], ratios["high"], strict=True)],
         "runs": [f"{a} / {b}" for a, b in zip(ratios["runs"], ratios["reference_runs"],
                                               strict=True)]})
     return markdown_table(table)
