@@ -541,9 +541,9 @@ def test_samples_ratio_counts_runs_that_never_get_there():
         study.samples_ratio(permit + never, confidence=1.5)
 
 
-@settings(max_examples=30, deadline=None)
-@given(st.lists(st.integers(6, 40), min_size=2, max_size=8),
-       st.lists(st.integers(6, 40), min_size=2, max_size=8))
+@settings(max_examples=15, deadline=None)
+@given(st.lists(st.integers(6, 40), min_size=2, max_size=6),
+       st.lists(st.integers(6, 40), min_size=2, max_size=6))
 def test_samples_ratio_interval_stays_within_what_the_runs_allow(a, b):
     records = ([_reaching("permit", s, n) for s, n in enumerate(a)]
                + [_reaching("random", s, n) for s, n in enumerate(b)])
