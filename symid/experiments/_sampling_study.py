@@ -473,16 +473,21 @@ REFERENCES = ("random", "sequential")
 
 
 def ratio_table(ratios: pd.DataFrame) -> str:
-    """Markdown of :func:`samples_ratio` rows: ``ratio [low, high]`` per method."""
+    """Markdown of :func:`samples_ratio` rows: ``ratio [low, high]`` per method
+    (``not reached`` when the method's median run never gets below the threshold)."""
     def number(x):
-        return DASH if np.isnan(x) else ("not reached" if np.isinf(x) else f"{x:.2f}")
+        return DASH if np.isnan(x) else ("inf" if np.isinf(x) else f"{x:.2f}")
+
+    def cell(r, lo, hi):
+        if np.isinf(r):
+            return "not reached" + ("" if np.isinf(lo) else f" [{number(lo)}, {number(hi)}]")
+        return f"{number(r)} [{number(lo)}, {number(hi)}]"
     table = pd.DataFrame({
         "problem": ratios["problem"],
         "method": [method_label(m) for m in ratios["method"]],
         "reference": [method_label(m) for m in ratios["reference"]],
-        "ratio": ["not reached" if np.isinf(r) and np.isinf(lo) else
-                  f"{number(r)} [{number(lo)}, {number(hi)}]" for r, lo, hi in zip(
-                      ratios["ratio"], ratios["low"], ratios["high"], strict=True)],
+        "ratio": [cell(*v) for v in zip(ratios["ratio"], ratios["low"], ratios["high"],
+                                         strict=True)],
         "runs": [f"{a} / {b}" for a, b in zip(ratios["runs"], ratios["reference_runs"],
                                               strict=True)]})
     return markdown_table(table)
