@@ -4,6 +4,7 @@ Run from the repository root::
 
     python benchmarks/selection_control.py                    # PERMIT, 10 seeds, n_r = 50
     python benchmarks/selection_control.py --method random --seeds 5 --n-r 20
+    python benchmarks/selection_control.py --noise-std 0.002    # from measured, noisy poses
 
 For each seed, the iterative selection picks 24 transitions from the mobile robot's
 500-sample buffer (repetitive task with 20 % random input), SNGP learns the model from
@@ -23,7 +24,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from symid.experiments._sampling_study import control_check
+from symid.experiments._sampling_study import control_check, mobile_robot_problem
 
 console = Console(width=None if sys.stdout.isatty() else 140)
 
@@ -34,11 +35,18 @@ def main(argv=None) -> None:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--n-r", type=int, default=50)
     parser.add_argument("--samples", type=int, default=24)
+    parser.add_argument("--noise-std", type=float, default=0.0,
+                        help="measurement noise on the buffer's poses (m, rad), as in the "
+                             "study's mobile-robot-noisy problem; the test set stays exact")
     args = parser.parse_args(argv)
     start = time.perf_counter()
-    records = control_check(range(args.seeds), args.method, args.samples, args.n_r)
+    problem = mobile_robot_problem(options={"random_fraction": 0.2,
+                                            "noise_std": args.noise_std})
+    records = control_check(range(args.seeds), args.method, args.samples, args.n_r,
+                            problem=problem)
     table = Table(title=f"Mobile robot controlled with a model from {args.samples} samples "
-                        f"chosen by {args.method} (n_r = {args.n_r})")
+                        f"chosen by {args.method} (n_r = {args.n_r}, "
+                        f"pose noise {args.noise_std:g})")
     for col in ("seed", "success", "starts reached", "R learned", "R true model", "ratio"):
         table.add_column(col, justify="right")
     for r in records:

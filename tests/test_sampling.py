@@ -596,6 +596,21 @@ def test_control_check_learns_from_the_selected_samples_only():
                                             / record["return_learned"])
 
 
+def test_selected_dataset_comes_from_the_problems_buffer():
+    from symid.experiments._sampling_study import mobile_robot_problem, selected_dataset
+    from symid.systems import make
+
+    robot = make("mobile-robot")
+    noisy = mobile_robot_problem(options={"random_fraction": 0.2, "noise_std": 0.002})
+    for problem, exact in ((None, True), (noisy, False)):
+        data = selected_dataset("random", seed=0, n_samples=11, n_r=2, problem=problem)
+        frame = data.to_frame()
+        X, U = frame[["x", "y", "phi"]].to_numpy(), frame[["vf", "va"]].to_numpy()
+        step = robot.step(X[0::2], U[0::2])
+        err = np.abs(X[1::2, :2] - step[:, :2]).max()
+        assert (err < 1e-12) == exact, (problem, err)
+
+
 def test_repetitive_task_noise_is_measurement_noise():
     from symid.experiments._sampling_data import repetitive_task
     from symid.systems import make

@@ -598,17 +598,21 @@ def selected_dataset(method: str = "permit", seed: int = 0, n_samples: int = 24,
 
 
 def control_check(seeds, method: str = "permit", n_samples: int = 24, n_r: int = 20,
-                  learner: str | None = None, regressor=None):
+                  learner: str | None = None, regressor=None,
+                  problem: SelectionProblem | None = None):
     """Goal reaching with the model learned from ``n_samples`` selected transitions.
 
     :func:`symid.control.mobile_robot_study` with its data from :func:`selected_dataset`
-    (``learner`` guides the selection): per seed, the policy computed on the learned
-    model -- fitted by ``regressor``, default the study's SNGP -- and the one computed
-    on the true model both drive the true robot; ``ratio = R_true / R_learned`` (1 at
-    parity).
+    (``learner`` guides the selection, ``problem`` gives the buffer, default
+    :func:`mobile_robot_problem`; e.g. ``mobile_robot_problem(options={"random_fraction":
+    0.2, "noise_std": 0.002})`` selects from measured, noisy poses): per seed, the policy
+    computed on the learned model -- fitted by ``regressor``, default the study's SNGP --
+    and the one computed on the true model both drive the true robot;
+    ``ratio = R_true / R_learned`` (1 at parity).
     """
     from symid.control import mobile_robot_study
 
     return mobile_robot_study(
         seeds, n_samples=n_samples, regressor=regressor,
-        dataset=lambda s: selected_dataset(method, s, n_samples, n_r, learner=learner))
+        dataset=lambda s: selected_dataset(method, s, n_samples, n_r, problem=problem,
+                                           learner=learner))
