@@ -522,6 +522,10 @@ def test_samples_ratio_is_the_ratio_of_medians_with_an_interval_around_it():
     assert row["low"] < 12 / 30          # a resample with 3 of random's never-runs: 0
     again = study.samples_ratio(permit + random, variable="x")
     assert again.to_dict("records") == [row]                   # seeded resampling
+    both = study.samples_ratio(permit + random, reference=("random", "permit"), variable="x")
+    assert both[["method", "reference"]].values.tolist() == [["permit", "random"],
+                                                             ["random", "permit"]]
+    assert both["ratio"][1] == pytest.approx(24 / 12)
     wider = study.samples_ratio(permit + random, variable="x", confidence=0.99)
     assert wider["low"][0] <= row["low"] and wider["high"][0] >= row["high"]
 

@@ -376,7 +376,7 @@ def _median_ratio(a, b, axis=-1):
         return np.median(a, axis=axis) / np.median(b, axis=axis)
 
 
-def _interval(bootstrap, a, b, confidence, n_resamples, seed) -> tuple[float, float]:
+def _interval(a, b, confidence, n_resamples, seed) -> tuple[float, float]:
     """Percentile interval of the bootstrap distribution of :func:`_median_ratio`.
 
     The quantiles are order statistics (no interpolation), so a distribution holding
@@ -384,6 +384,8 @@ def _interval(bootstrap, a, b, confidence, n_resamples, seed) -> tuple[float, fl
     it can; resamples where both medians are ``inf`` (ratio undefined) are left out.
     """
     import warnings
+
+    from scipy.stats import bootstrap
 
     with warnings.catch_warnings(), np.errstate(divide="ignore", invalid="ignore"):
         warnings.simplefilter("ignore")
@@ -414,8 +416,8 @@ def samples_ratio(records, reference: str = "random", variable: str = "all",
     ----------
     records : sequence of dict
         :func:`run_selection` records.
-    reference : str, default="random"
-        The :func:`method_key` the others are compared with.
+    reference : str or sequence of str, default="random"
+        The :func:`method_key` the others are compared with (several: rows for each).
     variable : str, default="all"
         A modelled variable, or ``all`` (every variable below its threshold).
     thresholds : dict, optional
@@ -432,23 +434,22 @@ def samples_ratio(records, reference: str = "random", variable: str = "all",
         (``low``/``high`` NaN when a method has fewer than two runs); no row for a
         problem without runs of ``reference``.
     """
-    from scipy.stats import bootstrap
-
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"samples_ratio: confidence must be in (0, 1), got {confidence!r}")
     values = _needed_values(records, thresholds)
     rows = []
-    for (problem, var, method), item in values.items():
-        ref = values.get((problem, var, reference))
-        if var != variable or method == reference or ref is None:
-            continue
-        a, b = np.asarray(item["values"], float), np.asarray(ref["values"], float)
-        low = high = np.nan
-        if a.size > 1 and b.size > 1:
-            low, high = _interval(bootstrap, a, b, confidence, n_resamples, seed)
-        rows.append({"problem": problem, "method": method, "reference": reference,
-                     "runs": a.size, "reference_runs": b.size,
-                     "ratio": float(_median_ratio(a, b)), "low": low, "high": high})
+    for ref_key in [reference] if isinstance(reference, str) else list(reference):
+        for (problem, var, method), item in values.items():
+            ref = values.get((problem, var, ref_key))
+            if var != variable or method == ref_key or ref is None:
+                continue
+            a, b = np.asarray(item["values"], float), np.asarray(ref["values"], float)
+            low = high = np.nan
+            if a.size > 1 and b.size > 1:
+                low, high = _interval(a, b, confidence, n_resamples, seed)
+            rows.append({"problem": problem, "method": method, "reference": ref_key,
+                         "runs": a.size, "reference_runs": b.size,
+                         "ratio": float(_median_ratio(a, b)), "low": low, "high": high})
     return pd.DataFrame(rows, columns=["problem", "method", "reference", "runs",
                                        "reference_runs", "ratio", "low", "high"])
 
@@ -498,6 +499,7 @@ def selection_markdown(records, out_dir=None, at=None) -> str:
     with ``out_dir``, the curve figure (written there)."""
     curves = selection_curves(records)
     needed = samples_needed(records)
+    all_ratios = samples_ratio(records, reference=REFERENCES)
     parts = ["# Sample selection (Derner et al., \"Model Learning with Sample Selection\")"]
     for problem in dict.fromkeys(curves["problem"]):
         parts.append(f"\n## {problem}\n\nTest RMSE of the best of the n_r models, "
@@ -506,8 +508,7 @@ def selection_markdown(records, out_dir=None, at=None) -> str:
         parts.append("\nSamples needed: first training-set size with test RMSE below the "
                      "threshold (runs that never reach it count as not reached).\n")
         parts.append(samples_table(needed[needed["problem"] == problem]))
-        ratios = pd.concat([samples_ratio(records, reference=ref) for ref in REFERENCES])
-        ratios = ratios[ratios["problem"] == problem]
+        ratios = all_ratios[all_ratios["problem"] == problem]
         if len(ratios):
             parts.append("\nSamples needed until every variable is below its threshold, "
                          "relative to an uninformed method: ratio of the medians "
