@@ -385,10 +385,12 @@ def _interval(a, b, confidence, n_resamples, seed) -> tuple[float, float]:
     """
     import warnings
 
-    from scipy.stats import bootstrap
+    from scipy.stats import DegenerateDataWarning, bootstrap
 
-    with warnings.catch_warnings(), np.errstate(divide="ignore", invalid="ignore"):
-        warnings.simplefilter("ignore")
+    # all runs alike is a valid (zero-width) case; scipy's spread of a distribution that
+    # holds inf is NaN, which this interval does not use
+    with warnings.catch_warnings(), np.errstate(invalid="ignore"):
+        warnings.simplefilter("ignore", DegenerateDataWarning)
         dist = bootstrap((a, b), _median_ratio, vectorized=True, paired=False,
                          n_resamples=n_resamples, method="percentile",
                          rng=np.random.default_rng(seed)).bootstrap_distribution
