@@ -10,6 +10,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from symid.cli._common import UserError, out
+from symid.cli._progress import compile_notice, stages, warnings_as_lines
 
 PREFIX = "gym:"
 
@@ -68,10 +69,16 @@ def control(
                                         "evaluation (a smoke run).")] = False,
     method: Annotated[str, typer.Option(help="SR engine of the models: sngp or "
                                         "mggp.")] = "sngp",
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display (the "
+                                        "warnings are still shown).")] = False,
 ):
-    """Learn models of a gymnasium env from random actions, then control the real env."""
-    from symid.control import evaluate_env_policy, learn_env_policy
-    from symid.control._gym_adapters import make_env
+    """Learn models of a gymnasium env from random actions, then control the real env.
+
+    Symptoms of a policy that cannot work (the data showed no reward signal, the env
+    terminates episodes, the policy did worse than random actions) are shown as
+    ``warning:`` lines on stderr.
+    """
+    from symid.control import ControlWarning
 
     env_id = _env_id(env)
     regressor = _regressor(method, seed, quick)
@@ -81,22 +88,34 @@ def control(
         if value < least:
             raise UserError(f"{option} must be >= {least}, got {value}")
     start = time.perf_counter()
+    with warnings_as_lines(ControlWarning):
+        result, evaluation = _learn_and_evaluate(env_id, samples, seed, opts, regressor,
+                                                 gamma, method, quiet)
+    _report(result, evaluation, time.perf_counter() - start, method)
+
+
+def _learn_and_evaluate(env_id: str, samples: int, seed: int, opts: dict, regressor,
+                        gamma: float, method: str, quiet: bool):
+    """The learned policy and its evaluation, with the stages shown on stderr."""
+    from symid.control import evaluate_env_policy, learn_env_policy
+    from symid.control._gym_adapters import make_env
+
     environment = make_env(env_id)
     try:
-        with out.status(f"{env_id}: starting ...") as status:
+        compile_notice(method.upper(), quiet)
+        with stages(quiet) as show:
             def stage(text):
-                status.update(f"{env_id}: {text} ...")
+                show(f"{env_id}: {text}")
 
             result = learn_env_policy(environment, n_samples=samples, seed=seed,
                                       grid_points=opts["grid"], n_actions=opts["actions"],
-                                      regressor=regressor, gamma=gamma,
-                                      on_stage=stage)
+                                      regressor=regressor, gamma=gamma, on_stage=stage)
             stage(f"running {opts['episodes']} episodes of the policy and of random actions")
             evaluation = evaluate_env_policy(environment, result.policy, opts["episodes"],
                                              seed=seed)
     finally:
         environment.close()
-    _report(result, evaluation, time.perf_counter() - start, method)
+    return result, evaluation
 
 
 def _report(result, evaluation, seconds: float, method: str = "sngp") -> None:
@@ -113,8 +132,9 @@ def _report(result, evaluation, seconds: float, method: str = "sngp") -> None:
     out.print(f"reward model: training RMSE {result.reward_rmse():.3g}")
     vi = result.value_iteration
     t = result.timings
+    sweeps = f"{vi.n_sweeps} sweep" + ("" if vi.n_sweeps == 1 else "s")
     out.print(f"value iteration: {vi.grid}, {len(vi.actions)} actions, gamma {vi.gamma:g}: "
-              f"{vi.n_sweeps} sweeps in {t['value_iteration']:.2f} s "
+              f"{sweeps} in {t['value_iteration']:.2f} s "
               f"({'converged' if vi.converged else 'not converged'}; "
               f"{vi.n_clipped} model transitions left the grid)")
     out.print(f"time: collecting {t['collect']:.2f} s, models {t['model']:.2f} s, "

@@ -9,6 +9,7 @@ import typer
 from rich.table import Table
 
 from symid.cli._common import out
+from symid.cli._progress import compile_notice, stages
 
 
 def demo(
@@ -18,15 +19,25 @@ def demo(
     quick: Annotated[bool, typer.Option(help="Coarser value-iteration grid (CI).")] = False,
     out_dir: Annotated[Path, typer.Option("--out", help="Directory of the plots.")] = Path(
         "symid-demo"),
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ):
     """Learn the mobile robot from 24 transitions, the pendulum from 5 s, and swing it up."""
+    _robot(seed, n_train, n_jobs, quiet)
+    _pendulum(seed, n_jobs, quiet)
+    _swing_up(seed, n_jobs, quick, out_dir, quiet)
+
+
+def _robot(seed: int, n_train: int, n_jobs, quiet: bool) -> None:
     from symid.experiments import run_demo
 
     out.print(f"Unicycle mobile robot, Euler, Ts = 0.05 s: learning x, y, phi at the next "
               f"step from {n_train} random transitions (SNGP, default settings) ...")
-    if not _kernels_cached():
-        out.print("First run: compiling the SNGP engine (about half a minute, once) ...")
-    result = run_demo(n_train=n_train, seed=seed, n_jobs=n_jobs)
+    compile_notice("SNGP", quiet)
+    with stages(quiet) as stage:
+        def on_target(target, j, n):
+            stage(f"mobile robot: learning {target} ({j + 1}/{n})")
+
+        result = run_demo(n_train=n_train, seed=seed, n_jobs=n_jobs, on_target=on_target)
     table = Table(title=f"Next-state models (test RMSE on {result.n_test} fresh transitions)")
     for col in ("target", "learned model", "true model", "test RMSE", "time (s)"):
         table.add_column(col)
@@ -35,16 +46,16 @@ def demo(
     out.print(table)
     verdict = "all three models recovered" if result.recovered else "not every model recovered"
     out.print(f"{verdict} (criterion: test RMSE < 1e-8)")
-    _pendulum(seed, n_jobs)
-    _swing_up(seed, n_jobs, quick, out_dir)
 
 
-def _pendulum(seed: int, n_jobs) -> None:
+def _pendulum(seed: int, n_jobs, quiet: bool) -> None:
     from symid.experiments import run_pendulum_demo
 
     out.print("\nLab pendulum (DC motor, Coulomb friction, Ts = 0.05 s): learning alpha and "
               "omega at the next step from 5 s of random input (100 samples) ...")
-    result = run_pendulum_demo(seed=seed, n_jobs=n_jobs)
+    with stages(quiet) as stage:
+        stage("pendulum: learning alpha and omega (2 SNGP fits)")
+        result = run_pendulum_demo(seed=seed, n_jobs=n_jobs)
     table = Table(title=f"Pendulum models, errors on a fresh 5-s random-input log "
                         f"({result.n_test} steps)")
     for col in ("state", "one-step RMSE", "5-s RMSE_sim", "5-s full sim", "time (s)"):
@@ -59,13 +70,16 @@ def _pendulum(seed: int, n_jobs) -> None:
               "the full simulation feeds back both (alpha in rad, omega in rad/s).")
 
 
-def _swing_up(seed: int, n_jobs, quick: bool, out_dir: Path) -> None:
+def _swing_up(seed: int, n_jobs, quick: bool, out_dir: Path, quiet: bool) -> None:
     from symid.experiments._swing_up_demo import run_swing_up_demo
 
     out.print("\nSwing-up: value iteration on the learned model (reward -(0.5|pi - |alpha|| "
               "+ 0.01|omega|) - 0.05|u|, gamma = 0.95), the greedy policy run on the true "
               "pendulum ...")
-    r = run_swing_up_demo(seed=seed, quick=quick, out_dir=out_dir, n_jobs=n_jobs)
+    with stages(quiet) as stage:
+        stage("swing-up: learning the model, value iteration on it and on the true "
+              "simulator, running both policies")
+        r = run_swing_up_demo(seed=seed, quick=quick, out_dir=out_dir, n_jobs=n_jobs)
     out.print(f"[bold]{r.equations['omega']}[/bold]")
     table = Table(title=f"Swing-up from hanging down, 10 s ({r.grid})")
     for col in ("policy computed on", "swung up", "discounted return"):
@@ -81,8 +95,3 @@ def _swing_up(seed: int, n_jobs, quick: bool, out_dir: Path) -> None:
     for path in r.plots:
         out.print(f"plot: {path}")
 
-
-def _kernels_cached() -> bool:
-    import symid.sr
-
-    return any((Path(symid.sr.__file__).parent / "__pycache__").glob("*.nbi"))

@@ -13,10 +13,12 @@ environment with Box observation and action spaces of small dimension:
    with ``n_actions`` evenly spaced values per action dimension over the action box;
 4. the greedy policy, which maps a raw observation to an action in the action box.
 
-:func:`evaluate_env_policy` runs a policy on the *real* environment and reports its
-mean episode return next to that of uniformly random actions from the same initial
-states.  The value iteration knows no terminal states: it suits envs that run until
-truncated (``Pendulum-v1``) better than envs whose episodes end on success or failure.
+The value iteration knows no terminal states: it suits envs that run until truncated
+(``Pendulum-v1``) better than envs whose episodes end on success or failure, and it
+needs data in which the reward depends on the state.  Both failures are reported as
+:class:`~symid.control.ControlWarning` (see :mod:`symid.control._diagnostics`);
+:func:`~symid.control.evaluate_env_policy` (in :mod:`symid.control._gym_evaluation`)
+compares a policy with random actions on the real env.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import numpy as np
 import pandas as pd
 from sklearn.base import clone
 
+from symid.control._diagnostics import warn_constant_reward, warn_termination
 from symid.control._grid import Grid
 from symid.control._gym_adapters import (
     ObservationAdapter,
@@ -37,7 +40,6 @@ from symid.control._gym_adapters import (
     make_env,
     observation_adapter,
 )
-from symid.control._rollout import env_rollout
 from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
 from symid.data import Dataset
 from symid.dynamics import StateSpaceModel
@@ -64,7 +66,8 @@ def _action_sampler(space, seed: int):
     return space.sample
 
 
-def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: int):
+def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: int,
+                        return_terminated: bool = False):
     """``n_samples`` random-action transitions as a Dataset of states, and their rewards.
 
     Returns
@@ -74,10 +77,13 @@ def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: 
     rewards : ndarray of shape (n_samples,)
         ``rewards[k]`` was received for the ``k``-th transition (in the order of
         ``data``'s sequences).
+    terminated : ndarray of bool, shape (n_samples,)
+        Only with ``return_terminated``: whether the env ended its episode by
+        termination (not truncation) at the ``k``-th transition.
     """
     rng = np.random.default_rng(seed)
     sample = _action_sampler(env.action_space, int(rng.integers(_SEED_HIGH)))
-    X, U, ids, rewards = [], [], [], []
+    X, U, ids, rewards, ends = [], [], [], [], []
     episode, k = 0, 0
     while k < n_samples:
         obs, _ = env.reset(seed=int(rng.integers(_SEED_HIGH)))
@@ -89,6 +95,7 @@ def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: 
             states.append(adapter(obs))
             actions.append(np.asarray(action, dtype=float).reshape(-1))
             rewards.append(float(r))
+            ends.append(bool(terminated))
             k += 1
             done = terminated or truncated
         X += states
@@ -99,6 +106,8 @@ def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: 
     data = Dataset.from_arrays(np.array(X), np.array(U), Ts=_sampling_period(env),
                                states=adapter.state_names, inputs=inputs, sequence_ids=ids,
                                angles=adapter.angles)
+    if return_terminated:
+        return data, np.asarray(rewards), np.asarray(ends, dtype=bool)
     return data, np.asarray(rewards)
 
 
@@ -233,6 +242,8 @@ class EnvPolicyResult:
     rewards : ndarray of shape (n_samples,)
     timings : dict
         Seconds spent collecting, fitting the models, and on value iteration.
+    terminated : ndarray of bool, shape (n_samples,), optional
+        Which transitions ended their episode by termination.
     """
 
     env_id: str
@@ -243,6 +254,7 @@ class EnvPolicyResult:
     data: Dataset
     rewards: np.ndarray
     timings: dict = field(default_factory=dict)
+    terminated: np.ndarray | None = None
 
     def equations(self, precision: int | None = 6) -> dict[str, str]:
         """The learned equations: every state's and ``"reward"``."""
@@ -309,6 +321,13 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, grid_points=41,
     -------
     EnvPolicyResult
 
+    Warns
+    -----
+    ControlWarning
+        When the env terminated episodes of the data (termination is not modelled),
+        when the learned reward does not depend on the visited states (the data showed
+        no reward signal), and when the value function is flat.
+
     Examples
     --------
     >>> from symid.sr import SNGPRegressor
@@ -317,6 +336,7 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, grid_points=41,
     ...                           regressor=sngp)
     >>> sorted(result.equations())
     ['reward', 'theta', 'theta_dot']
+    >>> from symid.control import evaluate_env_policy
     >>> evaluation = evaluate_env_policy("Pendulum-v1", result.policy, episodes=2)
     >>> bool(evaluation.mean > evaluation.random_mean)
     True
@@ -330,12 +350,16 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, grid_points=41,
     stage = on_stage or (lambda text: None)
     t0 = time.perf_counter()
     stage(f"collecting {n_samples} random-action transitions")
-    data, rewards = collect_transitions(env, adapter, n_samples, seed)
+    data, rewards, terminated = collect_transitions(env, adapter, n_samples, seed,
+                                                    return_terminated=True)
     t1 = time.perf_counter()
+    warn_termination(env_name(env), terminated, len(data.sequence_ids))
     grid = state_grid(adapter, data, grid_points)
     actions = action_set(env.action_space, n_actions, data)
     check_table_size(grid, actions)
     model, reward_model, fit_timings = _fit_models(data, rewards, regressor, seed, stage)
+    warn_constant_reward(env_name(env), reward_model, _reward_rows(data)[:, :len(data.states)],
+                         actions, rewards)
     stage(f"value iteration on {grid.n_total} grid points x {len(actions)} actions")
     reward = _reward_of(reward_model)
     result = value_iteration(model.predict_step, reward, grid, actions, gamma)
@@ -344,72 +368,4 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, grid_points=41,
                        env.action_space.shape)
     timings = {"collect": t1 - t0, **fit_timings, "value_iteration": result.timings["total"]}
     return EnvPolicyResult(env_name(env), policy, model, reward_model, result, data,
-                           rewards, timings)
-
-
-# ---------------------------------------------------------------------- evaluation
-@dataclass(frozen=True)
-class EnvEvaluation:
-    """Episode returns of a policy and of uniformly random actions on the real env.
-
-    Both run from the same initial states (the same reset seeds).
-
-    Attributes
-    ----------
-    returns, random_returns : ndarray of shape (episodes,)
-    """
-
-    returns: np.ndarray
-    random_returns: np.ndarray
-
-    @property
-    def mean(self) -> float:
-        return float(np.mean(self.returns))
-
-    @property
-    def std(self) -> float:
-        return float(np.std(self.returns))
-
-    @property
-    def random_mean(self) -> float:
-        return float(np.mean(self.random_returns))
-
-    @property
-    def random_std(self) -> float:
-        return float(np.std(self.random_returns))
-
-
-def evaluate_env_policy(env, policy, episodes: int = 10, seed: int = 0,
-                        max_steps: int | None = None) -> EnvEvaluation:
-    """Mean episode return of ``policy`` on the real env, and of random actions.
-
-    Parameters
-    ----------
-    env : gymnasium.Env or str
-    policy : callable
-        ``policy(obs) -> action`` (e.g. an :class:`EnvPolicy`).
-    episodes : int, default=10
-    seed : int, default=0
-        Seeds the resets (shared by both policies) and the random actions.
-    max_steps : int, optional
-        Cut episodes after this many steps (default: until the env ends them).
-
-    Returns
-    -------
-    EnvEvaluation
-    """
-    if episodes < 1:
-        raise ValueError(f"episodes must be >= 1, got {episodes}")
-    env = make_env(env)
-    check_box_spaces(env)
-    rng = np.random.default_rng(seed)
-    resets = [int(s) for s in rng.integers(_SEED_HIGH, size=episodes)]
-    sample = _action_sampler(env.action_space, int(rng.integers(_SEED_HIGH)))
-
-    def random_policy(_obs):
-        return sample()
-
-    def run(act):
-        return np.array([env_rollout(env, act, max_steps, seed=s).total for s in resets])
-
-    return EnvEvaluation(run(policy), run(random_policy))
+                           rewards, timings, terminated)

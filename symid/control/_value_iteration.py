@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from symid.control._diagnostics import is_flat, warn_flat_value
 from symid.control._grid import Grid
 
 
@@ -131,6 +132,11 @@ def value_iteration(transition, reward, grid: Grid, actions, gamma: float = 0.95
     Returns
     -------
     ValueIterationResult
+
+    Warns
+    -----
+    ControlWarning
+        When ``V`` ends flat over the grid (the reward does not depend on the state).
     """
     if not 0.0 <= gamma < 1.0:
         raise ValueError(f"gamma must be in [0, 1), got {gamma}")
@@ -164,6 +170,8 @@ def value_iteration(transition, reward, grid: Grid, actions, gamma: float = 0.95
             converged = True
             break
     t3 = time.perf_counter()
+    if is_flat(V, R):
+        warn_flat_value(V, len(history))
     return ValueIterationResult(V.copy(), best.copy(), grid, actions, float(gamma), converged,
                                 np.asarray(history), where.n_clipped, where.n_nonfinite,
                                 {"transitions": t1 - t0, "locate": t2 - t1, "sweeps": t3 - t2,

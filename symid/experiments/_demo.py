@@ -40,7 +40,8 @@ class DemoResult:
 
 
 def run_demo(n_train: int = 24, n_test: int = 1000, seed: int = 0, n_jobs: int | None = None,
-             verbose: int = 0, estimator: SNGPRegressor | None = None) -> DemoResult:
+             verbose: int = 0, estimator: SNGPRegressor | None = None,
+             on_target=None) -> DemoResult:
     """Learn the three next-state models of the unicycle robot and test them.
 
     Parameters
@@ -55,6 +56,9 @@ def run_demo(n_train: int = 24, n_test: int = 1000, seed: int = 0, n_jobs: int |
     verbose : int, default=0
     estimator : SNGPRegressor, optional
         Settings to use (cloned per target); defaults otherwise.
+    on_target : callable, optional
+        ``on_target(target, j, n_targets)`` is called as the fit of each target starts
+        (for progress displays).
     """
     from sklearn.base import clone
 
@@ -67,6 +71,8 @@ def run_demo(n_train: int = 24, n_test: int = 1000, seed: int = 0, n_jobs: int |
     base = estimator if estimator is not None else SNGPRegressor()
     rows = []
     for j, target in enumerate(robot.state_names):
+        if on_target is not None:
+            on_target(f"{target}_next", j, len(robot.state_names))
         est = clone(base).set_params(random_state=seed + j, n_jobs=n_jobs, verbose=verbose)
         start = time.perf_counter()
         est.fit(_frame(X, names), _series(X_next[:, j], f"{target}_next"))

@@ -1,24 +1,78 @@
-"""Progress reporting of long fits with rich."""
+"""Progress reporting of long fits with rich, on stderr, and whether the engine is compiled.
+
+symid's search kernels are compiled by numba on first use (tens of seconds) and cached
+next to the sources; :func:`needs_compiling` tells whether an engine's main kernel is
+neither compiled in this process nor in the cache, so that a progress display can say
+:data:`COMPILE_NOTICE` instead of looking stuck.
+"""
 
 from __future__ import annotations
 
+import importlib
 import threading
 from contextlib import contextmanager
+from pathlib import Path
+
+COMPILE_NOTICE = "compiling the engine, once"
+"""Shown while numba compiles an engine's kernels for the first time."""
+
+ENGINE_KERNELS = {
+    "SNGP": ("symid.sr._local_search", "run_generations"),
+    "MGGP": ("symid.sr._mggp_search", "breed"),
+    "BOSNGP": ("symid.sr._bo_kernels", "iterate_child"),
+}
+"""The compiled function at the heart of each engine's search, by progress label."""
+
+
+def kernel_compiled(dispatcher) -> bool:
+    """Whether a numba dispatcher is compiled in this process or has a cache index file.
+
+    Something that is not a numba dispatcher (or whose cache numba does not expose)
+    counts as compiled: no notice is better than a wrong one.
+    """
+    if getattr(dispatcher, "signatures", None):
+        return True
+    try:
+        index = dispatcher._cache._cache_file._index_path
+    except AttributeError:
+        return not hasattr(dispatcher, "signatures")
+    return Path(index).exists()
+
+
+def needs_compiling(engine: str = "SNGP") -> bool:
+    """Whether the first fit with ``engine`` (a key of :data:`ENGINE_KERNELS`) compiles."""
+    if engine not in ENGINE_KERNELS:
+        return False
+    module, name = ENGINE_KERNELS[engine]
+    return not kernel_compiled(getattr(importlib.import_module(module), name))
+
+
+def stderr_console():
+    """A rich console on stderr (progress must not mix with the results on stdout)."""
+    from rich.console import Console
+
+    return Console(stderr=True, highlight=False, soft_wrap=True)
 
 
 @contextmanager
 def epoch_progress(verbose: int, total: int, label: str = "SNGP", unit: str = "epochs"):
-    """Yield ``advance(step, n_steps, rmse)`` for a rich bar, or ``None`` when quiet."""
+    """Yield ``advance(step, n_steps, rmse)`` for a rich bar on stderr, or ``None`` when quiet.
+
+    When the engine of ``label`` still has to be compiled, a line says so first.
+    """
     if not verbose:
         yield None
         return
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    console = stderr_console()
+    if needs_compiling(label):
+        console.print(f"{label}: {COMPILE_NOTICE} (later runs load it from the cache) ...")
     lock = threading.Lock()
     columns = (TextColumn(label), BarColumn(),
                TextColumn("{task.completed}/{task.total} " + unit),
                TextColumn("best RMSE {task.fields[rmse]:.3e}"), TimeElapsedColumn())
-    with Progress(*columns, transient=False) as bar:
+    with Progress(*columns, transient=False, console=console) as bar:
         task = bar.add_task("fit", total=total, rmse=float("nan"))
         best = [float("inf")]
 
