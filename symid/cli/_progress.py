@@ -28,9 +28,9 @@ def stages(quiet: bool = False):
     """Yield ``stage(text)``: a spinner on stderr with the current stage and elapsed time.
 
     The spinner is transient (gone when the block ends) and drawn only on a terminal;
-    with ``quiet`` nothing is shown.
+    elsewhere (a log file, a pipe) and with ``quiet`` nothing is shown.
     """
-    if quiet:
+    if quiet or not err.is_terminal:
         yield _noop
         return
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn

@@ -32,9 +32,9 @@ FLAT_RTOL = 1e-6
 magnitude (or of the reward's) is flat: every state is as good as any other."""
 
 WORSE_SE = 2.0
-"""A policy is worse than random actions when its mean return, paired episode by episode
-with random actions from the same initial state, is lower by more than this many standard
-errors of the paired differences (by any amount with one episode)."""
+"""A policy is worse than random actions when its returns, paired episode by episode with
+those of random actions from the same initial states, are lower in every episode, or lower
+on average by more than this many standard errors of the paired differences."""
 
 
 class ControlWarning(UserWarning):
@@ -143,12 +143,13 @@ def warn_flat_value(V: np.ndarray, n_sweeps: int, stacklevel: int = 2) -> None:
 
 # ---------------------------------------------------------------------- evaluation
 def worse_than_random(returns, random_returns) -> bool:
-    """Whether ``returns`` fall short of ``random_returns`` (paired) by more than
-    :data:`WORSE_SE` standard errors."""
+    """Whether ``returns`` fall short of ``random_returns`` (paired by initial state): in
+    every episode, or on average by more than :data:`WORSE_SE` standard errors."""
     d = np.asarray(returns, dtype=float) - np.asarray(random_returns, dtype=float)
-    mean = float(np.mean(d))
+    if np.all(d < 0):
+        return True
     se = float(np.std(d, ddof=1) / np.sqrt(len(d))) if len(d) > 1 else 0.0
-    return mean < 0 and mean < -WORSE_SE * se
+    return float(np.mean(d)) < -WORSE_SE * se
 
 
 def warn_worse_than_random(env_id: str, evaluation, stacklevel: int = 2) -> bool:

@@ -50,8 +50,8 @@ class EnvEvaluation:
 
     @property
     def worse_than_random(self) -> bool:
-        """Whether the policy did worse than random actions (paired by initial state,
-        by more than two standard errors of the differences)."""
+        """Whether the policy did worse than random actions: in every episode, or on
+        average by more than two standard errors of the paired differences."""
         return worse_than_random(self.returns, self.random_returns)
 
 
