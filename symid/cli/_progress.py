@@ -13,7 +13,7 @@ from contextlib import contextmanager
 
 from rich.markup import escape
 
-from symid.sr._progress import COMPILE_NOTICE, needs_compiling, stderr_console
+from symid.sr._progress import compile_message, needs_compiling, stderr_console
 
 err = stderr_console()
 """The console of progress and warnings (stderr)."""
@@ -52,8 +52,7 @@ def compile_notice(engine: str = "SNGP", quiet: bool = False) -> bool:
     """
     if quiet or not needs_compiling(engine):
         return False
-    err.print(f"{engine}: {COMPILE_NOTICE} (tens of seconds; later runs load it from the "
-              "cache) ...")
+    err.print(compile_message(engine))
     return True
 
 

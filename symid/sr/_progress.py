@@ -47,6 +47,12 @@ def needs_compiling(engine: str = "SNGP") -> bool:
     return not kernel_compiled(getattr(importlib.import_module(module), name))
 
 
+def compile_message(engine: str) -> str:
+    """The line that announces the first compilation of ``engine``."""
+    return (f"{engine}: {COMPILE_NOTICE} (tens of seconds; later runs load it from the "
+            "cache) ...")
+
+
 def stderr_console():
     """A rich console on stderr (progress must not mix with the results on stdout)."""
     from rich.console import Console
@@ -67,7 +73,7 @@ def epoch_progress(verbose: int, total: int, label: str = "SNGP", unit: str = "e
 
     console = stderr_console()
     if needs_compiling(label):
-        console.print(f"{label}: {COMPILE_NOTICE} (later runs load it from the cache) ...")
+        console.print(compile_message(label))
     lock = threading.Lock()
     columns = (TextColumn(label), BarColumn(),
                TextColumn("{task.completed}/{task.total} " + unit),
