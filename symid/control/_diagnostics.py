@@ -37,6 +37,11 @@ those of random actions from the same initial states, are lower in every episode
 on average by more than this many standard errors of the paired differences."""
 
 
+MAX_STATES = 2000
+"""At most this many visited states (evenly spaced in the log) are checked, so that the
+``states x actions`` evaluation stays small."""
+
+
 class ControlWarning(UserWarning):
     """A learned control problem shows a symptom of a policy that cannot work."""
 
@@ -55,7 +60,7 @@ def reward_state_spread(reward_model, states: np.ndarray, actions: np.ndarray,
     reward_model : Predictor
         ``predict(Z)`` of rows ``(x, u)``.
     states : ndarray of shape (K, n)
-        The visited states.
+        The visited states (at most :data:`MAX_STATES` of them, evenly spaced, are used).
     actions : ndarray of shape (A, m)
         The action set of the value iteration.
     rewards : ndarray of shape (K,)
@@ -69,6 +74,8 @@ def reward_state_spread(reward_model, states: np.ndarray, actions: np.ndarray,
         The range of the reward over all visited (state, action) pairs and the logged
         rewards.
     """
+    states = np.asarray(states, dtype=float)
+    states = states[::-(-len(states) // MAX_STATES)] if len(states) > MAX_STATES else states
     k, a = len(states), len(actions)
     rows = np.concatenate([np.repeat(states, a, axis=0), np.tile(actions, (k, 1))], axis=1)
     with np.errstate(all="ignore"):
