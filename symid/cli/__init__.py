@@ -1,7 +1,10 @@
 """The ``symid`` command: a thin shell over the library.
 
-``main(argv) -> int`` runs one command in-process (the tests call it); user
-errors print one line on stderr and give exit code 2, never a traceback.
+``main(argv) -> int`` runs one command in-process (the tests call it).  Exit codes:
+0 success, 2 a user error (one line on stderr, never a traceback), 70 an unexpected
+exception, i.e. a bug in symid (one line saying so and naming the log file that holds
+the traceback; ``symid --debug`` or ``SYMID_DEBUG=1`` prints the traceback instead),
+130 an interrupted ``symid reproduce``.
 """
 
 from __future__ import annotations
@@ -15,8 +18,10 @@ from rich.console import Console
 from rich.markup import escape
 
 import symid
-from symid.cli._common import UserError, make_regressor, out, read_csv
+from symid.cli import _crash
+from symid.cli._common import UserError, make_regressor, os_error_message, out
 from symid.cli._control import control
+from symid.cli._csv import read_csv
 from symid.cli._demo import demo
 from symid.cli._experiments import report, reproduce, runs
 from symid.cli._show import show
@@ -32,7 +37,9 @@ app.command()(report)
 app.command()(runs)
 app.command()(control)
 
-__all__ = ["UserError", "app", "main", "run"]
+__all__ = ["EXIT_BUG", "EXIT_USAGE", "UserError", "app", "main", "run"]
+EXIT_BUG, EXIT_USAGE = _crash.EXIT_BUG, _crash.EXIT_USAGE
+_state = {"debug": False}
 
 
 def _version(value: bool):
@@ -43,8 +50,13 @@ def _version(value: bool):
 
 @app.callback()
 def _root(version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
-                                                help="Print the version and exit.")] = False):
+                                                help="Print the version and exit.")] = False,
+          debug: Annotated[bool, typer.Option(
+              "--debug", help="Show the Python traceback of an internal error (also: "
+                              f"environment variable {_crash.DEBUG_ENV}=1).")] = False):
     """symid: analytic models of robot dynamics from small data sets."""
+    if debug:
+        _state["debug"] = True
 
 
 Opt = typer.Option
@@ -62,12 +74,15 @@ def fit(
                                       "all others).")] = None,
     narx: Annotated[str | None, Opt(help="'ny,nu': fit a NARX model with these lags.")] = None,
     angles: Annotated[str | None, Opt(help="Comma-separated angle columns (wrapped).")] = None,
-    time: Annotated[str | None, Opt(help="Time column (default 't' when present).")] = None,
-    sequence: Annotated[str | None, Opt(help="Sequence-id column (default 'sequence' when "
-                                        "present).")] = None,
+    time: Annotated[str | None, Opt(help="Time column (default: a column named t or "
+                                  "time).")] = None,
+    sequence: Annotated[str | None, Opt(help="Sequence-id (run) column (default: a column "
+                                        "named sequence, run, episode, traj or "
+                                        "trajectory).")] = None,
     ts: Annotated[float | None, Opt("--ts", help="Sampling period (s), when there is no time "
                                     "column.")] = None,
-    drop_nan: Annotated[bool, Opt(help="Drop rows with missing values (counted).")] = False,
+    drop_nan: Annotated[bool, Opt(help="Drop rows with NaN, infinite or empty cells "
+                                  "(counted) instead of refusing them.")] = False,
     validation: Annotated[str | None, Opt(help="A fraction held out (rows of a table, whole "
                                           "sequences of a trajectory log) or a CSV file; with "
                                           "--method bosngp and --states it also selects the "
@@ -92,6 +107,9 @@ def fit(
                                    "mggp).")] = 1,
     n_jobs: Annotated[int | None, Opt(help="Parallel threads (SNGP and MGGP restarts, "
                                       "BOSNGP children).")] = None,
+    time_limit: Annotated[float | None, Opt(help="Wall-time budget (s) of a learner's fit "
+                                            "(a dynamic model has one learner per "
+                                            "variable); default: none.")] = None,
     phases: Annotated[int, Opt(help="BOSNGP phases: 1 or 2 (feature mixing).")] = 2,
     n_models: Annotated[int, Opt(help="BOSNGP models in the population.")] = 50,
     n_iterations: Annotated[int, Opt(help="BOSNGP mutations tried per child.")] = 50,
@@ -108,7 +126,8 @@ def fit(
     frame = read_csv(data)
     est = make_regressor(
         method, dict(functions=functions, max_depth=max_depth, population_size=population_size,
-                     n_jobs=n_jobs, random_state=seed, verbose=0 if quiet else 1),
+                     n_jobs=n_jobs, time_limit=time_limit, random_state=seed,
+                     verbose=0 if quiet else 1),
         dict(sngp=dict(n_features=n_features, n_epochs=n_epochs, epoch_length=epoch_length,
                        n_restarts=n_restarts),
              bosngp=dict(n_features=n_features, phases=phases, n_models=n_models,
@@ -128,21 +147,33 @@ def fit(
         raise UserError("give --target COLUMN (a table) or --states x,y,... (a dynamic model)")
     from symid.cli._table import fit_table
 
-    fit_table(frame, data, target, inputs, validation, est, seed, out_path, prior)
+    fit_table(frame, data, target, inputs, validation, est, seed, out_path, prior, drop_nan)
+
+
+def _error(text: str) -> None:
+    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[red]error:[/red] {escape(text)}")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line in-process; returns the exit code."""
+    """Run the command line in-process; returns the exit code (see the module docstring)."""
     from symid.integrate import SimulationDiverged
 
+    _state["debug"] = _crash.debug_from_env()
     try:
         app(args=argv, prog_name="symid")
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except (UserError, ValueError, FileNotFoundError, SimulationDiverged) as exc:
-        Console(stderr=True, highlight=False, soft_wrap=True).print(
-            f"[red]error:[/red] {escape(str(exc))}")
-        return 2
+        _error(str(exc))
+        return EXIT_USAGE
+    except OSError as exc:  # the file system said no: a directory, no permission, disk full
+        _error(os_error_message(exc))
+        return EXIT_USAGE
+    except Exception as exc:  # noqa: BLE001 -- the last line of defence: a bug in symid
+        if _state["debug"]:
+            raise
+        _error(_crash.bug_message(exc, _crash.write_log(exc, argv)))
+        return EXIT_BUG
     return 0
 
 

@@ -1,4 +1,4 @@
-"""What every command shares: the console, user errors, reading CSV files, option lists."""
+"""What every command shares: the console, user errors, option lists, the learners."""
 
 from __future__ import annotations
 
@@ -13,23 +13,14 @@ class UserError(Exception):
     """A mistake in the command line or the data; reported without a traceback."""
 
 
-def read_csv(path: Path):
-    """A CSV file (or a Parquet file, by its extension) as a DataFrame."""
-    import pandas as pd
-
-    if not path.exists():
-        raise UserError(f"no such file: {path}")
-    if path.suffix.lower() in (".parquet", ".pq"):
-        from symid.data._dataset import read_parquet
-
-        try:
-            return read_parquet(path)
-        except ImportError as exc:
-            raise UserError(str(exc)) from None
-    try:
-        return pd.read_csv(path)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise UserError(f"{path}: cannot read as CSV: {exc}") from None
+def os_error_message(exc: OSError) -> str:
+    """One line for an error of the file system: the file and what went wrong."""
+    reason = exc.strerror or str(exc)
+    if isinstance(exc, IsADirectoryError):
+        reason = "is a directory, not a file"
+    elif isinstance(exc, FileNotFoundError) and exc.filename is not None:
+        reason = "no such file or directory (does its folder exist?)"
+    return f"{exc.filename}: {reason}" if exc.filename is not None else reason
 
 
 def names(text: str | None) -> list[str]:

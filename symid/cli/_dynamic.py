@@ -6,18 +6,74 @@ from pathlib import Path
 
 from rich.table import Table
 
-from symid.cli._common import UserError, names, out, read_csv, read_prior
+from symid.cli._common import UserError, names, out, read_prior
+from symid.cli._csv import check_finite, check_variable_names, read_csv, where
 
 KINDS = ("next", "delta", "derivative")
 
 
+TIME_NAMES = ("t", "time")
+SEQUENCE_NAMES = ("sequence", "run", "episode", "traj", "trajectory")
+RUN_COLUMN = "__run__"
+
+
+def _detect(columns, candidates, used, what: str, flag: str) -> str | None:
+    """The one column whose name (any case) is among ``candidates``, if any."""
+    found = [c for c in columns if c.lower() in candidates and c not in used]
+    if len(found) > 1:
+        raise UserError(f"columns {found} could each be the {what} column; say which with "
+                        f"{flag} COLUMN")
+    return found[0] if found else None
+
+
+def _split_restarts(frame, time: str, path: Path):
+    """Without a sequence column, time going back marks the start of a new run: the
+    runs become sequences (said on the console) instead of being merged into one."""
+    import numpy as np
+    from pandas.api.types import is_numeric_dtype
+
+    if not is_numeric_dtype(frame[time]):
+        return frame, None
+    starts = np.flatnonzero(np.diff(frame[time].to_numpy(dtype=float)) < 0) + 1
+    if starts.size == 0:
+        return frame, None
+    frame = frame.copy()
+    frame[RUN_COLUMN] = np.searchsorted(starts, np.arange(len(frame)), side="right")
+    out.print(f"note: {path}: time {time!r} goes back at {where(path, starts)}: read as "
+              f"{starts.size + 1} runs (sequences); give --sequence COLUMN if a column "
+              "numbers the runs")
+    return frame, RUN_COLUMN
+
+
+def _time_and_sequence(frame, path, variables, time, sequence, ts):
+    """The time and sequence columns: given, or found by their usual names."""
+    columns = [str(c) for c in frame.columns]
+    used = set(variables)
+    if time is None:
+        time = _detect(columns, TIME_NAMES, used, "time", "--time")
+    if sequence is None:
+        sequence = _detect(columns, SEQUENCE_NAMES, used, "sequence (run)", "--sequence")
+    if time is None and ts is None:
+        raise UserError(f"{path}: no time column (none is named {' or '.join(TIME_NAMES)}); "
+                        "give --time COLUMN, or --ts SECONDS for the sampling period, and "
+                        f"--sequence COLUMN if the file holds several runs; columns are "
+                        f"{columns}")
+    if time is not None and sequence is None and time in columns:
+        frame, sequence = _split_restarts(frame, time, path)
+    return frame, time, sequence
+
+
 def _dataset(frame, path, states, inputs, outputs, time, sequence, ts, angles, drop_nan):
+    from pandas.api.types import is_numeric_dtype
+
     from symid.data import Dataset
 
-    columns = [str(c) for c in frame.columns]
-    time = time if time is not None else ("t" if "t" in columns else None)
-    sequence = sequence if sequence is not None else (
-        "sequence" if "sequence" in columns else None)
+    variables = [*states, *inputs, *outputs]
+    frame, time, sequence = _time_and_sequence(frame, path, variables, time, sequence, ts)
+    if not drop_nan:  # name the file's lines (the Dataset would name positions)
+        numeric = [c for c in [*variables, time] if c is not None and c in frame.columns
+                   and is_numeric_dtype(frame[c])]
+        check_finite(frame, list(dict.fromkeys(numeric)), path, drop_nan=False)
     try:
         return Dataset(frame, states=states, inputs=inputs, outputs=outputs, Ts=ts,
                        angles=angles, time=time, sequence=sequence, drop_nan=drop_nan)
@@ -90,6 +146,7 @@ def fit_dynamic(frame, path: Path, *, states, inputs, outputs, narx, target, val
                 time=time, sequence=sequence, ts=ts, angles=names(angles), drop_nan=drop_nan)
     if narx is not None and not spec["outputs"]:
         spec["outputs"], spec["states"] = spec["states"], []
+    check_variable_names([*spec["states"], *spec["inputs"], *spec["outputs"]], path)
     data = _dataset(frame, path, **spec)
     train, val = _validation_data(validation, data, spec, seed)
     modelled = spec["outputs"] if narx is not None else spec["states"]

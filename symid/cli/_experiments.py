@@ -66,6 +66,9 @@ def reproduce(
         return
     if name is None:
         raise UserError("give an experiment NAME (symid reproduce --list shows them)")
+    for flag, value in (("--runs", runs), ("--jobs", jobs), ("--dask-local", dask_local)):
+        if value is not None and value < 1:
+            raise UserError(f"{flag} must be at least 1, got {value}")
     exp = get_experiment(name)
     if smoke:
         exp = exp.smoke_profile()

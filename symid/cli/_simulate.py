@@ -41,6 +41,15 @@ def _list_systems() -> None:
     out.print(table)
 
 
+def _check_out(path: Path) -> None:
+    """Refuse, before simulating, an output path that cannot be written."""
+    if path.is_dir():
+        raise UserError(f"--out {path} is a directory; give a file name such as {path}/log.csv")
+    if not path.parent.is_dir():
+        raise UserError(f"--out {path}: the folder {path.parent} does not exist; create it "
+                        "first")
+
+
 def simulate(
     system: Annotated[str | None, typer.Argument(help="A system name (see --list).")] = None,
     protocol: Annotated[str | None, typer.Option(help="Data-collection protocol.")] = None,
@@ -63,6 +72,7 @@ def simulate(
         return
     if system is None or out_path is None:
         raise UserError("give a SYSTEM and --out data.csv (symid simulate --list shows systems)")
+    _check_out(out_path)
     params = _options(param or [])
     if not params:
         sim = make(system)

@@ -7,11 +7,12 @@ from pathlib import Path
 import numpy as np
 
 from symid.cli._common import UserError, names, out, read_prior
+from symid.cli._csv import check_finite, check_variable_names, file_lines
 
 
-def select_columns(frame, target: str, inputs: str | None, path: Path):
-    import pandas as pd
-
+def select_columns(frame, target: str, inputs: str | None, path: Path, drop_nan: bool = False):
+    """The input columns and the target column, checked: present, numeric, finite (or
+    dropped with ``drop_nan``), the target not among the inputs, distinct variable names."""
     columns = [str(c) for c in frame.columns]
     if target not in columns:
         raise UserError(f"{path}: no target column {target!r}; columns are {columns}")
@@ -19,17 +20,30 @@ def select_columns(frame, target: str, inputs: str | None, path: Path):
     missing = [c for c in chosen if c not in columns]
     if missing:
         raise UserError(f"{path}: no input column(s) {missing}; columns are {columns}")
+    if target in chosen:
+        raise UserError(f"{path}: the target {target!r} is also listed in --inputs; a model "
+                        "cannot use the column it predicts")
     chosen = chosen or [c for c in columns if c != target]
     if not chosen:
         raise UserError(f"{path}: no input columns besides the target {target!r}")
+    check_variable_names([*chosen, target], path)
     for col in [*chosen, target]:
-        if not pd.api.types.is_numeric_dtype(frame[col]):
-            bad = frame[col][~frame[col].map(_is_number)]
-            row = int(bad.index[0]) + 2 if len(bad) else "?"
-            raise UserError(f"{path}: column {col!r} is not numeric "
-                            f"(line {row}: {bad.iloc[0]!r})" if len(bad) else
-                            f"{path}: column {col!r} is not numeric")
+        _check_numeric(frame, col, path)
+    frame = check_finite(frame, [*chosen, target], path, drop_nan)
     return frame[chosen], frame[target]
+
+
+def _check_numeric(frame, col: str, path: Path) -> None:
+    import pandas as pd
+
+    if pd.api.types.is_numeric_dtype(frame[col]) or pd.api.types.is_bool_dtype(frame[col]):
+        return
+    bad = ~frame[col].map(_is_number).to_numpy()
+    if not bad.any():
+        raise UserError(f"{path}: column {col!r} is not numeric")
+    row = int(np.flatnonzero(bad)[0])
+    raise UserError(f"{path}: column {col!r} is not numeric (line "
+                    f"{file_lines(path, [row])[0]}: {frame[col].iloc[row]!r})")
 
 
 def _is_number(value) -> bool:
@@ -45,13 +59,15 @@ def _rmse(est, X, y) -> float:
 
 
 def fit_table(frame, path: Path, target: str, inputs: str | None, validation: str | None,
-              estimator, seed: int, out_path: Path | None, prior: Path | None = None) -> None:
+              estimator, seed: int, out_path: Path | None, prior: Path | None = None,
+              drop_nan: bool = False) -> None:
     """Fit ``target`` from the input columns; hold out a random fraction of rows.
 
     ``prior``: a TOML file whose constraints (those without ``target`` or with
-    ``target`` = the target column) go to ``estimator``'s ``prior``.
+    ``target`` = the target column) go to ``estimator``'s ``prior``.  ``drop_nan``:
+    rows with NaN, infinite or empty cells are dropped (and counted) instead of refused.
     """
-    X, y = select_columns(frame, target, inputs, path)
+    X, y = select_columns(frame, target, inputs, path, drop_nan)
     if prior is not None:
         pk = read_prior(prior, [target], list(X.columns), estimator)[0][target]
         if pk is not None:

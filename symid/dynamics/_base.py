@@ -9,7 +9,9 @@ from sklearn.base import BaseEstimator, clone
 
 from symid.data import Dataset, wrap_angle
 from symid.dynamics._predictor import Predictor
+from symid.dynamics._settings import check_meta
 from symid.expr import write_json
+from symid.expr._io import check_keys, get_mapping
 from symid.prior import PriorKnowledge
 
 
@@ -133,13 +135,46 @@ class DynamicModelBase(BaseEstimator):
         return {"params": params, "meta": self._meta(),
                 "models": {n: p.to_dict() for n, p in self.predictors_.items()}}
 
+    # the saved fitted attributes that hold names (subclasses), the modelled ones first
+    _META_NAMES: tuple[str, ...] = ()
+
     @classmethod
     def from_dict(cls, data: dict):
-        model = cls(**data["params"])
-        model._set_meta(data["meta"])
-        model.predictors_ = {n: Predictor.from_dict(d) for n, d in data["models"].items()}
+        """Inverse of :meth:`to_dict`, checked: known ``params`` with valid values, known
+        ``meta`` keys, and a model per modelled variable over known columns."""
+        params = get_mapping(data, "params")
+        check_keys(params, set(cls().get_params(deep=False)) - {"regressor", "prior"},
+                   "params")
+        model = cls(**params)
+        model._check_settings("params.")
+        meta = get_mapping(data, "meta")
+        check_meta(meta, cls._META_NAMES)
+        model._set_meta(meta)
+        models = get_mapping(data, "models")
+        model.predictors_ = {n: Predictor.from_dict(get_mapping(models, n, "models."),
+                                                    f"models.{n}.") for n in models}
+        model._check_predictors()
         model.models_ = {n: p.model for n, p in model.predictors_.items()}
         return model
+
+    def _check_settings(self, where: str = "") -> None:
+        """Raise a ``ValueError`` naming a setting with a bad value (subclasses)."""
+
+    def _regressor_pool(self) -> tuple[str, ...]:
+        """The columns a loaded variable's model may use (subclasses)."""
+        return ()
+
+    def _check_predictors(self) -> None:
+        modelled = getattr(self, self._META_NAMES[0])
+        pool = set(self._regressor_pool())
+        for name, p in self.predictors_.items():
+            if name not in modelled:
+                raise ValueError(f"models.{name} is not a modelled variable "
+                                 f"{list(modelled)} (meta.{self._META_NAMES[0]})")
+            unknown = [c for c in p.columns if c not in pool]
+            if unknown:
+                raise ValueError(f"models.{name}.columns has unknown column(s) {unknown}; "
+                                 f"known: {sorted(pool)}")
 
     def _meta(self) -> dict:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in self._meta_items()}

@@ -14,6 +14,7 @@ from symid.dynamics._base import (
     takes_prior,
 )
 from symid.dynamics._selection import Selection, check_validation, select_candidates
+from symid.dynamics._settings import check_narx
 from symid.expr import register_kind
 
 TARGETS = ("next", "delta")
@@ -86,12 +87,7 @@ class NARXModel(DynamicModelBase):
         :meth:`StateSpaceModel.fit`, for regressors that keep candidate models.
         """
         data = check_dataset(data)
-        if self.target not in TARGETS:
-            raise ValueError(f"target must be one of {list(TARGETS)}, got {self.target!r}")
-        for name, value, low in (("ny", self.ny, 1), ("nu", self.nu, 0),
-                                 ("random_state", self.random_state, 0)):
-            if not (isinstance(value, int | np.integer) and value >= low):
-                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        self._check_settings()
         outs = list(self.outputs) if self.outputs is not None else list(
             data.outputs or data.states)
         unknown = [o for o in outs if o not in data.variables]
@@ -116,6 +112,14 @@ class NARXModel(DynamicModelBase):
         self.selection_ = ({} if validation is None else
                            select_candidates(self, validation, priors, int(self.random_state)))
         return self
+
+    _META_NAMES = ("outputs_", "inputs_", "angles_", "regressor_names_")
+
+    def _check_settings(self, where: str = "") -> None:
+        check_narx(self, where)
+
+    def _regressor_pool(self) -> tuple[str, ...]:
+        return self.regressor_names_
 
     @property
     def lag(self) -> int:

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from symid.expr import LinearModel
+from symid.expr._io import get_mapping, get_strings
 
 
 class Predictor:
@@ -79,8 +80,14 @@ class Predictor:
         return {"columns": list(self.columns), "model": self.model.to_dict()}
 
     @classmethod
-    def from_dict(cls, data: dict) -> Predictor:
-        return cls(LinearModel.from_dict(data["model"]), data["columns"])
+    def from_dict(cls, data: dict, where: str = "") -> Predictor:
+        """Inverse of :meth:`to_dict`, checked (``where``: the key path in a file)."""
+        columns = get_strings(data, "columns", where)
+        model = LinearModel.from_dict(get_mapping(data, "model", where), f"{where}model.")
+        if len(model.variables) != len(columns):
+            raise ValueError(f"{where}model.variables has {len(model.variables)} name(s) but "
+                             f"{where}columns has {len(columns)}")
+        return cls(model, columns)
 
 
 def _central_differences(f, Z: np.ndarray) -> np.ndarray:

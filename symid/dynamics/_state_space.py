@@ -14,6 +14,7 @@ from symid.dynamics._base import (
     takes_prior,
 )
 from symid.dynamics._selection import Selection, check_validation, select_candidates
+from symid.dynamics._settings import check_state_space
 from symid.expr import register_kind
 
 TARGETS = ("next", "delta", "derivative")
@@ -137,14 +138,16 @@ class StateSpaceModel(DynamicModelBase):
                            select_candidates(self, validation, priors, int(self.random_state)))
         return self
 
+    _META_NAMES = ("states_", "inputs_", "angles_")
+
+    def _check_settings(self, where: str = "") -> None:
+        check_state_space(self, where)
+
+    def _regressor_pool(self) -> tuple[str, ...]:
+        return self.states_ + self.inputs_
+
     def _check_params(self, data) -> None:
-        if self.target not in TARGETS:
-            raise ValueError(f"target must be one of {list(TARGETS)}, got {self.target!r}")
-        integrate.scheme(self.integrator)
-        if not (isinstance(self.substeps, int | np.integer) and self.substeps >= 1):
-            raise ValueError(f"substeps must be an integer >= 1, got {self.substeps!r}")
-        if not (isinstance(self.random_state, int | np.integer) and self.random_state >= 0):
-            raise ValueError(f"random_state must be an integer >= 0, got {self.random_state!r}")
+        self._check_settings()
         regressors = set(data.states) | set(data.inputs)
         bad = [s for s in (self.states or ()) if s not in data.states]
         for name, cols in (self.model_inputs or {}).items():

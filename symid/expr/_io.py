@@ -7,6 +7,7 @@ loader that the kind registered.
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 from collections.abc import Callable
@@ -45,8 +46,67 @@ def write_json(path, kind: str, payload: dict) -> None:
     Path(path).write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
 
+def _non_finite(value, where: str = "") -> str | None:
+    """The key path of the first non-finite number in a parsed JSON value, if any."""
+    if isinstance(value, float):
+        return None if math.isfinite(value) else where or "(top level)"
+    items = (value.items() if isinstance(value, dict)
+             else enumerate(value) if isinstance(value, list) else ())
+    for key, item in items:
+        found = _non_finite(item, f"{where}[{key}]" if isinstance(key, int)
+                            else f"{where}.{key}" if where else str(key))
+        if found is not None:
+            return found
+    return None
+
+
+def _check_version(doc: dict) -> None:
+    version = doc.get("format_version")
+    if "format_version" not in doc:
+        raise ValueError("no format_version (symid writes \"format_version\": "
+                         f"{FORMAT_VERSION})")
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise ValueError(f"format_version must be an integer, got {version!r}")
+    if version < 1:
+        raise ValueError(f"format_version must be >= 1, got {version}")
+    if version > FORMAT_VERSION:
+        raise ValueError(f"format version {version} is newer than this symid understands "
+                         f"({FORMAT_VERSION}); upgrade symid")
+
+
+def _read(path: Path) -> dict:
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise FileNotFoundError(f"no such model file: {path}") from None
+    except IsADirectoryError:
+        raise IsADirectoryError(errno.EISDIR, "is a directory, not a model file",
+                                str(path)) from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a text (UTF-8) file, so not a symid model") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
+    except RecursionError:
+        raise ValueError(f"{path}: JSON nested too deeply to be a symid file") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a symid file (no \"format\": \"symid\" field)")
+    bad = _non_finite(doc)
+    if bad is not None:  # NaN / Infinity literals, or 1e309 that overflowed to inf
+        raise ValueError(f"{path}: {bad} is not a finite number (NaN, Infinity or too large "
+                         "for a float); symid never writes such numbers")
+    try:
+        _check_version(doc)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    return doc
+
+
 def load(path):
     """Load any saved symid object (a model, for now) from a JSON file.
+
+    The file is validated, not trusted: every number must be finite, the
+    ``format_version`` an integer this symid understands, and each kind's loader
+    checks its keys, types and values.
 
     Parameters
     ----------
@@ -55,24 +115,90 @@ def load(path):
     Raises
     ------
     ValueError
-        If the file is not valid JSON, not a symid file, or of an unknown kind.
+        If the file is not valid JSON, not a symid file, of an unknown kind, or does
+        not describe a valid object; the message names the offending key.
+    FileNotFoundError, IsADirectoryError
+        If there is no file at ``path``.
     """
     path = Path(path)
-    try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise FileNotFoundError(f"no such model file: {path}") from None
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise ValueError(f"{path}: not a symid file (no \"format\": \"symid\" field)")
-    if doc.get("format_version", 0) > FORMAT_VERSION:
-        raise ValueError(f"{path}: format version {doc['format_version']} is newer than "
-                         f"this symid understands ({FORMAT_VERSION}); upgrade symid")
+    doc = _read(path)
     kind = doc.get("kind")
-    if kind not in _LOADERS:
+    if not isinstance(kind, str) or kind not in _LOADERS:
         raise ValueError(f"{path}: unknown kind {kind!r}; known kinds: {sorted(_LOADERS)}")
     try:
         return _LOADERS[kind](doc)
     except (KeyError, TypeError, ValueError) as exc:
-        raise ValueError(f"{path}: invalid {kind} description: {exc}") from None
+        what = f"missing key {exc}" if isinstance(exc, KeyError) else str(exc)
+        raise ValueError(f"{path}: invalid {kind} description: {what}") from None
+
+
+# ---------------------------------------------------------------- field checks
+# Loaders use these to read a dict parsed from JSON; ``where`` is the key path of the
+# dict in the file (e.g. ``"models.x.model."``) so that an error names the full key.
+_MISSING = object()
+
+
+def _get(doc, key: str, where: str, default=_MISSING):
+    if not isinstance(doc, dict):
+        raise ValueError(f"{where.rstrip('.') or 'the file'} must be an object, got "
+                         f"{type(doc).__name__}")
+    if key in doc:
+        return doc[key]
+    if default is _MISSING:
+        raise ValueError(f"{where}{key} is missing")
+    return default
+
+
+def get_number(doc: dict, key: str, where: str = "", default=_MISSING) -> float:
+    """``doc[key]`` as a finite float (a JSON number, not text, not true/false)."""
+    value = _get(doc, key, where, default)
+    if value is None and default is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
+            value):
+        raise ValueError(f"{where}{key} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def get_numbers(doc: dict, key: str, where: str = "") -> list[float]:
+    """``doc[key]`` as a list of finite floats."""
+    value = _get(doc, key, where)
+    if not isinstance(value, list):
+        raise ValueError(f"{where}{key} must be a list of numbers, got {value!r}")
+    return [get_number({key: v}, key, where) for v in value]
+
+
+def get_string(doc: dict, key: str, where: str = "", default=_MISSING) -> str:
+    """``doc[key]`` as a string."""
+    value = _get(doc, key, where, default)
+    if not isinstance(value, str):
+        raise ValueError(f"{where}{key} must be a string, got {value!r}")
+    return value
+
+
+def get_strings(doc: dict, key: str, where: str = "", default=_MISSING) -> list[str] | None:
+    """``doc[key]`` as a list of strings (``None`` only when that is the default)."""
+    value = _get(doc, key, where, default)
+    if value is None and default is None:
+        return None
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ValueError(f"{where}{key} must be a list of strings, got {value!r}")
+    return list(value)
+
+
+def get_mapping(doc: dict, key: str, where: str = "", default=_MISSING) -> dict | None:
+    """``doc[key]`` as a dict (``None`` only when that is the default)."""
+    value = _get(doc, key, where, default)
+    if value is None and default is None:
+        return None
+    if not isinstance(value, dict):
+        raise ValueError(f"{where}{key} must be an object (a mapping), got {value!r}")
+    return value
+
+
+def check_keys(doc: dict, known, where: str) -> None:
+    """Refuse keys of ``doc`` that are not ``known``."""
+    unknown = sorted(set(doc) - set(known))
+    if unknown:
+        raise ValueError(f"{where.rstrip('.')} has unknown key(s) {unknown}; known: "
+                         f"{sorted(known)}")

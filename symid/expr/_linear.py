@@ -8,7 +8,15 @@ import numpy as np
 import sympy
 
 from symid.expr._diff import add, derivative, mul
-from symid.expr._io import register_kind, write_json
+from symid.expr._io import (
+    get_mapping,
+    get_number,
+    get_numbers,
+    get_string,
+    get_strings,
+    register_kind,
+    write_json,
+)
 from symid.expr._names import sanitize_names
 from symid.expr._tree import Const, Expr, compile_trees, parse
 
@@ -217,11 +225,19 @@ class LinearModel:
         }
 
     @classmethod
-    def from_dict(cls, data: dict) -> LinearModel:
-        """Inverse of :meth:`to_dict`."""
-        return cls(data["intercept"], data["coefficients"], data["features"],
-                   data["variables"], target=data.get("target", "y"),
-                   units=data.get("units"), metadata=data.get("metadata"))
+    def from_dict(cls, data: dict, where: str = "") -> LinearModel:
+        """Inverse of :meth:`to_dict`, checked: finite numbers, lists of names and
+        expressions; an error names the key (prefixed by ``where``, its path in a file)."""
+        features = get_strings(data, "features", where)
+        coefficients = get_numbers(data, "coefficients", where)
+        if len(coefficients) != len(features):
+            raise ValueError(f"{where}coefficients has {len(coefficients)} number(s) but "
+                             f"{where}features has {len(features)} feature(s)")
+        return cls(get_number(data, "intercept", where), coefficients, features,
+                   get_strings(data, "variables", where),
+                   target=get_string(data, "target", where, "y"),
+                   units=get_mapping(data, "units", where, None),
+                   metadata=get_mapping(data, "metadata", where, None))
 
     def save(self, path) -> None:
         """Write the model to a JSON file (read it back with :func:`symid.load`)."""
