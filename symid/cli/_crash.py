@@ -36,7 +36,7 @@ def log_dirs() -> list[Path]:
 
 def write_log(exc: BaseException, argv) -> Path | None:
     """Write the traceback of ``exc`` to a new, timestamped log file; its path (or None)."""
-    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S-%f")
     text = ("symid command: " + " ".join(["symid", *map(str, argv or sys.argv[1:])]) + "\n"
             + "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)))
     for folder in log_dirs():

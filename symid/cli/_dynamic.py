@@ -60,6 +60,9 @@ def _time_and_sequence(frame, path, variables, time, sequence, ts):
                         f"{columns}")
     if time is not None and sequence is None and time in columns:
         frame, sequence = _split_restarts(frame, time, path)
+    elif time is None and sequence is None:
+        out.print(f"note: {path} has no time and no sequence column: its {len(frame)} rows are "
+                  f"read as one run sampled every {ts:g} s (--sequence COLUMN names runs)")
     return frame, time, sequence
 
 
