@@ -232,3 +232,10 @@ def test_sanitised_collision_in_a_trajectory(tmp_path, capsys):
     frame.to_csv(path, index=False)
     assert _fit(path, "--states", "x", "--inputs", "u-1,u_1") == 2
     assert "variable 'u_1'" in capsys.readouterr().err
+
+
+def test_a_dataset_of_no_rows_says_so():
+    from symid.data import Dataset
+
+    with pytest.raises(ValueError, match="no data rows"):
+        Dataset(pd.DataFrame({"x": [], "u": []}), states=["x"], inputs=["u"], Ts=0.1)

@@ -336,16 +336,16 @@ def test_missing_file(tmp_path):
         symid.load(tmp_path / "missing.json")
 
 
-def test_json_round_trip_of_non_finite_numbers(tmp_path):
+def test_non_finite_numbers_are_written_as_standard_json_and_refused_on_load(tmp_path):
     m = LinearModel(np.inf, [np.nan, -np.inf, 1.0], ["x", "sin(y)", "x * y"], ["x", "y"])
     m.save(tmp_path / "m.json")
     def reject(name):
         raise AssertionError(f"non-standard JSON literal {name}")
 
     json.loads((tmp_path / "m.json").read_text(), parse_constant=reject)
-    back = symid.load(tmp_path / "m.json")
-    assert back.intercept == np.inf
-    np.testing.assert_array_equal(back.coefficients, m.coefficients)
+    # a model file is validated, not trusted: a non-finite coefficient is no model
+    with pytest.raises(ValueError, match="coefficients must be a finite number, got 'nan'"):
+        symid.load(tmp_path / "m.json")
 
 
 # ------------------------------------------------------------ derivatives

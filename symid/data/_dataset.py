@@ -79,6 +79,9 @@ class Dataset:
             raise ValueError(f"variable name(s) {reserved} are reserved for the columns "
                              f"{[SEQUENCE, STEP, 't']}; rename them")
         check_columns(frame, variables, time, sequence, self.angles)
+        if len(frame) == 0:
+            raise ValueError(f"the table has no data rows (only the columns "
+                             f"{[str(c) for c in frame.columns]})")
         seq = (frame[sequence].to_numpy() if sequence is not None
                else np.zeros(len(frame), dtype=int))
         if pd.isna(seq).any():

@@ -7,6 +7,8 @@ e.g. ``"params."``), so a bad value in a file is reported by its key.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from numbers import Real
 
 import numpy as np
 
@@ -20,7 +22,14 @@ def is_int(value, low: int) -> bool:
 
 
 def _names(value) -> bool:
-    return isinstance(value, list | tuple) and all(isinstance(v, str) for v in value)
+    """A sequence of strings (a list in a file; any sequence or array in Python)."""
+    return (isinstance(value, Sequence | np.ndarray) and not isinstance(value, str)
+            and all(isinstance(v, str) for v in value))
+
+
+def _positive(value) -> bool:
+    return (isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
+            and value > 0)
 
 
 def _fail(where: str, name: str, what: str, value) -> None:
@@ -53,8 +62,7 @@ def check_state_space(model, where: str = "") -> None:
     check_int(where, "substeps", model.substeps, 1)
     check_choice(where, "derivative", model.derivative, DERIVATIVES)
     cutoff = model.filter_cutoff
-    if cutoff is not None and (isinstance(cutoff, bool) or not isinstance(cutoff, int | float)
-                               or not math.isfinite(cutoff) or cutoff <= 0):
+    if cutoff is not None and not _positive(cutoff):
         _fail(where, "filter_cutoff", "a positive number of Hz or None", cutoff)
     check_optional_names(where, "states", model.states)
     inputs = model.model_inputs
@@ -85,8 +93,7 @@ def check_meta(meta: dict, names: tuple[str, ...], where: str = "meta.") -> None
             raise ValueError(f"{where}{key} is missing")
         if not _names(meta[key]):
             _fail(where, key, "a list of names", meta[key])
-    ts = meta.get("Ts_")
-    if isinstance(ts, bool) or not isinstance(ts, int | float) or not math.isfinite(ts) or ts <= 0:
-        _fail(where, "Ts_", "a positive number of seconds", ts)
+    if not _positive(meta.get("Ts_")):
+        _fail(where, "Ts_", "a positive number of seconds", meta.get("Ts_"))
     if not isinstance(meta.get("selection_", {}), dict):
         _fail(where, "selection_", "a mapping", meta["selection_"])
