@@ -28,7 +28,10 @@ from symid.cli._show import show
 from symid.cli._simulate import simulate
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="symid: analytic models of robot dynamics from small data sets.")
+                  help="symid: analytic models of robot dynamics from small data sets.",
+                  epilog="Exit codes: 0 done, 2 a mistake in the input or the options (one "
+                         "line on stderr), 70 an internal error (a bug in symid; the "
+                         "traceback goes to a log file), 130 interrupted.")
 app.command()(simulate)
 app.command()(show)
 app.command()(demo)

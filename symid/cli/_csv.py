@@ -77,12 +77,13 @@ def file_lines(path: Path, rows) -> list[int]:
     """Line numbers in ``path`` (1-based, the header is line 1) of data rows given by
     their 0-based positions in the DataFrame that :func:`read_csv` returned.
 
-    Blank lines (which pandas skips) and quoted line breaks are counted; for a Parquet
-    file, or a CSV file that does not scan as pandas read it, the position plus 2.
+    Blank lines (which pandas skips) and quoted line breaks are counted; a CSV file that
+    does not scan as pandas read it gets the position plus 2.  For a Parquet file: the
+    1-based row number.
     """
     rows = [int(r) for r in rows]
     if Path(path).suffix.lower() in PARQUET:
-        return [r + 2 for r in rows]
+        return [r + 1 for r in rows]
     starts: list[int] = []
     try:
         with open(path, newline="", encoding="utf-8-sig", errors="replace") as f:
