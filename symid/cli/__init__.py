@@ -10,6 +10,7 @@ the traceback; ``symid --debug`` or ``SYMID_DEBUG=1`` prints the traceback inste
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -157,11 +158,26 @@ def _error(text: str) -> None:
     Console(stderr=True, highlight=False, soft_wrap=True).print(f"[red]error:[/red] {escape(text)}")
 
 
+def _warning_line(message, category, filename, lineno, line=None) -> str:
+    """A warning as the user sees it: one line, without symid's source code."""
+    return f"warning: {message}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line in-process; returns the exit code (see the module docstring)."""
+    _state["debug"] = _crash.debug_from_env()
+    shown = warnings.formatwarning
+    if not _state["debug"]:
+        warnings.formatwarning = _warning_line
+    try:
+        return _main(argv)
+    finally:
+        warnings.formatwarning = shown
+
+
+def _main(argv: list[str] | None) -> int:
     from symid.integrate import SimulationDiverged
 
-    _state["debug"] = _crash.debug_from_env()
     try:
         app(args=argv, prog_name="symid")
     except SystemExit as exc:

@@ -46,17 +46,19 @@ def write_json(path, kind: str, payload: dict) -> None:
     Path(path).write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
 
-def _non_finite(value, where: str = "") -> str | None:
-    """The key path of the first non-finite number in a parsed JSON value, if any."""
-    if isinstance(value, float):
-        return None if math.isfinite(value) else where or "(top level)"
-    items = (value.items() if isinstance(value, dict)
-             else enumerate(value) if isinstance(value, list) else ())
-    for key, item in items:
-        found = _non_finite(item, f"{where}[{key}]" if isinstance(key, int)
-                            else f"{where}.{key}" if where else str(key))
-        if found is not None:
-            return found
+def _non_finite(doc) -> str | None:
+    """The key path of the first non-finite number in a parsed JSON value, if any
+    (iterative, so a deeply nested file cannot exhaust the stack)."""
+    stack = [("", doc)]
+    while stack:
+        where, value = stack.pop()
+        if isinstance(value, float) and not math.isfinite(value):
+            return where or "(top level)"
+        if isinstance(value, dict):
+            stack += [(f"{where}.{k}" if where else str(k), v)
+                      for k, v in reversed(list(value.items()))]
+        elif isinstance(value, list):
+            stack += [(f"{where}[{i}]", v) for i, v in reversed(list(enumerate(value)))]
     return None
 
 
