@@ -107,18 +107,23 @@ def test_reproduce_zero_jobs_in_process(tmp_path, capsys):
     assert "--jobs" in capsys.readouterr().err
 
 
-def test_time_limit_reaches_the_learner(tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize(("cls", "args"), [
+    ("SNGPRegressor", ["--target", "y"]),
+    ("MGGPRegressor", ["--target", "y", "--method", "mggp", "--n-generations", "2"]),
+    ("SNGPRegressor", ["--states", "y", "--inputs", "a", "--ts", "0.1"]),
+])
+def test_time_limit_reaches_the_learner(tmp_path, monkeypatch, capsys, cls, args):
     seen = []
-    real = symid.SNGPRegressor.fit
+    real = getattr(symid, cls).fit
 
-    def spy(self, *args, **kw):
+    def spy(self, *a, **kw):
         seen.append(self.time_limit)
-        return real(self, *args, **kw)
+        return real(self, *a, **kw)
 
-    monkeypatch.setattr(symid.SNGPRegressor, "fit", spy)
+    monkeypatch.setattr(getattr(symid, cls), "fit", spy)
     path = tmp_path / "tab.csv"
     path.write_text("a,y\n" + "".join(f"{a},{3 * a}\n" for a in range(10)))
-    assert main(["fit", str(path), "--target", "y", *TINY, "--time-limit", "2.5"]) == 0
+    assert main(["fit", str(path), *args, *TINY, "--time-limit", "2.5"]) == 0
     assert seen == [2.5]
 
 
