@@ -336,16 +336,18 @@ def test_missing_file(tmp_path):
         symid.load(tmp_path / "missing.json")
 
 
-def test_non_finite_numbers_are_written_as_standard_json_and_refused_on_load(tmp_path):
+def test_non_finite_numbers_are_neither_saved_nor_loaded(tmp_path):
     m = LinearModel(np.inf, [np.nan, -np.inf, 1.0], ["x", "sin(y)", "x * y"], ["x", "y"])
-    m.save(tmp_path / "m.json")
-    def reject(name):
-        raise AssertionError(f"non-standard JSON literal {name}")
-
-    json.loads((tmp_path / "m.json").read_text(), parse_constant=reject)
+    with pytest.raises(ValueError, match="cannot save the LinearModel: intercept is not"):
+        m.save(tmp_path / "m.json")
+    assert not (tmp_path / "m.json").exists()
     # a model file is validated, not trusted: a non-finite coefficient is no model
-    with pytest.raises(ValueError, match="coefficients must be a finite number, got 'nan'"):
-        symid.load(tmp_path / "m.json")
+    good = LinearModel(1.0, [2.0, 3.0, 1.0], ["x", "sin(y)", "x * y"], ["x", "y"])
+    good.save(tmp_path / "g.json")
+    text = (tmp_path / "g.json").read_text().replace('"intercept": 1.0', '"intercept": NaN')
+    (tmp_path / "g.json").write_text(text)
+    with pytest.raises(ValueError, match="intercept is not a finite number"):
+        symid.load(tmp_path / "g.json")
 
 
 # ------------------------------------------------------------ derivatives

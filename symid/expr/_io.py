@@ -26,29 +26,46 @@ def register_kind(kind: str, loader: Callable[[dict], object]) -> None:
     _LOADERS[kind] = loader
 
 
-def _jsonable(value):
-    if isinstance(value, float) and not math.isfinite(value):
+def _jsonable(value, text_non_finite: bool = True):
+    """Plain JSON values (numpy scalars and arrays, tuples, keys as text); non-finite
+    floats become the strings ``'nan'``, ``'inf'`` unless ``text_non_finite`` is false."""
+    if isinstance(value, float) and not math.isfinite(value) and text_non_finite:
         return repr(value)
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): _jsonable(v, text_non_finite) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [_jsonable(v, text_non_finite) for v in value]
+    if hasattr(value, "tolist") and callable(value.tolist):
+        return _jsonable(value.tolist(), text_non_finite)
     if hasattr(value, "item") and callable(value.item):
-        return _jsonable(value.item())
+        return _jsonable(value.item(), text_non_finite)
     return value
 
 
 def write_json(path, kind: str, payload: dict) -> None:
-    """Write ``payload`` as a symid JSON file of the given ``kind``."""
+    """Write ``payload`` as a symid JSON file of the given ``kind``.
+
+    Raises
+    ------
+    ValueError
+        If a number of the model is NaN or infinite (naming its key): :func:`load`
+        refuses such files, so symid never writes one.  Free-form ``metadata`` may hold
+        them; they are written as the strings ``'nan'``, ``'inf'``.
+    """
     doc = {"format": FORMAT, "format_version": FORMAT_VERSION, "kind": kind,
            "symid_version": __version__}
-    doc.update(_jsonable(payload))
+    plain = _jsonable(payload, text_non_finite=False)
+    bad = _non_finite(plain, skip="metadata")
+    doc.update(_jsonable(plain))
+    if bad is not None:
+        raise ValueError(f"cannot save the {kind}: {bad} is not a finite number")
     Path(path).write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
 
-def _non_finite(doc) -> str | None:
+def _non_finite(doc, skip: str | None = None) -> str | None:
     """The key path of the first non-finite number in a parsed JSON value, if any
-    (iterative, so a deeply nested file cannot exhaust the stack)."""
+    (iterative, so a deeply nested file cannot exhaust the stack); values under a key
+    named ``skip`` are not looked at."""
     stack = [("", doc)]
     while stack:
         where, value = stack.pop()
@@ -56,7 +73,7 @@ def _non_finite(doc) -> str | None:
             return where or "(top level)"
         if isinstance(value, dict):
             stack += [(f"{where}.{k}" if where else str(k), v)
-                      for k, v in reversed(list(value.items()))]
+                      for k, v in reversed(list(value.items())) if k != skip]
         elif isinstance(value, list):
             stack += [(f"{where}[{i}]", v) for i, v in reversed(list(enumerate(value)))]
     return None
