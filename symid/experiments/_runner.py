@@ -5,15 +5,22 @@ interruption (Ctrl-C, a killed worker, a lost Dask worker) loses no finished run
 leaves no half-written row.  Runs already stored as done are skipped (resume);
 failed runs are tried again.  Scheduling is joblib's (local processes) or Dask's
 (an existing cluster, or a ``LocalCluster`` started here); symid adds no scheduler.
+
+Several invocations on one store share the work: each claims a run in the store
+before computing it (:mod:`symid.experiments._claims`), so every run is computed
+once; one that finds every run left claimed by another live invocation waits for
+them, and so ends when the experiment is complete.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 
+from symid.experiments._claims import LEASE_S, POLL_S, Claims
 from symid.experiments._execute import execute
 from symid.experiments._spec import Experiment
 from symid.experiments._store import RunStore
@@ -21,7 +28,7 @@ from symid.experiments._store import RunStore
 
 @dataclass(frozen=True)
 class RunSummary:
-    """What one invocation did."""
+    """What one invocation did (``by_others``: runs other invocations did meanwhile)."""
 
     experiment: str
     total: int
@@ -30,6 +37,7 @@ class RunSummary:
     failed: int
     seconds: float
     interrupted: bool = False
+    by_others: int = 0
 
 
 def pending_runs(experiment: Experiment, store: RunStore, runs: int | None = None):
@@ -42,8 +50,9 @@ def pending_runs(experiment: Experiment, store: RunStore, runs: int | None = Non
 
 def run_experiment(experiment: Experiment, store: RunStore, *, runs: int | None = None,
                    jobs: int = 1, scheduler: str | None = None, dask_local: int | None = None,
-                   quiet: bool = False) -> RunSummary:
-    """Execute every pending run and record it.
+                   quiet: bool = False, lease_s: float = LEASE_S,
+                   poll_s: float = POLL_S) -> RunSummary:
+    """Execute every pending run and record it; share them with other runners of the store.
 
     Parameters
     ----------
@@ -59,40 +68,86 @@ def run_experiment(experiment: Experiment, store: RunStore, *, runs: int | None 
         Start a ``dask.distributed.LocalCluster`` with this many worker processes.
     quiet : bool, default=False
         No progress bar.
+    lease_s : float, default=LEASE_S
+        How long this runner's claims outlive it when it is killed on another host.
+    poll_s : float, default=POLL_S
+        How often to look again while the runs left are claimed by other runners.
+
+    Raises
+    ------
+    StoreError
+        When there are runs to do and the store cannot be written (before any is run).
     """
     todo, skipped = pending_runs(experiment, store, runs)
     start = time.perf_counter()
-    counts = {"done": 0, "failed": 0}
+    if not todo:
+        return RunSummary(experiment.name, skipped, skipped, 0, 0, 0.0)
+    store.check_writable()
+    counts = {"done": 0, "failed": 0, "others": 0}
     interrupted = False
     workers = dask_local or (jobs if scheduler is None else 0)
-    with _progress(len(todo), skipped, quiet, workers) as advance:
+    with (_progress(len(todo), skipped, quiet, workers) as advance,
+          Claims(store, lease_s) as claims,
+          _backend(jobs, scheduler, dask_local) as results):
         try:
-            for record in _results(todo, jobs, scheduler, dask_local):
-                store.record(dataclasses.replace(record, spec_hash=experiment.spec_hash))
-                counts[record.status] += 1
-                advance(record.status)
+            _share(experiment, todo, claims, results, advance, counts, poll_s)
         except KeyboardInterrupt:
             interrupted = True
     return RunSummary(experiment.name, len(todo) + skipped, skipped, counts["done"],
-                      counts["failed"], time.perf_counter() - start, interrupted)
+                      counts["failed"], time.perf_counter() - start, interrupted,
+                      counts["others"])
 
 
-def _results(todo, jobs, scheduler, dask_local):
-    if not todo:
-        return iter(())
+def _share(experiment, todo, claims, results, advance, counts, poll_s) -> None:
+    """Claim, compute and record runs of ``todo`` until every one is settled."""
+    since, mine = time.time(), set()
+    while True:
+        settled = claims.store.settled_keys(experiment.name, since) | mine
+        left = [r for r in todo if r.key not in settled]
+        for _ in range(len(todo) - len(left) - len(mine) - counts["others"]):
+            counts["others"] += 1
+            advance("other")
+        if not left:
+            return
+        taken: list[str] = []
+        for record in results(_claimed(left, claims, since, taken)):
+            claims.finish(dataclasses.replace(record, spec_hash=experiment.spec_hash))
+            mine.add(record.key)
+            counts[record.status] += 1
+            advance(record.status)
+        if not taken:  # every run left is claimed by another runner: wait for them
+            time.sleep(poll_s)
+
+
+def _claimed(left, claims, since, taken: list):
+    """The runs of ``left`` this runner claims, claimed as they are asked for."""
+    for run in left:
+        if claims.take(run.key, since):
+            taken.append(run.key)
+            yield run
+
+
+@contextmanager
+def _backend(jobs, scheduler, dask_local):
+    """``results(runs) -> records``, as the runs end, with one pool for the invocation."""
     if scheduler is not None or dask_local:
-        return _dask_results(todo, scheduler, dask_local)
-    if jobs == 1:
-        return (execute(r) for r in todo)
-    from joblib import Parallel, delayed
+        with _dask_client(scheduler, dask_local) as client:
+            yield lambda source: _dask_results(client, source)
+    elif jobs == 1:
+        yield lambda source: (execute(r) for r in source)
+    else:
+        from joblib import Parallel, delayed
 
-    return Parallel(n_jobs=jobs, return_as="generator_unordered")(
-        delayed(execute)(r) for r in todo)
+        # claimed one at a time, as a worker frees up: none waits claimed and idle
+        parallel = Parallel(n_jobs=jobs, return_as="generator_unordered", pre_dispatch="n_jobs",
+                            batch_size=1)
+        yield lambda source: parallel(delayed(execute)(r) for r in source)
 
 
-def _dask_results(todo, scheduler, dask_local):
+@contextmanager
+def _dask_client(scheduler, dask_local):
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, LocalCluster
     except ImportError:
         raise ImportError('running on Dask needs dask.distributed: pip install '
                           '"symid[dask]"') from None
@@ -102,14 +157,30 @@ def _dask_results(todo, scheduler, dask_local):
                                dashboard_address=None)
     client = Client(cluster if cluster is not None else scheduler)
     try:
-        keys = [f"symid-run-{i}-{r.key.rsplit('|', 1)[-1]}" for i, r in enumerate(todo)]
-        futures = client.map(execute, todo, key=keys, pure=False, retries=2)
-        for future in as_completed(futures):
-            yield future.result()
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _dask_results(client, source):
+    """Keep every Dask worker busy with one run, claiming the next as one ends."""
+    from distributed import as_completed
+
+    def submit(run):
+        key = f"symid-run-{next(serial)}-{run.key.rsplit('|', 1)[-1]}"
+        return client.submit(execute, run, key=key, pure=False, retries=2)
+
+    serial = itertools.count()
+    width = max(1, sum(client.nthreads().values()))
+    pending = as_completed([submit(r) for r in itertools.islice(source, width)])
+    for future in pending:
+        record = future.result()
+        following = next(source, None)
+        if following is not None:
+            pending.add(submit(following))
+        yield record
 
 
 @contextmanager

@@ -6,7 +6,10 @@ Several processes may write the same file at once: the database is in WAL
 mode, every write is one ``BEGIN IMMEDIATE`` transaction and a connection
 waits up to :data:`BUSY_TIMEOUT_S` for the write lock instead of failing with
 "database is locked".  A process killed while writing leaves the whole row or
-none of it.
+none of it.  Processes that run the same experiment on one store share its runs
+through claims (:mod:`symid.experiments._claims`).  A store that cannot be written
+(a read-only file or directory) is reported by :meth:`RunStore.check_writable`
+before anything is computed for it.
 
 Dictionaries are stored as JSON text, non-finite floats included (see
 :mod:`symid.experiments._record`).
@@ -79,8 +82,21 @@ INSERT OR IGNORE INTO meta VALUES ('format', '{FORMAT}'), ('schema_version', '{S
 PRAGMA user_version = {SCHEMA_VERSION};
 """
 _HEADER = b"SQLite format 3\x00"
+
+
 class StoreError(ValueError):
-    """A file that is not a usable symid run store (foreign, corrupted or too new)."""
+    """A file that is not a usable symid run store (foreign, corrupted, too new, read-only)."""
+
+
+class _RolledBack(Exception):
+    """Raised inside a transaction to roll it back (the write probe)."""
+
+
+def _readonly(exc: sqlite3.Error) -> bool:
+    """Whether SQLite failed because it may not write the file, its journal or directory."""
+    name = getattr(exc, "sqlite_errorname", "")
+    return name.startswith(("SQLITE_READONLY", "SQLITE_CANTOPEN", "SQLITE_PERM")) or \
+        "readonly" in str(exc) or "unable to open" in str(exc)
 
 
 def _missing(value) -> bool:
@@ -128,6 +144,12 @@ class RunStore:
         try:
             with self._guard():
                 self._setup(create)
+        except sqlite3.OperationalError as exc:
+            self._conn.close()
+            if _readonly(exc):
+                raise StoreError(f"cannot open the run store {self.path}: "
+                                 f"{self._unwritable(exc)}") from None
+            raise
         except BaseException:
             self._conn.close()
             raise
@@ -242,11 +264,58 @@ class RunStore:
         return (f" WHERE {sql}" if sql else ""), list(terms.values())
 
     # -------------------------------------------------------------- writing
-    def record(self, rec: RunRecord) -> None:
-        """Store ``rec`` in one transaction, replacing a row with the same key."""
-        row = _row(rec)
+    @contextlib.contextmanager
+    def writing(self):
+        """A ``BEGIN IMMEDIATE`` transaction of this store's connection (yielded).
+
+        Committed when the block ends, rolled back when it raises; other threads of
+        this process wait, other processes get "database is locked" only after
+        :data:`BUSY_TIMEOUT_S`.
+        """
         with self._lock, self._guard(), self._transaction():
-            self._conn.execute(_INSERT, row)
+            yield self._conn
+
+    def record(self, rec: RunRecord, *, also=()) -> None:
+        """Store ``rec`` in one transaction, replacing a row with the same key.
+
+        ``also``: ``(sql, params)`` statements run in the same transaction (a claim
+        released with the result it was held for).
+        """
+        row = _row(rec)
+        with self.writing() as conn:
+            conn.execute(_INSERT, row)
+            for sql, params in also:
+                conn.execute(sql, params)
+
+    def check_writable(self) -> None:
+        """Raise StoreError naming the file and the cause when the store cannot be written.
+
+        A real write (rolled back) is tried: SQLite opens a file it may not write
+        read-only without saying so, and only the first write fails.
+        """
+        try:
+            with self.writing() as conn:
+                conn.execute("CREATE TABLE IF NOT EXISTS write_probe (x)")
+                conn.execute("INSERT INTO write_probe VALUES (1)")
+                raise _RolledBack
+        except _RolledBack:
+            return
+        except sqlite3.OperationalError as exc:
+            if not _readonly(exc):
+                raise
+            raise StoreError(f"cannot write the run store {self.path}: "
+                             f"{self._unwritable(exc)}") from None
+
+    def _unwritable(self, exc: Exception) -> str:
+        """Why the store cannot be written, in words (the SQLite error as the fallback)."""
+        directory = self.path.parent
+        if not os.access(self.path, os.W_OK) and self.path.exists():
+            return f"the file is read-only ({exc})"
+        if not os.access(directory, os.W_OK):
+            return (f"its directory {directory} is read-only and SQLite needs to create "
+                    f"{self.path.name}-wal and {self.path.name}-shm there ({exc})")
+        return f"{exc} (check the permissions of the file, its -wal and -shm files and " \
+               f"its directory)"
 
     # -------------------------------------------------------------- reading
     def _keys(self, experiment, status) -> set[str]:
@@ -260,6 +329,16 @@ class RunStore:
     def failed_keys(self, experiment: str | None = None) -> set[str]:
         """Keys of the runs that failed (of one experiment, or of all)."""
         return self._keys(experiment, "failed")
+
+    def settled_keys(self, experiment: str, since: float) -> set[str]:
+        """Keys of the runs of ``experiment`` done, or failed at or after ``since`` (Unix time).
+
+        What a runner started at ``since`` no longer needs to do: a run failed before
+        it started is tried again, one that failed since is left for the next invocation.
+        """
+        rows = self._query('SELECT "key" FROM runs WHERE experiment = ? AND '
+                           "(status = 'done' OR finished_at >= ?)", (experiment, since))
+        return {r[0] for r in rows}
 
     def get(self, key: str) -> RunRecord | None:
         """The run stored under ``key``, or None."""
