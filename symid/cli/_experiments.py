@@ -73,7 +73,8 @@ def reproduce(
     with _open_store(db, create=True) as store:
         summary = run_experiment(exp, store, runs=runs, jobs=jobs, scheduler=scheduler,
                                  dask_local=dask_local, quiet=quiet)
-        out.print(f"{exp.name}: {summary.done} done, {summary.failed} failed, "
+        others = f", {summary.by_others} by other runners" if summary.by_others else ""
+        out.print(f"{exp.name}: {summary.done} done, {summary.failed} failed{others}, "
                   f"{summary.skipped} already stored, of {summary.total} runs "
                   f"({summary.seconds:.1f} s){' -- interrupted' if summary.interrupted else ''}"
                   f"; store: {db}")
