@@ -13,6 +13,8 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from symid.experiments._claims import Claims
 from symid.experiments._runner import run_experiment
@@ -327,3 +329,28 @@ def _toml(spec: dict) -> str:
         estimator = "{method['estimator']}"
         params = {{seconds = {method['params']['seconds']}}}
     """)
+
+
+# ------------------------------------------------------------------ where a runner starts
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from("abc"), st.integers(0, 4)), min_size=1, max_size=30),
+       st.data())
+def test_a_runner_starts_away_from_the_runs_others_hold(cells, data):
+    from types import SimpleNamespace
+
+    from symid.experiments._runner import _spread
+
+    runs = [SimpleNamespace(problem=SimpleNamespace(name=p), seed=s, key=f"{p}{s}/{i}")
+            for i, (p, s) in enumerate(cells)]
+    busy = set(data.draw(st.lists(st.sampled_from([r.key for r in runs]), max_size=5)))
+    out = _spread(runs, busy)
+    assert sorted(r.key for r in out) == sorted(r.key for r in runs)   # a permutation
+    groups = [(r.problem.name, r.seed) for r in out]
+    assert all(groups.index(g) == i or groups[i - 1] == g for i, g in enumerate(groups))
+    hot = {(r.problem.name, r.seed) for r in runs if r.key in busy}
+    if not busy:   # the spec's order, grouped by data set
+        first = list(dict.fromkeys((r.problem.name, r.seed) for r in runs))
+        assert [r.key for r in out] == [r.key for r in sorted(
+            runs, key=lambda r: first.index((r.problem.name, r.seed)))]
+    elif len(hot) < len(set(groups)):
+        assert groups[0] not in hot       # not where another runner works

@@ -154,3 +154,11 @@ class Claims:
         """Drop every claim held (the runs are free for others at once)."""
         with self.store.writing() as conn:
             conn.execute("DELETE FROM claims WHERE owner = ?", (self.owner,))
+
+    def others(self) -> set[str]:
+        """Keys of the runs other runners hold claims on (claims that still hold)."""
+        with self.store.writing() as conn:
+            now = time.time()
+            rows = conn.execute('SELECT "key", host, pid, expires FROM claims WHERE owner != ?',
+                                (self.owner,)).fetchall()
+        return {r[0] for r in rows if self._holds((None, *tuple(r)[1:]), now)}

@@ -119,12 +119,43 @@ def _share(experiment, todo, claims, results, advance, counts, poll_s) -> None:
             time.sleep(poll_s)
 
 
+def _spread(runs, busy: set[str]) -> list:
+    """``runs`` grouped by their data (problem, seed), starting far from others' claims.
+
+    The groups keep their order but start in the middle of the longest stretch
+    (circularly) with no run claimed by another runner: two runners on one store work
+    on different data sets, and each makes a data set once, instead of both making
+    every one (simulating a system can cost more than fitting it).  With no other
+    runner the order is the spec's.
+    """
+    groups: dict = {}
+    for run in runs:
+        groups.setdefault((run.problem.name, run.seed), []).append(run)
+    order = list(groups.values())
+    hot = [i for i, group in enumerate(order) if any(r.key in busy for r in group)]
+    start = 0
+    if hot:
+        n = len(order)
+        gap, after = max(((hot[(j + 1) % len(hot)] - hot[j]) % n or n, hot[j])
+                         for j in range(len(hot)))
+        start = (after + (gap + 1) // 2) % n
+    return [run for group in order[start:] + order[:start] for run in group]
+
+
 def _claimed(left, claims, since, taken: list):
-    """The runs of ``left`` this runner claims, claimed as they are asked for."""
-    for run in left:
+    """The runs of ``left`` this runner claims, claimed as they are asked for.
+
+    A run found claimed or done meanwhile means another runner works nearby: the
+    rest is spread again around the others' claims (:func:`_spread`).
+    """
+    queue = _spread(left, claims.others())[::-1]
+    while queue:
+        run = queue.pop()
         if claims.take(run.key, since):
             taken.append(run.key)
             yield run
+        else:
+            queue = _spread(queue[::-1], claims.others())[::-1]
 
 
 @contextmanager
