@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python benchmarks/store_workers.py                        # sngp-vs-mggp --smoke
+    python benchmarks/store_workers.py             # sample-selection --smoke --runs 3
     python benchmarks/store_workers.py --study feature-size --runs 10
 
 The same study runs twice through the real command line (``--jobs 1`` each), on
@@ -92,9 +92,9 @@ def table(db: Path):
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--study", default="sngp-vs-mggp")
+    parser.add_argument("--study", default="sample-selection")
     parser.add_argument("--no-smoke", dest="smoke", action="store_false")
-    parser.add_argument("--runs", type=int, default=None)
+    parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--keep", type=Path, default=None,
                         help="Keep the two stores in this directory.")
     args = parser.parse_args(argv)

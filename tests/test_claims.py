@@ -92,13 +92,13 @@ def test_claims_exclude_each_other_and_finishing_drops_the_claim(tmp_path):
 
 def test_the_heartbeat_keeps_a_claim_and_a_silent_claimant_loses_it(tmp_path):
     with RunStore(tmp_path / "c.db") as store:
-        with Claims(store, lease_s=0.4) as mine, Claims(store, lease_s=0.4) as other:
+        with Claims(store, lease_s=1.0) as mine, Claims(store, lease_s=1.0) as other:
             assert mine.take("k")
-            time.sleep(1.0)                      # 2.5 leases: alive only by the heartbeat
+            time.sleep(2.5)                      # 2.5 leases: alive only by the heartbeat
             assert not other.take("k")
             mine._stop.set()                     # the claimant freezes: no more beats
             mine._thread.join()
-            time.sleep(0.6)
+            time.sleep(1.2)
             assert other.take("k")
             assert _claims(store)["k"][0] == other.owner
 
