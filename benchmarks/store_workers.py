@@ -73,20 +73,27 @@ def rows(db: Path) -> tuple[int, int]:
 
 
 def _untimed(doc):
-    """A model document without the fit's duration (``metadata.seconds``)."""
+    """A JSON document without durations (keys ``seconds`` and ``*_seconds``)."""
     if isinstance(doc, dict):
-        return {k: _untimed(v) for k, v in doc.items() if k != "seconds"}
+        return {k: _untimed(v) for k, v in doc.items()
+                if k != "seconds" and not k.endswith("_seconds")}
     return [_untimed(v) for v in doc] if isinstance(doc, list) else doc
 
 
+def _json_untimed(value):
+    if not (isinstance(value, str) and value.startswith("{")):
+        return value
+    return json.dumps(_untimed(json.loads(value)))
+
+
 def table(db: Path):
-    """Every column of the runs but their timings and host, ordered by key."""
+    """Every column of the runs but timings and host, JSON text without durations."""
     with RunStore(db, create=False) as store:
         frame = store.frame(model=True)
     keep = [c for c in frame.columns if c not in TIMINGS]
     frame = frame[keep].sort_values("key").reset_index(drop=True)
-    frame["model"] = [None if m is None else json.dumps(_untimed(json.loads(m)))
-                      for m in frame["model"]]
+    for name in frame.select_dtypes(exclude="number").columns:
+        frame[name] = [_json_untimed(v) for v in frame[name]]
     return frame
 
 
