@@ -41,7 +41,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
 import os
 import sqlite3
 import threading
@@ -97,16 +96,6 @@ def _readonly(exc: sqlite3.Error) -> bool:
     name = getattr(exc, "sqlite_errorname", "")
     return name.startswith(("SQLITE_READONLY", "SQLITE_CANTOPEN", "SQLITE_PERM")) or \
         "readonly" in str(exc) or "unable to open" in str(exc)
-
-
-def _missing(value) -> bool:
-    return value is None or (isinstance(value, float) and math.isnan(value))
-
-
-def _kind(value) -> str:
-    if isinstance(value, str | bool):
-        return type(value).__name__
-    return "number" if isinstance(value, int | float) else "json"
 
 
 # ------------------------------------------------------------------ the store
@@ -401,24 +390,9 @@ class RunStore:
         Columns that mix strings, booleans and numbers, or hold lists and dicts, are
         written as text: JSON for the values that are not strings.
         """
-        path = Path(path)
-        suffix = path.suffix.lower()
-        if suffix not in (".csv", ".parquet"):
-            raise ValueError(f"export writes .csv or .parquet files, not {path.name!r}")
-        out = self.frame(model=True)
-        for name in out.columns[out.dtypes.map(pd.api.types.is_object_dtype)]:
-            kinds = {_kind(v) for v in out[name] if not _missing(v)}
-            if len(kinds) > 1 or "json" in kinds:
-                out[name] = [v if isinstance(v, str) else None if _missing(v) else json.dumps(v)
-                             for v in out[name]]
-        if suffix == ".csv":
-            out.to_csv(path, index=False)
-            return
-        try:
-            import pyarrow  # noqa: F401
-        except ImportError:
-            raise ImportError('Parquet files need pyarrow: pip install "symid[parquet]"') from None
-        out.to_parquet(path, index=False)
+        from symid.experiments._export import write_runs
+
+        write_runs(self.frame(model=True), path)
 
     # -------------------------------------------------------------- lifetime
     def close(self) -> None:
