@@ -72,6 +72,13 @@ def rows(db: Path) -> tuple[int, int]:
         conn.close()
 
 
+def run_share(db: Path) -> float:
+    """CPU over wall time of the runs themselves: 1.0 when each process had a core."""
+    with RunStore(db, create=False) as store:
+        frame = store.frame()
+    return float(frame["cpu_s"].sum() / frame["wall_s"].sum())
+
+
 def _untimed(doc):
     """A JSON document without durations (keys ``seconds`` and ``*_seconds``)."""
     if isinstance(doc, dict):
@@ -116,10 +123,12 @@ def main(argv=None) -> None:
             db.unlink(missing_ok=True)
         t1, cpu1, done1 = timed(args, one_db, 1)
         print(f"1 process  : {t1:7.1f} s wall, {cpu1:7.1f} s CPU ({cpu1 / t1:.2f} cores "
-              f"obtained); runs computed {done1}; load {load_average()}")
+              f"obtained, {run_share(one_db):.2f} per process while running); runs computed "
+              f"{done1}; load {load_average()}")
         t2, cpu2, done2 = timed(args, two_db, 2)
         print(f"2 processes: {t2:7.1f} s wall, {cpu2:7.1f} s CPU ({cpu2 / t2:.2f} cores "
-              f"obtained); runs computed {done2}; load {load_average()}")
+              f"obtained, {run_share(two_db):.2f} per process while running); runs computed "
+              f"{done2}; load {load_average()}")
         n_rows, n_keys = rows(two_db)
         one, two = table(one_db), table(two_db)
         same = one.equals(two)
