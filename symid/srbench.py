@@ -36,6 +36,8 @@ Examples
 
 from __future__ import annotations
 
+import keyword
+
 import sympy
 from sklearn.utils.validation import check_is_fitted
 
@@ -97,7 +99,8 @@ def model(est, X=None) -> str:
     Raises
     ------
     ValueError
-        If ``X`` has a different number of columns from the model's variables.
+        If ``X`` has a different number of columns from the model's variables, or a
+        column name is not a plain identifier (the string would not read back).
     """
     check_is_fitted(est, "model_")
     fitted = est.model_
@@ -107,11 +110,23 @@ def model(est, X=None) -> str:
         if len(columns) != len(fitted.variables):
             raise ValueError(f"X has {len(columns)} columns, the model has "
                              f"{len(fitted.variables)} variables {list(fitted.variables)}")
+        _check_column_names(columns)
         symbols = {s.name: s for s in expr.free_symbols}
         renames = {symbols[v]: sympy.Symbol(str(c))
                    for v, c in zip(fitted.variables, columns, strict=True) if v in symbols}
         expr = expr.xreplace(renames)
     return sympy.sstr(expr)
+
+
+def _check_column_names(columns) -> None:
+    """Refuse a column name that is not a plain identifier: SRBench reads the model
+    string with ``sympy.parse_expr``, which would misread it or run it as code."""
+    for c in columns:
+        name = str(c)
+        if not name.isidentifier() or keyword.iskeyword(name) or name.startswith("__"):
+            raise ValueError(f"column name {name!r} is not a plain identifier; SRBench "
+                             "parses the model string, so rename the column (e.g. with "
+                             "symid.expr.sanitize_names)")
 
 
 def complexity(est) -> int:

@@ -222,12 +222,20 @@ def test_a_truth_that_does_not_parse_is_named(truth):
 
 
 def test_unknown_functions_and_reserved_names():
-    with pytest.raises(ValueError, match=r"'arcsin\(x\)'.*\['arcsin'\]"):
-        symbolic_solution("x", "arcsin(x)", 0.9)
-    with pytest.raises(ValueError, match="variables="):
-        symbolic_solution("x", "gamma*x", 0.9)
+    with pytest.raises(ValueError, match=r"'foo\(x\)'.*unknown function 'foo'"):
+        symbolic_solution("x", "foo(x)", 0.9)
+    with pytest.raises(ValueError, match=r"unknown function 'gamma'"):
+        symbolic_solution("x", "gamma(x)", 0.9)
+    # a name that is not called is a variable: gamma, beta, I need no declaration
+    assert symbolic_solution("2*gamma*x", "gamma*x", 0.9)
     assert symbolic_solution("2*gamma*x", "gamma*x", 0.9, variables=["gamma"])
+    assert symbolic_solution("I*beta + 1", "beta*I", 0.9)
+    # the numpy names of the Feynman truths (arcsin, ln) are SymPy's asin and log
+    assert symbolic_solution("asin(x) + log(y)", "arcsin(x) + ln(y)", 0.9)
+    # E is Euler's number unless it is a variable of the model or declared
+    assert symbolic_solution("2.71828*x", "E*x", 0.9)
     assert symbolic_solution(sympy.Symbol("E") * 2, "E", 0.9)      # named like the model's
+    assert not symbolic_solution("2.71828*x", "E*x", 0.9, variables=["E", "x"])
 
 
 def test_piecewise_models_are_judged_not_raised():

@@ -278,8 +278,39 @@ def methods_from(entry: dict) -> list[Method]:
             for combo in _expand(grid)]
 
 
-def experiment_from_dict(doc: dict, source: str = "spec") -> Experiment:
-    """An :class:`Experiment` from a parsed TOML document (or an equivalent dict)."""
+def _expression_line(text: str | None, expression: str) -> str:
+    """`` line N`` of the first line of ``text`` that holds ``expression`` (else empty)."""
+    if text:
+        for number, line in enumerate(text.splitlines(), start=1):
+            if expression in line:
+                return f" line {number}"
+    return ""
+
+
+def _check_prior_features(methods, source: str, text: str | None = None) -> None:
+    """Parse every text prior feature of the methods now (the expression parser never
+    evaluates text), so that a bad one is named with the file, line and method."""
+    from symid.expr import parse_sympy
+
+    for method in methods:
+        for settings in (method.params, *method.per_variable.values()):
+            if not isinstance(settings, dict):
+                continue
+            values = settings.get("prior_features")
+            values = [values] if isinstance(values, str) else values
+            for value in values if isinstance(values, list | tuple) else ():
+                if isinstance(value, str):
+                    where = f"{source}{_expression_line(text, value)}"
+                    parse_sympy(value, what=f"{where}: method {method.name!r} prior_features",
+                                closed=False)
+
+
+def experiment_from_dict(doc: dict, source: str = "spec", text: str | None = None
+                         ) -> Experiment:
+    """An :class:`Experiment` from a parsed TOML document (or an equivalent dict).
+
+    ``text``, the TOML text, lets errors in prior-feature expressions name their line.
+    """
     known = {"name", "description", "runs", "problems", "methods", "smoke", "report"}
     unknown = sorted(set(doc) - known)
     if unknown:
@@ -292,6 +323,7 @@ def experiment_from_dict(doc: dict, source: str = "spec") -> Experiment:
         methods = [m for entry in doc["methods"] for m in methods_from(entry)]
     except (TypeError, KeyError) as exc:
         raise ValueError(f"{source}: bad problem or method entry: {exc}") from None
+    _check_prior_features(methods, source, text)
     return Experiment(name=doc["name"], problems=tuple(problems), methods=tuple(methods),
                       runs=int(doc.get("runs", 10)), description=doc.get("description", ""),
                       smoke=doc.get("smoke", {}), report=doc.get("report", {}))
@@ -301,9 +333,10 @@ def load_spec(path) -> Experiment:
     """Read an experiment from a TOML file; errors name the file and the line."""
     path = Path(path)
     try:
-        doc = tomllib.loads(path.read_text())
+        text = path.read_text()
+        doc = tomllib.loads(text)
     except FileNotFoundError:
         raise FileNotFoundError(f"no such spec file: {path}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: {exc}") from None
-    return experiment_from_dict(doc, str(path))
+    return experiment_from_dict(doc, str(path), text)

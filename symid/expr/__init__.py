@@ -17,14 +17,16 @@ from symid.expr._functions import (
 from symid.expr._io import load, register_kind, write_json
 from symid.expr._linear import LinearModel
 from symid.expr._names import sanitize_names
+from symid.expr._parse import MAX_DEPTH, MAX_LENGTH, parse, parse_sympy
+from symid.expr._plain import plain_values
 from symid.expr._tree import (
     Call,
     Const,
     Expr,
     Program,
     Var,
+    check_depth,
     compile_trees,
-    parse,
     tree_from_nodes,
 )
 
@@ -38,12 +40,17 @@ __all__ = [
     "Expr",
     "Function",
     "LinearModel",
+    "MAX_DEPTH",
+    "MAX_LENGTH",
     "Program",
     "Var",
+    "check_depth",
     "compile_trees",
     "get_function",
     "load",
     "parse",
+    "parse_sympy",
+    "plain_values",
     "register_kind",
     "resolve_functions",
     "sanitize_names",

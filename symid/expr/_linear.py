@@ -10,7 +10,8 @@ import sympy
 from symid.expr._diff import add, derivative, mul
 from symid.expr._io import register_kind, write_json
 from symid.expr._names import sanitize_names
-from symid.expr._tree import Const, Expr, compile_trees, parse
+from symid.expr._parse import parse
+from symid.expr._tree import Const, Expr, check_depth, compile_trees
 
 DEBRIS_MAX = 1e-12
 
@@ -53,7 +54,9 @@ class LinearModel:
                  units=None, metadata=None):
         self.variables = tuple(str(v) for v in variables)
         self.features = tuple(
-            f if isinstance(f, Expr) else parse(str(f), self.variables) for f in features
+            check_depth(f, f"feature {i + 1}") if isinstance(f, Expr)
+            else parse(str(f), self.variables, what=f"feature {i + 1}")
+            for i, f in enumerate(features)
         )
         self.coefficients = np.asarray(coefficients, dtype=float).reshape(-1)
         if self.coefficients.shape[0] != len(self.features):

@@ -7,7 +7,6 @@ into a flat node program that the numba evaluator runs.
 
 from __future__ import annotations
 
-import ast
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,33 +29,81 @@ class Expr:
 
     def to_string(self, precision: int | None = None) -> str:
         """Infix text; constants with ``precision`` significant digits (exact if None)."""
-        return _format(self, precision, 0)
+        return _guarded(self, "print", lambda: _format(self, precision, 0))
 
     def sympy(self, symbols: dict[str, sympy.Symbol] | None = None) -> sympy.Expr:
         """The SymPy expression; ``symbols`` maps variable names to symbols."""
-        return _to_sympy(self, symbols or {})
+        return _guarded(self, "convert to SymPy", lambda: _to_sympy(self, symbols or {}))
 
     @property
     def depth(self) -> int:
         """Number of levels of the tree (a terminal has depth 1)."""
-        if isinstance(self, Call):
-            return 1 + max(a.depth for a in self.args)
-        return 1
+        return _measure(self)[0]
 
     @property
     def size(self) -> int:
         """Number of nodes of the tree."""
-        if isinstance(self, Call):
-            return 1 + sum(a.size for a in self.args)
-        return 1
+        return _measure(self)[1]
 
     def variables(self) -> set[str]:
         """Names of the variables that occur in the tree."""
-        if isinstance(self, Var):
-            return {self.name}
-        if isinstance(self, Call):
-            return set().union(*(a.variables() for a in self.args))
-        return set()
+        return {e.name for e in _nodes(self) if isinstance(e, Var)}
+
+
+def _nodes(tree: Expr) -> list[Expr]:
+    """The distinct nodes of a tree, children before parents (iterative: any depth)."""
+    order: list[Expr] = []
+    seen: set[int] = set()
+    stack: list[tuple[Expr, bool]] = [(tree, False)]
+    while stack:
+        e, expanded = stack.pop()
+        if expanded:
+            order.append(e)
+            continue
+        if id(e) in seen:
+            continue
+        seen.add(id(e))
+        stack.append((e, True))
+        if isinstance(e, Call):
+            stack.extend((a, False) for a in e.args)
+    return order
+
+
+def _measure(tree: Expr) -> tuple[int, int]:
+    """``(depth, size)`` of a tree without recursion (shared subtrees counted each time)."""
+    of: dict[int, tuple[int, int]] = {}
+    for e in _nodes(tree):
+        if isinstance(e, Call):
+            kids = [of[id(a)] for a in e.args]
+            of[id(e)] = (1 + max(d for d, _ in kids), 1 + sum(n for _, n in kids))
+        else:
+            of[id(e)] = (1, 1)
+    return of[id(tree)]
+
+
+def check_depth(tree: Expr, what: str = "tree", limit: int | None = None) -> Expr:
+    """``tree`` itself, or a ``ValueError`` when it is nested deeper than ``limit``.
+
+    ``limit`` defaults to :data:`symid.expr._parse.MAX_DEPTH`, the depth the parser reads
+    back, so every tree that passes can be printed, saved and loaded again.
+    """
+    from symid.expr._parse import MAX_DEPTH
+
+    limit = MAX_DEPTH if limit is None else limit
+    depth = tree.depth
+    if depth > limit:
+        raise ValueError(f"{what} is nested {depth} levels deep; at most {limit} are "
+                         "supported")
+    return tree
+
+
+def _guarded(tree: Expr, action: str, work):
+    """``work()``, with Python's recursion limit turned into a clear ``ValueError``."""
+    try:
+        return work()
+    except RecursionError:
+        raise ValueError(f"cannot {action} a tree nested {tree.depth} levels deep (too deep "
+                         "for this Python's recursion limit)") from None
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,6 +144,8 @@ def _format_number(value: float, precision: int | None) -> str:
         text = repr(float(value))
     else:
         text = f"{value:.{precision}g}"
+        if np.isfinite(value) and not np.isfinite(float(text)):  # rounded up past the
+            text = repr(float(value))                            # largest float
     return text
 
 
@@ -134,56 +183,6 @@ def _to_sympy(e: Expr, symbols: dict) -> sympy.Expr:
         if np.isfinite(value):
             return sympy.Float(value)
     return fn.sympy(*args)
-
-
-_AST_BINOPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
-
-
-def parse(text: str, variables=None) -> Expr:
-    """Parse infix text (as printed by :meth:`Expr.to_string`) into a tree.
-
-    Parameters
-    ----------
-    text : str
-        For example ``"vf * cos(phi) + 0.5"``.
-    variables : collection of str, optional
-        Allowed variable names; any other name is an error.
-
-    Raises
-    ------
-    ValueError
-        On a syntax error, an unknown function or an unknown variable.
-    """
-    try:
-        node = ast.parse(text.strip(), mode="eval").body
-    except SyntaxError as exc:
-        raise ValueError(f"cannot parse expression {text!r}: {exc.msg}") from None
-    allowed = None if variables is None else set(variables)
-    return _from_ast(node, text, allowed)
-
-
-def _from_ast(node, text, allowed) -> Expr:
-    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
-        return Const(float(node.value))
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        inner = _from_ast(node.operand, text, allowed)
-        sign = -1.0 if isinstance(node.op, ast.USub) else 1.0
-        if isinstance(inner, Const):
-            return Const(sign * inner.value)
-        return Call("*", (Const(sign), inner))
-    if isinstance(node, ast.Name):
-        if allowed is not None and node.id not in allowed:
-            raise ValueError(
-                f"unknown variable {node.id!r} in {text!r}; known: {sorted(allowed)}"
-            )
-        return Var(node.id)
-    if isinstance(node, ast.BinOp) and type(node.op) in _AST_BINOPS:
-        args = (_from_ast(node.left, text, allowed), _from_ast(node.right, text, allowed))
-        return Call(_AST_BINOPS[type(node.op)], args)
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
-        args = tuple(_from_ast(a, text, allowed) for a in node.args)
-        return Call(node.func.id, args)
-    raise ValueError(f"unsupported construct {ast.dump(node)[:60]!r} in {text!r}")
 
 
 @dataclass(frozen=True)
@@ -237,7 +236,12 @@ def compile_trees(trees, variables) -> Program:
         memo[e] = len(ops) - 1
         return memo[e]
 
-    roots = [emit(t) for t in trees]
+    try:
+        roots = [emit(t) for t in trees]
+    except RecursionError:
+        deepest = max(t.depth for t in trees)
+        raise ValueError(f"cannot compile a tree nested {deepest} levels deep (too deep for "
+                         "this Python's recursion limit)") from None
     return Program(
         np.asarray(ops, np.int64), np.asarray(a0, np.int64), np.asarray(a1, np.int64),
         np.asarray(consts, np.float64), np.asarray(roots, np.int64),

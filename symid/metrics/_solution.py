@@ -72,11 +72,12 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
     model : sympy.Expr, str, LinearModel or fitted symid estimator
         The found model.  Symbols are matched with the truth's by name.
     truth : sympy.Expr or str
-        The true model, e.g. ``"x + 0.05*vf*cos(phi)"``; text is parsed by SymPy
-        and may use its functions (``sin``, ``cos``, ``exp``, ``sqrt``, ``Abs``,
-        ``sign``, ...) and constants (``pi``).  Variables of the model absent
-        from the truth are allowed: unless they cancel, they make the model not
-        a solution.
+        The true model, e.g. ``"x + 0.05*vf*cos(phi)"``; text is read by symid's
+        expression parser (never evaluated): numbers, ``+ - * / **``, the functions
+        ``sin cos tan exp log ln sqrt tanh sinh cosh asin acos atan arcsin arccos
+        arctan Abs abs sign square cube Piecewise``, the constants ``pi`` and ``E``;
+        every other name is a variable.  Variables of the model absent from the
+        truth are allowed: unless they cancel, they make the model not a solution.
     r2 : float
         The model's test R^2; at most 0.5 means not a solution, whatever the
         structure.
@@ -87,9 +88,9 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
         model's largest Float is set to zero first (least-squares debris such
         as ``3e-12``).
     variables : sequence of str, optional
-        Names that are variables when the text is parsed, needed for names that
-        SymPy would read as functions or constants (``gamma``, ``E``, ``I``).
-        The model's own symbol names are variables of the truth anyway.
+        Names that are variables when the text is parsed, needed only for a
+        variable named like a constant (``E``, ``pi``).  The model's own symbol
+        names are variables of the truth anyway.
     max_size : int, default=400
         Node budget (:func:`expression_size` of model plus truth) for the
         symbolic simplification stages; a larger pair is decided by the cheap
@@ -108,7 +109,8 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
     Raises
     ------
     ValueError
-        If a string does not parse (the message quotes it) or a setting is invalid.
+        If a string does not parse or uses a construct outside the parser's allow-list
+        (the message quotes it and names the offending part), or a setting is invalid.
 
     Notes
     -----

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Iterable
 
 import sympy
-from sympy.core.function import AppliedUndef
-from sympy.parsing.sympy_parser import parse_expr
+
+from symid.expr import parse_sympy
 
 _NON_FINITE = (sympy.S.NaN, sympy.S.ComplexInfinity, sympy.S.Infinity, sympy.S.NegativeInfinity)
 
@@ -42,19 +43,21 @@ def to_sympy(value, *, what: str, names: Iterable[str] = ()) -> sympy.Expr:
     Parameters
     ----------
     value : sympy.Expr, str, number, or object with a ``sympy()`` method
-        A string is parsed with ``names`` forced to be symbols (so a variable may
-        be called ``gamma`` or ``E``); a fitted symid estimator or a
-        :class:`~symid.expr.LinearModel` gives its model.
+        A string is read by symid's expression parser (:func:`symid.expr.parse_sympy`,
+        with ``Piecewise``; text is never evaluated): every name that is not a
+        function is a variable, ``pi`` and ``E`` are constants unless listed in
+        ``names``; a fitted symid estimator or a :class:`~symid.expr.LinearModel`
+        gives its model.
     what : str
         How error messages call the value (``"truth"``, ``"model"``).
     names : iterable of str, optional
-        Names that are variables, not SymPy functions or constants.
+        Names that are variables, not constants (``E``).
 
     Raises
     ------
     ValueError
-        If the text does not parse to one expression, or uses functions SymPy
-        does not know; the message quotes the text.
+        If the text does not parse to one expression, or uses a construct or function
+        outside the parser's allow-list; the message quotes the text.
     """
     if isinstance(value, str):
         expr = _parse(value, what, names)
@@ -64,12 +67,13 @@ def to_sympy(value, *, what: str, names: Iterable[str] = ()) -> sympy.Expr:
         expr = value.sympy()
     elif hasattr(value, "model_") and hasattr(value.model_, "sympy"):
         expr = value.model_.sympy()
+    elif isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        expr = sympy.Integer(int(value))
+    elif isinstance(value, numbers.Real) and not isinstance(value, bool):
+        expr = sympy.Float(float(value))
     else:
-        try:
-            expr = sympy.sympify(value, strict=True)
-        except (sympy.SympifyError, TypeError, ValueError) as exc:
-            raise TypeError(f"the {what} must be a SymPy expression, a string or a fitted "
-                            f"model, got {type(value).__name__}") from exc
+        raise TypeError(f"the {what} must be a SymPy expression, a string or a fitted "
+                        f"model, got {type(value).__name__}")
     if not isinstance(expr, sympy.Expr):
         raise ValueError(f"the {what} {value!r} is not one expression "
                          f"(it is a {type(expr).__name__})")
@@ -77,20 +81,8 @@ def to_sympy(value, *, what: str, names: Iterable[str] = ()) -> sympy.Expr:
 
 
 def _parse(text: str, what: str, names: Iterable[str]) -> sympy.Expr:
-    local = {str(n): sympy.Symbol(str(n)) for n in names}
-    try:
-        expr = parse_expr(text, local_dict=local)
-    except Exception as exc:  # SyntaxError, TokenError, TypeError, ...: all one meaning
-        hint = ("; if a variable is named like a SymPy function or constant (gamma, E, I, "
-                "beta), pass it in variables=" if isinstance(exc, TypeError) else "")
-        raise ValueError(f"cannot parse the {what} {text!r} as a SymPy expression: "
-                         f"{type(exc).__name__}: {exc}{hint}") from None
-    if isinstance(expr, sympy.Basic):
-        unknown = sorted({str(f.func) for f in expr.atoms(AppliedUndef)})
-        if unknown:
-            raise ValueError(f"the {what} {text!r} uses function(s) {unknown} that SymPy "
-                             f"does not know")
-    return expr
+    return parse_sympy(text, [str(n) for n in names], what=f"the {what}", closed=False,
+                       piecewise=True)
 
 
 def _real_symbols(expr: sympy.Expr) -> sympy.Expr:

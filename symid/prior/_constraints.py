@@ -162,6 +162,20 @@ class Equality(Constraint):
 _OPS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge}
 
 
+def _bound_expression(bound):
+    """None for a number; the parsed expression of a text bound (never evaluated)."""
+    if isinstance(bound, int | float | np.number) and not isinstance(bound, bool):
+        if not np.isfinite(float(bound)):
+            raise ValueError(f"Inequality: bound must be finite, got {bound!r}")
+        return None
+    if not isinstance(bound, str):
+        raise ValueError(f"Inequality: bound must be a number or an expression of the inputs "
+                         f"(text), got {type(bound).__name__} {bound!r}"[:200])
+    from symid.prior._features import parse_expression
+
+    return parse_expression(bound, "Inequality bound")
+
+
 @dataclass(frozen=True)
 class Inequality(Constraint):
     """The output is ``<``, ``<=``, ``>`` or ``>=`` a value or an expression of the inputs."""
@@ -177,24 +191,25 @@ class Inequality(Constraint):
         object.__setattr__(self, "pinned", dict(pinned or {}))
         object.__setattr__(self, "domain", dict(domain or {}))
         object.__setattr__(self, "n_samples", n_samples)
+        object.__setattr__(self, "_bound_expr", _bound_expression(bound))
 
     @property
     def label(self) -> str:
         return f"Inequality({self.op} {self.bound})"
 
     def _bound_values(self, X, variables) -> np.ndarray:
-        if isinstance(self.bound, int | float | np.number):
+        if self._bound_expr is None:
             return np.full(len(X), float(self.bound))
         from symid.prior._features import evaluate_expression
 
-        return evaluate_expression(str(self.bound), X, variables, what=self.label)
+        return evaluate_expression(self._bound_expr, X, variables, what=self.label)
 
     def check(self, variables) -> None:
         super().check(variables)
-        if not isinstance(self.bound, int | float | np.number):
+        if self._bound_expr is not None:
             from symid.prior._features import expression_variables
 
-            _check_known(expression_variables(str(self.bound)), variables, self.label)
+            _check_known(expression_variables(self._bound_expr), variables, self.label)
 
     def violations(self, predict, samples, variables) -> np.ndarray:
         X = samples["X"]

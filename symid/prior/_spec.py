@@ -42,7 +42,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from symid.prior._constraints import Equality, Inequality, Invariant, Monotonic, Symmetric
-from symid.prior._features import PriorFeature
+from symid.prior._features import PriorFeature, parse_expression
 from symid.prior._knowledge import PriorKnowledge
 
 _TYPES = {
@@ -60,7 +60,31 @@ def _lines_of(text: str, header: str) -> list[int]:
     return [text.count("\n", 0, m.start()) + 1 for m in pattern.finditer(text)]
 
 
+def _key_line(text: str, header: int | None, key: str) -> int | str:
+    """Line of ``key = ...`` in the table that starts at line ``header`` (else the header)."""
+    if header is None:
+        return "?"
+    lines = text.splitlines()
+    pattern = re.compile(rf"^[ \t]*[\"']?{re.escape(key)}[\"']?[ \t]*=")
+    for number in range(header, len(lines)):          # the lines after the header
+        if re.match(r"^[ \t]*\[", lines[number]):
+            break
+        if pattern.match(lines[number]):
+            return number + 1
+    return header
+
+
+def _check_bound(entry: dict, text: str, header: int | None, source: str, i: int) -> None:
+    """Parse a text ``bound`` first, so that its error names the line of the key."""
+    bound = entry.get("bound")
+    if isinstance(bound, str):
+        line = _key_line(text, header, "bound")
+        parse_expression(bound, f"{source} line {line} (constraint {i + 1}): bound")
+
+
 def _constraint(entry: dict, where: str):
+    if not isinstance(entry, dict):
+        raise ValueError(f"{where}: a [[constraint]] is a table of keys, got {entry!r}"[:300])
     kind = entry.get("type")
     if kind not in _TYPES:
         raise ValueError(f"{where}: type must be one of {sorted(_TYPES)}, got {kind!r}")
@@ -78,7 +102,7 @@ def _constraint(entry: dict, where: str):
             args[key] = {v: tuple(r) for v, r in args[key].items()}
     try:
         return cls(**args), target
-    except TypeError as exc:
+    except (TypeError, ValueError) as exc:
         raise ValueError(f"{where}: {exc}") from None
 
 
@@ -99,21 +123,39 @@ def _entries(text: str, doc: dict, source: str) -> list[tuple[object, str | None
     lines = _lines_of(text, "constraint")
     out = []
     for i, entry in enumerate(doc.get("constraint", [])):
-        where = f"{source} line {lines[i] if i < len(lines) else '?'} (constraint {i + 1})"
+        header = lines[i] if i < len(lines) else None
+        where = f"{source} line {header or '?'} (constraint {i + 1})"
+        if isinstance(entry, dict):
+            _check_bound(entry, text, header, source, i)
         out.append((*_constraint(entry, where), where))
     return out
 
 
-def _features(text: str, doc: dict, source: str) -> list[PriorFeature]:
+def _features(text: str, doc: dict, source: str) -> list[tuple[PriorFeature, str]]:
+    """``(feature, where)`` of every ``[[feature]]``; ``where`` names the expression's line."""
     lines = _lines_of(text, "feature")
     out = []
     for i, f in enumerate(doc.get("feature", [])):
-        if set(f) - {"expression", "decompose"} or "expression" not in f:
-            raise ValueError(f"{source} line {lines[i] if i < len(lines) else '?'} (feature "
-                             f"{i + 1}): a [[feature]] has the keys expression and decompose "
-                             f"(it goes into every model), got {sorted(f)}")
-        out.append(PriorFeature(f["expression"], bool(f.get("decompose", False))))
+        header = lines[i] if i < len(lines) else None
+        if not isinstance(f, dict) or set(f) - {"expression", "decompose"} or (
+                "expression" not in f):
+            keys = sorted(f) if isinstance(f, dict) else f
+            raise ValueError(f"{source} line {header or '?'} (feature {i + 1}): a [[feature]] "
+                             f"has the keys expression and decompose (it goes into every "
+                             f"model), got {keys}")
+        where = f"{source} line {_key_line(text, header, 'expression')} (feature {i + 1})"
+        parse_expression(f["expression"], f"{where}: expression")
+        out.append((PriorFeature(f["expression"], bool(f.get("decompose", False))), where))
     return out
+
+
+def _feature_trees(features, variables) -> None:
+    """Check every feature against the model's inputs; errors name the file and line."""
+    for feature, where in features:
+        try:
+            feature.trees(variables)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
 
 
 def _checked(constraint, variables, where: str):
@@ -142,9 +184,8 @@ def parse_prior(text: str, source: str = "prior spec", variables=None):
     pk = PriorKnowledge(constraints, domain)
     if variables is not None:
         pk.check(variables)
-        for f in features:
-            f.trees(variables)
-    return pk, features
+        _feature_trees(features, variables)
+    return pk, [f for f, _ in features]
 
 
 def _inputs_of(targets: list[str], variables) -> dict | None:
@@ -209,11 +250,10 @@ def parse_target_priors(text: str, source: str = "prior spec", targets=(), varia
     domain = _target_domain(doc, source, inputs)
     features = _features(text, doc, source)
     for cols in (inputs or {}).values():
-        for f in features:
-            f.trees(cols)
+        _feature_trees(features, cols)
     return {t: PriorKnowledge(cs, {v: r for v, r in domain.items()
                                    if inputs is None or v in inputs[t]})
-            for t, cs in per_target.items()}, features
+            for t, cs in per_target.items()}, [f for f, _ in features]
 
 
 def _read(path) -> tuple[str, str]:

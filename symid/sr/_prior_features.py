@@ -42,11 +42,10 @@ def prior_columns(features, X: np.ndarray, variables):
     """``(trees, columns, names)``: one tree, data column and column name per prior term."""
     trees: list[Expr] = []
     for feature in features:
-        for text, tree in zip([str(t) for t in feature.terms()], feature.trees(variables),
-                              strict=True):
-            values = evaluate_expression(text, X, variables, f"prior feature {text!r}")
+        for term, tree in zip(feature.terms(), feature.trees(variables), strict=True):
+            values = evaluate_expression(term, X, variables, f"prior feature {str(term)!r}")
             if not np.all(np.isfinite(values)):
-                raise ValueError(f"prior feature {feature.expression!r}: {text} is not finite "
+                raise ValueError(f"prior feature {feature.expression!r}: {term} is not finite "
                                  f"on {int(np.sum(~np.isfinite(values)))} training row(s)")
             trees.append(tree)
     if not trees:
