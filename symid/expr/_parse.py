@@ -201,6 +201,7 @@ class _Walker:
                           f"{self.segment(node.keywords[0])!r} of {name}()")
         if name == "Piecewise" and getattr(self.builder, "piecewise", False):
             return self.builder.call_piecewise([self._piece(a) for a in node.args])
+        self.builder.check_call(name, len(node.args))   # an unknown name before its operands
         return self.builder.call(name, [self.build(a) for a in node.args])
 
     def _piece(self, node: ast.AST):
@@ -248,12 +249,16 @@ class _TreeBuilder:
                           "(write square(), cube() or sqrt())")
         return Call(op, (left, right))
 
-    def call(self, name, args):
+    def check_call(self, name, n_args):
         try:
-            get_function(name)
-            return Call(name, tuple(args))
+            fn = get_function(name)
         except ValueError as exc:
             raise _Reject(str(exc)) from None
+        if n_args != fn.arity:
+            raise _Reject(f"function {fn.name!r} takes {fn.arity} operand(s), got {n_args}")
+
+    def call(self, name, args):
+        return Call(name, tuple(args))
 
 
 class _SympyBuilder:
@@ -285,14 +290,15 @@ class _SympyBuilder:
             return left / right
         return _power(left, right)
 
-    def call(self, name, args):
-        fn = SYMPY_FUNCTIONS.get(name)
-        if fn is None:
+    def check_call(self, name, n_args):
+        if name not in SYMPY_FUNCTIONS:
             known = ", ".join(SYMPY_FUNCTIONS) + (", Piecewise" if self.piecewise else "")
             raise _Reject(f"unknown function {name!r}; known functions: {known}")
-        if len(args) != 1:
-            raise _Reject(f"function {name!r} takes 1 operand, got {len(args)}")
-        return fn(args[0])
+        if n_args != 1:
+            raise _Reject(f"function {name!r} takes 1 operand, got {n_args}")
+
+    def call(self, name, args):
+        return SYMPY_FUNCTIONS[name](args[0])
 
     def call_piecewise(self, pieces):
         if not pieces:
