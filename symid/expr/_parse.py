@@ -15,7 +15,8 @@ Everything else is an error naming the construct, its text and its column, after
 caller's label of the text (``what``): attribute access, subscripts, lambdas,
 comprehensions, f-strings, strings, keywords, starred operands, comparisons, boolean
 operators, ``:=`` ... and text longer than :data:`MAX_LENGTH` characters or nested
-deeper than :data:`MAX_DEPTH` levels.
+deeper than :data:`~symid.expr._tree.MAX_DEPTH` levels (the depth of the tree the text
+denotes; a signed number is one level).
 """
 
 from __future__ import annotations
@@ -27,12 +28,10 @@ from collections.abc import Iterable
 import sympy
 
 from symid.expr._functions import get_function
-from symid.expr._tree import Call, Const, Expr, Var
+from symid.expr._tree import MAX_DEPTH, Call, Const, Expr, Var
 
 MAX_LENGTH = 100_000
 """Longest expression text read, in characters."""
-MAX_DEPTH = 200
-"""Deepest nesting of an expression (the depth of its tree; a signed number is one level)."""
 MAX_EXPONENT = 1000
 """Largest magnitude of a numeric exponent of ``**`` (SymPy would compute huge numbers)."""
 

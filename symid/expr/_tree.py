@@ -18,6 +18,10 @@ from symid.expr._kernels import run_program
 
 _PRECEDENCE = {"+": 1, "-": 1, "*": 2, "/": 2}
 
+MAX_DEPTH = 200
+"""Deepest tree (and nesting of expression text) symid reads, builds into models and prints:
+well inside Python's recursion limit, far beyond any search's ``max_depth``."""
+
 
 class Expr:
     """Base class of expression-tree nodes."""
@@ -38,16 +42,30 @@ class Expr:
     @property
     def depth(self) -> int:
         """Number of levels of the tree (a terminal has depth 1)."""
-        return _measure(self)[0]
+        try:
+            return _depth(self)
+        except RecursionError:   # deeper than Python recurses: walk it without recursion
+            return _measure(self)[0]
 
     @property
     def size(self) -> int:
         """Number of nodes of the tree."""
-        return _measure(self)[1]
+        try:
+            return _size(self)
+        except RecursionError:
+            return _measure(self)[1]
 
     def variables(self) -> set[str]:
         """Names of the variables that occur in the tree."""
         return {e.name for e in _nodes(self) if isinstance(e, Var)}
+
+
+def _depth(e: Expr) -> int:
+    return 1 + max(_depth(a) for a in e.args) if isinstance(e, Call) else 1
+
+
+def _size(e: Expr) -> int:
+    return 1 + sum(_size(a) for a in e.args) if isinstance(e, Call) else 1
 
 
 def _nodes(tree: Expr) -> list[Expr]:
@@ -84,11 +102,9 @@ def _measure(tree: Expr) -> tuple[int, int]:
 def check_depth(tree: Expr, what: str = "tree", limit: int | None = None) -> Expr:
     """``tree`` itself, or a ``ValueError`` when it is nested deeper than ``limit``.
 
-    ``limit`` defaults to :data:`symid.expr._parse.MAX_DEPTH`, the depth the parser reads
-    back, so every tree that passes can be printed, saved and loaded again.
+    ``limit`` defaults to :data:`MAX_DEPTH`, the depth the parser reads back, so every
+    tree that passes can be printed, saved and loaded again.
     """
-    from symid.expr._parse import MAX_DEPTH
-
     limit = MAX_DEPTH if limit is None else limit
     depth = tree.depth
     if depth > limit:

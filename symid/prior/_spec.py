@@ -31,7 +31,10 @@ A constraint without ``target`` holds for every modelled variable.  A file with
 :func:`load_target_priors` (``{state: PriorKnowledge}``); :func:`load_prior` reads
 files without them.  Errors name the file, the line of the offending
 ``[[constraint]]`` and, for an unknown variable or target, the model's inputs or the
-known targets.  (YAML is not read: TOML is in the standard library.)
+known targets.  Expressions (a feature's ``expression``, a text ``bound``) are read by
+symid's expression parser, never evaluated (:func:`symid.expr.parse_sympy`); their
+errors name the line of the key and the offending part.  (YAML is not read: TOML is in
+the standard library.)
 """
 
 from __future__ import annotations
