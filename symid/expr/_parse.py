@@ -312,8 +312,8 @@ def _power(base, exponent):
     """``base ** exponent``, refusing numeric powers that would make huge exact numbers."""
     if isinstance(exponent, sympy.Number):
         if abs(exponent) > MAX_EXPONENT:
-            raise _Reject(f"the exponent {float(exponent):g} is too large (at most "
-                          f"{MAX_EXPONENT})")
+            shown = exponent if isinstance(exponent, sympy.Integer) else f"{float(exponent):g}"
+            raise _Reject(f"the exponent {shown} is too large (at most {MAX_EXPONENT})")
         if isinstance(base, sympy.Rational) and not isinstance(exponent, sympy.Float):
             digits = len(str(abs(base.p))) + len(str(base.q))
             if digits * abs(float(exponent)) > 20 * MAX_EXPONENT:
