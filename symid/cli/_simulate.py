@@ -11,6 +11,8 @@ from rich.table import Table
 
 from symid.cli._common import UserError, out
 
+_MAX_VALUE = 10_000   # characters of one --set value
+
 
 def _options(pairs: list[str]) -> dict:
     """``["duration=10", "noise_std=0.01"]`` -> ``{"duration": 10, "noise_std": 0.01}``."""
@@ -19,9 +21,12 @@ def _options(pairs: list[str]) -> dict:
         key, sep, value = pair.partition("=")
         if not sep or not key.strip():
             raise UserError(f"--set takes KEY=VALUE, got {pair!r}")
-        try:
+        if len(value) > _MAX_VALUE:
+            raise UserError(f"--set {key.strip()}: the value has {len(value)} characters; "
+                            f"at most {_MAX_VALUE}")
+        try:   # a literal (number, list, ...) is read, never evaluated
             options[key.strip()] = ast.literal_eval(value.strip())
-        except (ValueError, SyntaxError):
+        except (ValueError, SyntaxError, TypeError, RecursionError, MemoryError):
             options[key.strip()] = value.strip()
     return options
 
