@@ -17,7 +17,9 @@ the choice is made on samples the search did not see (*ours*):
    by training RMSE (in quanta of the target's spread), then complexity, is kept --
    so a final search that misses what the held-out run found loses nothing.
 
-A ``time_limit`` is shared out evenly between the ``len(ladder) + 1`` runs.  The
+A ``time_limit`` is the budget of the whole fit: each run gets an even share of what is
+left of it when the run starts (the last one keeps a fifth of its share for the refit of
+step 4), so time a run does not use passes on to the next.  The
 result depends only on the data and the seed (each run is seeded alike), not on
 ``n_jobs``.
 """
@@ -30,8 +32,10 @@ from sklearn.utils import _safe_indexing
 
 from symid._utils._random import check_random_state
 from symid.expr import compile_trees
+from symid.sr._budget import Deadline
 from symid.sr._prior_features import as_prior_features, prior_columns
 from symid.sr._search import QUANTUM_REL, finalize
+from symid.sr._working_set import evaluate_blocks, refit_all_rows, working_rows
 
 AUTO = "auto"
 AUTO_LADDER = (1, 2, 3, 5, 10)
@@ -73,9 +77,11 @@ def choose(sizes, rmse, y_scale: float) -> int:
     return next(k for k, r in zip(sizes, rmse, strict=True) if r <= bound)
 
 
-def fit_auto(estimator, X, y, param: str, n_prior: int, X_checked: np.ndarray):
+def fit_auto(estimator, X, y, param: str, n_prior: int, X_checked: np.ndarray,
+             deadline: Deadline | None = None):
     """Fit ``estimator`` (whose ``param`` is ``"auto"``) as the module docstring says;
-    ``X_checked`` is ``X`` as the estimator's own validation returned it.
+    ``X_checked`` is ``X`` as the estimator's own validation returned it, ``deadline``
+    the end of the fit's time budget.
 
     Returns the estimator fitted on all rows with the chosen size; its
     ``auto_selection_`` holds the sizes, their held-out RMSEs and the choice.
@@ -87,19 +93,22 @@ def fit_auto(estimator, X, y, param: str, n_prior: int, X_checked: np.ndarray):
                          f"the samples and needs at least 4 samples, got n_samples = {n}")
     fit_rows, out_rows = holdout_split(n, estimator.random_state)
     sizes = ladder(fit_rows.shape[0], n_prior)
+    deadline = deadline or Deadline.after(estimator.time_limit)
     share = None if estimator.time_limit is None else estimator.time_limit / (len(sizes) + 1)
     if not hasattr(X, "iloc"):   # a DataFrame keeps its column names, anything else is an array
         X = np.asarray(X)
     X_fit, y_fit = _safe_indexing(X, fit_rows), y_arr[fit_rows]
     X_out, y_out = _safe_indexing(X, out_rows), y_arr[out_rows]
     scores, trials = [], []
-    for k in sizes:
+    for i, k in enumerate(sizes):
         trial = clone(estimator).set_params(**{param: k, "time_limit": share})
+        trial._deadline = deadline.share(len(sizes) + 1 - i)
         trial.fit(X_fit, y_fit)
         trials.append(trial)
         scores.append(float(np.sqrt(np.mean((trial.predict(X_out) - y_out) ** 2))))
     chosen = choose(sizes, scores, max(float(np.std(y_arr)), 1e-300))
     final = clone(estimator).set_params(**{param: chosen, "time_limit": share})
+    final._deadline = deadline.share(1.25)
     final.fit(X, y)
     _keep_better(final, trials[sizes.index(chosen)], X_checked, y_arr)
     final.auto_selection_ = {"param": param, "sizes": list(sizes),
@@ -113,11 +122,20 @@ def _keep_better(final, winner, X: np.ndarray, y: np.ndarray) -> None:
     ranks better than the one ``final`` found (training RMSE in quanta, complexity)."""
     variables = list(final.model_.variables)
     trees = list(winner.model_.features)
-    columns = (compile_trees(trees, variables).evaluate(X).T if trees
-               else np.empty((len(y), 0)))
     p_trees = prior_columns(as_prior_features(final.prior_features), X, variables)[0]
     quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
-    trees, coef, b0, rmse = finalize(trees, columns, y, quantum, set(p_trees))
+    rows = working_rows(len(y), final.max_search_samples,
+                        check_random_state(final.random_state))
+    if rows is None:
+        columns = (compile_trees(trees, variables).evaluate(X).T if trees
+                   else np.empty((len(y), 0)))
+        trees, coef, b0, rmse = finalize(trees, columns, y, quantum, set(p_trees))
+    else:   # on a large data set: drop features on the working rows, refit on all
+        y_work = y[rows]
+        quanta = (QUANTUM_REL * max(float(np.std(y_work)), 1e-300), quantum)
+        trees, coef, b0, rmse = refit_all_rows(
+            trees, evaluate_blocks(trees, variables, X[rows]), y_work, X, y, variables,
+            quanta, set(p_trees))
     complexity = int(sum(t.size for t in trees))
     if (np.floor(rmse / quantum), complexity) >= (np.floor(final.rmse_ / quantum),
                                                   final.complexity_):

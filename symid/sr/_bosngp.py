@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
@@ -23,7 +23,9 @@ from symid.expr import (
 from symid.prior import ConstraintSamples, PriorKnowledge, data_bounds
 from symid.sr import _nsga
 from symid.sr._bosngp_search import BOConfig, BOResult, RawCandidate, run_bosngp
+from symid.sr._budget import Deadline
 from symid.sr._interrupt import FitInterrupted
+from symid.sr._memory import check_memory
 from symid.sr._prior_features import (
     as_prior_features,
     check_prior_features,
@@ -33,6 +35,7 @@ from symid.sr._prior_features import (
 from symid.sr._progress import epoch_progress
 from symid.sr._restart_fit import plain as _plain
 from symid.sr._sngp import _check_constants, _check_functions
+from symid.sr._working_set import BO_SEARCH_SAMPLES, check_search_samples, working_rows
 
 PAPER_GENERATIONS = {1: (100, 0), 2: (50, 50)}
 """``(G_I, G_II)`` of BOSNGP-1p and -2p (Kubalik, Derner & Babuska 2021, Sec. 5.4)."""
@@ -113,7 +116,17 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
     n_jobs : int, default=1
         Threads growing the children of a generation.  The result does not depend on it.
     time_limit : float or None, default=None
-        Seconds after which the run stops at the next generation.
+        Wall-time budget in seconds of the whole ``fit``: phase I grows children while
+        its share ``G_I / (G_I + G_II)`` lasts (a generation cut short merges the
+        children grown), phase II runs while time is left.
+    max_search_samples : int or None, default=5000
+        Most training rows the run works on: a larger data set is searched on that
+        many rows drawn at random (with ``random_state``), and each candidate's
+        ``c_t`` is its RMSE on those rows (*ours*: a run holds ``2 * n_models`` SNGP
+        populations, about ``8 * 2 * n_models * (population_size + 10)`` bytes per
+        row, so 5000 rows keep the defaults near 1.6 GiB).  ``None``: all rows.
+        Before it allocates, the fit checks that its estimated memory is available
+        and raises ``MemoryError`` naming the numbers otherwise.
     random_state : int, Generator or None, default=None
     verbose : int, default=0
 
@@ -168,6 +181,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         "prior_features": check_prior_features,
         "n_jobs": Interval(int, 1, None),
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
+        "max_search_samples": check_search_samples,
         "verbose": Interval(int, 0, None),
     }
 
@@ -175,7 +189,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
                  max_depth=7, population_size=400, n_models=50, ancestor_limit=5,
                  n_iterations=50, n_generations=None, n_mixing_generations=None,
                  constants=(0.5, 1.0, 2.0), prior_features=None, n_jobs=1, time_limit=None,
-                 random_state=None, verbose=0):
+                 random_state=None, verbose=0, max_search_samples=BO_SEARCH_SAMPLES):
         self.prior = prior
         self.phases = phases
         self.functions = functions
@@ -193,6 +207,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.time_limit = time_limit
         self.random_state = random_state
         self.verbose = verbose
+        self.max_search_samples = max_search_samples
 
     # ------------------------------------------------------------------ fit
     def fit(self, X, y):
@@ -207,6 +222,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         -------
         self : BOSNGPRegressor
         """
+        deadline = Deadline.after(self.time_limit)
         check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
         X, y, names, target = self._fit_data(X, y)
         user_vars = list(names or [f"x{i}" for i in range(X.shape[1])])
@@ -229,11 +245,16 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
             raw = [RawCandidate((), np.zeros(0), float(y[0]), 0.0, 0.0, 1, 0)]
             self.result_ = BOResult(tuple(raw), 0, 0, 0.0, (0.0, 0.0), "constant_target")
         else:
-            config = self._config(X.shape[0], len(p_names))
+            config = replace(self._config(X.shape[0], len(p_names)), deadline=deadline)
+            Xs, ys = np.hstack([X, p_cols]), y
+            rows = working_rows(X.shape[0], self.max_search_samples, run_rng)
+            if rows is not None:
+                Xs, ys = Xs[rows], y[rows]
+            self._check_memory(config, Xs.shape, stacked.points.shape[0])
             with epoch_progress(self.verbose, config.n_generations + config.n_mixing_generations,
                                 label="BOSNGP", unit="generations") as advance:
-                self.result_ = run_bosngp(np.hstack([X, p_cols]), y, variables + p_names,
-                                          stacked, config, run_rng, advance)
+                self.result_ = run_bosngp(Xs, ys, variables + p_names, stacked, config,
+                                          run_rng, advance)
             raw = self.result_.candidates
             if self.result_.stopped_by == "interrupted":
                 warnings.warn("the fit was interrupted: the models are the best found so far",
@@ -247,6 +268,20 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         objectives = np.array([[c.c_t, c.c_c] for c in self.candidates_])
         self.pareto_front_ = [self.candidates_[i] for i in _nsga.pareto_indices(objectives)]
         return self.use_candidate(choose_index(objectives[:, 0], objectives[:, 1]))
+
+    def _check_memory(self, config: BOConfig, shape, n_cons: int) -> None:
+        """Raise before allocating when the run would not fit in memory."""
+        n_rows, n_vars = shape
+        cols = n_rows + n_cons
+        n_nodes = n_vars + len(config.constants) + (config.population_size
+                                                    if config.max_depth > 1 else 0)
+        n_workers = max(1, min(config.n_jobs, config.n_models))
+        per_row = (n_nodes * (2 * config.n_models + 1) + n_workers * (min(n_nodes, 128) + 2)
+                   + config.n_models * (config.n_features + config.n_fixed) + n_vars)
+        check_memory(type(self).__name__, 8.0 * cols * per_row,
+                     f"{2 * config.n_models} SNGP populations of {n_nodes} nodes on {n_rows} "
+                     f"rows and {n_cons} constraint points",
+                     "lower max_search_samples, n_models or population_size")
 
     def _generations(self) -> tuple[int, int]:
         g1, g2 = PAPER_GENERATIONS[self.phases]

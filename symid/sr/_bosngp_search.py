@@ -27,6 +27,7 @@ from symid.expr import Expr, tree_from_nodes
 from symid.sr import _bo_kernels as bk
 from symid.sr import _local_search as ls
 from symid.sr import _nsga
+from symid.sr._budget import Cadence, Deadline
 from symid.sr._population import SIZE, compute_cone, evaluate_all, init_population, new_population
 from symid.sr._search import QUANTUM_REL
 
@@ -51,6 +52,8 @@ class BOConfig:
     p_terminal: float = 0.5
     time_limit: float | None = None
     n_jobs: int = 1
+    #: the end of the fit's budget (else ``time_limit`` from the run's start)
+    deadline: Deadline | None = None
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,8 @@ class BOResult:
     phase_seconds: tuple[float, float]
     stopped_by: str = field(default="generations")
     history: tuple[float, ...] = ()
+    n_search_rows: int = 0
+    n_clock_checks: int = 0
 
 
 class _Problem:
@@ -186,7 +191,9 @@ class _Phase1:
             self.evals += n
             self.model_evals += 1
 
-    def generation(self, rng, pool) -> None:
+    def generation(self, rng, pool, cadence: Cadence | None = None) -> bool:
+        """One generation; with a ``cadence`` the children are grown while time is left
+        (those grown join the merge).  Returns False when the time cut it short."""
         prob, cfg = self.prob, self.prob.config
         obj = _nsga.quantised(_objectives(self.population), prob.quantum)
         rank = _nsga.fronts(obj)
@@ -194,33 +201,61 @@ class _Phase1:
         parents = [self.population[_nsga.tournament(rng, rank, dist)]
                    for _ in range(cfg.n_models)]
         rngs = rng.spawn(cfg.n_models)
-        children = self._run(parents, rngs, pool)
+        children = self._run(parents, rngs, pool, cadence)
         for child in children:
             self.evals += int(child.counters[ls.N_EVALS])
-        self.model_evals += cfg.n_models * cfg.n_iterations
+        self.model_evals += len(children) * cfg.n_iterations
+        if children:
+            self._merge(children)
+        return len(children) == cfg.n_models
+
+    def _merge(self, children) -> None:
+        prob, cfg = self.prob, self.prob.config
         both = self.population + children
         keep = _nsga.merge(_nsga.quantised(_objectives(both), prob.quantum),
                            np.array([m.ancestor for m in both]), cfg.n_models,
                            cfg.ancestor_limit)
         self.population = [both[i] for i in keep]
 
-    def _run(self, parents, rngs, pool) -> list[_Model]:
+    def _run(self, parents, rngs, pool, cadence) -> list[_Model]:
         n_workers = len(self.works)
         if pool is None or n_workers == 1:
             tw, scratch = self.works[0]
-            return [_grow_child(self.prob, p, r, tw, scratch) for p, r in zip(parents, rngs,
-                                                                              strict=True)]
+            if cadence is None:
+                return [_grow_child(self.prob, p, r, tw, scratch)
+                        for p, r in zip(parents, rngs, strict=True)]
+            out: list = []
+
+            def grow(k):
+                for _ in range(k):
+                    i = len(out)
+                    out.append(_grow_child(self.prob, parents[i], rngs[i], tw, scratch))
+
+            cadence.run(len(parents), grow)
+            return out
         groups = [list(range(w, len(parents), n_workers)) for w in range(n_workers)]
+        deadline = None if cadence is None else cadence.deadline
 
         def work(w):
             tw, scratch = self.works[w]
-            return [_grow_child(self.prob, parents[i], rngs[i], tw, scratch) for i in groups[w]]
+            grown = []
+            for i in groups[w]:
+                if deadline is not None and deadline.expired(cadence.reserve):
+                    break
+                grown.append(_grow_child(self.prob, parents[i], rngs[i], tw, scratch))
+            return grown
 
-        out: list = [None] * len(parents)
+        out = [None] * len(parents)
         for w, children in enumerate(pool.map(work, range(n_workers))):
-            for i, child in zip(groups[w], children, strict=True):
+            for i, child in zip(groups[w], children, strict=False):
                 out[i] = child
-        return out
+        # keep the children in order up to the first one missing
+        grown = []
+        for child in out:
+            if child is None:
+                break
+            grown.append(child)
+        return grown
 
 
 class _FeaturePool:
@@ -305,7 +340,7 @@ class _Phase2:
             kids.append(self._with_fixed(free1[:out] + free1[out + 1:]))
         return kids
 
-    def generation(self, rng) -> None:
+    def generation(self, rng, _pool=None) -> None:
         cfg, prob = self.prob.config, self.prob
         obj = _nsga.quantised(_objectives(self.population), prob.quantum)
         rank = _nsga.fronts(obj)
@@ -364,14 +399,45 @@ def _unique(candidates) -> list[RawCandidate]:
     return out
 
 
+def _cadences(config: BOConfig, start: float):
+    """Clock schedules of the two phases (None without a time limit): phase I may use the
+    share ``G_I / (G_I + G_II)`` of the budget, phase II what is left (*ours*)."""
+    deadline = config.deadline
+    if deadline is None and config.time_limit is not None:
+        deadline = Deadline(start + config.time_limit, config.time_limit)
+    if deadline is None or not deadline.limited:
+        return None, None
+    g1, g2 = config.n_generations, config.n_mixing_generations
+    share = g1 / max(1, g1 + g2)
+    first = Deadline(time.perf_counter() + share * deadline.remaining(),
+                     share * (deadline.budget or 0.0))
+    return Cadence(first), Cadence(deadline)
+
+
+def _phase_loop(phase, n_generations, rng, executor, cadence, tick) -> bool:
+    """Run the generations of one phase; False when the time stopped it."""
+    for _ in range(n_generations):
+        if cadence is None:
+            phase.generation(rng, executor)
+        elif isinstance(phase, _Phase1):
+            if not phase.generation(rng, executor, cadence):
+                return False
+        elif cadence.run(1, lambda _: phase.generation(rng)) == 0:
+            return False
+        tick()
+    return True
+
+
 def run_bosngp(X, y, variables, constraints, config: BOConfig, rng: np.random.Generator,
                progress=None) -> BOResult:
     """Run Algorithm 1 on ``X`` (n_samples, n_variables), ``y`` and the stacked constraints.
 
     ``constraints`` is a :class:`symid.prior.StackedConstraints` over ``variables``.
     ``progress(generation, n_generations, best_c_t)`` is called after each generation;
-    Ctrl-C or the time limit ends the run after the current generation, with what the
-    run has so far.
+    Ctrl-C ends the run after the current generation, with what the run has so far.
+    With a deadline (``config.deadline``, else ``config.time_limit`` from now) phase I
+    grows children while its share of the budget lasts (a generation cut short merges
+    the children grown), then phase II runs its generations while time is left.
     """
     start = time.perf_counter()
     prob = _Problem(np.asarray(X, dtype=np.float64), np.asarray(y, dtype=np.float64),
@@ -381,6 +447,7 @@ def run_bosngp(X, y, variables, constraints, config: BOConfig, rng: np.random.Ge
     phase1 = _Phase1(prob, rng)
     phase2 = None
     history: list[float] = []
+    cadences = _cadences(config, start)
 
     def tick():
         pop = phase2.population if phase2 is not None else phase1.population
@@ -388,26 +455,19 @@ def run_bosngp(X, y, variables, constraints, config: BOConfig, rng: np.random.Ge
         if progress is not None:
             progress(len(history), total, history[-1])
 
-    def out_of_time():
-        return config.time_limit is not None and time.perf_counter() - start > config.time_limit
-
     executor = ThreadPoolExecutor(len(phase1.works)) if len(phase1.works) > 1 else None
     try:
-        for _ in range(config.n_generations):
-            phase1.generation(rng, executor)
-            tick()
-            if out_of_time():
-                stopped_by = "time_limit"
-                break
+        if not _phase_loop(phase1, config.n_generations, rng, executor, cadences[0], tick):
+            stopped_by = "time_limit"
         t1 = time.perf_counter() - start
-        if config.n_mixing_generations > 0 and stopped_by == "generations":
+        if config.n_mixing_generations > 0 and not (
+                cadences[1] is not None and cadences[1].deadline.expired()):
             phase2 = _Phase2(prob, _FeaturePool(prob, phase1.population, variables))
-            for _ in range(config.n_mixing_generations):
-                phase2.generation(rng)
-                tick()
-                if out_of_time():
-                    stopped_by = "time_limit"
-                    break
+            if not _phase_loop(phase2, config.n_mixing_generations, rng, None, cadences[1],
+                               tick):
+                stopped_by = "time_limit"
+        elif config.n_mixing_generations > 0:
+            stopped_by = "time_limit"
     except KeyboardInterrupt:
         stopped_by = "interrupted"
         t1 = time.perf_counter() - start if phase2 is None else t1
@@ -420,5 +480,6 @@ def run_bosngp(X, y, variables, constraints, config: BOConfig, rng: np.random.Ge
         candidates += _phase2_candidates(prob, phase2.pool, phase2.population)
         n_model_evals += phase2.model_evals
     seconds = time.perf_counter() - start
+    checks = sum(c.n_checks for c in cadences if c is not None)
     return BOResult(tuple(_unique(candidates)), int(phase1.evals), int(n_model_evals), seconds,
-                    (t1, seconds - t1), stopped_by, tuple(history))
+                    (t1, seconds - t1), stopped_by, tuple(history), prob.n_train, checks)

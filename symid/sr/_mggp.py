@@ -12,6 +12,7 @@ from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
 from symid.sr._prior_features import check_prior_features
 from symid.sr._restart_fit import RestartFitMixin
 from symid.sr._sngp import _check_constants, _check_functions
+from symid.sr._working_set import SEARCH_SAMPLES, check_search_samples
 
 MAX_DEPTH = 10
 """Largest ``max_depth``: a gene is stored in ``2**max_depth - 1`` slots."""
@@ -68,7 +69,14 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Threads running restarts in parallel (``-1``: all cores).  The result
         does not depend on it.
     time_limit : float or None, default=None
-        Seconds after which each run stops at the next generation.
+        Wall-time budget in seconds of the whole ``fit`` (all restarts, all sizes of
+        ``max_genes="auto"``, the final refit); a generation starts only when its
+        measured cost fits in the time left.
+    max_search_samples : int or None, default=20000
+        Most rows the search works on; a larger data set is searched on that many
+        rows drawn at random and the final model refitted on all rows, as for
+        :class:`SNGPRegressor` (the column cache holds at most
+        ``2 * population_size * max_genes`` rows of that length).  ``None``: all rows.
     random_state : int, Generator or None, default=None
         Seed; the same seed gives the same model whatever ``n_jobs`` is.
     verbose : int, default=0
@@ -155,6 +163,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "n_restarts": Interval(int, 1, None),
         "n_jobs": check_n_jobs,
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
+        "max_search_samples": check_search_samples,
         "verbose": Interval(int, 0, None),
         "prior_features": check_prior_features,
     }
@@ -163,7 +172,8 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  population_size=500, n_generations=100, tournament_size=3, p_pareto=0.0,
                  elite_fraction=0.02, p_crossover=0.84, p_high_level=0.2,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
-                 random_state=None, verbose=0, prior_features=None):
+                 random_state=None, verbose=0, prior_features=None,
+                 max_search_samples=SEARCH_SAMPLES):
         self.functions = functions
         self.max_genes = max_genes
         self.max_depth = max_depth
@@ -181,6 +191,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.random_state = random_state
         self.verbose = verbose
         self.prior_features = prior_features
+        self.max_search_samples = max_search_samples
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(
@@ -192,3 +203,13 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             elite_fraction=float(self.elite_fraction), p_crossover=float(self.p_crossover),
             p_high_level=float(self.p_high_level), n_fixed=n_prior, time_limit=self.time_limit,
         )
+
+    @staticmethod
+    def _search_bytes(config: MGGPConfig, n_rows: int, n_vars: int) -> tuple[float, str]:
+        """Estimated bytes of one run on ``n_rows`` rows (the column cache at its
+        largest), and what they are."""
+        genes = config.n_fixed + 2 * config.population_size * config.max_genes
+        slots = 2 ** config.max_depth - 1
+        rows = genes + len(config.constants) + n_vars + slots + 2 * config.max_genes + 8
+        code = 2 * config.population_size * config.max_genes * 2 * slots * 4
+        return 8.0 * n_rows * rows + code, f"column cache of up to {genes} genes"

@@ -25,8 +25,10 @@ from symid.expr import Call, Const, Expr, Var, compile_trees
 from symid.expr import _opcodes as oc
 from symid.expr._functions import BY_OPCODE
 from symid.sr import _mggp_kernels as mk
+from symid.sr._budget import Cadence, Deadline
 from symid.sr._population import randbelow
 from symid.sr._search import QUANTUM_REL, STALL_REL, finalize
+from symid.sr._working_set import evaluate_blocks, refit_all_rows
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,8 @@ class MGGPConfig:
     exact_generations: int = 10
     stall_generations: int = 25
     time_limit: float | None = None
+    #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
+    deadline: Deadline | None = None
 
 
 @dataclass(frozen=True)
@@ -87,6 +91,13 @@ class MGGPResult:
     stopped_by: str = field(default="generations")
     n_cache_hits: int = 0
     n_cache_misses: int = 0
+    n_search_rows: int = 0
+    n_clock_checks: int = 0
+
+
+REFIT_ROW_FACTOR = 20
+"""The refit on all rows costs about this many times evaluating one individual's
+genes on the same rows (*ours*: it keeps the time of that refit in the budget)."""
 
 
 # --------------------------------------------------------------------- breeding
@@ -451,7 +462,7 @@ class _Interrupted(Exception):
         self.best, self.history = best, history
 
 
-def _generations(pop: _Population, config: MGGPConfig, rng, progress, start):
+def _generations(pop: _Population, config: MGGPConfig, rng, progress, cadence):
     """The generation loop of :func:`run_mggp`; returns ``(best genes, history, stopped_by)``."""
     best_key, best = pop.best_key, pop.snapshot()
     history: list[float] = []
@@ -459,7 +470,11 @@ def _generations(pop: _Population, config: MGGPConfig, rng, progress, start):
     since, run_best = 0, best_key[0]
     try:
         for gen in range(config.n_generations):
-            pop.generation(rng)
+            if cadence is not None and cadence.run(1, lambda _: pop.generation(rng)) == 0:
+                stopped_by = "time_limit"
+                break
+            if cadence is None:
+                pop.generation(rng)
             if pop.best_key < best_key:
                 best_key, best = pop.best_key, pop.snapshot()
             history.append(float(best_key[0] * pop.quantum))
@@ -476,16 +491,38 @@ def _generations(pop: _Population, config: MGGPConfig, rng, progress, start):
             elif since >= config.stall_generations:
                 pop.reset(rng)
                 since, run_best = 0, pop.best_key[0]
-            if config.time_limit is not None and time.perf_counter() - start > config.time_limit:
-                stopped_by = "time_limit"
-                break
     except KeyboardInterrupt:
         raise _Interrupted(best, history) from None
     return best, history, stopped_by
 
 
+def _cadence(config: MGGPConfig, start: float, reserve: float) -> Cadence | None:
+    """The run's clock schedule (one generation a unit), or None without a time limit."""
+    deadline = config.deadline
+    if deadline is None and config.time_limit is not None:
+        deadline = Deadline(start + config.time_limit, config.time_limit)
+    return Cadence(deadline, reserve) if deadline is not None and deadline.limited else None
+
+
+def _final_model(pop, best, X, y, variables, config, rows):
+    """The best genes as trees, refitted (on all rows when the search used ``rows``)."""
+    variables = list(variables)
+    fixed_names = variables[len(variables) - config.n_fixed:] if config.n_fixed else []
+    trees = [Var(v) for v in fixed_names]
+    trees += [gene_tree(ops, args, config.constants, variables) for ops, args in best]
+    fixed = {Var(v) for v in fixed_names}
+    y = np.asarray(y, dtype=float)
+    if rows is None:
+        columns = (compile_trees(trees, variables).evaluate(X).T if trees
+                   else np.empty((len(y), 0)))
+        return finalize(trees, columns, y, pop.quantum, fixed)
+    work = evaluate_blocks(trees, variables, np.asarray(X)[rows])
+    quanta = (pop.quantum, QUANTUM_REL * max(float(np.std(y)), 1e-300))
+    return refit_all_rows(trees, work, y[rows], X, y, variables, quanta, fixed)
+
+
 def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
-             progress=None) -> MGGPResult:
+             progress=None, rows=None) -> MGGPResult:
     """Run MGGP on ``X`` of shape (n_samples, n_variables) and ``y`` of shape (n_samples,).
 
     The best individual seen (quantised training RMSE, then complexity) is
@@ -500,27 +537,31 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
     ``progress``, if given, is called as ``progress(generation, n_generations,
     rmse)`` after every generation.  Ctrl-C (``KeyboardInterrupt``) stops the run
     at the next generation boundary and returns the best model so far, with
-    ``stopped_by == "interrupted"``.
+    ``stopped_by == "interrupted"``.  ``rows``, if given, are the rows the search
+    works on (the final model is refitted on all rows).  With a deadline
+    (``config.deadline``, else ``config.time_limit`` from now) a generation starts
+    only when its measured cost fits in the time left.
     """
     start = time.perf_counter()
-    pop = _Population(X, y, config)
+    y_search = np.asarray(y, dtype=np.float64) if rows is None else np.asarray(y)[rows]
+    pop = _Population(X if rows is None else np.asarray(X)[rows], y_search, config)
+    t0 = time.perf_counter()
     pop.reset(rng)
+    cost = (time.perf_counter() - t0) / max(1, len(y_search))
+    n_all = len(y)
+    reserve = 0.0 if rows is None else REFIT_ROW_FACTOR * cost * n_all / config.population_size
+    cadence = _cadence(config, start, reserve)
     try:
-        best, history, stopped_by = _generations(pop, config, rng, progress, start)
+        best, history, stopped_by = _generations(pop, config, rng, progress, cadence)
     except _Interrupted as stop:
         best, history, stopped_by = stop.best, stop.history, "interrupted"
-    variables = list(variables)
-    fixed_names = variables[len(variables) - config.n_fixed:] if config.n_fixed else []
-    trees = [Var(v) for v in fixed_names]
-    trees += [gene_tree(ops, args, config.constants, variables) for ops, args in best]
-    columns = (compile_trees(trees, variables).evaluate(X).T if trees
-               else np.empty((len(y), 0)))
-    trees, coef, intercept, rmse = finalize(trees, columns, np.asarray(y, dtype=float),
-                                            pop.quantum, {Var(v) for v in fixed_names})
+    trees, coef, intercept, rmse = _final_model(pop, best, X, y, variables, config, rows)
     counters = pop.counters
     return MGGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
         complexity=int(sum(t.size for t in trees)), history=tuple(history),
         n_generations=len(history), n_evaluations=int(counters[mk.N_EVALS]),
         seconds=time.perf_counter() - start, stopped_by=stopped_by,
-        n_cache_hits=int(counters[mk.N_HITS]), n_cache_misses=int(counters[mk.N_MISSES]))
+        n_cache_hits=int(counters[mk.N_HITS]), n_cache_misses=int(counters[mk.N_MISSES]),
+        n_search_rows=len(y_search),
+        n_clock_checks=0 if cadence is None else cadence.n_checks)

@@ -14,7 +14,9 @@ by training RMSE, then complexity.
 
 from __future__ import annotations
 
+import os
 import warnings
+from dataclasses import replace
 
 import numpy as np
 from joblib import Parallel, delayed
@@ -23,10 +25,13 @@ from symid._utils._params import check_params
 from symid._utils._random import check_random_state, spawn
 from symid.expr import LinearModel, resolve_functions, sanitize_names
 from symid.sr._auto_terms import AUTO, fit_auto
+from symid.sr._budget import Deadline
 from symid.sr._interrupt import FitInterrupted
+from symid.sr._memory import check_memory, gib
 from symid.sr._prior_features import as_prior_features, prior_columns, restore
 from symid.sr._progress import epoch_progress
 from symid.sr._search import QUANTUM_REL
+from symid.sr._working_set import working_rows
 
 
 class RestartFitMixin:
@@ -49,11 +54,12 @@ class RestartFitMixin:
         -------
         self
         """
+        deadline = self.__dict__.pop("_deadline", None) or Deadline.after(self.time_limit)
         check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
         if getattr(self, self._terms_param) == AUTO:
             checked = self._fit_data(X, y)[0]  # bad input named against the rows as given
             final = fit_auto(self, X, y, self._terms_param,
-                             len(as_prior_features(self.prior_features)), checked)
+                             len(as_prior_features(self.prior_features)), checked, deadline)
             self.__dict__.update({k: v for k, v in vars(final).items()
                                   if k.endswith("_") and not k.startswith("_")})
             return self
@@ -68,8 +74,11 @@ class RestartFitMixin:
         if np.ptp(y) == 0:
             results = [self._constant_result(y)]
         else:
+            rows = working_rows(X.shape[0], self.max_search_samples, rng)
+            n_search = X.shape[0] if rows is None else rows.shape[0]
+            self._check_memory(config, X.shape[0], n_search, X.shape[1] + len(p_names))
             results = self._run_restarts(np.hstack([X, p_cols]), y, variables + p_names,
-                                         config, rng)
+                                         config, rng, rows, deadline)
             results = [restore(r, p_names, p_trees) for r in results]
         if any(r.stopped_by == "interrupted" for r in results):
             warnings.warn("the fit was interrupted: the model is the best one found so far",
@@ -79,18 +88,42 @@ class RestartFitMixin:
         self._set_model(results[best], variables, target, X.shape[0])
         return self
 
-    def _run_restarts(self, X, y, variables, config, rng) -> list:
+    def _run_restarts(self, X, y, variables, config, rng, rows=None,
+                      deadline: Deadline | None = None) -> list:
         """Every restart's result, in order (threads when ``n_jobs`` allows; the result
-        does not depend on it: each restart has its own spawned generator)."""
+        does not depend on it: each restart has its own spawned generator).
+
+        With a limited ``deadline`` the restarts share what is left of it: restart ``i``
+        runs in wave ``i // n_workers`` and stops at the end of its wave, so a restart
+        that ends early leaves its time to the next wave."""
         search = type(self)._search
         label, unit, field = self._progress
         rngs = spawn(rng, self.n_restarts)
         total = self.n_restarts * getattr(config, field)
+        parallel = self.n_jobs not in (None, 1) and self.n_restarts > 1
+        configs = [config] * self.n_restarts
+        if deadline is not None and deadline.limited:
+            n_workers = _n_workers(self.n_jobs, self.n_restarts) if parallel else 1
+            configs = [replace(config, deadline=d)
+                       for d in deadline.waves(self.n_restarts, n_workers)]
         with epoch_progress(self.verbose, total, label, unit) as advance:
-            if self.n_jobs in (None, 1) or self.n_restarts == 1:
-                return [search(X, y, variables, config, r, advance) for r in rngs]
-            jobs = (delayed(search)(X, y, variables, config, r, advance) for r in rngs)
+            if not parallel:
+                return [search(X, y, variables, c, r, advance, rows)
+                        for c, r in zip(configs, rngs, strict=True)]
+            jobs = (delayed(search)(X, y, variables, c, r, advance, rows)
+                    for c, r in zip(configs, rngs, strict=True))
             return list(Parallel(n_jobs=self.n_jobs, prefer="threads")(jobs))
+
+    def _check_memory(self, config, n_samples: int, n_search: int, n_vars: int) -> None:
+        """Raise before allocating when the search would not fit in memory."""
+        parallel = self.n_jobs not in (None, 1) and self.n_restarts > 1
+        n_live = _n_workers(self.n_jobs, self.n_restarts) if parallel else 1
+        per_run, what = self._search_bytes(config, n_search, n_vars)
+        data = 8.0 * n_samples * (3 * n_vars + 4 * config_terms(config) + 4)
+        check_memory(type(self).__name__, n_live * per_run + data,
+                     f"{n_live} run(s) of {gib(per_run)} on {n_search} rows: {what}, and "
+                     f"{gib(data)} for the {n_samples} rows",
+                     "lower max_search_samples, population_size or n_jobs")
 
     def _capped_terms(self, name: str, unit: str, n_samples: int, n_prior: int) -> int:
         """Parameter ``name`` (features or genes), capped so that the model's terms stay
@@ -133,6 +166,21 @@ class RestartFitMixin:
         self.n_features_used_ = self.model_.n_features
         self.n_generations_ = result.n_generations
         self.n_evaluations_ = result.n_evaluations
+
+
+def _n_workers(n_jobs, n_restarts: int) -> int:
+    """Restarts that run at once with ``n_jobs`` threads."""
+    if n_jobs is None:
+        return 1
+    if n_jobs < 0:
+        n_jobs = max(1, (os.cpu_count() or 1) + 1 + n_jobs)
+    return max(1, min(n_jobs, n_restarts))
+
+
+def config_terms(config) -> int:
+    """The most terms a run's model has (features or genes, prior ones included)."""
+    return int(getattr(config, "n_features", 0) or getattr(config, "max_genes", 0)
+               + getattr(config, "n_fixed", 0))
 
 
 def rank(result, y) -> tuple:

@@ -6,6 +6,12 @@ compiled local search (:mod:`symid.sr._local_search`).  At the end it turns
 the best model's feature nodes into expression trees, refits the
 coefficients with an SVD-based least-squares solver and drops features that
 do not help.
+
+With a time limit the epochs run in chunks of generations scheduled by a
+:class:`~symid.sr._budget.Cadence`, so the run stops within a slice of its deadline
+however many rows it has; given ``rows`` (a working subsample,
+:mod:`symid.sr._working_set`) it searches on those rows only and refits the final
+model on all of them.
 """
 
 from __future__ import annotations
@@ -17,17 +23,21 @@ import numpy as np
 
 from symid.expr import Expr, Var, tree_from_nodes
 from symid.sr import _local_search as ls
+from symid.sr._budget import Cadence, Deadline
 from symid.sr._population import (
     evaluate_all,
     init_population,
     new_population,
     reinit_unused,
 )
+from symid.sr._working_set import refit_all_rows
 
 QUANTUM_REL = 1e-10
 """RMSE differences below this fraction of the target's spread count as ties."""
 STALL_REL = 0.05
 """An epoch that improves the RMSE by less than this fraction counts as stalled."""
+REFIT_CELLS = 40
+"""Node-rows of work per feature and row of refitting the final model on all rows."""
 
 
 @dataclass(frozen=True)
@@ -52,6 +62,8 @@ class SNGPConfig:
     p_terminal: float = 0.5
     stall_epochs: int = 3
     time_limit: float | None = None
+    #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
+    deadline: Deadline | None = None
 
 
 @dataclass(frozen=True)
@@ -74,6 +86,13 @@ class SNGPResult:
         Generations run and node-sample evaluations performed.
     seconds : float
         Wall-clock time of the run.
+    stopped_by : str
+        ``"epochs"``, ``"exact_fit"``, ``"time_limit"`` or ``"interrupted"``.
+    n_search_rows : int
+        Rows the search worked on (fewer than the training rows above
+        ``max_search_samples``).
+    n_clock_checks : int
+        Times the run read the clock within its epochs (0 without a time limit).
     """
 
     features: tuple[Expr, ...]
@@ -86,6 +105,8 @@ class SNGPResult:
     n_evaluations: int
     seconds: float
     stopped_by: str = field(default="epochs")
+    n_search_rows: int = 0
+    n_clock_checks: int = 0
 
 
 class _Population:
@@ -151,14 +172,25 @@ class _Population:
         self.counters[ls.N_CONE] = ls.compute_cone(self.nodes, self.flags, self.feat,
                                                    self.n_terminals, self.work.cone_list)
 
-    def epoch(self, rng, fresh: bool) -> None:
-        """One epoch: re-randomise unused nodes (unless ``fresh``), then local search."""
+    def epoch(self, rng, fresh: bool, cadence: Cadence | None = None) -> bool:
+        """One epoch: re-randomise unused nodes (unless ``fresh``), then local search.
+
+        With a ``cadence`` the generations run in chunks it schedules; returns False
+        when the time ran out before the epoch's last generation.
+        """
         cfg = self.config
         if not fresh:
             self.counters[ls.N_CONE] = reinit_unused(
                 rng, self.nodes, self.flags, self.feat, self.func_ops, self.n_terminals,
                 cfg.max_depth, cfg.p_terminal, self.work.cone_list)
-        ls.run_generations(rng, cfg.epoch_length, self.nodes, self.flags, self.values, self.X,
+        if cadence is None:
+            self.generations(rng, cfg.epoch_length)
+            return True
+        return cadence.run(cfg.epoch_length,
+                           lambda k: self.generations(rng, k)) == cfg.epoch_length
+
+    def generations(self, rng, n: int) -> None:
+        ls.run_generations(rng, n, self.nodes, self.flags, self.values, self.X,
                            self.constants, self.feat, self.yc, self.func_ops, self.lsq,
                            self.state, self.counters, self.scratch)
 
@@ -179,7 +211,7 @@ class _Interrupted(Exception):
         self.best_model, self.history = best_model, history
 
 
-def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, start):
+def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cadence):
     """The epoch loop of :func:`run_sngp`; returns ``(best_model, history, stopped_by)``."""
     best_key, best_model = pop.key, pop.snapshot(variables)
     history: list[float] = []
@@ -187,7 +219,10 @@ def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, star
     since_improved, run_best = 0, pop.rmse
     try:
         for epoch in range(config.n_epochs):
-            pop.epoch(rng, fresh)
+            if cadence is not None and cadence.deadline.expired(cadence.reserve):
+                stopped_by = "time_limit"
+                break
+            complete = pop.epoch(rng, fresh, cadence)
             fresh = False
             since_improved += 1
             if pop.rmse < run_best * (1.0 - STALL_REL):
@@ -197,16 +232,16 @@ def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, star
             history.append(float(best_key[0] * pop.state[ls.QUANTUM]))
             if progress is not None:
                 progress(epoch + 1, config.n_epochs, history[-1])
+            if not complete:
+                stopped_by = "time_limit"
+                break
             if pop.exact:
                 # one more epoch in which only simpler exact models are accepted, so
                 # x + 0.05*(vf + 0.5)*cos(phi) - 0.025*cos(phi) becomes x + 0.05*vf*cos(phi)
-                pop.epoch(rng, fresh=False)
+                pop.epoch(rng, False, cadence)
                 if pop.key < best_key:
                     best_key, best_model = pop.key, pop.snapshot(variables)
                 stopped_by = "exact_fit"
-                break
-            if config.time_limit is not None and time.perf_counter() - start > config.time_limit:
-                stopped_by = "time_limit"
                 break
             if since_improved >= config.stall_epochs:
                 pop.reset(rng)
@@ -216,8 +251,27 @@ def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, star
     return best_model, history, stopped_by
 
 
+def _cadence(config: SNGPConfig, start: float, reserve: float) -> Cadence | None:
+    """The run's clock schedule, or None without a time limit."""
+    deadline = config.deadline
+    if deadline is None and config.time_limit is not None:
+        deadline = Deadline(start + config.time_limit, config.time_limit)
+    if deadline is None or not deadline.limited:
+        return None
+    return Cadence(deadline, reserve)
+
+
+def refit_reserve(n_all: int, n_work: int, seconds_per_cell: float, n_features: int) -> float:
+    """Seconds to keep for refitting a model of ``n_features`` features on all ``n_all``
+    rows, from the measured cost of one node-row of the working set (*ours*: the
+    refit costs about ``REFIT_CELLS`` node-rows per feature and row)."""
+    if n_all <= n_work:
+        return 0.0
+    return REFIT_CELLS * seconds_per_cell * n_all * max(1, n_features)
+
+
 def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
-             progress=None) -> SNGPResult:
+             progress=None, rows=None) -> SNGPResult:
     """Run SNGP on ``X`` of shape (n_samples, n_variables) and ``y`` of shape (n_samples,).
 
     The run restarts from a new random population when the objective has not
@@ -229,25 +283,43 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     ``progress``, if given, is called as ``progress(epoch, n_epochs, rmse)``
     after every epoch.  Ctrl-C (``KeyboardInterrupt``) stops the run at the
     next epoch boundary and returns the best model so far, with
-    ``stopped_by == "interrupted"``.
+    ``stopped_by == "interrupted"``.  ``rows``, if given, are the rows the search
+    works on; the final model is refitted on all rows.  With a deadline
+    (``config.deadline``, else ``config.time_limit`` from now) the run stops within a
+    check slice of it, keeping time for that refit.
     """
     start = time.perf_counter()
+    X_all, y_all = X, np.asarray(y, dtype=np.float64)
+    if rows is not None:
+        X, y = np.asarray(X)[rows], y_all[rows]
     pop = _Population(X, y, config)
+    t0 = time.perf_counter()
     pop.reset(rng)
+    per_cell = (time.perf_counter() - t0) / max(1, pop.n_nodes * X.shape[0])
+    cadence = _cadence(config, start, refit_reserve(len(y_all), len(y), per_cell,
+                                                    pop.n_feat))
     try:
-        best_model, history, stopped_by = _epochs(pop, config, rng, variables, progress, start)
+        best_model, history, stopped_by = _epochs(pop, config, rng, variables, progress,
+                                                  cadence)
     except _Interrupted as stop:
         best_model, history, stopped_by = stop.best_model, stop.history, "interrupted"
     trees, columns = best_model
     names = list(variables)[len(variables) - config.n_fixed:] if config.n_fixed else []
     fixed = {Var(v) for v in names}
-    trees, coef, intercept, rmse = finalize(trees, columns, y, pop.state[ls.QUANTUM], fixed)
+    if rows is None:
+        trees, coef, intercept, rmse = finalize(trees, columns, y, pop.state[ls.QUANTUM], fixed)
+    else:
+        quanta = (pop.state[ls.QUANTUM], QUANTUM_REL * max(float(np.std(y_all)), 1e-300))
+        trees, coef, intercept, rmse = refit_all_rows(trees, columns, y, X_all, y_all,
+                                                      variables, quanta, fixed)
     return SNGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
         complexity=int(sum(t.size for t in trees)), history=tuple(history),
         n_generations=int(pop.counters[ls.N_GENS]),
         n_evaluations=int(pop.counters[ls.N_EVALS]),
         seconds=time.perf_counter() - start, stopped_by=stopped_by,
+        n_search_rows=int(X.shape[0]),
+        n_clock_checks=0 if cadence is None else cadence.n_checks,
     )
 
 

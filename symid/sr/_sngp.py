@@ -12,6 +12,7 @@ from symid.sr._auto_terms import check_terms
 from symid.sr._prior_features import check_prior_features
 from symid.sr._restart_fit import RestartFitMixin
 from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
+from symid.sr._working_set import SEARCH_SAMPLES, check_search_samples
 
 
 def _check_functions(value):
@@ -65,7 +66,19 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Threads running restarts in parallel (``-1``: all cores).  The result
         does not depend on it.
     time_limit : float or None, default=None
-        Seconds after which each run stops at the next epoch boundary.
+        Wall-time budget in seconds of the whole ``fit`` (all restarts, all sizes of
+        ``n_features="auto"``, the final refit).  The search reads the clock at a
+        cadence adapted to the measured cost of a generation and stops within a small
+        slice of the budget (see :mod:`symid.sr._budget`); the model is the best one
+        found by then.
+    max_search_samples : int or None, default=20000
+        Most rows the search works on.  A larger data set is searched on that many
+        rows drawn at random (with ``random_state``), and the final model is refitted
+        on all the rows (:mod:`symid.sr._working_set`); this bounds the memory of the
+        search (about ``8 * (population_size + 140) * max_search_samples`` bytes) and
+        the time of a generation.  ``None``: always search all the rows.  Before it
+        allocates, the fit checks that its estimated memory is available and raises
+        ``MemoryError`` naming the numbers otherwise.
     random_state : int, Generator or None, default=None
         Seed; the same seed gives the same model whatever ``n_jobs`` is.
     verbose : int, default=0
@@ -130,6 +143,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "n_restarts": Interval(int, 1, None),
         "n_jobs": check_n_jobs,
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
+        "max_search_samples": check_search_samples,
         "verbose": Interval(int, 0, None),
         "prior_features": check_prior_features,
     }
@@ -137,7 +151,8 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     def __init__(self, functions=DEFAULT_FUNCTIONS, n_features=10, max_depth=7,
                  population_size=400, n_epochs=30, epoch_length=1000,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
-                 random_state=None, verbose=0, prior_features=None):
+                 random_state=None, verbose=0, prior_features=None,
+                 max_search_samples=SEARCH_SAMPLES):
         self.functions = functions
         self.n_features = n_features
         self.max_depth = max_depth
@@ -151,6 +166,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.random_state = random_state
         self.verbose = verbose
         self.prior_features = prior_features
+        self.max_search_samples = max_search_samples
 
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
         n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
@@ -159,3 +175,11 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             max_depth=self.max_depth, population_size=self.population_size,
             n_epochs=self.n_epochs, epoch_length=self.epoch_length, time_limit=self.time_limit,
         )
+
+    @staticmethod
+    def _search_bytes(config: SNGPConfig, n_rows: int, n_vars: int) -> tuple[float, str]:
+        """Estimated bytes of one run on ``n_rows`` rows, and what they are."""
+        n_nodes = n_vars + len(config.constants) + (config.population_size
+                                                    if config.max_depth > 1 else 0)
+        rows = n_nodes + min(n_nodes, 128) + n_vars + 2 * config.n_features + 3
+        return 8.0 * n_rows * rows, f"value cache of {n_nodes} nodes"

@@ -1,0 +1,122 @@
+"""The working subsample of a large fit, and the refit of its model on all the rows.
+
+Design (*ours*).  The caches of the SR engines hold one row of values per node and per
+sample, and a generation costs time in proportion to the samples, so on a million rows
+a search needs gigabytes and seconds per generation.  Above ``max_search_samples`` rows
+the search therefore works on a *working subsample*: that many rows drawn uniformly
+without replacement with the estimator's seed.  The model it finds is then refitted on
+all the rows: the features are kept as the search chose them (identical ones merged,
+useless ones dropped, judged on the working rows), their columns are evaluated on every
+row in blocks of ``BLOCK_ROWS`` rows, and the coefficients are refined by least squares
+on the residual of all the rows (:func:`refit_all_rows`), so the coefficients and the
+reported RMSE are those of all the data.
+
+Of the alternatives, chunked evaluation bounds memory but not the time of a
+generation, and float32 caches only halve the memory and break the exact-fit test
+(``1e-10`` of the target's spread); a subsample bounds both, and a uniform subsample of
+20 000 rows measures an RMSE to about 1 % (``1/sqrt(2 n)``), finer than the
+differences the search has to tell apart.  Data sets up to the threshold -- all those
+of the papers, tens to thousands of rows -- are searched whole, exactly as before.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from symid.expr import compile_trees
+
+SEARCH_SAMPLES = 20_000
+"""Default ``max_search_samples`` of SNGP and MGGP (a cache of about 0.1 GiB for SNGP's
+default population, at most 0.6 GiB for MGGP's)."""
+BO_SEARCH_SAMPLES = 5_000
+"""Default ``max_search_samples`` of BOSNGP, which holds ``2 * n_models`` SNGP
+populations at once (about 1.6 GiB with the defaults)."""
+BLOCK_ROWS = 1 << 16
+"""Rows evaluated at once when features are computed on all the rows."""
+
+
+def check_search_samples(value):
+    """Parameter check of ``max_search_samples``: None or an int >= 2."""
+    if value is None or (isinstance(value, int | np.integer) and not isinstance(value, bool)
+                         and value >= 2):
+        return None
+    return "must be None or an int >= 2"
+
+
+def working_rows(n_samples: int, max_rows: int | None, rng) -> np.ndarray | None:
+    """The sorted rows of the working subsample, or None when all rows are searched.
+
+    Draws from ``rng`` only when a subsample is taken, so fits of up to ``max_rows``
+    rows use their generator exactly as before.
+    """
+    if max_rows is None or n_samples <= max_rows:
+        return None
+    return np.sort(rng.choice(n_samples, size=int(max_rows), replace=False))
+
+
+def evaluate_blocks(trees, variables, X: np.ndarray) -> np.ndarray:
+    """Columns ``(n_samples, n_trees)`` of ``trees`` on ``X``, ``BLOCK_ROWS`` rows at a
+    time (a program's scratch holds one row per node: on all rows at once it would not
+    be bounded)."""
+    out = np.empty((X.shape[0], len(trees)))
+    if not trees:
+        return out
+    program = compile_trees(list(trees), list(variables))
+    for start in range(0, X.shape[0], BLOCK_ROWS):
+        block = slice(start, start + BLOCK_ROWS)
+        out[block] = program.evaluate(X[block]).T
+    return out
+
+
+def refine(columns: np.ndarray, y: np.ndarray, coef: np.ndarray, b0: float):
+    """Coefficients refined on all rows: ``coef + d`` with ``d`` the least-squares fit
+    of the residual, from the equilibrated normal equations (cheap on many rows; the
+    correction is small, so its conditioning costs little).  Returns
+    ``(coef, b0, rmse)``, the refined fit only when it is not worse."""
+    residual = y - b0 - columns @ coef
+    rmse = float(np.sqrt(np.mean(residual**2)))
+    if columns.shape[1] == 0:
+        d0 = float(np.mean(residual))
+        return coef, b0 + d0, float(np.sqrt(np.mean((residual - d0) ** 2)))
+    means = columns.mean(axis=0)
+    centred = columns - means
+    scale = np.sqrt(np.mean(centred**2, axis=0))
+    scale[~(scale > 0)] = 1.0
+    centred /= scale
+    gram = centred.T @ centred
+    rhs = centred.T @ (residual - residual.mean())
+    d = np.linalg.lstsq(gram, rhs, rcond=1e-13)[0] / scale
+    d0 = float(residual.mean() - means @ d)
+    new_coef, new_b0 = coef + d, b0 + d0
+    new_rmse = float(np.sqrt(np.mean((y - new_b0 - columns @ new_coef) ** 2)))
+    if new_rmse <= rmse:
+        return new_coef, new_b0, new_rmse
+    return coef, b0, rmse
+
+
+def refit_all_rows(trees, work_columns, y_work, X, y, variables, quanta, fixed):
+    """``finalize`` on the working rows, then the kept features refitted on all rows.
+
+    Parameters
+    ----------
+    trees : list of Expr
+        The model's features.
+    work_columns, y_work : ndarray
+        Their columns and the target on the working rows.
+    X, y : ndarray
+        All the rows (``X`` over ``variables``).
+    quanta : tuple of float
+        The objective's quantum on the working rows and on all rows.
+    fixed : set of Expr
+        Prior features, never dropped.
+
+    Returns
+    -------
+    (trees, coef, b0, rmse) with ``rmse`` on all the rows.
+    """
+    from symid.sr import _search  # which imports this module
+
+    trees, coef, b0, _ = _search.finalize(trees, work_columns, y_work, quanta[0], fixed)
+    columns = evaluate_blocks(trees, variables, X)
+    coef, b0, rmse = refine(columns, y, coef, b0)
+    return (trees, *_search._snap(columns, y, coef, b0, rmse, quanta[1]))
