@@ -77,9 +77,9 @@ def test_cadence_keeps_the_reserve(clock):
     cadence = Cadence(Deadline.after(1.0), reserve=0.4)
     cadence.record(1, 0.01)
     assert cadence.next(100) == 5               # slice 0.05 s
-    clock.now += 0.59
-    assert cadence.next(100) == 1               # 10 ms left before the reserve
-    clock.now += 0.02
+    clock.now += 0.58
+    assert cadence.next(100) == 2               # 20 ms left before the reserve
+    clock.now += 0.03
     assert cadence.next(100) == 0
 
 

@@ -119,7 +119,8 @@ class Cadence:
             return 1                      # measure one unit first
         if self.unit_seconds > left:
             return 0                      # the next unit would end past the deadline
-        return int(max(1, min(n_left, min(left, self.slice) // self.unit_seconds)))
+        fits = int(min(left, self.slice) / self.unit_seconds + 1e-9)
+        return max(1, min(n_left, fits))
 
     def record(self, n_units: int, seconds: float) -> None:
         """``n_units`` units took ``seconds``."""
