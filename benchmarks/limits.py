@@ -9,7 +9,10 @@ Run from the repository root::
 For each engine (SNGP, MGGP, BOSNGP with their default settings), number of rows
 (4 inputs uniform in [-1, 1], target ``x0 * cos(x1) + 0.5 * x2**2 - x3`` plus 1 % noise)
 and time limit, one fit runs in a fresh child process (the numba engine compiled and
-cached beforehand by a warm-up child), which reports the wall time of ``fit`` (the
+cached beforehand by a warm-up child, then loaded by a tiny fit in the child itself: a
+first fit in a process spends about 0.5 s more loading the compiled engine, and tens of
+seconds compiling it when the cache is cold, which no ``time_limit`` can bound), which
+reports the wall time of ``fit`` (the
 overshoot is that minus the limit; the target is under 10 % + 0.5 s), how the run stopped,
 the rows it searched, its training RMSE against the noise level, and the peak resident
 memory of the child (``VmHWM`` of ``/proc/self/status``, else ``ru_maxrss``), which
@@ -64,7 +67,15 @@ def peak_bytes() -> int:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
+def warm_up(engine) -> None:
+    """Load the compiled engine in this process (both the plain and the subsample path)."""
+    X, y = data(400, seed=1)
+    estimator(engine, 0.2, 1).fit(X, y)
+    estimator(engine, 0.2, 1).set_params(max_search_samples=100).fit(X, y)
+
+
 def _child(engine, n_rows, time_limit, n_restarts, queue) -> None:
+    warm_up(engine)
     X, y = data(n_rows)
     est = estimator(engine, time_limit, n_restarts)
     try:

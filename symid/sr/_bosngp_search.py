@@ -177,7 +177,7 @@ def _objectives(models) -> np.ndarray:
 class _Phase1:
     """The mutation-based phase; ``population`` holds the current ``M`` models."""
 
-    def __init__(self, prob: _Problem, rng):
+    def __init__(self, prob: _Problem, rng, cadence: Cadence | None = None):
         self.prob = prob
         cfg = prob.config
         n_workers = max(1, min(cfg.n_jobs, cfg.n_models))
@@ -185,8 +185,17 @@ class _Phase1:
         self.evals = 0
         self.model_evals = 0
         self.population = []
-        for a in range(cfg.n_models):
-            model, n = _new_model(prob, rng, a, self.works[0][0])
+        # with a deadline, the initial models after the first two are made while time
+        # is left (each costs an evaluation of its whole population on every row)
+        self._add_models(rng, 2)
+        if cadence is None:
+            self._add_models(rng, cfg.n_models - 2)
+        else:
+            cadence.run(cfg.n_models - 2, lambda k: self._add_models(rng, k))
+
+    def _add_models(self, rng, k: int) -> None:
+        for _ in range(k):
+            model, n = _new_model(self.prob, rng, len(self.population), self.works[0][0])
             self.population.append(model)
             self.evals += n
             self.model_evals += 1
@@ -444,10 +453,10 @@ def run_bosngp(X, y, variables, constraints, config: BOConfig, rng: np.random.Ge
                     constraints, config)
     total = config.n_generations + config.n_mixing_generations
     stopped_by = "generations"
-    phase1 = _Phase1(prob, rng)
+    cadences = _cadences(config, start)
+    phase1 = _Phase1(prob, rng, cadences[0])
     phase2 = None
     history: list[float] = []
-    cadences = _cadences(config, start)
 
     def tick():
         pop = phase2.population if phase2 is not None else phase1.population

@@ -36,8 +36,9 @@ QUANTUM_REL = 1e-10
 """RMSE differences below this fraction of the target's spread count as ties."""
 STALL_REL = 0.05
 """An epoch that improves the RMSE by less than this fraction counts as stalled."""
-REFIT_CELLS = 40
-"""Node-rows of work per feature and row of refitting the final model on all rows."""
+REFIT_CELLS = 8
+"""Node-rows of work per feature and row of refitting the final model on all rows
+(measured: about 6 node-row evaluations of the search's cache)."""
 
 
 @dataclass(frozen=True)

@@ -57,40 +57,39 @@ def working_rows(n_samples: int, max_rows: int | None, rng) -> np.ndarray | None
 def evaluate_blocks(trees, variables, X: np.ndarray) -> np.ndarray:
     """Columns ``(n_samples, n_trees)`` of ``trees`` on ``X``, ``BLOCK_ROWS`` rows at a
     time (a program's scratch holds one row per node: on all rows at once it would not
-    be bounded)."""
-    out = np.empty((X.shape[0], len(trees)))
-    if not trees:
-        return out
-    program = compile_trees(list(trees), list(variables))
-    for start in range(0, X.shape[0], BLOCK_ROWS):
-        block = slice(start, start + BLOCK_ROWS)
-        out[block] = program.evaluate(X[block]).T
-    return out
+    be bounded).  The result is a Fortran-ordered view (one contiguous column a tree)."""
+    out = np.empty((len(trees), X.shape[0]))
+    if trees:
+        program = compile_trees(list(trees), list(variables))
+        for start in range(0, X.shape[0], BLOCK_ROWS):
+            out[:, start:start + BLOCK_ROWS] = program.evaluate(X[start:start + BLOCK_ROWS])
+    return out.T
 
 
 def refine(columns: np.ndarray, y: np.ndarray, coef: np.ndarray, b0: float):
     """Coefficients refined on all rows: ``coef + d`` with ``d`` the least-squares fit
-    of the residual, from the equilibrated normal equations (cheap on many rows; the
-    correction is small, so its conditioning costs little).  Returns
-    ``(coef, b0, rmse)``, the refined fit only when it is not worse."""
+    of the residual, from the equilibrated normal equations (a few passes over the
+    rows; the correction is small, so the conditioning of the normal equations costs
+    little).  Returns ``(coef, b0, rmse)``, the refined fit only when it is not worse."""
     residual = y - b0 - columns @ coef
     rmse = float(np.sqrt(np.mean(residual**2)))
+    r_mean = float(np.mean(residual))
     if columns.shape[1] == 0:
-        d0 = float(np.mean(residual))
-        return coef, b0 + d0, float(np.sqrt(np.mean((residual - d0) ** 2)))
+        return coef, b0 + r_mean, float(np.sqrt(max(rmse**2 - r_mean**2, 0.0)))
+    # centred normal equations without a centred copy of the columns: the rounding of
+    # C'C - n m m' only blurs the correction, and a worse one is refused below
+    n = columns.shape[0]
     means = columns.mean(axis=0)
-    centred = columns - means
-    scale = np.sqrt(np.mean(centred**2, axis=0))
+    gram = columns.T @ columns - n * np.outer(means, means)
+    scale = np.sqrt(np.clip(np.diag(gram), 0.0, None) / n)
     scale[~(scale > 0)] = 1.0
-    centred /= scale
-    gram = centred.T @ centred
-    rhs = centred.T @ (residual - residual.mean())
-    d = np.linalg.lstsq(gram, rhs, rcond=1e-13)[0] / scale
-    d0 = float(residual.mean() - means @ d)
-    new_coef, new_b0 = coef + d, b0 + d0
-    new_rmse = float(np.sqrt(np.mean((y - new_b0 - columns @ new_coef) ** 2)))
+    rhs = columns.T @ residual - n * means * r_mean
+    d = np.linalg.lstsq(gram / np.outer(scale, scale), rhs / scale, rcond=1e-13)[0] / scale
+    d0 = r_mean - float(means @ d)
+    residual -= d0 + columns @ d
+    new_rmse = float(np.sqrt(np.mean(residual**2)))
     if new_rmse <= rmse:
-        return new_coef, new_b0, new_rmse
+        return coef + d, b0 + d0, new_rmse
     return coef, b0, rmse
 
 
