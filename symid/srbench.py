@@ -15,9 +15,9 @@ To submit symid, the file ``regressor.py`` of the submission may be just::
 
 Budget: SRBench tunes with ``HalvingGridSearchCV`` (5-fold CV over
 ``hyper_params``, then a refit), about 21 fits for the three settings below.
-With ``time_limit=300`` s per run and ``n_restarts=4`` a fit takes at most about
-20 minutes (each run stops at the first epoch boundary after its time limit),
-so tuning and refit stay within SRBench's 8 hours on one core.
+With ``time_limit=1200`` s for the whole fit (its ``n_restarts=4`` runs share it, about
+300 s each) a fit takes at most about 20 minutes (the search reads the clock within its
+epochs), so tuning and refit stay within SRBench's 8 hours on one core.
 
 Examples
 --------
@@ -57,7 +57,7 @@ est = SNGPRegressor(
     epoch_length=1000,
     n_restarts=4,
     n_jobs=1,               # SRBench gives a job one core
-    time_limit=300.0,       # seconds per restart
+    time_limit=1200.0,      # seconds for the whole fit (4 restarts)
 )
 """The regressor SRBench fits (SRBench sets ``random_state`` itself)."""
 

@@ -27,7 +27,7 @@ from symid.expr._functions import BY_OPCODE
 from symid.sr import _mggp_kernels as mk
 from symid.sr._budget import Cadence, Deadline
 from symid.sr._population import randbelow
-from symid.sr._search import QUANTUM_REL, STALL_REL, finalize
+from symid.sr._search import POST_SECONDS, QUANTUM_REL, STALL_REL, finalize
 from symid.sr._working_set import evaluate_blocks, refit_all_rows
 
 
@@ -549,7 +549,8 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
     pop.reset(rng)
     cost = (time.perf_counter() - t0) / max(1, len(y_search))
     n_all = len(y)
-    reserve = 0.0 if rows is None else REFIT_ROW_FACTOR * cost * n_all / config.population_size
+    reserve = POST_SECONDS + (0.0 if rows is None else
+                              REFIT_ROW_FACTOR * cost * n_all / config.population_size)
     cadence = _cadence(config, start, reserve)
     try:
         best, history, stopped_by = _generations(pop, config, rng, progress, cadence)

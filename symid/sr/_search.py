@@ -36,6 +36,8 @@ QUANTUM_REL = 1e-10
 """RMSE differences below this fraction of the target's spread count as ties."""
 STALL_REL = 0.05
 """An epoch that improves the RMSE by less than this fraction counts as stalled."""
+POST_SECONDS = 0.1
+"""Seconds kept for what a fit does after its search (the model's equation)."""
 REFIT_CELLS = 8
 """Node-rows of work per feature and row of refitting the final model on all rows
 (measured: about 6 node-row evaluations of the search's cache)."""
@@ -252,23 +254,29 @@ def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cade
     return best_model, history, stopped_by
 
 
-def _cadence(config: SNGPConfig, start: float, reserve: float) -> Cadence | None:
-    """The run's clock schedule, or None without a time limit."""
+def _cadence(config: SNGPConfig, start: float, reserve) -> Cadence | None:
+    """The run's clock schedule, or None without a time limit; ``reserve()`` estimates
+    the seconds the work after the search takes."""
     deadline = config.deadline
     if deadline is None and config.time_limit is not None:
         deadline = Deadline(start + config.time_limit, config.time_limit)
     if deadline is None or not deadline.limited:
         return None
-    return Cadence(deadline, reserve)
+    return Cadence(deadline, reserve())
 
 
-def refit_reserve(n_all: int, n_work: int, seconds_per_cell: float, n_features: int) -> float:
-    """Seconds to keep for refitting a model of ``n_features`` features on all ``n_all``
-    rows, from the measured cost of one node-row of the working set (*ours*: the
-    refit costs about ``REFIT_CELLS`` node-rows per feature and row)."""
-    if n_all <= n_work:
-        return 0.0
-    return REFIT_CELLS * seconds_per_cell * n_all * max(1, n_features)
+def final_reserve(columns: np.ndarray, y: np.ndarray, n_all: int, seconds_per_cell: float,
+                  n_features: int) -> float:
+    """Seconds to keep for the work after a search (*ours*): ``finalize`` on the search's
+    rows costs about ``n_features + 3`` least-squares fits, timed once here on the
+    current ``columns``; a refit on all ``n_all`` rows about ``REFIT_CELLS`` node-rows
+    of the search per feature and row; the model's equation about ``POST_SECONDS``."""
+    t0 = time.perf_counter()
+    lstsq_fit(columns, y)
+    reserve = (n_features + 3) * (time.perf_counter() - t0) + POST_SECONDS
+    if n_all > len(y):
+        reserve += REFIT_CELLS * seconds_per_cell * n_all * max(1, n_features)
+    return reserve
 
 
 def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
@@ -297,8 +305,8 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     t0 = time.perf_counter()
     pop.reset(rng)
     per_cell = (time.perf_counter() - t0) / max(1, pop.n_nodes * X.shape[0])
-    cadence = _cadence(config, start, refit_reserve(len(y_all), len(y), per_cell,
-                                                    pop.n_feat))
+    cadence = _cadence(config, start, lambda: final_reserve(
+        pop.values[pop.feat].T, y, len(y_all), per_cell, pop.n_feat))
     try:
         best_model, history, stopped_by = _epochs(pop, config, rng, variables, progress,
                                                   cadence)
