@@ -8,16 +8,15 @@ Run from the repository root::
 
 For each engine (SNGP, MGGP, BOSNGP with their default settings), number of rows
 (4 inputs uniform in [-1, 1], target ``x0 * cos(x1) + 0.5 * x2**2 - x3`` plus 1 % noise)
-and time limit, one fit runs in a fresh child process (the numba engine compiled and
-cached beforehand by a warm-up child, then loaded by a tiny fit in the child itself: a
-first fit in a process spends about 0.5 s more loading the compiled engine, and tens of
-seconds compiling it when the cache is cold, which no ``time_limit`` can bound), which
-reports the wall time of ``fit`` (the
-overshoot is that minus the limit; the target is under 10 % + 0.5 s), how the run stopped,
-the rows it searched, its training RMSE against the noise level, and the peak resident
-memory of the child (``VmHWM`` of ``/proc/self/status``, else ``ru_maxrss``), which
-includes about 0.3 GiB of the interpreter and its libraries.  The load average is
-printed, because the machine may be shared.
+and time limit, one fit runs in a fresh child process.  The engine is compiled and
+cached beforehand by a warm-up child and loaded in each child by a tiny fit: a first
+fit in a process spends about 0.5 s more loading the compiled engine (tens of seconds
+compiling it when the cache is cold), which no ``time_limit`` can bound.  The child
+reports the wall time of ``fit`` (the overshoot is that minus the limit; the target is
+under 10 % + 0.5 s), how the run stopped, the rows it searched, its training RMSE
+against the noise level, and its peak resident memory (``VmHWM`` of
+``/proc/self/status``, else ``ru_maxrss``), which includes about 0.4 GiB of the
+interpreter and its libraries.  The load average is printed: the machine may be shared.
 """
 
 from __future__ import annotations

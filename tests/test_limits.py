@@ -211,3 +211,12 @@ def test_the_memory_estimate_grows_with_the_rows():
 
 def test_available_bytes_is_positive():
     assert _memory.available_bytes() > 0
+
+
+@pytest.mark.parametrize("cls", [SNGPRegressor, MGGPRegressor])
+def test_the_winner_of_a_subsample_search_is_refitted_on_all_rows(cls):
+    X, y = _data(n=400, noise=0.1)
+    est = cls(**SMALL[cls], n_restarts=2, max_search_samples=100, random_state=1).fit(X, y)
+    assert all(r.n_search_rows == 100 for r in est.results_)
+    all_rows = float(np.sqrt(np.mean((est.predict(X) - y) ** 2)))
+    assert est.rmse_ == pytest.approx(all_rows, rel=1e-9)

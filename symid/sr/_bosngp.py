@@ -116,9 +116,10 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
     n_jobs : int, default=1
         Threads growing the children of a generation.  The result does not depend on it.
     time_limit : float or None, default=None
-        Wall-time budget in seconds of the whole ``fit``: phase I grows children while
-        its share ``G_I / (G_I + G_II)`` lasts (a generation cut short merges the
-        children grown), phase II runs while time is left.
+        Wall-time budget in seconds of the whole ``fit``: phase I makes its initial
+        models and grows children while its share ``G_I / (G_I + G_II / 4)`` lasts (a
+        generation cut short merges the children grown), phase II runs while time is
+        left.
     max_search_samples : int or None, default=5000
         Most training rows the run works on: a larger data set is searched on that
         many rows drawn at random (with ``random_state``), and each candidate's

@@ -408,16 +408,21 @@ def _unique(candidates) -> list[RawCandidate]:
     return out
 
 
+PHASE2_WEIGHT = 0.25
+"""Cost of a phase-II generation in phase-I generations, for sharing the budget (*ours*:
+a mixing generation tunes coefficients only, no SNGP mutation; measured lower still)."""
+
+
 def _cadences(config: BOConfig, start: float):
     """Clock schedules of the two phases (None without a time limit): phase I may use the
-    share ``G_I / (G_I + G_II)`` of the budget, phase II what is left (*ours*)."""
+    share ``G_I / (G_I + PHASE2_WEIGHT * G_II)`` of the budget, phase II what is left."""
     deadline = config.deadline
     if deadline is None and config.time_limit is not None:
         deadline = Deadline(start + config.time_limit, config.time_limit)
     if deadline is None or not deadline.limited:
         return None, None
     g1, g2 = config.n_generations, config.n_mixing_generations
-    share = g1 / max(1, g1 + g2)
+    share = g1 / max(1e-9, g1 + PHASE2_WEIGHT * g2) if g1 else 0.0
     first = Deadline(time.perf_counter() + share * deadline.remaining(),
                      share * (deadline.budget or 0.0))
     return Cadence(first), Cadence(deadline)

@@ -71,6 +71,12 @@ class Deadline:
         part = self.remaining() / max(1, n_parts)
         return Deadline(time.perf_counter() + part, part)
 
+    def minus(self, seconds: float) -> Deadline:
+        """The deadline ``seconds`` earlier (for work kept for after it)."""
+        if self.at is None:
+            return self
+        return Deadline(self.at - seconds, max(0.0, (self.budget or 0.0) - seconds))
+
     def waves(self, n_runs: int, n_workers: int = 1) -> list[Deadline]:
         """Deadlines of ``n_runs`` runs on ``n_workers`` workers: run ``i`` is in wave
         ``i // n_workers`` of ``ceil(n_runs / n_workers)`` that split what is left

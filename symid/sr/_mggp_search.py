@@ -27,8 +27,7 @@ from symid.expr._functions import BY_OPCODE
 from symid.sr import _mggp_kernels as mk
 from symid.sr._budget import Cadence, Deadline
 from symid.sr._population import randbelow
-from symid.sr._search import POST_SECONDS, QUANTUM_REL, STALL_REL, finalize
-from symid.sr._working_set import evaluate_blocks, refit_all_rows
+from symid.sr._search import QUANTUM_REL, STALL_REL, finalize
 
 
 @dataclass(frozen=True)
@@ -93,11 +92,6 @@ class MGGPResult:
     n_cache_misses: int = 0
     n_search_rows: int = 0
     n_clock_checks: int = 0
-
-
-REFIT_ROW_FACTOR = 20
-"""The refit on all rows costs about this many times evaluating one individual's
-genes on the same rows (*ours*: it keeps the time of that refit in the budget)."""
 
 
 # --------------------------------------------------------------------- breeding
@@ -504,21 +498,16 @@ def _cadence(config: MGGPConfig, start: float, reserve: float) -> Cadence | None
     return Cadence(deadline, reserve) if deadline is not None and deadline.limited else None
 
 
-def _final_model(pop, best, X, y, variables, config, rows):
-    """The best genes as trees, refitted (on all rows when the search used ``rows``)."""
+def _final_model(pop, best, X, y, variables, config):
+    """The best genes as trees, refitted on the run's rows."""
     variables = list(variables)
     fixed_names = variables[len(variables) - config.n_fixed:] if config.n_fixed else []
     trees = [Var(v) for v in fixed_names]
     trees += [gene_tree(ops, args, config.constants, variables) for ops, args in best]
-    fixed = {Var(v) for v in fixed_names}
-    y = np.asarray(y, dtype=float)
-    if rows is None:
-        columns = (compile_trees(trees, variables).evaluate(X).T if trees
-                   else np.empty((len(y), 0)))
-        return finalize(trees, columns, y, pop.quantum, fixed)
-    work = evaluate_blocks(trees, variables, np.asarray(X)[rows])
-    quanta = (pop.quantum, QUANTUM_REL * max(float(np.std(y)), 1e-300))
-    return refit_all_rows(trees, work, y[rows], X, y, variables, quanta, fixed)
+    columns = (compile_trees(trees, variables).evaluate(X).T if trees
+               else np.empty((len(y), 0)))
+    return finalize(trees, columns, np.asarray(y, dtype=float), pop.quantum,
+                    {Var(v) for v in fixed_names})
 
 
 def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
@@ -537,26 +526,22 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
     ``progress``, if given, is called as ``progress(generation, n_generations,
     rmse)`` after every generation.  Ctrl-C (``KeyboardInterrupt``) stops the run
     at the next generation boundary and returns the best model so far, with
-    ``stopped_by == "interrupted"``.  ``rows``, if given, are the rows the search
-    works on (the final model is refitted on all rows).  With a deadline
+    ``stopped_by == "interrupted"``.  ``rows``, if given, are the only rows the run
+    works on (the estimator refits the winning model on all rows).  With a deadline
     (``config.deadline``, else ``config.time_limit`` from now) a generation starts
     only when its measured cost fits in the time left.
     """
     start = time.perf_counter()
-    y_search = np.asarray(y, dtype=np.float64) if rows is None else np.asarray(y)[rows]
-    pop = _Population(X if rows is None else np.asarray(X)[rows], y_search, config)
-    t0 = time.perf_counter()
+    if rows is not None:
+        X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
+    pop = _Population(X, y, config)
     pop.reset(rng)
-    cost = (time.perf_counter() - t0) / max(1, len(y_search))
-    n_all = len(y)
-    reserve = POST_SECONDS + (0.0 if rows is None else
-                              REFIT_ROW_FACTOR * cost * n_all / config.population_size)
-    cadence = _cadence(config, start, reserve)
+    cadence = _cadence(config, start, 0.0)
     try:
         best, history, stopped_by = _generations(pop, config, rng, progress, cadence)
     except _Interrupted as stop:
         best, history, stopped_by = stop.best, stop.history, "interrupted"
-    trees, coef, intercept, rmse = _final_model(pop, best, X, y, variables, config, rows)
+    trees, coef, intercept, rmse = _final_model(pop, best, X, y, variables, config)
     counters = pop.counters
     return MGGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
@@ -564,5 +549,5 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
         n_generations=len(history), n_evaluations=int(counters[mk.N_EVALS]),
         seconds=time.perf_counter() - start, stopped_by=stopped_by,
         n_cache_hits=int(counters[mk.N_HITS]), n_cache_misses=int(counters[mk.N_MISSES]),
-        n_search_rows=len(y_search),
+        n_search_rows=len(y),
         n_clock_checks=0 if cadence is None else cadence.n_checks)

@@ -30,8 +30,8 @@ from symid.sr._interrupt import FitInterrupted
 from symid.sr._memory import check_memory, gib
 from symid.sr._prior_features import as_prior_features, prior_columns, restore
 from symid.sr._progress import epoch_progress
-from symid.sr._search import QUANTUM_REL
-from symid.sr._working_set import working_rows
+from symid.sr._search import POST_SECONDS, QUANTUM_REL
+from symid.sr._working_set import refit_result, refit_seconds, working_rows
 
 
 class RestartFitMixin:
@@ -72,21 +72,36 @@ class RestartFitMixin:
         rng = check_random_state(self.random_state)
 
         if np.ptp(y) == 0:
-            results = [self._constant_result(y)]
+            results, best = [self._constant_result(y)], 0
         else:
-            rows = working_rows(X.shape[0], self.max_search_samples, rng)
-            n_search = X.shape[0] if rows is None else rows.shape[0]
-            self._check_memory(config, X.shape[0], n_search, X.shape[1] + len(p_names))
-            results = self._run_restarts(np.hstack([X, p_cols]), y, variables + p_names,
-                                         config, rng, rows, deadline)
+            results, best = self._search_all(np.hstack([X, p_cols]), y, variables + p_names,
+                                             config, rng, deadline)
             results = [restore(r, p_names, p_trees) for r in results]
         if any(r.stopped_by == "interrupted" for r in results):
             warnings.warn("the fit was interrupted: the model is the best one found so far",
                           FitInterrupted, stacklevel=2)
-        best = min(range(len(results)), key=lambda i: rank(results[i], y))
         self.results_ = results
         self._set_model(results[best], variables, target, X.shape[0])
         return self
+
+    def _search_all(self, X, y, variables, config, rng, deadline):
+        """The restarts' results and the index of the best (training RMSE, then
+        complexity).  Above ``max_search_samples`` rows the restarts search a working
+        subsample and are ranked on it; the winner is then refitted on all rows, and the
+        time of that refit and of the model's equation is kept out of their budget."""
+        n_samples, n_vars = X.shape
+        rows = working_rows(n_samples, self.max_search_samples, rng)
+        n_search = n_samples if rows is None else rows.shape[0]
+        self._check_memory(config, n_samples, n_search, n_vars)
+        after = POST_SECONDS + (0.0 if rows is None else
+                                refit_seconds(n_samples, config_terms(config)))
+        results = self._run_restarts(X, y, variables, config, rng, rows,
+                                     deadline.minus(after))
+        y_rank = y if rows is None else y[rows]
+        best = min(range(len(results)), key=lambda i: rank(results[i], y_rank))
+        if rows is not None:
+            results[best] = refit_result(results[best], X, y, variables)
+        return results, best
 
     def _run_restarts(self, X, y, variables, config, rng, rows=None,
                       deadline: Deadline | None = None) -> list:

@@ -10,8 +10,7 @@ do not help.
 With a time limit the epochs run in chunks of generations scheduled by a
 :class:`~symid.sr._budget.Cadence`, so the run stops within a slice of its deadline
 however many rows it has; given ``rows`` (a working subsample,
-:mod:`symid.sr._working_set`) it searches on those rows only and refits the final
-model on all of them.
+:mod:`symid.sr._working_set`) it works on those rows only.
 """
 
 from __future__ import annotations
@@ -30,17 +29,13 @@ from symid.sr._population import (
     new_population,
     reinit_unused,
 )
-from symid.sr._working_set import refit_all_rows
 
 QUANTUM_REL = 1e-10
 """RMSE differences below this fraction of the target's spread count as ties."""
 STALL_REL = 0.05
 """An epoch that improves the RMSE by less than this fraction counts as stalled."""
 POST_SECONDS = 0.1
-"""Seconds kept for what a fit does after its search (the model's equation)."""
-REFIT_CELLS = 8
-"""Node-rows of work per feature and row of refitting the final model on all rows
-(measured: about 6 node-row evaluations of the search's cache)."""
+"""Seconds a fit keeps for what it does after its searches (the model's equation)."""
 
 
 @dataclass(frozen=True)
@@ -265,18 +260,12 @@ def _cadence(config: SNGPConfig, start: float, reserve) -> Cadence | None:
     return Cadence(deadline, reserve())
 
 
-def final_reserve(columns: np.ndarray, y: np.ndarray, n_all: int, seconds_per_cell: float,
-                  n_features: int) -> float:
-    """Seconds to keep for the work after a search (*ours*): ``finalize`` on the search's
-    rows costs about ``n_features + 3`` least-squares fits, timed once here on the
-    current ``columns``; a refit on all ``n_all`` rows about ``REFIT_CELLS`` node-rows
-    of the search per feature and row; the model's equation about ``POST_SECONDS``."""
+def final_reserve(columns: np.ndarray, y: np.ndarray, n_features: int) -> float:
+    """Seconds to keep for ``finalize`` after a search (*ours*): about ``n_features + 3``
+    least-squares fits on the search's rows, one of them timed here on ``columns``."""
     t0 = time.perf_counter()
     lstsq_fit(columns, y)
-    reserve = (n_features + 3) * (time.perf_counter() - t0) + POST_SECONDS
-    if n_all > len(y):
-        reserve += REFIT_CELLS * seconds_per_cell * n_all * max(1, n_features)
-    return reserve
+    return (n_features + 3) * (time.perf_counter() - t0)
 
 
 def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
@@ -292,21 +281,18 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     ``progress``, if given, is called as ``progress(epoch, n_epochs, rmse)``
     after every epoch.  Ctrl-C (``KeyboardInterrupt``) stops the run at the
     next epoch boundary and returns the best model so far, with
-    ``stopped_by == "interrupted"``.  ``rows``, if given, are the rows the search
-    works on; the final model is refitted on all rows.  With a deadline
+    ``stopped_by == "interrupted"``.  ``rows``, if given, are the only rows the run
+    works on (the estimator refits the winning model on all rows).  With a deadline
     (``config.deadline``, else ``config.time_limit`` from now) the run stops within a
-    check slice of it, keeping time for that refit.
+    check slice of it, keeping time for ``finalize``.
     """
     start = time.perf_counter()
-    X_all, y_all = X, np.asarray(y, dtype=np.float64)
     if rows is not None:
-        X, y = np.asarray(X)[rows], y_all[rows]
+        X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
     pop = _Population(X, y, config)
-    t0 = time.perf_counter()
     pop.reset(rng)
-    per_cell = (time.perf_counter() - t0) / max(1, pop.n_nodes * X.shape[0])
-    cadence = _cadence(config, start, lambda: final_reserve(
-        pop.values[pop.feat].T, y, len(y_all), per_cell, pop.n_feat))
+    cadence = _cadence(config, start, lambda: final_reserve(pop.values[pop.feat].T, y,
+                                                            pop.n_feat))
     try:
         best_model, history, stopped_by = _epochs(pop, config, rng, variables, progress,
                                                   cadence)
@@ -315,12 +301,7 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     trees, columns = best_model
     names = list(variables)[len(variables) - config.n_fixed:] if config.n_fixed else []
     fixed = {Var(v) for v in names}
-    if rows is None:
-        trees, coef, intercept, rmse = finalize(trees, columns, y, pop.state[ls.QUANTUM], fixed)
-    else:
-        quanta = (pop.state[ls.QUANTUM], QUANTUM_REL * max(float(np.std(y_all)), 1e-300))
-        trees, coef, intercept, rmse = refit_all_rows(trees, columns, y, X_all, y_all,
-                                                      variables, quanta, fixed)
+    trees, coef, intercept, rmse = finalize(trees, columns, y, pop.state[ls.QUANTUM], fixed)
     return SNGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
         complexity=int(sum(t.size for t in trees)), history=tuple(history),

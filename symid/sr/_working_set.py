@@ -4,11 +4,11 @@ Design (*ours*).  The caches of the SR engines hold one row of values per node a
 sample, and a generation costs time in proportion to the samples, so on a million rows
 a search needs gigabytes and seconds per generation.  Above ``max_search_samples`` rows
 the search therefore works on a *working subsample*: that many rows drawn uniformly
-without replacement with the estimator's seed.  The model it finds is then refitted on
-all the rows: the features are kept as the search chose them (identical ones merged,
-useless ones dropped, judged on the working rows), their columns are evaluated on every
-row in blocks of ``BLOCK_ROWS`` rows, and the coefficients are refined by least squares
-on the residual of all the rows (:func:`refit_all_rows`), so the coefficients and the
+without replacement with the estimator's seed.  Each restart finalizes its model on
+those rows (identical features merged, useless ones dropped), the restarts are ranked
+there, and only the winner is refitted on all the rows: its columns are evaluated on
+every row in blocks of ``BLOCK_ROWS`` rows and its coefficients refined by least squares
+on the residual of all the rows (:func:`refit_result`), so the coefficients and the
 reported RMSE are those of all the data.
 
 Of the alternatives, chunked evaluation bounds memory but not the time of a
@@ -20,6 +20,8 @@ of the papers, tens to thousands of rows -- are searched whole, exactly as befor
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 
@@ -33,6 +35,9 @@ BO_SEARCH_SAMPLES = 5_000
 populations at once (about 1.6 GiB with the defaults)."""
 BLOCK_ROWS = 1 << 16
 """Rows evaluated at once when features are computed on all the rows."""
+REFIT_SECONDS_PER_CELL = 6e-8
+"""Time of the refit on all rows per row and term, kept out of a fit's search budget
+(measured: about 0.4 s for 10 features on a million rows on one core, loaded)."""
 
 
 def check_search_samples(value):
@@ -91,6 +96,25 @@ def refine(columns: np.ndarray, y: np.ndarray, coef: np.ndarray, b0: float):
     if new_rmse <= rmse:
         return coef + d, b0 + d0, new_rmse
     return coef, b0, rmse
+
+
+def refit_seconds(n_rows: int, n_terms: int) -> float:
+    """Seconds to keep for :func:`refit_result` on ``n_rows`` rows."""
+    return REFIT_SECONDS_PER_CELL * n_rows * (n_terms + 2)
+
+
+def refit_result(result, X: np.ndarray, y: np.ndarray, variables):
+    """``result`` (a model finalized on the working rows) with its coefficients refined
+    on all the rows and its RMSE measured there; its features stay as they are."""
+    from symid.sr import _search  # which imports this module
+
+    y = np.asarray(y, dtype=np.float64)
+    columns = evaluate_blocks(result.features, variables, X)
+    coef, b0, rmse = refine(columns, y, np.asarray(result.coefficients, dtype=float),
+                            float(result.intercept))
+    quantum = _search.QUANTUM_REL * max(float(np.std(y)), 1e-300)
+    coef, b0, rmse = _search._snap(columns, y, coef, b0, rmse, quantum)
+    return dataclasses.replace(result, coefficients=coef, intercept=b0, rmse=rmse)
 
 
 def refit_all_rows(trees, work_columns, y_work, X, y, variables, quanta, fixed):
