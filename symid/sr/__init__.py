@@ -3,6 +3,7 @@
 from symid.sr._bosngp import BOSNGPRegressor, Candidate
 from symid.sr._bosngp_search import BOConfig, BOResult, run_bosngp
 from symid.sr._interrupt import FitInterrupted
+from symid.sr._memory import InsufficientMemoryError
 from symid.sr._mggp import MGGPRegressor
 from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
 from symid.sr._multi_output import MultiOutputSR
@@ -13,5 +14,6 @@ ESTIMATORS = {"sngp": SNGPRegressor, "bosngp": BOSNGPRegressor, "mggp": MGGPRegr
 """Registry of the SR estimators (conformance-tested in ``tests/test_common.py``)."""
 
 __all__ = ["BOConfig", "BOResult", "BOSNGPRegressor", "Candidate", "ESTIMATORS", "FitInterrupted",
-           "MGGPConfig", "MGGPRegressor", "MGGPResult", "MultiOutputSR", "SNGPConfig",
-           "SNGPRegressor", "SNGPResult", "run_bosngp", "run_mggp", "run_sngp"]
+           "InsufficientMemoryError", "MGGPConfig", "MGGPRegressor", "MGGPResult",
+           "MultiOutputSR", "SNGPConfig", "SNGPRegressor", "SNGPResult", "run_bosngp",
+           "run_mggp", "run_sngp"]
