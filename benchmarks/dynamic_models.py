@@ -29,11 +29,24 @@ import argparse
 import sys
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from joblib import Parallel, delayed
 from rich.console import Console
 from rich.table import Table
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _protocols import (  # noqa: E402
+    DRONE_NOISE,
+    DRONE_TESTS,
+    drone_data,
+    hopper_data,
+    magman_data,
+    pendulum_data,
+    turtlebot_data,
+)
 
 console = Console(width=None if sys.stdout.isatty() else 140)
 
@@ -115,10 +128,8 @@ TURTLEBOT_PAPER = {"x": ("9.38e-2", "9.43e-1 / 1.44e-1 / 2.74"),
 
 def turtlebot_seed(seed: int, n_features: int = 10) -> dict:
     from symid.dynamics import StateSpaceModel
-    from symid.systems import make
 
-    data = make("mobile-robot").collect("turtlebot", seed=seed)
-    train, val, test = data.split((1, 1, 3), seed=seed)
+    train, val, test = turtlebot_data(seed)
     est = sngp(("+", "-", "*", "cube", "sin", "cos", "sign"), n_features, seed)
     t0 = time.perf_counter()
     model = StateSpaceModel(est).fit(train)
@@ -250,11 +261,8 @@ def _errors_of_step(nxt, data, wrap):
 
 def pendulum_seed(seed: int) -> dict:
     from symid.dynamics import StateSpaceModel
-    from symid.systems import make
 
-    pendulum = make("pendulum")
-    train = pendulum.collect("random-5s", seed=seed)
-    test = pendulum.collect("random", seed=seed + 1000, duration=5.0, n_sequences=5)
+    train, test = pendulum_data(seed)
     out = {}
     for name, make_est in PENDULUM_METHODS.items():
         t0 = time.perf_counter()
@@ -302,11 +310,8 @@ def hopper_seed(seed: int) -> dict:
     from sklearn.linear_model import LinearRegression
 
     from symid.dynamics import NARXModel
-    from symid.systems import make
 
-    hopper = make("hopper")
-    train = hopper.collect("random", seed=seed)               # 10 s, 500 samples
-    test = hopper.collect("random", seed=seed + 1000, n_sequences=2)
+    train, test = hopper_data(seed)               # 10 s, 500 samples; two 10-s test logs
     out = {"std": float(test.frame["h"].std())}
     for ny, nu in HOPPER_LAGS:
         for name, reg in (("SNGP", sngp(("+", "-", "*", "sin", "cos", "sign"), 10, seed)),
@@ -340,8 +345,6 @@ def section_hopper(seeds, jobs) -> None:
 
 
 # ------------------------------------------------------------------------ drone
-DRONE_NOISE = (0.01, 0.01, 0.01, 0.002, 0.002, 0.002)  # m/s and rad, chosen
-DRONE_TESTS = ("square", "test-pitch", "test-roll")
 DRONE_PAPER = {"vx": "1.27e-2 | 1.54e-1 / 3.75e-1 / 6.51e-1",
                "vy": "1.91e-2 | 2.87e-1 / 8.13e-1 / 1.55e-1"}
 
@@ -374,13 +377,8 @@ def _gray_box(train, tests):
 
 def drone_seed(seed: int) -> dict:
     from symid.dynamics import StateSpaceModel
-    from symid.systems import make
 
-    drone = make("drone")
-    train = drone.collect("figure8", seed=seed, noise_std=DRONE_NOISE)
-    tests = {"validation": drone.collect("figure8", seed=seed + 1000, noise_std=DRONE_NOISE)}
-    for i, name in enumerate(DRONE_TESTS):
-        tests[name] = drone.collect(name, seed=seed + 2000 + i, noise_std=DRONE_NOISE)
+    train, tests = drone_data(seed)
     est = sngp(("+", "-", "*", "square", "cube", "sin", "cos", "tan"), 5, seed)
     inputs = {v: [v, "theta", "phi", "psi"] for v in ("vx", "vy")}
     t0 = time.perf_counter()
@@ -417,13 +415,8 @@ MAGMAN_PAPER = "validation 2.08e-3, test 2.02e-3 / 1.95e-3 / 2.0e-3 (Baseline, T
 
 def magman_seed(seed: int) -> dict:
     from symid.dynamics import StateSpaceModel
-    from symid.systems import make
 
-    magman = make("magman")
-    train = magman.collect("training", seed=seed)
-    tests = {"validation": magman.collect("settle", seed=seed + 1000, coil=3)}
-    for coil in (1, 2, 4):
-        tests[f"coil {coil}"] = magman.collect("settle", seed=seed + 2000 + coil, coil=coil)
+    train, tests = magman_data(seed)
     est = sngp(("+", "-", "*", "cube", "sin", "cos"), 5, seed)
     t0 = time.perf_counter()
     model = StateSpaceModel(est, states=["y"], model_inputs={"y": ["y", "v"]}).fit(train)

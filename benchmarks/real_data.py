@@ -33,12 +33,21 @@ README gives each record's protocol and the published results.  Protocol, per re
 
 The published cascaded-tanks numbers are those of the README's table (free-run RMSE on
 the test record, V); the DaISy records have no published free-run figures.
+
+**Noisy project protocols** (``--protocols``, default all; ``--protocol-seeds``, default
+10): the TurtleBot, pendulum, hopper-NARX, drone and magman protocols of
+``benchmarks/dynamic_models.py`` (shared through ``benchmarks/_protocols.py``) with
+measurement noise, learned by ``SNGPRegressor`` with default settings and the paper's
+function set.  Beside each: least squares on the true structure
+(``symid.baselines.GrayBoxRegressor`` on the true features, the same model class and
+data; for the hopper, which has no closed form, linear ARX).  Reported per variable:
+the median number of terms against the true term count, and the median test RMSE_sim
+against that of the least-squares fit (see ``benchmarks/_noisy_protocols.py``).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -51,185 +60,25 @@ from joblib import Parallel, delayed
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _machine import fmt, load_average, median  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_DATA = Path(os.environ.get("SYMID_SYSID_DATA") or ROOT.parent / "shared" / "data" / "sysid")
-VALIDATION_FRACTION = 0.25
-ARX_ORDERS = tuple((ny, nu) for ny in range(1, 9) for nu in range(1, 9))
-
-TANKS_PUBLISHED = (
-    ("linear ARX / LTI state space (Champneys et al. 2024)", "0.685 / 0.588"),
-    ("best linear approximation (Relan et al. 2017)", "0.75"),
-    ("polynomial NARX / GP-NARX (Champneys et al. 2024)", "0.413 / 0.622"),
-    ("GRU / LSTM (Champneys et al. 2024)", "0.396 / 0.490"),
-    ("PNLSS / NLSS2 (Relan et al. 2017)", "0.45 / 0.34"),
-    ("subspace encoder, discrete / continuous (Beintema et al.)", "0.37 / 0.306"),
-    ("SINDy with hidden upper tank (Ugolini et al. 2024)", "0.55"),
-    ("physics grey box with overflow (Rogers 2017 / Worden 2018)", "0.18 / 0.191"),
+from _noisy_protocols import PROTOCOLS, run_protocol  # noqa: E402
+from _sysid_records import (  # noqa: E402, F401  (the loaders are re-exported for the tests)
+    ARX_ORDERS,
+    DEFAULT_DATA,
+    RECORDS,
+    Record,
+    arx_benchmark,
+    arx_step,
+    chronological_split,
+    data_dir,
+    fit_arx,
+    free_run,
+    load_record,
+    load_tanks,
+    regressors,
+    sim_rmse,
+    splits,
+    validation_split,
 )
-
-
-@dataclass(frozen=True)
-class Record:
-    """One input/output record and its protocol."""
-
-    name: str
-    file: str
-    input: str
-    output: str
-    Ts: float
-    n_est: int | None           # chronological split point (None: separate test record)
-    lags: tuple                 # (ny, nu) choices for symid
-    functions: str | None       # None: symid's default function set
-    seeds: int                  # default number of seeds
-    published: tuple = ()
-    notes: str = ""
-
-
-RECORDS = {
-    "tanks": Record("cascaded tanks", "tanque.csv", "u", "y", 4.0, None,
-                    ((1, 1), (2, 2), (3, 3)), "+,-,*,sqrt", 5, TANKS_PUBLISHED,
-                    "function set +,-,*,sqrt (the README's Torricelli sqrt terms); "
-                    "min/max/clip for the overflow are not in symid's function set."),
-    "ball-and-beam": Record("ball and beam (DaISy 96-004)", "ball-and-beam.csv", "u", "y", 0.1,
-                            750, ((2, 2), (3, 3), (4, 4)), None, 3,
-                            notes="near double integrator: long free runs drift."),
-    "robot-arm": Record("flexible robot arm (DaISy 96-009)", "robot-arm.csv", "u", "y", 1.0,
-                        768, ((2, 2), (4, 4), (6, 6)), None, 3,
-                        notes="no sampling time documented: Ts = 1 (samples)."),
-    "exchanger": Record("heat exchanger (DaISy 97-002)", "exchanger.csv", "q", "th", 1.0,
-                        3000, ((1, 1), (2, 2), (3, 3)), None, 3,
-                        notes="symid's default set contains * for the bilinear q*th term."),
-}
-
-
-# ------------------------------------------------------------------------ loading
-def data_dir(path=None) -> Path:
-    """The data folder; ``FileNotFoundError`` naming it when it or a record is missing."""
-    folder = Path(path) if path is not None else DEFAULT_DATA
-    if not folder.is_dir():
-        raise FileNotFoundError(f"data folder {folder} not found: the benchmark needs the "
-                                "records of shared/data/sysid beside the repository "
-                                "(or pass --data DIR)")
-    missing = [r.file for r in RECORDS.values() if not (folder / r.file).is_file()]
-    if missing:
-        raise FileNotFoundError(f"data folder {folder} lacks {missing}")
-    return folder
-
-
-def load_tanks(folder) -> dict:
-    """The cascaded-tanks record: ``uEst, yEst, uVal, yVal`` (1024 each) and ``Ts``.
-
-    The file's header names are quoted and each line ends with a comma (an extra,
-    empty column, dropped here); ``Ts`` is given in the first data row only.
-    """
-    frame = pd.read_csv(Path(folder) / "tanque.csv")
-    frame = frame.loc[:, ~frame.columns.str.startswith("Unnamed")]
-    frame = frame.dropna(how="all")
-    expected = ["uEst", "uVal", "yEst", "yVal", "Ts"]
-    if list(frame.columns) != expected:
-        raise ValueError(f"tanque.csv: columns {list(frame.columns)}, expected {expected}")
-    ts = frame["Ts"].dropna().unique()
-    if len(ts) != 1:
-        raise ValueError(f"tanque.csv: column 'Ts' holds {list(ts)}, expected one value")
-    out = {c: frame[c].to_numpy(dtype=float) for c in expected[:4]}
-    for c, v in out.items():
-        if not np.all(np.isfinite(v)):
-            raise ValueError(f"tanque.csv: column {c!r} has a missing value at row "
-                             f"{int(np.flatnonzero(~np.isfinite(v))[0])}")
-    out["Ts"] = float(ts[0])
-    return out
-
-
-def load_record(folder, key: str) -> dict:
-    """``{"u", "y"}`` arrays of a DaISy record (input and output columns of its spec)."""
-    rec = RECORDS[key]
-    frame = pd.read_csv(Path(folder) / rec.file)
-    for c in (rec.input, rec.output):
-        if c not in frame.columns:
-            raise ValueError(f"{rec.file}: no column {c!r} (has {list(frame.columns)})")
-        if not np.all(np.isfinite(frame[c].to_numpy(dtype=float))):
-            raise ValueError(f"{rec.file}: column {c!r} has a missing value")
-    return {"u": frame[rec.input].to_numpy(dtype=float),
-            "y": frame[rec.output].to_numpy(dtype=float)}
-
-
-def chronological_split(n: int, n_first: int) -> tuple[np.ndarray, np.ndarray]:
-    """Indices of the first ``n_first`` samples and of the rest."""
-    if not 0 < n_first < n:
-        raise ValueError(f"split point {n_first} must lie in 1..{n - 1}")
-    return np.arange(n_first), np.arange(n_first, n)
-
-
-def validation_split(n: int, fraction: float = VALIDATION_FRACTION):
-    """Chronological fit/validation split of an estimation record (last ``fraction``)."""
-    return chronological_split(n, n - int(round(fraction * n)))
-
-
-def splits(folder, key: str) -> dict:
-    """``{"est": (u, y), "test": (u, y)}`` of a record under its protocol."""
-    if key == "tanks":
-        t = load_tanks(folder)
-        return {"est": (t["uEst"], t["yEst"]), "test": (t["uVal"], t["yVal"])}
-    r = load_record(folder, key)
-    first, rest = chronological_split(len(r["y"]), RECORDS[key].n_est)
-    return {"est": (r["u"][first], r["y"][first]), "test": (r["u"][rest], r["y"][rest])}
-
-
-# ------------------------------------------------------------------------ linear ARX
-def regressors(y, u, ny: int, nu: int) -> tuple[np.ndarray, np.ndarray]:
-    """Rows ``[y_k .. y_{k-ny+1}, u_k .. u_{k-nu+1}]`` and targets ``y_{k+1}``."""
-    lag = max(ny, nu)
-    ks = np.arange(lag - 1, len(y) - 1)
-    cols = [y[ks - i] for i in range(ny)] + [u[ks - i] for i in range(nu)]
-    return np.stack(cols, axis=1), y[ks + 1]
-
-
-def fit_arx(y, u, ny: int, nu: int) -> np.ndarray:
-    """Least-squares ARX coefficients ``[a_0..a_{ny-1}, b_0..b_{nu-1}, c]``."""
-    Z, t = regressors(np.asarray(y, float), np.asarray(u, float), ny, nu)
-    A = np.column_stack([Z, np.ones(len(Z))])
-    return np.linalg.lstsq(A, t, rcond=None)[0]
-
-
-def free_run(step, y, u, ny: int, nu: int) -> np.ndarray:
-    """Simulated outputs: the first ``max(ny, nu)`` are ``y``'s, the rest fed back.
-
-    ``step`` maps one regressor row (as :func:`regressors`) to ``y_{k+1}``.
-    """
-    lag = max(ny, nu)
-    sim = np.array(y, dtype=float)
-    for k in range(lag - 1, len(y) - 1):
-        row = np.concatenate([sim[k - np.arange(ny)], u[k - np.arange(nu)]])
-        sim[k + 1] = step(row)
-        if not np.isfinite(sim[k + 1]):
-            return np.full_like(sim, np.inf)
-    return sim
-
-
-def arx_step(coef: np.ndarray):
-    return lambda row: float(row @ coef[:-1] + coef[-1])
-
-
-def sim_rmse(sim, y, lag: int) -> float:
-    e = np.asarray(sim[lag:]) - np.asarray(y[lag:])
-    return float(np.sqrt(np.mean(e ** 2))) if np.all(np.isfinite(e)) else float("inf")
-
-
-def arx_benchmark(est, test) -> dict:
-    """Orders chosen on the validation part, refitted on the estimation record, tested."""
-    (u, y), (ut, yt) = est, test
-    fit, val = validation_split(len(y))
-    scores = {}
-    for ny, nu in ARX_ORDERS:
-        coef = fit_arx(y[fit], u[fit], ny, nu)
-        sim = free_run(arx_step(coef), y[val], u[val], ny, nu)
-        scores[(ny, nu)] = sim_rmse(sim, y[val], max(ny, nu))
-    ny, nu = min(scores, key=scores.get)
-    coef = fit_arx(y, u, ny, nu)
-    sim = free_run(arx_step(coef), yt, ut, ny, nu)
-    return {"ny": ny, "nu": nu, "val": scores[(ny, nu)], "test": sim_rmse(sim, yt, max(ny, nu)),
-            "terms": ny + nu}
 
 
 # ------------------------------------------------------------------------ symid
@@ -244,7 +93,8 @@ def narx_rmse(model, data) -> float:
     from symid.integrate import SimulationDiverged
 
     try:
-        value = model.rmse_sim(data, "y")
+        with np.errstate(all="ignore"):
+            value = model.rmse_sim(data, "y")
     except (SimulationDiverged, FloatingPointError, OverflowError):
         return float("inf")
     return float(value) if np.isfinite(value) else float("inf")
@@ -337,7 +187,8 @@ def print_table(console, title, rows, columns, notes="") -> None:
 
     t = Table(title=title)
     for c in columns:
-        t.add_column(c, justify="left" if c in ("method", "record", "lags") else "right")
+        t.add_column(c, justify="left" if c in ("method", "record", "lags", "protocol", "variable")
+                     else "right")
     for row in rows:
         t.add_row(*[cell(row.get(c)) for c in columns])
     console.print(t)
@@ -368,18 +219,21 @@ SUMMARY_COLUMNS = ["record", "seeds", "symid median", "symid min", "symid max", 
                    "symid terms", "ARX test", "ARX terms", "symid/ARX"]
 
 
-def write_out(path: Path, results: list[Result]) -> None:
-    """CSV (one row per method and seed) or Markdown (the tables) by the file's suffix."""
+def write_out(path: Path, results: list[Result], protocol_rows: list[dict]) -> None:
+    """CSV (one row per method and seed, then the protocol rows) or Markdown (the tables),
+    by the file's suffix."""
     rows = [{"record": RECORDS[r.key].name, **line} for r in results for line in
             record_lines(r)]
     if path.suffix.lower() == ".csv":
-        pd.DataFrame(rows).to_csv(path, index=False)
+        pd.DataFrame(rows + protocol_rows).to_csv(path, index=False)
         return
     text = ["# Real-data benchmark", "",
             markdown([r.summary() for r in results], SUMMARY_COLUMNS), ""]
     for r in results:
         text += [f"## {RECORDS[r.key].name}", "",
                  markdown(record_lines(r), [*RECORD_COLUMNS, "equation"]), ""]
+    if protocol_rows:
+        text += ["## Noisy project protocols", "", markdown(protocol_rows, PROTOCOL_COLUMNS), ""]
     path.write_text("\n".join(text))
 
 
@@ -396,12 +250,64 @@ def parse_args(argv=None):
     p.add_argument("--data", default=None, help="folder of the records (default: "
                    "../shared/data/sysid relative to the repository root)")
     p.add_argument("--seeds", type=int, default=None,
-                   help="seeds per record (default: 5 for the tanks, 3 for the others)")
+                   help="seeds per record (default 5)")
     p.add_argument("--quick", action="store_true", help="1 seed, 2 lag choices")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--only", default=None, help=f"comma-separated of {sorted(RECORDS)}")
+    p.add_argument("--protocols", default="all",
+                   help=f"noisy project protocols: 'all', 'none' or a comma-separated list of "
+                   f"{sorted(PROTOCOLS)}")
+    p.add_argument("--protocol-seeds", type=int, default=10,
+                   help="seeds per noisy protocol (default 10)")
     p.add_argument("--out", default=None, help="write the results to a .csv or .md file")
     return p.parse_args(argv)
+
+
+def chosen_keys(text, known, what: str) -> list[str]:
+    """The keys of a comma-separated option (``all``/``none`` allowed); ValueError if unknown."""
+    if text in (None, "all"):
+        return list(known)
+    if text == "none":
+        return []
+    keys = [k.strip() for k in text.split(",") if k.strip()]
+    unknown = [k for k in keys if k not in known]
+    if unknown:
+        raise ValueError(f"unknown {what}(s) {unknown}; known: {sorted(known)}")
+    return keys
+
+
+def run_records(console, folder, keys, args) -> list[Result]:
+    results = []
+    for key in keys:
+        n = 1 if args.quick else (args.seeds or RECORDS[key].seeds)
+        t = time.perf_counter()
+        results.append(run_record(folder, key, n, args.quick, args.jobs))
+        report_record(console, results[-1])
+        console.print(f"[dim]{key}: {time.perf_counter() - t:.1f} s[/dim]\n")
+    if results:
+        print_table(console, "Summary: free-run test RMSE, symid (median over seeds) vs linear "
+                    "ARX of the same run", [r.summary() for r in results], SUMMARY_COLUMNS)
+    return results
+
+
+def run_protocols(console, keys, args) -> list[dict]:
+    rows, t = [], time.perf_counter()
+    n = 1 if args.quick else args.protocol_seeds
+    for key in keys:
+        rows += run_protocol(key, n, args.jobs)
+    if rows:
+        notes = "\n".join(f"{PROTOCOLS[k].name}: {PROTOCOLS[k].noise}" for k in keys)
+        print_table(console, "Noisy project protocols: symid (SNGP defaults, the paper's "
+                    "function set) vs least squares on the true structure; medians over seeds",
+                    rows, PROTOCOL_COLUMNS, notes + "\nsize ratio = symid terms / true terms; "
+                    "error ratio = symid RMSE_sim / LS-true RMSE_sim (medians; diverged runs "
+                    "left out of symid's median and counted)")
+        console.print(f"[dim]protocols: {time.perf_counter() - t:.1f} s[/dim]\n")
+    return rows
+
+
+PROTOCOL_COLUMNS = ["protocol", "variable", "seeds", "true terms", "symid terms", "size ratio",
+                    "symid RMSE_sim", "LS-true RMSE_sim", "error ratio", "diverged", "fit s"]
 
 
 def main(argv=None) -> int:
@@ -411,25 +317,16 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     try:
         folder = data_dir(args.data)
-    except FileNotFoundError as exc:
+        records = chosen_keys(args.only, RECORDS, "record")
+        protocols = chosen_keys(args.protocols, PROTOCOLS, "protocol")
+    except (FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    chosen = args.only.split(",") if args.only else list(RECORDS)
-    unknown = [c for c in chosen if c not in RECORDS]
-    if unknown:
-        print(f"error: unknown record(s) {unknown}; known: {sorted(RECORDS)}", file=sys.stderr)
-        return 2
-    t0, results = time.perf_counter(), []
-    for key in chosen:
-        n = 1 if args.quick else (args.seeds or RECORDS[key].seeds)
-        t = time.perf_counter()
-        results.append(run_record(folder, key, n, args.quick, args.jobs))
-        report_record(console, results[-1])
-        console.print(f"[dim]{key}: {time.perf_counter() - t:.1f} s[/dim]\n")
-    print_table(console, "Summary: free-run test RMSE, symid (median over seeds) vs linear "
-                "ARX of the same run", [r.summary() for r in results], SUMMARY_COLUMNS)
+    t0 = time.perf_counter()
+    results = run_records(console, folder, records, args)
+    rows = run_protocols(console, protocols, args)
     if args.out:
-        write_out(Path(args.out), results)
+        write_out(Path(args.out), results, rows)
         console.print(f"results written to {args.out}")
     console.print(f"total {time.perf_counter() - t0:.1f} s, {args.jobs} job(s), "
                   f"load average {load_average()}")
