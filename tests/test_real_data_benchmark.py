@@ -25,6 +25,10 @@ needs_data = pytest.mark.skipif(not RD.DEFAULT_DATA.is_dir(),
 
 @needs_data
 def test_tanks_file_quirks_are_handled():
+    import pandas as pd
+
+    raw = pd.read_csv(RD.DEFAULT_DATA / "tanque.csv")
+    assert raw.shape == (1024, 6) and raw["Ts"].notna().sum() == 1  # the quirks are there
     t = RD.load_tanks(RD.DEFAULT_DATA)
     assert t["Ts"] == 4.0
     assert set(t) == {"uEst", "yEst", "uVal", "yVal", "Ts"}  # the empty sixth column dropped
@@ -110,3 +114,30 @@ def test_free_run_agrees_with_symid_narx_model():
     coef = RD.fit_arx(y, u, 2, 2)
     sim = RD.free_run(RD.arx_step(coef), y, u, 2, 2)
     assert RD.sim_rmse(sim, y, 2) == pytest.approx(RD.narx_rmse(model, data), rel=1e-6)
+
+
+def test_options_name_unknown_records_and_protocols():
+    assert RD.chosen_keys("all", RD.RECORDS, "record") == list(RD.RECORDS)
+    assert RD.chosen_keys("none", RD.PROTOCOLS, "protocol") == []
+    assert RD.chosen_keys("tanks, exchanger", RD.RECORDS, "record") == ["tanks", "exchanger"]
+    with pytest.raises(ValueError, match="unknown protocol.*'robot'"):
+        RD.chosen_keys("turtlebot,robot", RD.PROTOCOLS, "protocol")
+
+
+def test_results_are_written_as_markdown_and_csv(tmp_path):
+    import pandas as pd
+
+    arx = {"ny": 2, "nu": 1, "val": 0.5, "test": 0.6, "terms": 3}
+    runs = [{"seed": s, "ny": 2, "nu": 2, "val": 0.4, "test": t, "terms": 4,
+             "equation": "y_next = 0.5*y | u", "seconds": 1.0}
+            for s, t in enumerate((0.3, float("inf"), 0.5))]
+    result = RD.Result("tanks", arx, runs)
+    summary = result.summary()
+    assert summary["diverged"] == 1 and summary["symid median"] == pytest.approx(0.4)
+    md, csv = tmp_path / "r.md", tmp_path / "r.csv"
+    RD.write_out(md, [result], [])
+    RD.write_out(csv, [result], [])
+    text = md.read_text()
+    assert "| cascaded tanks | 3 | 0.4 |" in text and "diverged" in text and "\\|" in text
+    frame = pd.read_csv(csv)
+    assert len(frame) == 4 and list(frame["method"])[0].startswith("linear ARX")
