@@ -11,7 +11,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
-from symid.expr import LinearModel, compile_trees, sanitize_names
+from symid.expr import LinearModel, compile_trees, plan_printing, sanitize_names
 from symid.prior import PriorFeature
 from symid.prior._features import evaluate_expression
 
@@ -66,6 +66,7 @@ class GrayBoxRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator)
         self.model_ = LinearModel(self.intercept_, self.coef_, trees, variables, target=target,
                                   metadata={"estimator": type(self).__name__,
                                             "features": texts})
+        plan_printing(self.model_, X, y)
         self.equation_ = self.model_.to_string(precision=6)
         self.complexity_ = self.model_.complexity
         return self

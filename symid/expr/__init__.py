@@ -14,6 +14,7 @@ from symid.expr._functions import (
     get_function,
     resolve_functions,
 )
+from symid.expr._honest import plan_printing, printing_error
 from symid.expr._io import load, register_kind, write_json
 from symid.expr._linear import LinearModel
 from symid.expr._names import sanitize_names
@@ -51,6 +52,8 @@ __all__ = [
     "parse",
     "parse_sympy",
     "plain_values",
+    "plan_printing",
+    "printing_error",
     "register_kind",
     "resolve_functions",
     "sanitize_names",

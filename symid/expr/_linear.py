@@ -8,6 +8,7 @@ import numpy as np
 import sympy
 
 from symid.expr._diff import add, derivative, mul
+from symid.expr._honest import check_plan, plan_to_json, print_digits
 from symid.expr._io import (
     get_mapping,
     get_number,
@@ -19,7 +20,7 @@ from symid.expr._io import (
 )
 from symid.expr._names import sanitize_names
 from symid.expr._parse import parse
-from symid.expr._tree import Const, Expr, check_depth, compile_trees
+from symid.expr._tree import Const, Expr, _nodes, check_depth, compile_trees
 
 DEBRIS_MAX = 1e-12
 
@@ -47,6 +48,11 @@ class LinearModel:
         Units of the variables and the target.
     metadata : dict, optional
         JSON-serialisable training information (settings, errors, timings).
+    printing : dict, optional
+        The printing plan chosen on the training rows by
+        :func:`symid.expr.plan_printing` (terms the printed form may leave out,
+        significant digits it needs); without one, no term with a nonzero
+        coefficient is left out.
 
     Examples
     --------
@@ -59,7 +65,7 @@ class LinearModel:
     """
 
     def __init__(self, intercept, coefficients, features, variables, target="y",
-                 units=None, metadata=None):
+                 units=None, metadata=None, printing=None):
         self.variables = tuple(str(v) for v in variables)
         self.features = tuple(
             check_depth(f, f"feature {i + 1}") if isinstance(f, Expr)
@@ -77,6 +83,7 @@ class LinearModel:
         self.target = str(target)
         self.units = dict(units) if units else None
         self.metadata = dict(metadata) if metadata else {}
+        self.printing = check_plan(printing, len(self.features))
         self._program = None
         self._gradient = None
 
@@ -101,7 +108,10 @@ class LinearModel:
         """Readable equation, e.g. ``"x_next = x + 0.05*vf*cos(phi)"``.
 
         The text is SymPy's rendering of :meth:`sympy` with ``precision``
-        significant digits (``None`` keeps full precision).
+        significant digits (``None`` keeps full precision).  A fitted model prints
+        more digits when ``precision`` cannot carry it within ``1e-5`` of the target's
+        range on its training rows, and leaves out only terms that small there (its
+        :attr:`printing` plan).
         """
         text = sympy.sstr(self._rounded(precision), full_prec=False)
         return f"{self.target} = {text}" if lhs else text
@@ -197,18 +207,38 @@ class LinearModel:
         return expr
 
     def _rounded(self, precision: int | None) -> sympy.Expr:
-        expr = self.sympy()
         if precision is None:
-            return expr
+            return self.sympy()
+        plan = self.printing
+        digits = print_digits(plan, precision)
+        omit = set(plan["omit"]) if plan else set()
+        symbols = {v: sympy.Symbol(v, real=True) for v in self.variables}
+        expr = sympy.Float(self.intercept)
+        for i, (b, f) in enumerate(zip(self.coefficients, self.features, strict=True)):
+            if i not in omit:
+                expr = expr + sympy.Float(float(b)) * f.sympy(symbols)
         floats = expr.atoms(sympy.Float)
         largest = max((abs(float(f)) for f in floats), default=0.0)
         # a number 1e-12 times the largest one is rounding debris (0.025 - 0.025); the
         # absolute cap keeps an ill-conditioned model (coefficients of 1e15 on tiny
-        # features) from printing without its ordinary terms
-        negligible = min(largest * 10.0 ** -(precision + 6), DEBRIS_MAX)
+        # features) from printing without its ordinary terms.  With a plan, zeroing it
+        # was checked on the training rows; without one, the model's own coefficients
+        # and constants are never zeroed (their scale is unknown)
+        negligible = min(largest * 10.0 ** -(digits + 6), DEBRIS_MAX)
+        if plan is not None and not plan["debris"]:
+            negligible = -1.0
+        kept = self._own_numbers() if plan is None else set()
         expr = expr.xreplace({f: (sympy.Integer(0) if abs(float(f)) <= negligible
-                                  else sympy.Float(float(f), precision)) for f in floats})
-        return _simplify_unit_floats(expr, precision)
+                                  and abs(float(f)) not in kept
+                                  else sympy.Float(float(f), digits)) for f in floats})
+        return _simplify_unit_floats(expr, digits)
+
+    def _own_numbers(self) -> set[float]:
+        """Magnitudes of the coefficients and of the feature trees' constants."""
+        own = {abs(float(b)) for b in self.coefficients}
+        for f in self.features:
+            own.update(abs(c.value) for c in _nodes(f) if isinstance(c, Const))
+        return own
 
     def latex(self, precision: int | None = 6) -> str:
         """LaTeX of the model (right-hand side)."""
@@ -225,6 +255,7 @@ class LinearModel:
             "features": [f.to_string() for f in self.features],
             "equation": self.to_string(precision=6),
             "metadata": self.metadata,
+            "printing": plan_to_json(self.printing),
         }
 
     @classmethod
@@ -240,7 +271,8 @@ class LinearModel:
                    get_strings(data, "variables", where),
                    target=get_string(data, "target", where, "y"),
                    units=get_mapping(data, "units", where, None),
-                   metadata=get_mapping(data, "metadata", where, None))
+                   metadata=get_mapping(data, "metadata", where, None),
+                   printing=check_plan(data.get("printing"), len(features), where))
 
     def save(self, path) -> None:
         """Write the model to a JSON file (read it back with :func:`symid.load`)."""

@@ -145,4 +145,4 @@ def _keep_better(final, winner, X: np.ndarray, y: np.ndarray) -> None:
         complexity=complexity, history=tuple(winner.history_),
         n_generations=winner.n_generations_, n_evaluations=winner.n_evaluations_,
         seconds=0.0, stopped_by="auto_refit")
-    final._set_model(result, variables, final.model_.target, len(y))
+    final._set_model(result, variables, final.model_.target, X, y)

@@ -17,6 +17,7 @@ from symid.expr import (
     DEFAULT_FUNCTIONS,
     LinearModel,
     compile_trees,
+    plan_printing,
     resolve_functions,
     sanitize_names,
 )
@@ -264,7 +265,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.history_ = np.asarray(self.result_.history or (0.0,))
         self.n_generations_ = len(self.result_.history)
         self.n_evaluations_ = self.result_.n_evaluations
-        self.candidates_ = [self._candidate(c, mapping, variables, target, X.shape[0])
+        self.candidates_ = [self._candidate(c, mapping, variables, target, X, y)
                             for c in raw]
         objectives = np.array([[c.c_t, c.c_c] for c in self.candidates_])
         self.pareto_front_ = [self.candidates_[i] for i in _nsga.pareto_indices(objectives)]
@@ -310,13 +311,13 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
             n_jobs=self.n_jobs,
         )
 
-    def _candidate(self, raw: RawCandidate, mapping, variables, target, n_samples) -> Candidate:
+    def _candidate(self, raw: RawCandidate, mapping, variables, target, X, y) -> Candidate:
         features = tuple(substitute(t, mapping) for t in raw.features)
         meta = {
             "estimator": type(self).__name__,
             "params": {k: _plain(v) for k, v in self.get_params().items() if k != "prior"},
             "prior": repr(self.prior) if self.prior is not None else None,
-            "n_samples": int(n_samples),
+            "n_samples": int(X.shape[0]),
             "train_rmse": raw.c_t,
             "c_c": raw.c_c,
             "phase": raw.phase,
@@ -324,6 +325,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         }
         model = LinearModel(raw.intercept, raw.coefficients, features, variables, target=target,
                             metadata=meta)
+        plan_printing(model, X, y)
         return Candidate(model, raw.c_t, raw.c_c, raw.phase, raw.ancestor)
 
     def use_candidate(self, index: int) -> BOSNGPRegressor:

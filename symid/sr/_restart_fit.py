@@ -23,7 +23,7 @@ from joblib import Parallel, delayed
 
 from symid._utils._params import check_params
 from symid._utils._random import check_random_state, spawn
-from symid.expr import LinearModel, resolve_functions, sanitize_names
+from symid.expr import LinearModel, plan_printing, resolve_functions, sanitize_names
 from symid.sr._auto_terms import AUTO, fit_auto
 from symid.sr._budget import Deadline
 from symid.sr._interrupt import FitInterrupted
@@ -81,7 +81,7 @@ class RestartFitMixin:
             warnings.warn("the fit was interrupted: the model is the best one found so far",
                           FitInterrupted, stacklevel=2)
         self.results_ = results
-        self._set_model(results[best], variables, target, X.shape[0])
+        self._set_model(results[best], variables, target, X, y)
         return self
 
     def _search_all(self, X, y, variables, config, rng, deadline):
@@ -162,11 +162,13 @@ class RestartFitMixin:
                                  rmse=0.0, complexity=0, history=(0.0,), n_generations=0,
                                  n_evaluations=0, seconds=0.0, stopped_by="constant_target")
 
-    def _set_model(self, result, variables, target, n_samples) -> None:
+    def _set_model(self, result, variables, target, X, y) -> None:
+        """``model_`` and the fitted attributes from a search result; the model's
+        printing is planned on the training rows ``X, y``."""
         meta = {
             "estimator": type(self).__name__,
             "params": {k: plain(v) for k, v in self.get_params().items()},
-            "n_samples": int(n_samples),
+            "n_samples": int(X.shape[0]),
             "train_rmse": result.rmse,
             "generations": result.n_generations,
             "seconds": result.seconds,
@@ -174,6 +176,7 @@ class RestartFitMixin:
         }
         self.model_ = LinearModel(result.intercept, result.coefficients, result.features,
                                   variables, target=target, metadata=meta)
+        plan_printing(self.model_, X, y)
         self.equation_ = self.model_.to_string(precision=6)
         self.complexity_ = self.model_.complexity
         self.rmse_ = result.rmse
