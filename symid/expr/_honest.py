@@ -28,6 +28,9 @@ FIRST_DIGITS = 6
 """Significant digits printed when they carry the model closely enough."""
 MAX_DIGITS = 17
 """Most significant digits printed (enough for any float64)."""
+RESOLUTION = 1e-12
+"""Floor of the tolerance, as a fraction of the model's magnitude: float arithmetic in a
+different order (SymPy's against the compiled evaluator) differs by this much."""
 PLAN_KEYS = ("target_range", "tolerance", "term_scales", "omit", "digits", "debris",
              "verified")
 
@@ -40,7 +43,9 @@ def plan_printing(model, X, y=None, tolerance: float = TOLERANCE) -> dict:
     model : LinearModel
         The model; its ``printing`` attribute is set to the plan.
     X : array-like of shape (n_samples, n_variables)
-        The training rows.
+        The training rows.  The tolerance is ``tolerance`` times the target's range
+        there (its largest magnitude for a constant target), and at least ``1e-12``
+        times the model's magnitude (the resolution of float arithmetic).
     y : array-like of shape (n_samples,), optional
         The training target, whose range sets the tolerance (``predict(X)`` if omitted).
     tolerance : float, default=1e-5
@@ -58,8 +63,8 @@ def plan_printing(model, X, y=None, tolerance: float = TOLERANCE) -> dict:
     ref = pred if y is None else np.asarray(y, dtype=float).reshape(-1)
     span = float(np.ptp(ref)) if ref.size else 0.0
     size = span if span > 0 else float(np.max(np.abs(ref), initial=0.0)) or 1.0
-    tol = tolerance * size
     scales = _term_scales(model, X)
+    tol = max(tolerance * size, RESOLUTION * _magnitude(model, pred, scales))
     base = {"target_range": span, "tolerance": tol, "term_scales": scales}
     greedy = _omissible(scales, 0.5 * tol)
     for omit in dict.fromkeys((tuple(greedy), ())):
@@ -72,6 +77,12 @@ def plan_printing(model, X, y=None, tolerance: float = TOLERANCE) -> dict:
     model.printing = {**base, "omit": [], "digits": MAX_DIGITS, "debris": False,
                       "verified": False}
     return model.printing
+
+
+def _magnitude(model, pred: np.ndarray, scales: list[float]) -> float:
+    """Largest of ``|predict|``, ``|b0|`` and the term scales (finite ones)."""
+    values = [abs(model.intercept), *scales, *np.abs(pred[np.isfinite(pred)])]
+    return float(max((v for v in values if np.isfinite(v)), default=0.0))
 
 
 def _term_scales(model, X: np.ndarray) -> list[float]:
