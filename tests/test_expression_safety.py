@@ -45,6 +45,8 @@ ALLOWED = {
     ("estimation/_compiled.py", "exec"): "runs the source symid generates from its own node "
                                          "programs (opcodes, indices, float literals)",
     ("estimation/_compiled.py", "compile"): "the same generated source",
+    ("expr/_honest.py", "lambdify"): "a SymPy object parse_sympy built from the model's "
+                                     "own printed equation, to check it against predict()",
     ("metrics/_solution.py", "lambdify"): "SymPy code of an expression the parser built "
                                           "(or a caller's SymPy object), not text",
     ("testing.py", "lambdify"): "the SymPy expression of a fitted symid model",
