@@ -6,11 +6,12 @@ Run from the repository root::
     python benchmarks/honest_printing.py --quick    # one seed, ~1 min
 
 Small SNGP fits (clean and noisy) of the one-step models of the mobile robot, the
-pendulum and the drone's pitch axis (``vx`` from ``vx, theta`` with ``tan``).  For each fitted model it prints, before (the former printer: 6 significant
-digits, any number below ``1e-12`` of the largest one, capped at ``1e-12``, zeroed) and
-after (the printing plan chosen on the training rows): the terms printed, the
-significant digits, and the largest ``|printed - predict|`` over the training rows as a
-fraction of the target's range (``1e-5`` is the promise).
+pendulum and the drone's pitch axis (``vx`` from ``vx, theta`` with ``tan``).  For each
+fitted model it prints, before (the former printer: 6 significant digits, any number
+below ``1e-12`` of the largest one, capped at ``1e-12``, zeroed) and after (the printing
+plan chosen on the training rows): the terms printed, the significant digits, and the
+largest ``|printed - predict|`` over the training rows as a fraction of the target's
+range (``1e-5`` is the promise).
 """
 
 from __future__ import annotations
