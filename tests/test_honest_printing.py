@@ -177,3 +177,10 @@ def test_a_noisy_sngp_fit_prints_its_predictions():
     assert est.model_.printing is not None and est.model_.printing["verified"]
     _assert_honest(est.model_, X, y, est.equation_)
     assert all(parse(f.to_string(), VARIABLES) == f for f in est.model_.features)
+
+
+def test_a_deferred_plan_is_chosen_on_first_use():
+    model, X = _drone_like()
+    eager = plan_printing(LinearModel.from_dict(model.to_dict()), X)
+    assert plan_printing(model, X, lazy=True) is None
+    assert model.printing == eager and "3.35e-23" in str(model)

@@ -35,7 +35,8 @@ PLAN_KEYS = ("target_range", "tolerance", "term_scales", "omit", "digits", "debr
              "verified")
 
 
-def plan_printing(model, X, y=None, tolerance: float = TOLERANCE) -> dict:
+def plan_printing(model, X, y=None, tolerance: float = TOLERANCE,
+                  lazy: bool = False) -> dict | None:
     """Choose and attach ``model.printing``: omitted terms and digits, checked on ``X``.
 
     Parameters
@@ -50,17 +51,24 @@ def plan_printing(model, X, y=None, tolerance: float = TOLERANCE) -> dict:
         The training target, whose range sets the tolerance (``predict(X)`` if omitted).
     tolerance : float, default=1e-5
         Allowed printing error as a fraction of the target's range.
+    lazy : bool, default=False
+        Keep references to ``X`` and ``y`` and choose the plan when ``model.printing``
+        is first used (for the many candidate models of a fit, most never printed).
 
     Returns
     -------
-    dict
-        The plan (also in ``model.printing``); ``verified`` is False only when even 17
-        digits and every term do not reproduce ``predict`` (a model that SymPy's plain
-        mathematics cannot carry, e.g. one that overflows).
+    dict or None
+        The plan (also in ``model.printing``; None when ``lazy``).  ``verified`` is
+        False only when even 17 digits and every term do not reproduce ``predict``
+        (a model that SymPy's plain mathematics cannot carry, e.g. one that overflows).
     """
     X = model._as_matrix(X)
+    if lazy:
+        model._plan_rows = (X, y)
+        return None
     pred = model.predict(X)
     ref = pred if y is None else np.asarray(y, dtype=float).reshape(-1)
+    ref = ref[np.isfinite(ref)]
     span = float(np.ptp(ref)) if ref.size else 0.0
     size = span if span > 0 else float(np.max(np.abs(ref), initial=0.0)) or 1.0
     scales = _term_scales(model, X)

@@ -8,7 +8,7 @@ import numpy as np
 import sympy
 
 from symid.expr._diff import add, derivative, mul
-from symid.expr._honest import check_plan, plan_to_json, print_digits
+from symid.expr._honest import check_plan, plan_printing, plan_to_json, print_digits
 from symid.expr._io import (
     get_mapping,
     get_number,
@@ -83,11 +83,28 @@ class LinearModel:
         self.target = str(target)
         self.units = dict(units) if units else None
         self.metadata = dict(metadata) if metadata else {}
-        self.printing = check_plan(printing, len(self.features))
+        self._plan_rows = None
+        self.printing = printing
         self._program = None
         self._gradient = None
 
     # ---------------------------------------------------------------- basics
+    @property
+    def printing(self) -> dict | None:
+        """The printing plan (see :func:`symid.expr.plan_printing`), or None.
+
+        A plan deferred with ``plan_printing(..., lazy=True)`` is chosen here, on first use.
+        """
+        if self._printing is None and self._plan_rows is not None:
+            X, y = self._plan_rows
+            self._plan_rows = None
+            plan_printing(self, X, y)
+        return self._printing
+
+    @printing.setter
+    def printing(self, plan: dict | None) -> None:
+        self._printing = check_plan(plan, len(self.features))
+
     @property
     def n_features(self) -> int:
         """Number of features (without the intercept)."""

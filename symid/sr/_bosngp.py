@@ -325,7 +325,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         }
         model = LinearModel(raw.intercept, raw.coefficients, features, variables, target=target,
                             metadata=meta)
-        plan_printing(model, X, y)
+        plan_printing(model, X, y, lazy=True)   # chosen when first printed
         return Candidate(model, raw.c_t, raw.c_c, raw.phase, raw.ancestor)
 
     def use_candidate(self, index: int) -> BOSNGPRegressor:
