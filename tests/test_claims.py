@@ -154,10 +154,12 @@ WORKER = textwrap.dedent("""
     from symid.experiments._store import RunStore
     spec, db, go = json.loads(sys.argv[1]), sys.argv[2], Path(sys.argv[3])
     with RunStore(db) as store:
+        Path(sys.argv[4]).touch()          # ready: imported and connected
         while not go.exists():
             time.sleep(0.01)
         s = run_experiment(experiment_from_dict(spec), store, jobs=1, quiet=True, poll_s=0.1)
-    print(json.dumps({"done": s.done, "failed": s.failed, "others": s.by_others}))
+    print(json.dumps({"done": s.done, "failed": s.failed, "others": s.by_others,
+                      "skipped": s.skipped}))
 """)
 
 
@@ -166,8 +168,15 @@ def _workers(tmp_path, db, n, spec=BUSY):
     script.write_text(WORKER)
     go = tmp_path / "go"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    procs = [subprocess.Popen([sys.executable, str(script), json.dumps(spec), str(db), str(go)],
-                              stdout=subprocess.PIPE, text=True, env=env) for _ in range(n)]
+    ready = [tmp_path / f"ready{i}" for i in range(n)]
+    procs = [subprocess.Popen([sys.executable, str(script), json.dumps(spec), str(db), str(go),
+                               str(ready[i])],
+                              stdout=subprocess.PIPE, text=True, env=env) for i in range(n)]
+    deadline = time.monotonic() + 120     # a loaded machine imports slowly
+    while not all(r.exists() for r in ready) and time.monotonic() < deadline:
+        if any(p.poll() is not None for p in procs):
+            break
+        time.sleep(0.05)
     return procs, go
 
 
@@ -175,13 +184,13 @@ def test_two_processes_on_one_store_share_the_runs(tmp_path):
     db = tmp_path / "shared.db"
     RunStore(db).close()
     procs, go = _workers(tmp_path, db, 2)
-    time.sleep(0.5)
     go.touch()
     outs = [json.loads(p.communicate(timeout=300)[0]) for p in procs]
     assert all(p.returncode == 0 for p in procs)
     assert sum(o["done"] for o in outs) == N_BUSY          # every run computed once
     assert all(o["done"] >= 1 for o in outs)               # by both
-    assert all(o["done"] + o["others"] == N_BUSY for o in outs)  # each saw the study end
+    # each saw the study end (a run already done when it started is skipped, not redone)
+    assert all(o["done"] + o["others"] + o["skipped"] == N_BUSY for o in outs)
     with RunStore(db) as shared, RunStore(tmp_path / "single.db") as single:
         keys = [r.key for r in shared.records("busy")]
         assert len(keys) == len(set(keys)) == N_BUSY
