@@ -8,7 +8,9 @@ contribution ``max |b_i F_i(x)|`` of every term, and chooses
    contributions add up to at most half the tolerance (``1e-5`` of the target's range);
 2. the significant digits of the printed numbers: from 6 up to 17, the fewest for
    which the printed text, read back with :func:`~symid.expr.parse_sympy` (never
-   evaluated as code), matches ``predict`` on every training row within the tolerance.
+   evaluated as code), matches ``predict`` on every training row within the tolerance
+   (on more than :data:`N_CHECK` rows: on that many evenly spaced ones plus the rows
+   where a term or the prediction is extreme).
 
 The choice (the *printing plan*) is a small JSON-ready dict kept on the model and in
 its file, so a loaded model prints the same without its data.  A model without a plan
@@ -31,6 +33,9 @@ MAX_DIGITS = 17
 RESOLUTION = 1e-12
 """Floor of the tolerance, as a fraction of the model's magnitude: float arithmetic in a
 different order (SymPy's against the compiled evaluator) differs by this much."""
+N_CHECK = 20_000
+"""Most rows (plus the extreme ones) on which a plan checks the printed text: a fit on a
+million rows does not spend its time budget printing."""
 PLAN_KEYS = ("target_range", "tolerance", "term_scales", "omit", "digits", "debris",
              "verified")
 
@@ -71,10 +76,13 @@ def plan_printing(model, X, y=None, tolerance: float = TOLERANCE,
     ref = ref[np.isfinite(ref)]
     span = float(np.ptp(ref)) if ref.size else 0.0
     size = span if span > 0 else float(np.max(np.abs(ref), initial=0.0)) or 1.0
-    scales = _term_scales(model, X)
+    terms = _term_values(model, X)
+    scales = _term_scales(terms)
     tol = max(tolerance * size, RESOLUTION * _magnitude(model, pred, scales))
     base = {"target_range": span, "tolerance": tol, "term_scales": scales}
     greedy = _omissible(scales, 0.5 * tol)
+    rows = check_rows(terms, pred)
+    X, pred = X[rows], pred[rows]
     for omit in dict.fromkeys((tuple(greedy), ())):
         for digits in range(FIRST_DIGITS, MAX_DIGITS + 1):
             for debris in (True, False):
@@ -89,18 +97,42 @@ def plan_printing(model, X, y=None, tolerance: float = TOLERANCE,
 
 def _magnitude(model, pred: np.ndarray, scales: list[float]) -> float:
     """Largest of ``|predict|``, ``|b0|`` and the term scales (finite ones)."""
-    values = [abs(model.intercept), *scales, *np.abs(pred[np.isfinite(pred)])]
-    return float(max((v for v in values if np.isfinite(v)), default=0.0))
+    values = np.abs(np.concatenate([[model.intercept], scales, pred]))
+    values = values[np.isfinite(values)]
+    return float(values.max()) if values.size else 0.0
 
 
-def _term_scales(model, X: np.ndarray) -> list[float]:
-    """``max |b_i F_i(x)|`` over the rows, per feature (inf where not finite)."""
+def _term_values(model, X: np.ndarray) -> np.ndarray:
+    """``|b_i F_i(x)|`` of shape (n_samples, n_features)."""
     if not model.n_features or X.shape[0] == 0:
-        return [0.0] * model.n_features
+        return np.zeros((X.shape[0], model.n_features))
     with np.errstate(all="ignore"):
-        terms = np.abs(model.feature_values(X) * model.coefficients)
-        scales = np.max(terms, axis=0)
+        return np.abs(model.feature_values(X) * model.coefficients)
+
+
+def _term_scales(terms: np.ndarray) -> list[float]:
+    """``max |b_i F_i(x)|`` over the rows, per feature (inf where not finite)."""
+    if terms.size == 0:
+        return [0.0] * terms.shape[1]
+    scales = np.max(terms, axis=0)
     return [float(s) if np.isfinite(s) else float("inf") for s in scales]
+
+
+def check_rows(terms: np.ndarray, pred: np.ndarray, n_check: int = N_CHECK) -> np.ndarray:
+    """Rows on which the printed text is checked: all of them up to ``n_check``; beyond,
+    ``n_check`` evenly spaced rows plus those where a term or the prediction is largest
+    or smallest (where rounding a coefficient errs most), so the check costs the same at
+    any data size."""
+    n = len(pred)
+    if n <= n_check:
+        return np.arange(n)
+    with np.errstate(invalid="ignore"):
+        safe = np.where(np.isfinite(terms), terms, -np.inf)
+        finite = np.where(np.isfinite(pred), pred, 0.0)
+    extremes = [np.argmax(safe, axis=0), [np.argmax(finite), np.argmin(finite)],
+                np.flatnonzero(~np.isfinite(pred))[:n_check]]
+    spaced = np.linspace(0, n - 1, n_check).astype(np.int64)
+    return np.unique(np.concatenate([spaced, *map(np.asarray, extremes)]).astype(np.int64))
 
 
 def _omissible(scales: list[float], budget: float) -> list[int]:
