@@ -20,7 +20,7 @@ from rich.markup import escape
 
 import symid
 from symid.cli import _crash
-from symid.cli._common import UserError, make_regressor, os_error_message, out
+from symid.cli._common import UserError, make_regressor, os_error_message, out, terms
 from symid.cli._control import control
 from symid.cli._csv import read_csv
 from symid.cli._demo import demo
@@ -98,9 +98,13 @@ def fit(
                                       "--method bosngp; 'target' picks a state) and "
                                       "[[feature]] entries.")] = None,
     functions: Annotated[str, Opt(help="Comma-separated function set.")] = "+,-,*,sin,cos,sign",
-    n_features: Annotated[int, Opt(help="Maximum number of features (sngp, "
-                                   "bosngp).")] = 10,
-    max_genes: Annotated[int, Opt(help="Maximum number of genes (mggp).")] = 4,
+    n_features: Annotated[str, Opt(help="Most features (sngp, bosngp): an int, or 'auto' "
+                                   "(sngp: sizes 1-10 each searched).")] = "10",
+    max_genes: Annotated[str, Opt(help="Most genes (mggp): an int or 'auto'.")] = "4",
+    holdout: Annotated[float | None, Opt(help="Share of the rows the learner holds out to "
+                                         "choose its model from the accuracy-complexity "
+                                         "front (sngp, mggp; default 0.25; 0: the papers' "
+                                         "rule, all features).")] = None,
     max_depth: Annotated[int | None, Opt(help="Maximum feature or gene depth (default: 7, "
                                          "mggp 4).")] = None,
     population_size: Annotated[int | None, Opt(help="Population size (default: 400, mggp "
@@ -132,13 +136,16 @@ def fit(
         method, dict(functions=functions, max_depth=max_depth, population_size=population_size,
                      n_jobs=n_jobs, time_limit=time_limit, random_state=seed,
                      verbose=0 if quiet else 1),
-        dict(sngp=dict(n_features=n_features, n_epochs=n_epochs, epoch_length=epoch_length,
-                       n_restarts=n_restarts),
-             bosngp=dict(n_features=n_features, phases=phases, n_models=n_models,
+        dict(sngp=dict(n_features=terms("--n-features", n_features), n_epochs=n_epochs,
+                       epoch_length=epoch_length, n_restarts=n_restarts,
+                       validation_fraction=holdout),
+             bosngp=dict(n_features=terms("--n-features", n_features),
+                         phases=phases, n_models=n_models,
                          n_iterations=n_iterations, n_generations=n_generations,
                          n_mixing_generations=n_mixing_generations),
-             mggp=dict(max_genes=max_genes, n_generations=n_generations,
-                       n_restarts=n_restarts)))
+             mggp=dict(max_genes=terms("--max-genes", max_genes),
+                       n_generations=n_generations, n_restarts=n_restarts,
+                       validation_fraction=holdout)))
     if states or outputs or narx:
         from symid.cli._dynamic import fit_dynamic
 

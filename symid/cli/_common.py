@@ -31,6 +31,21 @@ def names(text: str | None) -> list[str]:
 METHODS = ("sngp", "bosngp", "mggp")
 
 
+def terms(option: str, text: str, auto: bool = True):
+    """The value of ``--n-features``/``--max-genes``: an int >= 1, or ``"auto"``."""
+    text = str(text).strip()
+    if auto and text == "auto":
+        return text
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        wanted = "an int >= 1 or 'auto'" if auto else "an int >= 1"
+        raise UserError(f"{option} must be {wanted}, got {text!r}")
+    return value
+
+
 def make_regressor(method: str, common: dict, specific: dict):
     """The learner of ``symid fit``: :class:`symid.SNGPRegressor`, the bi-objective
     :class:`symid.BOSNGPRegressor` (which takes the constraints of ``--prior``) or the

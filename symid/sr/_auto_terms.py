@@ -101,13 +101,15 @@ def fit_auto(estimator, X, y, param: str, n_prior: int, X_checked: np.ndarray,
     X_out, y_out = _safe_indexing(X, out_rows), y_arr[out_rows]
     scores, trials = [], []
     for i, k in enumerate(sizes):
-        trial = clone(estimator).set_params(**{param: k, "time_limit": share})
+        trial = clone(estimator).set_params(**{param: k, "time_limit": share,
+                                               "validation_fraction": 0.0})
         trial._deadline = deadline.share(len(sizes) + 1 - i)
         trial.fit(X_fit, y_fit)
         trials.append(trial)
         scores.append(float(np.sqrt(np.mean((trial.predict(X_out) - y_out) ** 2))))
     chosen = choose(sizes, scores, max(float(np.std(y_arr)), 1e-300))
-    final = clone(estimator).set_params(**{param: chosen, "time_limit": share})
+    final = clone(estimator).set_params(**{param: chosen, "time_limit": share,
+                                           "validation_fraction": 0.0})
     final._deadline = deadline.share(1.25)
     final.fit(X, y)
     _keep_better(final, trials[sizes.index(chosen)], X_checked, y_arr)

@@ -8,6 +8,7 @@ from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_n_jobs
 from symid.expr import DEFAULT_FUNCTIONS
 from symid.sr._auto_terms import check_terms
+from symid.sr._front import VALIDATION_FRACTION, check_fraction
 from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
 from symid.sr._prior_features import check_prior_features
 from symid.sr._restart_fit import RestartFitMixin
@@ -85,13 +86,29 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Expressions placed in every model besides the evolved genes (a decomposed
         feature adds one per term); least squares still tunes their coefficients,
         and genes may build on them.
+    validation_fraction : float, default=0.25
+        Share of the rows held out (drawn with ``random_state``) to choose the model
+        from the accuracy--complexity front: the search runs on the other rows, the
+        feature subsets of its model along the stepwise paths are scored on the held-out
+        rows, and ``model_`` is the smallest one within the noise of the best
+        (:mod:`symid.sr._front`); it is then refitted on all rows.  ``max_genes`` is thus
+        an upper bound.  ``0`` (or fewer than 8 rows) keeps the papers' rule: the search
+        sees every row and the model is its whole model.
 
     Attributes
     ----------
     model_ : LinearModel
         The selected model (its features are the genes that help).
+    front_ : DataFrame
+        The accuracy--complexity front: ``n_terms``, ``complexity``, ``train_rmse``,
+        ``val_rmse``, ``equation`` and ``selected``, one row per model by complexity;
+        :meth:`select` switches ``model_`` to another row.
+    front_models_ : list of LinearModel
+        Its models (refitted on all rows), in the same order.
+    selected_ : int or None
+        Row of ``front_`` that ``model_`` is (None under the papers' rule).
     equation_ : str
-        Its readable equation.
+        The readable equation of ``model_``.
     complexity_ : int
         Total number of nodes of its feature trees.
     rmse_ : float
@@ -166,6 +183,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "max_search_samples": check_search_samples,
         "verbose": Interval(int, 0, None),
         "prior_features": check_prior_features,
+        "validation_fraction": check_fraction,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, max_genes=4, max_depth=4,
@@ -173,7 +191,8 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  elite_fraction=0.02, p_crossover=0.84, p_high_level=0.2,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
-                 max_search_samples=SEARCH_SAMPLES):
+                 max_search_samples=SEARCH_SAMPLES,
+                 validation_fraction=VALIDATION_FRACTION):
         self.functions = functions
         self.max_genes = max_genes
         self.max_depth = max_depth
@@ -192,6 +211,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.verbose = verbose
         self.prior_features = prior_features
         self.max_search_samples = max_search_samples
+        self.validation_fraction = validation_fraction
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(

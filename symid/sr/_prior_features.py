@@ -67,5 +67,7 @@ def restore(result, names, trees):
     """An engine result over ``_prior<i>`` columns, rewritten in the user's variables."""
     mapping = dict(zip(names, trees, strict=True))
     features = tuple(substitute(t, mapping) for t in result.features)
+    library = tuple(substitute(t, mapping) for t in getattr(result, "library", ()))
+    extra = {"library": library} if hasattr(result, "library") else {}
     return dataclasses.replace(result, features=features,
-                               complexity=int(sum(t.size for t in features)))
+                               complexity=int(sum(t.size for t in features)), **extra)

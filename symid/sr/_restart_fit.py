@@ -26,6 +26,8 @@ from symid._utils._random import check_random_state, spawn
 from symid.expr import LinearModel, plan_printing, resolve_functions, sanitize_names
 from symid.sr._auto_terms import AUTO, fit_auto
 from symid.sr._budget import Deadline
+from symid.sr._front import front_seconds
+from symid.sr._front_estimator import FrontMixin
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._memory import check_memory, gib
 from symid.sr._prior_features import as_prior_features, prior_columns, restore
@@ -34,7 +36,7 @@ from symid.sr._search import POST_SECONDS, QUANTUM_REL
 from symid.sr._working_set import refit_result, refit_seconds, working_rows
 
 
-class RestartFitMixin:
+class RestartFitMixin(FrontMixin):
     """``fit`` of an SR estimator whose restarts each return one linear-in-features model."""
 
     _result_type: type
@@ -68,20 +70,25 @@ class RestartFitMixin:
         variables = sanitize_names(names or [f"x{i}" for i in range(X.shape[1])])
         p_trees, p_cols, p_names = prior_columns(as_prior_features(self.prior_features), X,
                                                  variables)
-        config = self._config(X.shape[0], len(p_names))
+        split = self._split(X.shape[0])
+        rows = slice(None) if split is None else split[0]
+        config = self._config(len(y[rows]), len(p_names))
+        if split is not None and hasattr(config, "n_library"):   # candidates for the front
+            config = replace(config, n_library=config.n_features - config.n_fixed)
         rng = check_random_state(self.random_state)
 
         if np.ptp(y) == 0:
             results, best = [self._constant_result(y)], 0
         else:
-            results, best = self._search_all(np.hstack([X, p_cols]), y, variables + p_names,
-                                             config, rng, deadline)
+            results, best = self._search_all(np.hstack([X, p_cols])[rows], y[rows],
+                                             variables + p_names, config, rng,
+                                             deadline.minus(front_seconds(len(y), config)))
             results = [restore(r, p_names, p_trees) for r in results]
         if any(r.stopped_by == "interrupted" for r in results):
             warnings.warn("the fit was interrupted: the model is the best one found so far",
                           FitInterrupted, stacklevel=2)
         self.results_ = results
-        self._set_model(results[best], variables, target, X, y)
+        self._set_front(results[best], variables, target, X, y, split, p_trees)
         return self
 
     def _search_all(self, X, y, variables, config, rng, deadline):

@@ -23,7 +23,9 @@ import numpy as np
 from symid.expr import Expr, Var, tree_from_nodes
 from symid.sr import _local_search as ls
 from symid.sr._budget import Cadence, Deadline
+from symid.sr._library import forward_nodes
 from symid.sr._population import (
+    SIZE,
     evaluate_all,
     init_population,
     new_population,
@@ -62,6 +64,8 @@ class SNGPConfig:
     time_limit: float | None = None
     #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
     deadline: Deadline | None = None
+    #: most nodes of the final population returned as further candidate features
+    n_library: int = 0
 
 
 @dataclass(frozen=True)
@@ -105,6 +109,8 @@ class SNGPResult:
     stopped_by: str = field(default="epochs")
     n_search_rows: int = 0
     n_clock_checks: int = 0
+    #: further candidate features from the final population (:mod:`symid.sr._library`)
+    library: tuple[Expr, ...] = ()
 
 
 class _Population:
@@ -199,6 +205,18 @@ class _Population:
         trees = [tree_from_nodes(nodes[0], nodes[1], nodes[2], self.constants, variables,
                                  self.feat[j]) for j in kept]
         return trees, self.values[self.feat[kept]].T.copy()
+
+    def library(self, variables, k: int) -> tuple[Expr, ...]:
+        """Up to ``k`` nodes of the population chosen by forward selection, as trees."""
+        self.counters[ls.N_EVALS] += self.X.shape[0] * evaluate_all(
+            self.nodes, self.flags, self.values, self.X, self.constants)
+        fixed = self.config.n_fixed
+        free = np.concatenate([np.arange(self.n_vars - fixed),
+                               np.arange(self.n_terminals, self.n_nodes)])
+        picked = forward_nodes(self.values, self.yc, k, self.nodes[SIZE], free)
+        nodes = self.nodes
+        return tuple(tree_from_nodes(nodes[0], nodes[1], nodes[2], self.constants,
+                                     variables, j) for j in picked)
 
 
 class _Interrupted(Exception):
@@ -299,6 +317,7 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     except _Interrupted as stop:
         best_model, history, stopped_by = stop.best_model, stop.history, "interrupted"
     trees, columns = best_model
+    library = pop.library(variables, config.n_library) if config.n_library else ()
     names = list(variables)[len(variables) - config.n_fixed:] if config.n_fixed else []
     fixed = {Var(v) for v in names}
     trees, coef, intercept, rmse = finalize(trees, columns, y, pop.state[ls.QUANTUM], fixed)
@@ -310,6 +329,7 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
         seconds=time.perf_counter() - start, stopped_by=stopped_by,
         n_search_rows=int(X.shape[0]),
         n_clock_checks=0 if cadence is None else cadence.n_checks,
+        library=tuple(t for t in library if t not in set(trees)),
     )
 
 

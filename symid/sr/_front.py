@@ -1,0 +1,314 @@
+"""The accuracy--complexity front of an SR fit, and the rule that picks its model.
+
+Design (*ours*; the papers fix ``n_features`` and keep every feature the search
+evolved).  On noisy data a search with ``n_features`` features fits the noise with the
+ones it does not need, and no criterion on the training rows removes them afterwards,
+because the search shaped them on those very rows.  So, with ``validation_fraction``
+(default 0.25) of the rows held out, drawn with the estimator's seed:
+
+1. the search runs on the other rows (the *fit rows*), with ``n_features`` as the most
+   features it may use;
+2. candidate feature subsets of its model are enumerated along the backward and the
+   forward stepwise paths (each step removes, or adds, the feature whose removal
+   raises, or whose addition lowers, the fit-row residual least, or most), plus the
+   intercept alone; prior features are in every subset;
+3. each subset's coefficients are fitted by least squares on the fit rows (centred,
+   equilibrated columns, an SVD), and it is scored by its RMSE on the held-out rows.
+   A subset is *ill-posed*, and takes no part, when its standardised design has a
+   condition number above ``COND_MAX`` or a term's contribution over the fit rows
+   spans more than ``CANCEL_RATIO`` times the target's range (terms that cancel);
+4. the subsets not dominated in (complexity in nodes, held-out RMSE) are the front;
+5. ``model_`` is the smallest model of the front whose held-out error is within the
+   noise of the best one's: the mean paired difference of their squared held-out
+   residuals is at most ``BAND_Z`` of its standard error (the one-standard-error
+   rule on paired residuals), and its held-out RMSE at most ``1 + BAND_REL`` times
+   the best (the standard error of a few held-out rows is itself noisy).  On clean
+   data the best error is near zero and only an exact model is within the band: the
+   smallest exact model is chosen;
+6. every model of the front is refitted on all the rows (features kept).
+
+Pruning needs no step of its own: the backward path is the pruning of the search's
+model, judged on the held-out rows.  Fewer than ``MIN_ROWS`` rows (or
+``validation_fraction=0``) keep the papers' rule: the search sees every row and the
+model is its whole model; the front is then scored on training error, for
+information only.
+Work on the front is bounded at any data size: subsets are fitted and scored on at
+most ``SCORE_ROWS`` rows each, drawn with the seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from symid._utils._random import check_random_state
+from symid.sr._working_set import REFIT_SECONDS_PER_CELL, evaluate_blocks, refine
+
+VALIDATION_FRACTION = 0.25
+MIN_ROWS = 8
+SCORE_ROWS = 20_000
+BAND_Z = 1.0
+BAND_REL = 0.1
+EXACT_REL = 1e-9
+COND_MAX = 1e8
+CANCEL_RATIO = 100.0
+TIE_REL = 1e-9
+
+
+@dataclass(frozen=True)
+class FrontEntry:
+    """One model of the front: a subset of the searched features.
+
+    ``coefficients``/``intercept``/``train_rmse`` are those of the refit on all rows;
+    ``val_rmse`` is the held-out RMSE of the fit on the fit rows (NaN without a
+    held-out split).
+    """
+
+    features: tuple
+    coefficients: np.ndarray
+    intercept: float
+    train_rmse: float
+    val_rmse: float
+    complexity: int
+
+
+def front_seconds(n_samples: int, config) -> float:
+    """Seconds a fit keeps for its front (*ours*, measured by ``benchmarks/limits.py``):
+    the stepwise paths on at most ``2 * SCORE_ROWS`` rows, and the refit of about as many
+    models as terms on all the rows."""
+    from symid.sr._restart_fit import config_terms  # which imports this module
+
+    terms = config_terms(config) + 1
+    return REFIT_SECONDS_PER_CELL * (2 * min(n_samples, 2 * SCORE_ROWS) * terms
+                                     + n_samples * terms * terms)
+
+
+def check_fraction(value):
+    """Parameter check of ``validation_fraction``: a number in ``[0, 0.5]``."""
+    if (isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+            and 0.0 <= float(value) <= 0.5):
+        return None
+    return "must be a number in [0, 0.5] (0: no held-out rows, the papers' rule)"
+
+
+def split_rows(n_samples: int, fraction: float, random_state):
+    """``(fit rows, held-out rows)`` sorted, or None when no rows are held out."""
+    if fraction <= 0 or n_samples < MIN_ROWS:
+        return None
+    n_out = max(2, int(round(fraction * n_samples)))
+    order = check_random_state(random_state).permutation(n_samples)
+    return np.sort(order[n_out:]), np.sort(order[:n_out])
+
+
+def _fit(columns, y):
+    """Least squares with intercept on centred, equilibrated columns (SVD): ``(coef,
+    b0, residual, condition number of the standardised design)``."""
+    if columns.shape[1] == 0:
+        b0 = float(np.mean(y))
+        return np.zeros(0), b0, y - b0, 1.0
+    means = columns.mean(axis=0)
+    centred = columns - means
+    scale = np.sqrt(np.mean(centred**2, axis=0))
+    scale[~(scale > 0)] = 1.0
+    u, s, vt = np.linalg.svd(centred / scale, full_matrices=False)
+    keep = s > s[0] * 1e-13 if s.size and s[0] > 0 else np.zeros(s.shape, bool)
+    coef = (vt[keep].T @ ((u[:, keep].T @ (y - y.mean())) / s[keep])) / scale
+    b0 = float(y.mean() - means @ coef)
+    cond = float(s[0] / s[-1]) if s.size and s[-1] > 0 else np.inf
+    return coef, b0, y - b0 - columns @ coef, cond
+
+
+class _Gram:
+    """Residual sums of squares of column subsets from the standardised Gram matrix
+    (fast enough for the stepwise paths; the subsets are then scored by an SVD fit)."""
+
+    def __init__(self, columns, y):
+        centred = columns - columns.mean(axis=0)
+        scale = np.sqrt(np.mean(centred**2, axis=0))
+        scale[~(scale > 0)] = 1.0
+        z = centred / scale
+        yc = y - y.mean()
+        self.G, self.c, self.total = z.T @ z, z.T @ yc, float(yc @ yc)
+
+    def rss(self, subset) -> float:
+        if not subset:
+            return self.total
+        idx = np.asarray(subset)
+        coef = np.linalg.lstsq(self.G[np.ix_(idx, idx)], self.c[idx], rcond=1e-12)[0]
+        return self.total - float(self.c[idx] @ coef)
+
+
+def stepwise_subsets(columns, y, fixed) -> list[tuple[int, ...]]:
+    """Subsets of the columns along the backward and forward stepwise paths (by
+    residual on ``columns, y``), each containing the ``fixed`` columns."""
+    k = columns.shape[1]
+    gram = _Gram(columns, y)
+    free = [j for j in range(k) if j not in fixed]
+    subsets = {tuple(range(k)), tuple(sorted(fixed))}
+    current = list(range(k))
+    while any(j in current for j in free):
+        drop = min((j for j in current if j not in fixed),
+                   key=lambda j: gram.rss([i for i in current if i != j]))
+        current.remove(drop)
+        subsets.add(tuple(current))
+    current, left = sorted(fixed), list(free)
+    while left:
+        add = min(left, key=lambda j: gram.rss(sorted(current + [j])))
+        left.remove(add)
+        current = sorted(current + [add])
+        subsets.add(tuple(current))
+    return sorted(subsets, key=lambda s: (len(s), s))
+
+
+def ill_posed(columns, coef, cond: float, y_range: float) -> bool:
+    """Whether a fit's design is ill-conditioned or its terms cancel (see the module)."""
+    if not np.isfinite(cond) or cond > COND_MAX:
+        return True
+    if columns.shape[1] == 0:
+        return False
+    spans = np.ptp(columns, axis=0) * np.abs(coef)
+    return bool(np.any(spans > CANCEL_RATIO * max(y_range, 1e-300)))
+
+
+@dataclass(frozen=True)
+class _Scored:
+    subset: tuple
+    coef: np.ndarray
+    b0: float
+    residual: np.ndarray    # held-out rows (training rows without a split)
+    complexity: int
+
+    @property
+    def rmse(self) -> float:
+        return float(np.sqrt(np.mean(self.residual**2)))
+
+
+def score_subsets(trees, fit_cols, y_fit, val_cols, y_val, fixed) -> list[_Scored]:
+    """Every well-posed stepwise subset, fitted on the fit rows, scored on the others."""
+    y_range = float(np.ptp(y_fit))
+    out = []
+    for subset in stepwise_subsets(fit_cols, y_fit, fixed):
+        cols = fit_cols[:, list(subset)]
+        coef, b0, _, cond = _fit(cols, y_fit)
+        if subset and ill_posed(cols, coef, cond, y_range):
+            continue
+        residual = y_val - b0 - val_cols[:, list(subset)] @ coef
+        if np.all(np.isfinite(residual)):
+            out.append(_Scored(subset, coef, b0, residual,
+                               int(sum(trees[j].size for j in subset))))
+    return out
+
+
+def nondominated(scored: list[_Scored]) -> list[_Scored]:
+    """The scored subsets no other beats in both complexity and RMSE, by complexity
+    (RMSEs within ``TIE_REL`` of each other count as equal)."""
+    ranked = sorted(scored, key=lambda s: (s.complexity, s.rmse, len(s.subset)))
+    front, best = [], np.inf
+    for s in ranked:
+        if s.rmse < best * (1.0 - TIE_REL):
+            front.append(s)
+            best = s.rmse
+    return front
+
+
+def distinct(trees, columns, fixed) -> list[int]:
+    """Indices of the features kept when those whose columns are proportional (up to
+    an offset) to another's are merged: the prior feature, else the smaller tree."""
+    with np.errstate(all="ignore"):
+        z = columns - columns.mean(axis=0)
+        norms = np.sqrt(np.sum(z**2, axis=0))
+        z = z / np.where(norms > 0, norms, 1.0)
+        corr = np.abs(z.T @ z)
+    order = sorted(range(len(trees)), key=lambda j: (j not in fixed, trees[j].size, j))
+    kept: list[int] = []
+    for j in order:
+        if not (np.isfinite(norms[j]) and norms[j] > 0) and j not in fixed:
+            continue
+        if j in fixed or not any(corr[j, i] > 1.0 - 1e-12 for i in kept):
+            kept.append(j)
+    return sorted(kept)
+
+
+def choose(front: list[_Scored], y_scale: float) -> int:
+    """Index of the smallest model within the noise band of the best (see the module)."""
+    rmse = np.array([s.rmse for s in front])
+    b = int(np.argmin(rmse))
+    floor = EXACT_REL * y_scale
+    best_sq = front[b].residual ** 2
+    m = best_sq.shape[0]
+    for i, s in enumerate(front):
+        if rmse[i] > (1.0 + BAND_REL) * rmse[b] + floor:
+            continue
+        d = s.residual**2 - best_sq
+        se = float(np.std(d, ddof=1) / np.sqrt(m)) if m > 1 else 0.0
+        if float(np.mean(d)) <= BAND_Z * se + floor**2:
+            return i
+    return b
+
+
+def _cap(rows: np.ndarray, rng) -> np.ndarray:
+    if rows.shape[0] <= SCORE_ROWS:
+        return rows
+    return np.sort(rng.choice(rows, size=SCORE_ROWS, replace=False))
+
+
+def build_front(trees, X, y, variables, split, fixed_trees, quantum, random_state):
+    """The front of a searched model and the index of the chosen entry.
+
+    Parameters
+    ----------
+    trees : sequence of Expr
+        The features of the searched model (prior features among them).
+    X, y : ndarray
+        All the training rows.
+    variables : list of str
+    split : tuple of ndarray or None
+        ``(fit rows, held-out rows)`` from :func:`split_rows`; None: no held-out rows.
+    fixed_trees : set of Expr
+        Prior features: in every subset.
+    quantum : float
+        The objective's quantum on all rows (for rounding coefficients to +-1).
+    random_state : int, Generator or None
+        Seed of the row caps.
+
+    Returns
+    -------
+    (list of FrontEntry, int or None)
+        The front by complexity and the chosen entry (None without held-out rows: the
+        caller keeps the searched model, the papers' result).
+    """
+    from symid.sr._search import _snap  # which imports this module's users
+
+    trees = list(trees)
+    columns = evaluate_blocks(trees, variables, X)
+    rng = check_random_state(random_state)
+    fit_all = np.arange(len(y)) if split is None else split[0]
+    keep = distinct(trees, columns[fit_all], {j for j, t in enumerate(trees)
+                                              if t in fixed_trees})
+    trees, columns = [trees[j] for j in keep], np.asarray(columns[:, keep])
+    fixed = {j for j, t in enumerate(trees) if t in fixed_trees}
+    if split is None:
+        rows = _cap(np.arange(len(y)), rng)
+        scored = score_subsets(trees, columns[rows], y[rows], columns[rows], y[rows], fixed)
+        front = nondominated(scored) or [_intercept_only(y[rows], y[rows])]
+        chosen = None
+    else:
+        fit, val = (_cap(r, rng) for r in split)
+        scored = score_subsets(trees, columns[fit], y[fit], columns[val], y[val], fixed)
+        front = nondominated(scored) or [_intercept_only(y[fit], y[val])]
+        chosen = choose(front, max(float(np.std(y)), 1e-300))
+    entries = []
+    for s in front:
+        cols = columns[:, list(s.subset)]
+        coef, b0, rmse = refine(cols, y, s.coef, s.b0)
+        coef, b0, rmse = _snap(cols, y, coef, b0, rmse, quantum)
+        val = np.nan if split is None else s.rmse
+        entries.append(FrontEntry(tuple(trees[j] for j in s.subset), coef, b0, rmse, val,
+                                  s.complexity))
+    return entries, chosen
+
+
+def _intercept_only(y_fit, y_val):
+    b0 = float(np.mean(y_fit))
+    return _Scored((), np.zeros(0), b0, y_val - b0, 0)

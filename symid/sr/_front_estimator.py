@@ -1,0 +1,111 @@
+"""What an SR estimator with an accuracy--complexity front offers: ``front_``,
+``select`` and the candidate protocol of :mod:`symid.dynamics` (``candidates_``,
+``use_candidate``)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+from sklearn.utils.validation import check_is_fitted
+
+from symid.expr import LinearModel, plan_printing
+from symid.sr._front import build_front, split_rows
+from symid.sr._search import QUANTUM_REL
+
+
+class FrontMixin:
+    """The front of a fit whose ``model_`` is one of its models (see :mod:`symid.sr._front`).
+
+    The estimator provides ``validation_fraction``, ``random_state`` and
+    ``_set_model(result, variables, target, X, y)``.
+    """
+
+    def _split(self, n_samples: int):
+        """``(fit rows, held-out rows)`` of a fit on ``n_samples`` rows, or None."""
+        return split_rows(n_samples, float(self.validation_fraction), self.random_state)
+
+    def _set_front(self, result, variables, target, X, y, split, prior_trees) -> None:
+        """Build the front of ``result`` (searched on the fit rows of ``split``) and
+        install its chosen model (the searched model itself without a split)."""
+        quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
+        trees = result.features
+        if split is not None:   # the population's own candidates (SNGP) join the front's
+            trees = trees + tuple(t for t in getattr(result, "library", ())
+                                  if t not in set(trees))
+        entries, chosen = build_front(trees, X, y, variables, split, set(prior_trees),
+                                      quantum, self.random_state)
+        if chosen is None:
+            self._set_model(result, variables, target, X, y)
+        else:
+            e = entries[chosen]
+            self._set_model(dataclasses.replace(
+                result, features=e.features, coefficients=e.coefficients,
+                intercept=e.intercept, rmse=e.train_rmse, complexity=e.complexity),
+                variables, target, X, y)
+        self._front_entries = entries
+        self.front_models_ = [self.model_ if i == chosen else
+                              self._front_model(e, variables, target, X, y)
+                              for i, e in enumerate(entries)]
+        self.selected_ = chosen
+        self.n_validation_ = 0 if split is None else int(split[1].shape[0])
+
+    def _front_model(self, entry, variables, target, X, y) -> LinearModel:
+        meta = {**self.model_.metadata, "train_rmse": entry.train_rmse}
+        model = LinearModel(entry.intercept, entry.coefficients, entry.features, variables,
+                            target=target, metadata=meta)
+        plan_printing(model, X, y, lazy=True)   # chosen when first printed
+        return model
+
+    @property
+    def front_(self) -> pd.DataFrame:
+        """The accuracy--complexity front: one row per model, by complexity.
+
+        Columns ``n_terms``, ``complexity`` (nodes), ``train_rmse`` (all rows),
+        ``val_rmse`` (held-out rows, coefficients fitted without them; NaN without a
+        held-out split), ``equation`` and ``selected`` (the model ``predict`` uses).
+        """
+        check_is_fitted(self, "front_models_")
+        rows = [{"n_terms": len(e.features), "complexity": e.complexity,
+                 "train_rmse": e.train_rmse, "val_rmse": e.val_rmse,
+                 "equation": m.to_string(precision=6), "selected": m is self.model_}
+                for e, m in zip(self._front_entries, self.front_models_, strict=True)]
+        return pd.DataFrame(rows, columns=["n_terms", "complexity", "train_rmse", "val_rmse",
+                                           "equation", "selected"])
+
+    @property
+    def candidates_(self) -> list:
+        """The models of the front (the candidates :class:`symid.StateSpaceModel` and
+        :class:`symid.NARXModel` choose from by simulation error); none when the fit
+        kept the papers' rule (no held-out rows), whose model is the searched one."""
+        check_is_fitted(self, "front_models_")
+        return [] if self.selected_ is None else list(self.front_models_)
+
+    def select(self, index: int):
+        """Make model ``index`` of ``front_`` the one ``predict`` uses.
+
+        Returns
+        -------
+        self
+        """
+        check_is_fitted(self, "front_models_")
+        if isinstance(index, bool) or not isinstance(index, int | np.integer):
+            raise TypeError(f"select: index must be an int, got {type(index).__name__}")
+        n = len(self.front_models_)
+        if not -n <= index < n:
+            raise IndexError(f"select: index {index} out of range: the front has {n} "
+                             "model(s)")
+        index = int(index) % n
+        model = self.front_models_[index]
+        self.model_ = model
+        self.selected_ = index
+        self.equation_ = model.to_string(precision=6)
+        self.complexity_ = model.complexity
+        self.rmse_ = self._front_entries[index].train_rmse
+        self.n_features_used_ = model.n_features
+        return self
+
+    def use_candidate(self, index: int):
+        """:meth:`select` under the name the dynamic models' candidate protocol uses."""
+        return self.select(index)
