@@ -36,13 +36,14 @@ def test_noise_free_robot_is_still_recovered_exactly(cls, param):
 
 @pytest.mark.parametrize(("cls", "param"), ENGINES)
 def test_noisy_small_data_get_a_smaller_better_model(cls, param):
-    # 24 transitions with target noise 1e-3: the default size fits the noise; on held-out
-    # rows a small size wins, and its test error is closer to least squares on the true
-    # terms (the floor the noise allows)
-    wins, ratios = 0, []
+    # 24 transitions with target noise 1e-3: the papers' fixed size fits the noise; on
+    # held-out rows a small size wins, and its test error is closer to least squares on the
+    # true terms (the floor the noise allows); so does the default, the front's choice
+    wins, ratios, front_ratios = 0, [], []
     for seed in range(3):
         X, y, Xt, yt = _robot(seed, 24, 1e-3)
-        fixed = cls(random_state=seed).fit(X, y)
+        fixed = cls(random_state=seed, validation_fraction=0).fit(X, y)
+        front = cls(random_state=seed).fit(X, y)
         auto = cls(**{param: "auto"}, random_state=seed).fit(X, y)
         F = np.column_stack([np.ones(len(X)), X[:, 0], X[:, 3] * np.cos(X[:, 2])])
         coef, *_ = np.linalg.lstsq(F, y, rcond=None)
@@ -50,8 +51,10 @@ def test_noisy_small_data_get_a_smaller_better_model(cls, param):
         floor = float(np.sqrt(np.mean((Ft @ coef - yt) ** 2)))
         wins += _rmse(auto, Xt, yt) < _rmse(fixed, Xt, yt)
         ratios.append(_rmse(auto, Xt, yt) / floor)
+        front_ratios.append(_rmse(front, Xt, yt) / floor)
         assert auto.auto_selection_["chosen"] <= 5
     assert wins >= 2 and np.median(ratios) < 3.0
+    assert np.median(front_ratios) < 3.0
 
 
 def test_same_seed_same_model_and_dataframe_names():

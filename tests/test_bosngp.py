@@ -294,3 +294,18 @@ def test_constraint_domain_outside_data_is_sampled_where_asked():
     pts = est.constraint_samples_.samples[0]["X"]
     assert pts[:, 0].min() >= 5.0 and pts[:, 0].max() <= 6.0
     assert data_bounds(pts, ["x", "phi", "v"])["v"] == (0.0, 0.0)
+
+
+def test_front_is_the_candidates_not_beaten_in_size_and_error():
+    X, y = robot_step(seed=3)
+    est = BOSNGPRegressor(prior=AT_REST, random_state=0, **SMALL).fit(X, y)
+    front = est.front_
+    assert np.all(np.diff(front["complexity"]) > 0) and np.all(np.diff(front["train_rmse"]) < 0)
+    assert front["selected"].sum() <= 1
+    for c in est.candidates_:     # no candidate beats a front row in both
+        assert not any((c.model.complexity < r.complexity and c.c_t < r.train_rmse)
+                       for r in front.itertuples())
+    est.select(0)
+    assert est.candidate_index_ == int(front["candidate"].iloc[0])
+    with pytest.raises(IndexError, match="out of range"):
+        est.select(len(front))

@@ -8,6 +8,7 @@ import numpy as np
 
 from symid.cli._common import UserError, names, out, read_prior
 from symid.cli._csv import check_finite, check_variable_names, file_lines
+from symid.cli._front_table import print_front
 
 
 def select_columns(frame, target: str, inputs: str | None, path: Path, drop_nan: bool = False):
@@ -92,6 +93,7 @@ def fit_table(frame, path: Path, target: str, inputs: str | None, validation: st
     else:
         out.print("validation RMSE -  (no rows held out; --validation 0.2 holds out a fifth)")
     out.print(f"complexity {est.complexity_}, {est.model_.n_features} feature(s)")
+    print_front(est)
     if getattr(est, "constraint_samples_", None) is not None:
         out.print(f"constraint violation C_c {est.c_c_:.4g}  "
                   f"({est.constraint_samples_.n_samples} constraint samples)")

@@ -58,17 +58,20 @@ class BusyRegressor:
 
 
 ESTIMATORS = ("sngp", "bosngp", "mggp", "graybox", "busy")
+PAPERS_RULE = {"validation_fraction": 0.0}
+"""The studies reproduce the papers: SNGP and MGGP keep every feature the search evolved
+(no accuracy--complexity front) unless a method's ``params`` set ``validation_fraction``."""
 
 
 def _estimator_class(name: str, method_name: str):
     if name == "sngp":
         from symid.sr import SNGPRegressor
 
-        return SNGPRegressor, {"n_jobs": 1}
+        return SNGPRegressor, {"n_jobs": 1, **PAPERS_RULE}
     if name in ("bosngp", "mggp"):
         from symid.sr import ESTIMATORS as SR_ESTIMATORS
 
-        return SR_ESTIMATORS[name], {"n_jobs": 1}
+        return SR_ESTIMATORS[name], {"n_jobs": 1, **(PAPERS_RULE if name == "mggp" else {})}
     if name == "graybox":
         from symid.baselines import GrayBoxRegressor
 
@@ -326,7 +329,7 @@ def pool_metrics(model, variable: str) -> dict:
     """
     est = model.models_[variable]
     cands = getattr(est, "candidates_", None)
-    if not cands:
+    if not cands or not hasattr(cands[0], "phase"):   # a front's models are not a pool
         return {}
     phase = np.array([c.phase for c in cands])
     front = {id(c) for c in getattr(est, "pareto_front_", ())}

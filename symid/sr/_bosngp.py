@@ -348,3 +348,53 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.c_t_, self.c_c_ = chosen.c_t, chosen.c_c
         self.n_features_used_ = chosen.model.n_features
         return self
+
+    @property
+    def front_(self):
+        """The accuracy--complexity front of the candidates: those no other candidate beats
+        in both complexity (nodes) and training RMSE ``c_t``, by complexity.
+
+        Columns ``candidate`` (index into ``candidates_``), ``n_terms``, ``complexity``,
+        ``train_rmse``, ``c_c``, ``equation``, ``selected``.  BOSNGP holds no rows out: its
+        candidates are chosen among by validation RMSE_sim in the dynamic models
+        (Algorithm 2); :meth:`select` picks a row.
+        """
+        import pandas as pd
+
+        check_is_fitted(self, "candidates_")
+        rows = [{"candidate": i, "n_terms": c.model.n_features,
+                 "complexity": c.model.complexity, "train_rmse": c.c_t, "c_c": c.c_c,
+                 "equation": c.model.to_string(precision=6),
+                 "selected": i == self.candidate_index_}
+                for i, c in ((i, self.candidates_[i])
+                             for i in _complexity_front(self.candidates_))]
+        return pd.DataFrame(rows, columns=["candidate", "n_terms", "complexity", "train_rmse",
+                                           "c_c", "equation", "selected"])
+
+    def select(self, index: int) -> BOSNGPRegressor:
+        """Make row ``index`` of ``front_`` the model ``predict`` uses.
+
+        Returns
+        -------
+        self : BOSNGPRegressor
+        """
+        check_is_fitted(self, "candidates_")
+        rows = _complexity_front(self.candidates_)
+        if isinstance(index, bool) or not isinstance(index, int | np.integer):
+            raise TypeError(f"select: index must be an int, got {type(index).__name__}")
+        if not -len(rows) <= index < len(rows):
+            raise IndexError(f"select: index {index} out of range: the front has {len(rows)} "
+                             "model(s)")
+        return self.use_candidate(rows[int(index)])
+
+
+def _complexity_front(candidates) -> list[int]:
+    """Indices of the candidates not dominated in (complexity, ``c_t``), by complexity."""
+    order = sorted(range(len(candidates)),
+                   key=lambda i: (candidates[i].model.complexity, candidates[i].c_t))
+    front, best = [], np.inf
+    for i in order:
+        if candidates[i].c_t < best:
+            front.append(i)
+            best = candidates[i].c_t
+    return front

@@ -27,6 +27,15 @@ because the search shaped them on those very rows.  So, with ``validation_fracti
    smallest exact model is chosen;
 6. every model of the front is refitted on all the rows (features kept).
 
+On small data (at most ``LADDER_ROWS`` fit rows) a search with many features shapes the
+spare ones on the few rows it has, and its features are approximations of the true
+terms (``sin(x3)*cos(x2)`` for ``x3*cos(x2)`` on 18 noisy rows of the mobile robot); a
+search with fewer features cannot afford that.  So there, unless the first search fits
+the fit rows exactly, the engine also searches at each size of ``LADDER`` below
+``n_features``, and the features of every search join the candidates (each search's
+subsets along its own paths, and the forward path over all of them).  The searches
+share the fit's ``time_limit`` evenly.
+
 Pruning needs no step of its own: the backward path is the pruning of the search's
 model, judged on the held-out rows.  Fewer than ``MIN_ROWS`` rows (or
 ``validation_fraction=0``) keep the papers' rule: the search sees every row and the
@@ -54,6 +63,8 @@ EXACT_REL = 1e-9
 COND_MAX = 1e8
 CANCEL_RATIO = 100.0
 TIE_REL = 1e-9
+LADDER = (1, 2, 3, 5)
+LADDER_ROWS = 1000
 
 
 @dataclass(frozen=True)
@@ -82,6 +93,13 @@ def front_seconds(n_samples: int, config) -> float:
     terms = config_terms(config) + 1
     return REFIT_SECONDS_PER_CELL * (2 * min(n_samples, 2 * SCORE_ROWS) * terms
                                      + n_samples * terms * terms)
+
+
+def ladder_sizes(n_terms: int, n_fit: int) -> tuple[int, ...]:
+    """The smaller sizes searched besides ``n_terms`` on small data (see the module)."""
+    if n_fit > LADDER_ROWS:
+        return ()
+    return tuple(k for k in LADDER if k < n_terms)
 
 
 def check_fraction(value):
@@ -139,15 +157,15 @@ class _Gram:
         return self.total - float(self.c[idx] @ coef)
 
 
-def stepwise_subsets(columns, y, fixed) -> list[tuple[int, ...]]:
-    """Subsets of the columns along the backward and forward stepwise paths (by
-    residual on ``columns, y``), each containing the ``fixed`` columns."""
+def stepwise_subsets(columns, y, fixed, backward: bool = True) -> list[tuple[int, ...]]:
+    """Subsets of the columns along the backward (unless not ``backward``) and forward
+    stepwise paths (by residual on ``columns, y``), each containing the ``fixed`` columns."""
     k = columns.shape[1]
     gram = _Gram(columns, y)
     free = [j for j in range(k) if j not in fixed]
     subsets = {tuple(range(k)), tuple(sorted(fixed))}
     current = list(range(k))
-    while any(j in current for j in free):
+    while backward and any(j in current for j in free):
         drop = min((j for j in current if j not in fixed),
                    key=lambda j: gram.rss([i for i in current if i != j]))
         current.remove(drop)
@@ -184,11 +202,25 @@ class _Scored:
         return float(np.sqrt(np.mean(self.residual**2)))
 
 
-def score_subsets(trees, fit_cols, y_fit, val_cols, y_val, fixed) -> list[_Scored]:
-    """Every well-posed stepwise subset, fitted on the fit rows, scored on the others."""
+def group_subsets(groups, fit_cols, y_fit, fixed) -> list[tuple[int, ...]]:
+    """The stepwise subsets of every group of columns (a search's features), and the
+    forward path over all of them."""
+    subsets = set()
+    for group in groups:
+        g = sorted(set(group) | fixed)
+        local = {i for i, j in enumerate(g) if j in fixed}
+        subsets.update(tuple(g[i] for i in s)
+                       for s in stepwise_subsets(fit_cols[:, g], y_fit, local))
+    if len(groups) > 1:
+        subsets.update(stepwise_subsets(fit_cols, y_fit, fixed, backward=False))
+    return sorted(subsets, key=lambda s: (len(s), s))
+
+
+def score_subsets(trees, subsets, fit_cols, y_fit, val_cols, y_val) -> list[_Scored]:
+    """Every well-posed subset, fitted on the fit rows, scored on the others."""
     y_range = float(np.ptp(y_fit))
     out = []
-    for subset in stepwise_subsets(fit_cols, y_fit, fixed):
+    for subset in subsets:
         cols = fit_cols[:, list(subset)]
         coef, b0, _, cond = _fit(cols, y_fit)
         if subset and ill_posed(cols, coef, cond, y_range):
@@ -212,22 +244,27 @@ def nondominated(scored: list[_Scored]) -> list[_Scored]:
     return front
 
 
-def distinct(trees, columns, fixed) -> list[int]:
-    """Indices of the features kept when those whose columns are proportional (up to
-    an offset) to another's are merged: the prior feature, else the smaller tree."""
+def representatives(trees, columns, fixed) -> np.ndarray:
+    """For each feature, the index of the one that stands for it (itself, or a feature
+    whose column is proportional to its own up to an offset: the prior feature, else the
+    smaller tree); -1 for a constant or non-finite column."""
     with np.errstate(all="ignore"):
         z = columns - columns.mean(axis=0)
         norms = np.sqrt(np.sum(z**2, axis=0))
         z = z / np.where(norms > 0, norms, 1.0)
         corr = np.abs(z.T @ z)
-    order = sorted(range(len(trees)), key=lambda j: (j not in fixed, trees[j].size, j))
+    rep = np.full(len(trees), -1)
     kept: list[int] = []
-    for j in order:
-        if not (np.isfinite(norms[j]) and norms[j] > 0) and j not in fixed:
-            continue
-        if j in fixed or not any(corr[j, i] > 1.0 - 1e-12 for i in kept):
+    for j in sorted(range(len(trees)), key=lambda j: (j not in fixed, trees[j].size, j)):
+        if j in fixed:
+            rep[j] = j
             kept.append(j)
-    return sorted(kept)
+        elif np.isfinite(norms[j]) and norms[j] > 0:
+            same = [i for i in kept if corr[j, i] > 1.0 - 1e-12]
+            rep[j] = same[0] if same else j
+            if not same:
+                kept.append(j)
+    return rep
 
 
 def choose(front: list[_Scored], y_scale: float) -> int:
@@ -253,13 +290,14 @@ def _cap(rows: np.ndarray, rng) -> np.ndarray:
     return np.sort(rng.choice(rows, size=SCORE_ROWS, replace=False))
 
 
-def build_front(trees, X, y, variables, split, fixed_trees, quantum, random_state):
-    """The front of a searched model and the index of the chosen entry.
+def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_state):
+    """The front of one or more searched models and the index of the chosen entry.
 
     Parameters
     ----------
-    trees : sequence of Expr
-        The features of the searched model (prior features among them).
+    groups : sequence of sequence of Expr
+        The candidate features of each search (its model's, prior ones among them, and
+        its population's forward-selected nodes).
     X, y : ndarray
         All the training rows.
     variables : list of str
@@ -278,35 +316,35 @@ def build_front(trees, X, y, variables, split, fixed_trees, quantum, random_stat
         The front by complexity and the chosen entry (None without held-out rows: the
         caller keeps the searched model, the papers' result).
     """
-    from symid.sr._search import _snap  # which imports this module's users
-
-    trees = list(trees)
+    trees = list(dict.fromkeys(t for g in groups for t in g))
     columns = evaluate_blocks(trees, variables, X)
     rng = check_random_state(random_state)
-    fit_all = np.arange(len(y)) if split is None else split[0]
-    keep = distinct(trees, columns[fit_all], {j for j, t in enumerate(trees)
-                                              if t in fixed_trees})
-    trees, columns = [trees[j] for j in keep], np.asarray(columns[:, keep])
-    fixed = {j for j, t in enumerate(trees) if t in fixed_trees}
-    if split is None:
-        rows = _cap(np.arange(len(y)), rng)
-        scored = score_subsets(trees, columns[rows], y[rows], columns[rows], y[rows], fixed)
-        front = nondominated(scored) or [_intercept_only(y[rows], y[rows])]
-        chosen = None
-    else:
-        fit, val = (_cap(r, rng) for r in split)
-        scored = score_subsets(trees, columns[fit], y[fit], columns[val], y[val], fixed)
-        front = nondominated(scored) or [_intercept_only(y[fit], y[val])]
-        chosen = choose(front, max(float(np.std(y)), 1e-300))
-    entries = []
-    for s in front:
-        cols = columns[:, list(s.subset)]
-        coef, b0, rmse = refine(cols, y, s.coef, s.b0)
-        coef, b0, rmse = _snap(cols, y, coef, b0, rmse, quantum)
-        val = np.nan if split is None else s.rmse
-        entries.append(FrontEntry(tuple(trees[j] for j in s.subset), coef, b0, rmse, val,
-                                  s.complexity))
-    return entries, chosen
+    rows = (np.arange(len(y)), np.arange(len(y))) if split is None else split
+    fit, val = (_cap(r, rng) for r in rows)
+    rep = representatives(trees, columns[fit], {j for j, t in enumerate(trees)
+                                                if t in fixed_trees})
+    union = sorted({int(r) for r in rep if r >= 0})
+    where = {j: i for i, j in enumerate(union)}
+    index = {t: where[int(rep[j])] for j, t in enumerate(trees) if rep[j] >= 0}
+    trees, columns = [trees[j] for j in union], np.asarray(columns[:, union])
+    fixed = {i for i, t in enumerate(trees) if t in fixed_trees}
+    local = [sorted({index[t] for t in g if t in index}) for g in groups]
+    subsets = group_subsets(local, columns[fit], y[fit], fixed)
+    scored = score_subsets(trees, subsets, columns[fit], y[fit], columns[val], y[val])
+    front = nondominated(scored) or [_intercept_only(y[fit], y[val])]
+    chosen = None if split is None else choose(front, max(float(np.std(y)), 1e-300))
+    return [_entry(s, trees, columns, y, quantum, split is not None) for s in front], chosen
+
+
+def _entry(s, trees, columns, y, quantum, held_out: bool) -> FrontEntry:
+    """A scored subset refitted on all rows."""
+    from symid.sr._search import _snap  # which imports this module's users
+
+    cols = columns[:, list(s.subset)]
+    coef, b0, rmse = refine(cols, y, s.coef, s.b0)
+    coef, b0, rmse = _snap(cols, y, coef, b0, rmse, quantum)
+    return FrontEntry(tuple(trees[j] for j in s.subset), coef, b0, rmse,
+                      s.rmse if held_out else np.nan, s.complexity)
 
 
 def _intercept_only(y_fit, y_val):

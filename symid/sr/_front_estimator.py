@@ -26,15 +26,15 @@ class FrontMixin:
         """``(fit rows, held-out rows)`` of a fit on ``n_samples`` rows, or None."""
         return split_rows(n_samples, float(self.validation_fraction), self.random_state)
 
-    def _set_front(self, result, variables, target, X, y, split, prior_trees) -> None:
-        """Build the front of ``result`` (searched on the fit rows of ``split``) and
-        install its chosen model (the searched model itself without a split)."""
+    def _set_front(self, found, variables, target, X, y, split, prior_trees) -> None:
+        """Build the front of the searches' results ``found`` (the first is the search
+        at the parameters' size; all on the fit rows of ``split``) and install its chosen
+        model (the first result's model itself without a split)."""
         quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
-        trees = result.features
-        if split is not None:   # the population's own candidates (SNGP) join the front's
-            trees = trees + tuple(t for t in getattr(result, "library", ())
-                                  if t not in set(trees))
-        entries, chosen = build_front(trees, X, y, variables, split, set(prior_trees),
+        result = found[0]
+        groups = [tuple(r.features) + (tuple(getattr(r, "library", ())) if split else ())
+                  for r in found]
+        entries, chosen = build_front(groups, X, y, variables, split, set(prior_trees),
                                       quantum, self.random_state)
         if chosen is None:
             self._set_model(result, variables, target, X, y)

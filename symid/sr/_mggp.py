@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
@@ -223,6 +225,11 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             elite_fraction=float(self.elite_fraction), p_crossover=float(self.p_crossover),
             p_high_level=float(self.p_high_level), n_fixed=n_prior, time_limit=self.time_limit,
         )
+
+    @staticmethod
+    def _sized(config: MGGPConfig, k: int | None) -> MGGPConfig:
+        """``config`` for a search of at most ``k`` genes (None: as it is)."""
+        return config if k is None else replace(config, max_genes=k)
 
     @staticmethod
     def _search_bytes(config: MGGPConfig, n_rows: int, n_vars: int) -> tuple[float, str]:

@@ -26,7 +26,7 @@ from symid._utils._random import check_random_state, spawn
 from symid.expr import LinearModel, plan_printing, resolve_functions, sanitize_names
 from symid.sr._auto_terms import AUTO, fit_auto
 from symid.sr._budget import Deadline
-from symid.sr._front import front_seconds
+from symid.sr._front import front_seconds, ladder_sizes
 from symid.sr._front_estimator import FrontMixin
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._memory import check_memory, gib
@@ -73,23 +73,39 @@ class RestartFitMixin(FrontMixin):
         split = self._split(X.shape[0])
         rows = slice(None) if split is None else split[0]
         config = self._config(len(y[rows]), len(p_names))
-        if split is not None and hasattr(config, "n_library"):   # candidates for the front
-            config = replace(config, n_library=config.n_features - config.n_fixed)
         rng = check_random_state(self.random_state)
-
         if np.ptp(y) == 0:
-            results, best = [self._constant_result(y)], 0
+            results, best, extra = [self._constant_result(y)], 0, []
         else:
-            results, best = self._search_all(np.hstack([X, p_cols])[rows], y[rows],
-                                             variables + p_names, config, rng,
-                                             deadline.minus(front_seconds(len(y), config)))
+            results, best, extra = self._searches(np.hstack([X, p_cols])[rows], y[rows],
+                                            variables + p_names, config, split, rng,
+                                            deadline.minus(front_seconds(len(y), config)))
             results = [restore(r, p_names, p_trees) for r in results]
-        if any(r.stopped_by == "interrupted" for r in results):
+            extra = [restore(r, p_names, p_trees) for r in extra]
+        if any(r.stopped_by == "interrupted" for r in results + extra):
             warnings.warn("the fit was interrupted: the model is the best one found so far",
                           FitInterrupted, stacklevel=2)
         self.results_ = results
-        self._set_front(results[best], variables, target, X, y, split, p_trees)
+        self._set_front([results[best], *extra], variables, target, X, y, split, p_trees)
         return self
+
+    def _searches(self, X, y, variables, config, split, rng, deadline):
+        """The restarts' results at the size the parameters give, and (with held-out
+        rows, on at most ``LADDER_ROWS`` rows, when that search is not exact) the best
+        result at each smaller size of ``LADDER`` (:mod:`symid.sr._front`)."""
+        if split is None:
+            return (*self._search_all(X, y, variables, config, rng, deadline), [])
+        sizes = ladder_sizes(config_terms(config) - getattr(config, "n_fixed", 0), len(y))
+        main = self._sized(config, None)
+        results, best = self._search_all(X, y, variables, main, rng,
+                                         deadline.share(len(sizes) + 1))
+        extra = []
+        if results[best].rmse >= QUANTUM_REL * max(float(np.std(y)), 1e-300):
+            for i, k in enumerate(sizes):
+                found, b = self._search_all(X, y, variables, self._sized(config, k), rng,
+                                            deadline.share(len(sizes) - i))
+                extra.append(found[b])
+        return results, best, extra
 
     def _search_all(self, X, y, variables, config, rng, deadline):
         """The restarts' results and the index of the best (training RMSE, then

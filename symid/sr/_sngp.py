@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
 
@@ -195,6 +197,13 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             max_depth=self.max_depth, population_size=self.population_size,
             n_epochs=self.n_epochs, epoch_length=self.epoch_length, time_limit=self.time_limit,
         )
+
+    @staticmethod
+    def _sized(config: SNGPConfig, k: int | None) -> SNGPConfig:
+        """``config`` for a search of ``k`` evolved features (None: as it is) that also
+        returns as many forward-selected nodes of its population (for the front)."""
+        k = config.n_features - config.n_fixed if k is None else k
+        return replace(config, n_features=k + config.n_fixed, n_library=k)
 
     @staticmethod
     def _search_bytes(config: SNGPConfig, n_rows: int, n_vars: int) -> tuple[float, str]:
