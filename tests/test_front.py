@@ -54,7 +54,7 @@ def test_mggp_has_a_front_too():
     X, y = _problem(noise=0.05)
     est = MGGPRegressor(population_size=100, n_generations=20, random_state=0).fit(X, y)
     _check_front(est)
-    assert est.model_.n_features <= 4
+    assert all(m.n_features <= 4 for m in est.front_models_)     # max_genes bounds them
 
 
 def test_select_switches_the_model():

@@ -187,7 +187,8 @@ def test_pareto_tournament_gives_smaller_models_on_noisy_data():
     sizes = {}
     for p in (0.0, 0.7):
         fits = [MGGPRegressor(population_size=200, n_generations=30, p_pareto=p,
-                              random_state=s).fit(X, y) for s in range(4)]
+                              random_state=s, validation_fraction=0).fit(X, y)
+                for s in range(4)]
         sizes[p] = np.mean([f.complexity_ for f in fits])
         assert max(f.rmse_ for f in fits) < 0.33          # the noise std is 0.3
     assert sizes[0.7] < 0.85 * sizes[0.0], sizes

@@ -202,9 +202,9 @@ class _Scored:
         return float(np.sqrt(np.mean(self.residual**2)))
 
 
-def group_subsets(groups, fit_cols, y_fit, fixed) -> list[tuple[int, ...]]:
+def group_subsets(groups, fit_cols, y_fit, fixed, max_terms: int) -> list[tuple[int, ...]]:
     """The stepwise subsets of every group of columns (a search's features), and the
-    forward path over all of them."""
+    forward path over all of them, of at most ``max_terms`` columns."""
     subsets = set()
     for group in groups:
         g = sorted(set(group) | fixed)
@@ -213,7 +213,8 @@ def group_subsets(groups, fit_cols, y_fit, fixed) -> list[tuple[int, ...]]:
                        for s in stepwise_subsets(fit_cols[:, g], y_fit, local))
     if len(groups) > 1:
         subsets.update(stepwise_subsets(fit_cols, y_fit, fixed, backward=False))
-    return sorted(subsets, key=lambda s: (len(s), s))
+    return sorted((s for s in subsets if len(s) <= max(max_terms, len(fixed))),
+                  key=lambda s: (len(s), s))
 
 
 def score_subsets(trees, subsets, fit_cols, y_fit, val_cols, y_val) -> list[_Scored]:
@@ -290,7 +291,8 @@ def _cap(rows: np.ndarray, rng) -> np.ndarray:
     return np.sort(rng.choice(rows, size=SCORE_ROWS, replace=False))
 
 
-def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_state):
+def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_state,
+                max_terms: int):
     """The front of one or more searched models and the index of the chosen entry.
 
     Parameters
@@ -309,6 +311,8 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
         The objective's quantum on all rows (for rounding coefficients to +-1).
     random_state : int, Generator or None
         Seed of the row caps.
+    max_terms : int
+        Most terms of a model (``n_features`` or ``max_genes``, prior features included).
 
     Returns
     -------
@@ -329,7 +333,7 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
     trees, columns = [trees[j] for j in union], np.asarray(columns[:, union])
     fixed = {i for i, t in enumerate(trees) if t in fixed_trees}
     local = [sorted({index[t] for t in g if t in index}) for g in groups]
-    subsets = group_subsets(local, columns[fit], y[fit], fixed)
+    subsets = group_subsets(local, columns[fit], y[fit], fixed, max_terms)
     scored = score_subsets(trees, subsets, columns[fit], y[fit], columns[val], y[val])
     front = nondominated(scored) or [_intercept_only(y[fit], y[val])]
     chosen = None if split is None else choose(front, max(float(np.std(y)), 1e-300))

@@ -26,7 +26,8 @@ class FrontMixin:
         """``(fit rows, held-out rows)`` of a fit on ``n_samples`` rows, or None."""
         return split_rows(n_samples, float(self.validation_fraction), self.random_state)
 
-    def _set_front(self, found, variables, target, X, y, split, prior_trees) -> None:
+    def _set_front(self, found, variables, target, X, y, split, prior_trees,
+                   max_terms: int) -> None:
         """Build the front of the searches' results ``found`` (the first is the search
         at the parameters' size; all on the fit rows of ``split``) and install its chosen
         model (the first result's model itself without a split)."""
@@ -35,7 +36,7 @@ class FrontMixin:
         groups = [tuple(r.features) + (tuple(getattr(r, "library", ())) if split else ())
                   for r in found]
         entries, chosen = build_front(groups, X, y, variables, split, set(prior_trees),
-                                      quantum, self.random_state)
+                                      quantum, self.random_state, max_terms)
         if chosen is None:
             self._set_model(result, variables, target, X, y)
         else:

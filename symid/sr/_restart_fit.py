@@ -86,7 +86,8 @@ class RestartFitMixin(FrontMixin):
             warnings.warn("the fit was interrupted: the model is the best one found so far",
                           FitInterrupted, stacklevel=2)
         self.results_ = results
-        self._set_front([results[best], *extra], variables, target, X, y, split, p_trees)
+        self._set_front([results[best], *extra], variables, target, X, y, split, p_trees,
+                        config_terms(config))
         return self
 
     def _searches(self, X, y, variables, config, split, rng, deadline):
