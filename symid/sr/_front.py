@@ -42,7 +42,8 @@ model, judged on the held-out rows.  Fewer than ``MIN_ROWS`` rows (or
 model is its whole model; the front is then scored on training error, for
 information only.
 Work on the front is bounded at any data size: subsets are fitted and scored on at
-most ``SCORE_ROWS`` rows each, drawn with the seed.
+most ``SCORE_ROWS`` rows each, drawn with the seed (an RMSE on 5000 rows is measured to
+about 1 %).
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ from symid.sr._working_set import REFIT_SECONDS_PER_CELL, evaluate_blocks, refin
 
 VALIDATION_FRACTION = 0.25
 MIN_ROWS = 8
-SCORE_ROWS = 20_000
+SCORE_ROWS = 5_000
 BAND_Z = 1.0
 BAND_REL = 0.1
 EXACT_REL = 1e-9
@@ -84,15 +85,16 @@ class FrontEntry:
     complexity: int
 
 
-def front_seconds(n_samples: int, config) -> float:
-    """Seconds a fit keeps for its front (*ours*, measured by ``benchmarks/limits.py``):
-    the stepwise paths on at most ``2 * SCORE_ROWS`` rows, and the refit of about as many
-    models as terms on all the rows."""
+def front_seconds(n_samples: int, config, n_searches: int = 1) -> float:
+    """Seconds a fit keeps for its front (*ours*; ``benchmarks/limits.py`` checks it): the
+    candidates of ``n_searches`` searches evaluated and refitted on all the rows, and
+    their subsets fitted on at most ``SCORE_ROWS`` rows, at ``REFIT_SECONDS_PER_CELL`` a
+    row and column (each search keeps its own time for the nodes it forward-selects)."""
     from symid.sr._restart_fit import config_terms  # which imports this module
 
-    terms = config_terms(config) + 1
-    return REFIT_SECONDS_PER_CELL * (2 * min(n_samples, 2 * SCORE_ROWS) * terms
-                                     + n_samples * terms * terms)
+    terms = (config_terms(config) + 1) * (2 if getattr(config, "n_library", 0) else 1)
+    rows = min(n_samples, SCORE_ROWS)
+    return REFIT_SECONDS_PER_CELL * n_searches * terms * (3 * n_samples + 20 * rows)
 
 
 def ladder_sizes(n_terms: int, n_fit: int) -> tuple[int, ...]:

@@ -18,9 +18,13 @@ import numpy as np
 
 TIE_REL = 1e-9
 """Gains this close (relative to the best gain) count as ties."""
-DEPENDENT_REL = 1e-8
-"""A column whose part orthogonal to the chosen ones is below this fraction of its norm
-is taken as dependent on them."""
+SPREAD_REL = 1e-7
+"""Columns whose standard deviation is below this fraction of their mean are constant
+(the squared norm is taken as ``sum(v**2) - n*mean**2``, rounded at about 1e-16 of
+``n*mean**2``)."""
+DEPENDENT_REL = 1e-12
+"""A column whose part orthogonal to the chosen ones has a squared norm below this
+fraction of its own is taken as dependent on them."""
 
 
 def forward_nodes(values: np.ndarray, yc: np.ndarray, k: int, sizes: np.ndarray,
@@ -40,28 +44,47 @@ def forward_nodes(values: np.ndarray, yc: np.ndarray, k: int, sizes: np.ndarray,
     candidates : ndarray of int
         The nodes that may be chosen (variables and function nodes; not constants).
     """
+    n = yc.shape[0]
+    v = values                                   # products over every node, no copy
     with np.errstate(all="ignore"):
-        q = values[candidates].astype(float, copy=True)
-        q -= q.mean(axis=1, keepdims=True)
-        norms = np.sqrt(np.einsum("ij,ij->i", q, q))
-        usable = np.isfinite(norms) & (norms > 0) & np.all(np.isfinite(q), axis=1)
-    q[~usable] = 0.0
+        means = v.mean(axis=1)
+        sq = np.einsum("ij,ij->i", v, v) - n * means**2     # |centred column|^2
+        usable = np.zeros(v.shape[0], dtype=bool)
+        usable[candidates] = True
+        # a column whose spread is near the rounding of its mean counts as constant
+        usable &= np.isfinite(sq) & (sq > n * (SPREAD_REL * means) ** 2) & (sq > 0)
+    # the residual and the chosen directions stay centred, so the products of the raw
+    # columns with them equal those of the centred columns: no centred copy is needed
     r = yc.astype(float, copy=True)
+    explained = np.zeros(v.shape[0])            # |projection on the chosen directions|^2
+    basis: list[np.ndarray] = []
     chosen: list[int] = []
     for _ in range(k):
-        left = np.sqrt(np.einsum("ij,ij->i", q, q))
-        ok = usable & (left > DEPENDENT_REL * norms)
+        left = sq - explained
+        ok = usable & (left > DEPENDENT_REL * sq)
         if not ok.any():
             break
-        gain = np.where(ok, np.abs(q @ r) / np.where(ok, left, 1.0), -1.0)
+        with np.errstate(all="ignore"):
+            gain = np.where(ok, np.abs(v @ r) / np.sqrt(np.where(ok, left, 1.0)), -1.0)
+        gain[~np.isfinite(gain)] = -1.0
         top = gain.max()
-        if top <= 0:
+        if not top > 0:
             break
         ties = np.flatnonzero(gain >= top * (1.0 - TIE_REL))
-        j = int(ties[np.argmin(sizes[candidates[ties]])])
-        chosen.append(int(candidates[j]))
-        u = q[j] / left[j]
-        r -= (u @ r) * u
-        q -= np.outer(q @ u, u)
+        j = int(ties[np.argmin(sizes[ties])])
+        u = v[j] - means[j]
+        for b in basis:                          # Gram-Schmidt, twice for stability
+            u -= (b @ u) * b
+        for b in basis:
+            u -= (b @ u) * b
+        norm = float(np.sqrt(u @ u))
         usable[j] = False
+        if not norm > 0:
+            continue
+        u /= norm
+        basis.append(u)
+        chosen.append(j)
+        r -= (u @ r) * u
+        with np.errstate(all="ignore"):
+            explained += (v @ u) ** 2
     return chosen

@@ -78,8 +78,8 @@ class RestartFitMixin(FrontMixin):
             results, best, extra = [self._constant_result(y)], 0, []
         else:
             results, best, extra = self._searches(np.hstack([X, p_cols])[rows], y[rows],
-                                            variables + p_names, config, split, rng,
-                                            deadline.minus(front_seconds(len(y), config)))
+                                                  variables + p_names, config, split, rng,
+                                                  deadline, len(y))
             results = [restore(r, p_names, p_trees) for r in results]
             extra = [restore(r, p_names, p_trees) for r in extra]
         if any(r.stopped_by == "interrupted" for r in results + extra):
@@ -90,14 +90,16 @@ class RestartFitMixin(FrontMixin):
                         config_terms(config))
         return self
 
-    def _searches(self, X, y, variables, config, split, rng, deadline):
+    def _searches(self, X, y, variables, config, split, rng, deadline, n_all: int):
         """The restarts' results at the size the parameters give, and (with held-out
         rows, on at most ``LADDER_ROWS`` rows, when that search is not exact) the best
         result at each smaller size of ``LADDER`` (:mod:`symid.sr._front`)."""
         if split is None:
-            return (*self._search_all(X, y, variables, config, rng, deadline), [])
+            return (*self._search_all(X, y, variables, config, rng,
+                                      deadline.minus(front_seconds(n_all, config))), [])
         sizes = ladder_sizes(config_terms(config) - getattr(config, "n_fixed", 0), len(y))
         main = self._sized(config, None)
+        deadline = deadline.minus(front_seconds(n_all, main, len(sizes) + 1))
         results, best = self._search_all(X, y, variables, main, rng,
                                          deadline.share(len(sizes) + 1))
         extra = []

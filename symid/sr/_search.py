@@ -31,6 +31,7 @@ from symid.sr._population import (
     new_population,
     reinit_unused,
 )
+from symid.sr._working_set import REFIT_SECONDS_PER_CELL
 
 QUANTUM_REL = 1e-10
 """RMSE differences below this fraction of the target's spread count as ties."""
@@ -38,6 +39,8 @@ STALL_REL = 0.05
 """An epoch that improves the RMSE by less than this fraction counts as stalled."""
 POST_SECONDS = 0.1
 """Seconds a fit keeps for what it does after its searches (the model's equation)."""
+LIBRARY_ROWS = 5000
+"""Most rows (evenly strided) on which the final population's nodes are forward-selected."""
 
 
 @dataclass(frozen=True)
@@ -213,7 +216,9 @@ class _Population:
         fixed = self.config.n_fixed
         free = np.concatenate([np.arange(self.n_vars - fixed),
                                np.arange(self.n_terminals, self.n_nodes)])
-        picked = forward_nodes(self.values, self.yc, k, self.nodes[SIZE], free)
+        step = -(-self.X.shape[0] // LIBRARY_ROWS)       # a strided view over the rows
+        picked = forward_nodes(self.values[:, ::step], self.yc[::step] - self.yc[::step].mean(),
+                               k, self.nodes[SIZE], free)
         nodes = self.nodes
         return tuple(tree_from_nodes(nodes[0], nodes[1], nodes[2], self.constants,
                                      variables, j) for j in picked)
@@ -286,6 +291,14 @@ def final_reserve(columns: np.ndarray, y: np.ndarray, n_features: int) -> float:
     return (n_features + 3) * (time.perf_counter() - t0)
 
 
+def library_reserve(n_nodes: int, n_rows: int, k: int) -> float:
+    """Seconds to keep for :meth:`_Population.library` (*ours*): the population evaluated
+    afresh and about ``2 k`` passes over its values on at most ``LIBRARY_ROWS`` rows."""
+    if not k:
+        return 0.0
+    return REFIT_SECONDS_PER_CELL * n_nodes * (n_rows + 2 * k * min(n_rows, LIBRARY_ROWS))
+
+
 def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
              progress=None, rows=None) -> SNGPResult:
     """Run SNGP on ``X`` of shape (n_samples, n_variables) and ``y`` of shape (n_samples,).
@@ -310,7 +323,8 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     pop = _Population(X, y, config)
     pop.reset(rng)
     cadence = _cadence(config, start, lambda: final_reserve(pop.values[pop.feat].T, y,
-                                                            pop.n_feat))
+                                                            pop.n_feat)
+                       + library_reserve(pop.n_nodes, y.shape[0], config.n_library))
     try:
         best_model, history, stopped_by = _epochs(pop, config, rng, variables, progress,
                                                   cadence)
