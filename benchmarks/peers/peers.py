@@ -45,12 +45,23 @@ Settings (what a fair user would choose, same wall-time budget ``B`` per run)
     "add,sub,mul,div,sin,cos,constant,variable"`` (Operon's default plus sin and
     cos, the robots' trigonometry; Operon has no ``sign`` primitive, so dry friction is
     out of its reach, as it is of PySINDy's generic library), ``optimizer_iterations=5``
-    (Levenberg-Marquardt coefficient tuning, the ``local_iterations=5`` of SRBench's
-    Operon), otherwise the defaults (population 1000, ``max_length=50``, 1000
-    generations, 1e6 evaluations), ``max_time=max(1, int(B))`` (whole seconds), ``n_threads=1``,
-    ``random_state=seed``.  Single-objective: ``objectives=["r2"]``; multi-objective:
-    ``objectives=["r2", "length"]`` (NSGA-II) with the default final choice on the
-    front, ``model_selection_criterion="minimum_description_length"``.  Model:
+    (Levenberg-Marquardt coefficient tuning, inside the 0-10 that SRBench's Operon
+    tunes), ``population_size=1000``, the budget as the limit that ends the run:
+    ``max_time=max(1, int(B))`` (whole seconds), ``generations = max(100, 20 B)``
+    (about twice the rate measured on the robots, so the time limit, not the count,
+    normally ends the run) and no evaluation cap (pyoperon's default ``max_evaluations
+    = 1e6`` ends a run after about 100 generations, 7-10 s, whatever the budget),
+    otherwise the defaults (``max_length=50``, tournament 5, ``epsilon=1e-5``),
+    ``n_threads=1``, ``random_state=seed``.  Single-objective: ``objectives=["r2"]``;
+    multi-objective: ``objectives=["r2", "length"]`` (NSGA-II, SRBench's Operon
+    objectives) with the final model chosen on the front by the Bayesian information
+    criterion (``model_selection_criterion="bayesian_information_criterion"``).
+    pyoperon's default choice, minimum description length, needs the noise standard
+    deviation (``uncertainty``, documented as required for MDL, default 1): with the
+    default, the codelength's likelihood term (residuals over ``sigma = 1``) is
+    negligible on targets of spread ~1 and MDL picks ``a*x + b``, whatever the front
+    holds.  That was the harness's setting until 2026-12-21, and why it reported
+    Operon MO recovering 3/36 robot problems.  Model:
     ``get_model_string(model_, 12, names)``; native size: ``model_.Length``.
 ``gplearn``
     ``gplearn.genetic.SymbolicRegressor`` with ``function_set = (add, sub, mul, div,
@@ -96,6 +107,12 @@ UNLIMITED_EPOCHS = 10 ** 6
 GPLEARN_MAX_GENERATIONS = 1000
 SINDY_THRESHOLDS = (1e-4, 1e-3, 1e-2, 3e-2, 0.1)
 SINDY_FOLDS = 5
+OPERON_POPULATION = 1000
+OPERON_LOCAL_ITERATIONS = 5
+OPERON_GENERATIONS_PER_S = 20
+OPERON_MIN_GENERATIONS = 100
+#: no evaluation cap (pyoperon's default, 1e6, ends a run at ~100 generations)
+OPERON_UNLIMITED_EVALUATIONS = 2 ** 62
 
 
 @dataclass
@@ -278,27 +295,48 @@ class SymidBOSNGP(_SymidPeer):
 
 
 # ----------------------------------------------------------------------------- Operon
+def operon_generations(budget: float) -> int:
+    """Operon's generation limit for a budget: :data:`OPERON_GENERATIONS_PER_S` per
+    second, at least :data:`OPERON_MIN_GENERATIONS` (the time limit normally ends the run
+    first)."""
+    return max(OPERON_MIN_GENERATIONS, int(np.ceil(OPERON_GENERATIONS_PER_S * budget)))
+
+
 class Operon(Peer):
     name = "operon"
     modules = ("pyoperon",)
     family = "operon"
     objectives = ("r2",)
     symbols = "add,sub,mul,div,sin,cos,constant,variable"
+    #: final choice on the front (a single-objective front is one model: pyoperon's default)
+    selection = "minimum_description_length"
+
+    def settings(self, budget: float, seed: int) -> dict:
+        """The ``SymbolicRegressor`` keywords of one run."""
+        return {"allowed_symbols": self.symbols, "objectives": list(self.objectives),
+                "optimizer_iterations": OPERON_LOCAL_ITERATIONS,
+                "population_size": OPERON_POPULATION,
+                "generations": operon_generations(budget),
+                "max_evaluations": OPERON_UNLIMITED_EVALUATIONS,
+                "max_time": max(1, int(budget)),
+                "model_selection_criterion": self.selection,
+                "n_threads": 1, "random_state": seed}
 
     def _fit(self, X, y, budget, seed, variables, library):
         from pyoperon.sklearn import SymbolicRegressor
 
-        est = SymbolicRegressor(allowed_symbols=self.symbols, objectives=list(self.objectives),
-                                optimizer_iterations=5, max_time=max(1, int(budget)),
-                                n_threads=1, random_state=seed)
+        est = SymbolicRegressor(**self.settings(budget, seed))
         est.fit(X, y)
         text = est.get_model_string(est.model_, 12, list(variables))
         return est.predict, parse_model(text, variables), int(est.model_.Length)
 
 
 class OperonMO(Operon):
+    """NSGA-II on (R^2, length); the final model is the front's smallest BIC."""
+
     name = "operon-mo"
     objectives = ("r2", "length")
+    selection = "bayesian_information_criterion"
 
 
 # ----------------------------------------------------------------------------- gplearn

@@ -52,6 +52,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import peers as peer_module  # noqa: E402
 import problems as problem_module  # noqa: E402
+from structure import n_terms, structure_solution  # noqa: E402
 
 from symid.experiments import RunRecord, RunStore  # noqa: E402
 from symid.metrics import accuracy_solution, symbolic_solution  # noqa: E402
@@ -66,9 +67,13 @@ HARD_FACTOR = 1.5
 OVERRUN_FACTOR, OVERRUN_SLACK = 1.25, 1.0
 COLUMNS = ("problem", "family", "peer", "seed", "budget_s", "status", "r2", "rmse", "size",
            "native_size", "wall_s", "exact", "accuracy", "solved", "time_to_solution",
-           "n_train", "has_truth", "model", "truth", "error")
-SUMMARY_COLUMNS = ("runs", "exact rate", "accuracy rate", "median R2", "median RMSE",
-                   "median size", "median wall s", "median time to solution s", "not ok")
+           "n_train", "has_truth", "structure", "terms", "true_terms", "reference_rmse",
+           "rmse_ratio",
+           "model", "truth", "error")
+SUMMARY_COLUMNS = ("runs", "exact rate", "accuracy rate", "structure rate", "median R2",
+                   "median RMSE", "median RMSE / reference", "median size", "median terms",
+                   "true terms",
+                   "median wall s", "median time to solution s", "not ok")
 PACKAGES = ("symid", "pyoperon", "gplearn", "pysindy", "numpy", "sympy", "scikit-learn")
 EXPERIMENT = "peers"
 STORE_NAME = "peers.sqlite"
@@ -110,40 +115,78 @@ def fit_one(peer, problem, budget: float, seed: int, *, isolate: bool = True,
     return fit_isolated(peer, problem, budget, seed, HARD_FACTOR * budget + grace)
 
 
+def _test_fit(problem, result) -> tuple[float, float]:
+    """Test ``(R^2, RMSE)`` of the run's predictions (``(-inf, inf)`` if not finite)."""
+    y, p = problem.y_test, np.asarray(result.y_pred, dtype=float)
+    if not (p.shape == y.shape and np.all(np.isfinite(p))):
+        return -np.inf, np.inf
+    resid = y - p
+    ss = float(np.sum((y - y.mean()) ** 2))
+    r2 = 1.0 - float(np.sum(resid ** 2)) / ss if ss > 0 else np.nan
+    return r2, float(np.sqrt(np.mean(resid ** 2)))
+
+
+def _checked(check, what: str, result, failed=False):
+    """``check()``, or ``failed`` if it raises (a failed check is not a solution; the
+    failure is noted in the run's error)."""
+    try:
+        return check()
+    except Exception as exc:
+        note = f"[{what} check failed: {type(exc).__name__}: {exc}]"
+        result.error = (result.error + " " + note).strip()[:300]
+        return failed
+
+
+def _recovery(problem, result, r2: float) -> dict:
+    """``exact`` (clean problems with a truth), ``accuracy`` (clean problems) and
+    ``structure`` (noisy problems with a known structure) of a scored run."""
+    out = {"exact": None, "accuracy": None, "structure": None}
+    if not problem.noisy:
+        out["accuracy"] = accuracy_solution(r2) if np.isfinite(r2) else False
+    if result.model is None:
+        return out
+    if problem.truth is not None:
+        out["exact"] = bool(_checked(lambda: symbolic_solution(
+            result.model, problem.truth, r2, variables=problem.variables), "exact", result))
+    if problem.structure:
+        out["structure"] = bool(np.isfinite(r2)) and bool(_checked(
+            lambda: structure_solution(result.model, problem.structure, problem.variables,
+                                       problem.X_test, r2), "structure", result))
+    return out
+
+
 def score(problem, result, budget: float) -> dict:
     """The row of one run: metrics of ``result`` on ``problem``."""
     status = result.status
     if status == "ok" and result.wall_s > OVERRUN_FACTOR * budget + OVERRUN_SLACK:
         status = "overrun"
     r2 = rmse = np.nan
-    exact = accuracy = None
+    found = {"exact": None, "accuracy": None, "structure": None}
     if result.y_pred is not None and status in ("ok", "overrun"):
-        y, p = problem.y_test, np.asarray(result.y_pred, dtype=float)
-        if p.shape == y.shape and np.all(np.isfinite(p)):
-            resid = y - p
-            rmse = float(np.sqrt(np.mean(resid ** 2)))
-            ss = float(np.sum((y - y.mean()) ** 2))
-            r2 = 1.0 - float(np.sum(resid ** 2)) / ss if ss > 0 else np.nan
-        else:
-            r2, rmse = -np.inf, np.inf
-        accuracy = accuracy_solution(r2) if np.isfinite(r2) else False
-        if problem.truth is not None and result.model is not None:
-            try:
-                exact = symbolic_solution(result.model, problem.truth, r2,
-                                          variables=problem.variables)
-            except Exception as exc:  # a failed check is not a solution
-                exact = False
-                note = f"[exact check failed: {type(exc).__name__}: {exc}]"
-                result.error = (result.error + " " + note).strip()[:300]
-    solved = exact if problem.truth is not None else accuracy
+        r2, rmse = _test_fit(problem, result)
+        found = _recovery(problem, result, r2)
+    if problem.truth is not None:
+        solved = found["exact"]
+    else:
+        solved = found["structure"] if problem.noisy else found["accuracy"]
+    reference = problem.meta.get("reference_rmse")
+    terms = None if result.model is None else _checked(
+        lambda: n_terms(result.model, problem.variables), "terms", result, None)
     return {
         "problem": problem.name, "family": problem.family, "budget_s": budget,
         "status": status, "r2": r2, "rmse": rmse, "size": result.size,
-        "native_size": result.native_size, "wall_s": result.wall_s, "exact": exact,
-        "accuracy": accuracy, "solved": solved,
-        "time_to_solution": result.wall_s if solved else np.nan,
+        "native_size": result.native_size, "wall_s": result.wall_s, **found,
+        "solved": solved, "time_to_solution": result.wall_s if solved else np.nan,
         "n_train": problem.n_train, "has_truth": problem.truth is not None,
-        "model": result.model, "truth": problem.truth, "error": result.error}
+        "terms": terms, "true_terms": problem.meta.get("true_terms"),
+        "reference_rmse": reference,
+        "rmse_ratio": rmse / reference if reference else np.nan,
+        "model": result.model, "truth": problem.truth or _structure_text(problem),
+        "error": result.error}
+
+
+def _structure_text(problem):
+    return "structure: " + ", ".join(problem.structure) if problem.structure else None
 
 
 def run_task(problem, peer_name: str, seed: int, budget: float, isolate: bool = True,
@@ -233,9 +276,13 @@ def summarize(frame: pd.DataFrame, by) -> pd.DataFrame:
             "runs": len(g),
             "exact rate": _rate(truth["exact"]) if len(truth) else "-",
             "accuracy rate": _rate(g["accuracy"]),
+            "structure rate": _rate(g["structure"]),
             "median R2": _median(g["r2"], ".4g"),
             "median RMSE": _median(g["rmse"], ".3g"),
+            "median RMSE / reference": _median(g["rmse_ratio"], ".3g"),
             "median size": _median(g["size"], ".0f"),
+            "median terms": _median(g["terms"], ".0f"),
+            "true terms": _median(g["true_terms"], ".0f"),
             "median wall s": _median(g["wall_s"], ".2f"),
             "median time to solution s": _median(g["time_to_solution"], ".2f"),
             "not ok": ", ".join(f"{n} {s}" for s, n in g["status"].value_counts().items()
@@ -343,7 +390,10 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     if args.list:
         for p in problem_module.make_problems(0, args.problem):
-            print(f"{p.name:40s} n={p.n_train:4d} truth={p.truth}")
+            known = f"truth={p.truth}" if not p.noisy else (
+                f"structure={list(p.structure or [])} "
+                f"reference={p.meta['reference']} ({p.meta['reference_rmse']:.3g})")
+            print(f"{p.name:40s} n={p.n_train:4d} {known}")
         print("peers:", ", ".join(peer_module.PEERS))
         return 0
     names, skipped = select_peers(args.peer)
