@@ -25,7 +25,7 @@ import run as R  # noqa: E402
 
 @pytest.fixture(scope="module")
 def problems():
-    return B.make_problems(0)
+    return B.make_problems(0, list(B.CLEAN_FAMILIES))
 
 
 def _tiny(problems, name):
@@ -117,6 +117,10 @@ def test_hand_picked_libraries_are_full_rank(problems):
         T = np.column_stack(cols)
         T = T / np.sqrt(np.mean(T ** 2, axis=0))
         assert np.linalg.matrix_rank(T) == T.shape[1], p.name
+
+
+def test_the_registry_holds_the_noisy_and_real_families():
+    assert set(B.FAMILIES) == set(B.CLEAN_FAMILIES) | {"noisy", "real"}
 
 
 def test_fixed_and_filtered_selection():
@@ -302,3 +306,122 @@ def test_an_interrupted_benchmark_resumes_from_its_store(tmp_path, monkeypatch, 
     assert R.main([*argv, "--rerun"]) == 0 and len(counting.calls) == 5
     # another budget is another run
     assert R.main([*argv[:-3], "--budget", "2", *argv[-3:]]) == 0 and len(counting.calls) == 7
+
+
+# ----------------------------------------------------------------------------- noisy, real
+import structure as S  # noqa: E402
+import sysid_problems as SP  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def noisy():
+    return B.make_problems(0, ["noisy/pendulum", "noisy/magman"])
+
+
+def _gray_box(p, features):
+    from symid.baselines import GrayBoxRegressor
+
+    X = pd.DataFrame(p.X_train, columns=list(p.variables))
+    return str(GrayBoxRegressor(list(features)).fit(X, p.y_train).model_.sympy())
+
+
+def test_noisy_problems_are_the_protocols_one_step_data(noisy):
+    assert [p.name for p in noisy] == ["noisy/pendulum/alpha", "noisy/pendulum/omega",
+                                       "noisy/magman/y"]
+    train, tests = SP.protocol_data("pendulum", 0)
+    X, Y = train.transitions("next")
+    omega = noisy[1]
+    assert omega.variables == ("alpha", "omega", "u") and omega.family == "noisy/pendulum"
+    assert np.array_equal(omega.X_train, X.to_numpy())
+    assert np.array_equal(omega.y_train, Y["omega"].to_numpy())
+    assert omega.n_train == len(train.frame) - 1
+    assert len(omega.y_test) == sum(len(d.frame) - len(d.sequence_ids) for d in tests)
+    assert noisy[2].variables == ("y", "v")      # the protocol's model_inputs
+    for p in noisy:
+        assert p.noisy and p.truth is None and p.structure
+        variable = p.name.split("/")[-1]
+        assert p.structure == tuple(SP.PROTOCOLS[p.meta["protocol"]].truth[variable])
+        assert p.meta["true_terms"] == len(p.structure)
+        assert np.isfinite(p.meta["reference_rmse"]) and p.meta["reference_rmse"] > 0
+        assert set(p.variables) <= set(p.library)
+
+
+def test_the_reference_is_least_squares_on_the_true_structure(noisy):
+    p = noisy[1]
+    model = _gray_box(p, p.structure)
+    pred = P.lambdify_model(model, p.variables)(p.X_test)
+    assert np.isclose(np.sqrt(np.mean((pred - p.y_test) ** 2)), p.meta["reference_rmse"])
+
+
+def test_structure_recovery_accepts_the_true_terms_and_only_them(noisy):
+    for p in noisy:
+        model = _gray_box(p, p.structure)
+        assert S.structure_solution(model, p.structure, p.variables, p.X_test, 0.9), p.name
+        assert S.n_terms(model, p.variables) == len(p.structure)
+        missing = _gray_box(p, p.structure[:-1])
+        assert not S.structure_solution(missing, p.structure, p.variables, p.X_test, 0.9)
+        extra = _gray_box(p, [*p.structure, f"{p.variables[0]}**2"])
+        assert not S.structure_solution(extra, p.structure, p.variables, p.X_test, 0.9)
+
+
+def test_structure_recovery_reads_inner_constants_to_three_digits():
+    X = np.random.default_rng(0).uniform(-1, 1, size=(50, 3))
+    names, truth = ("x", "vf", "phi"), ("x", "vf*cos(phi)")
+    near = "1.0000002*x + 0.0500001*vf*cos(0.99999994*phi) - 3e-9"
+    assert S.structure_solution(near, truth, names, X, 0.99)
+    assert S.structure_solution("2*(x + 0.3*vf*cos(phi)) + 1", truth, names, X, 0.99)
+    assert not S.structure_solution("x + 0.05*vf*cos(0.98*phi)", truth, names, X, 0.99)
+    assert not S.structure_solution("x + 0.05*vf*cos(phi)", truth, names, X, 0.3)
+    assert S.n_terms("2*(x + 0.3*vf*cos(phi)) + 1", names) == 2
+
+
+def test_a_noisy_run_is_scored_by_error_size_and_structure(noisy):
+    p = noisy[0]
+    model = _gray_box(p, p.structure)
+    predict = P.lambdify_model(model, p.variables)
+    good = P.Result("ok", 0.1, model, 9, 2, predict(p.X_test))
+    row = R.score(p, good, 1.0)
+    assert row["structure"] is True and row["solved"] is True
+    assert row["exact"] is None and row["accuracy"] is None
+    assert row["terms"] == row["true_terms"] == 2 and np.isclose(row["rmse_ratio"], 1.0)
+    assert row["truth"].startswith("structure:")
+    alone = _gray_box(p, p.structure[:1])
+    bad = R.score(p, P.Result("ok", 0.1, alone, 5, 1,
+                              P.lambdify_model(alone, p.variables)(p.X_test)), 1.0)
+    assert bad["structure"] is False and bad["rmse_ratio"] > 1.0 and bad["terms"] == 1
+
+
+def test_real_problems_are_narx_regressions_of_the_records():
+    try:
+        folder = SP.data_dir()
+    except FileNotFoundError:
+        pytest.skip("the records of shared/data/sysid are not beside the repository")
+    (p,) = B.make_problems(0, ["real/ball-and-beam"])
+    ny, nu = SP.RECORDS["ball-and-beam"].lags[SP.REAL_LAG_CHOICE]
+    assert p.variables == ("y", "y_1", "y_2", "u", "u_1", "u_2") and (ny, nu) == (3, 3)
+    (u, y), (ut, yt) = SP.splits(folder, "ball-and-beam").values()
+    assert p.n_train == len(y) - ny and len(p.y_test) == len(yt) - ny
+    assert np.array_equal(p.y_train, y[ny:]) and np.array_equal(p.X_train[:, 0], y[ny - 1:-1])
+    assert np.array_equal(p.X_train[:, 5], u[:-ny])
+    assert p.noisy and p.structure is None and p.meta["reference"] == "linear ARX"
+
+
+def test_a_missing_data_folder_skips_the_real_family_unless_asked(monkeypatch, capsys):
+    def missing():
+        raise FileNotFoundError("data folder X not found")
+
+    monkeypatch.setattr(SP, "data_dir", missing)
+    assert SP.real_problems(0) == []
+    assert "skipping the 'real' problems" in capsys.readouterr().err
+    with pytest.raises(FileNotFoundError, match="not found"):
+        SP.real_problems(0, ["real/tanks"])
+
+
+def test_operon_runs_until_its_budget_and_chooses_by_bic():
+    mo, so = P.PEERS["operon-mo"].settings(10, 3), P.PEERS["operon"].settings(10, 3)
+    assert mo["model_selection_criterion"] == "bayesian_information_criterion"
+    assert mo["objectives"] == ["r2", "length"] and so["objectives"] == ["r2"]
+    for s in (mo, so):
+        assert s["population_size"] == 1000 and s["max_time"] == 10 and s["random_state"] == 3
+        assert s["max_evaluations"] > 10 ** 12
+    assert P.operon_generations(1) == 100 < P.operon_generations(60)
