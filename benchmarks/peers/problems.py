@@ -57,7 +57,7 @@ Families
     ``(y, v)`` with ``y = x - 0.075`` the distance to the coil (the constant currents are
     dropped).  Truth: ``(-b v - 0.6 c1 y / (y^2 + c2)^3) / m`` from
     ``Magman.dynamics``.  Test: another release.
-``noisy`` (7 problems), ``real`` (4 problems)
+``noisy`` (9 problems), ``real`` (4 problems)
     The noisy project protocols and the four measured records of
     ``benchmarks/real_data.py`` as one-step problems, scored by test error, size and
     structure recovery instead of exact recovery: see ``sysid_problems.py``.

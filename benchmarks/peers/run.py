@@ -23,7 +23,10 @@ solution, :func:`symid.metrics.symbolic_solution` with 3 significant digits, whe
 problem has a true expression), *accuracy solution* (test R^2 > 0.999,
 :func:`symid.metrics.accuracy_solution`), and *time to solution*: the wall time of a
 run that solved, where "solved" is the exact solution when the truth is known and
-the accuracy solution otherwise.
+the accuracy solution otherwise.  The ``noisy`` and ``real`` problems (no exact truth)
+are scored instead by test RMSE and its ratio to the problem's reference (least squares
+on the true structure, or linear ARX), size, additive terms, and *structure recovery*
+where a structure is known (``structure.py``); "solved" is the structure recovery there.
 
 Outputs in ``--out`` (default ``runs/peers`` of the repository, git-ignored):
 ``peers.sqlite`` (symid's :class:`~symid.experiments.RunStore`: every finished run is

@@ -7,7 +7,7 @@ variable's next value from the regressors its protocol's model uses.
 
 Families
 --------
-``noisy`` (7 problems, a fresh data set per seed)
+``noisy`` (9 problems, a fresh data set per seed)
     The noisy TurtleBot, pendulum, hopper-NARX, drone and magman protocols of
     :data:`_noisy_protocols.PROTOCOLS`: training on the protocol's training data, test
     on all of its test sequences (one step each).  Regressors: the states and inputs of
