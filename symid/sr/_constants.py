@@ -1,0 +1,427 @@
+"""Constants tuned inside the features of a linear-in-features model (variable projection).
+
+A model ``y = b0 + sum_i b_i F_i(x; theta)`` is linear in ``b`` and nonlinear in the
+constants ``theta`` of its feature trees.  :func:`tune_constants` keeps ``b`` the exact
+least-squares solution for every ``theta`` (on centred, equilibrated columns, SVD) and
+optimises ``theta`` on the projected residual ``(I - P(theta)) y`` with SciPy's
+trust-region reflective Levenberg--Marquardt (``least_squares(method="trf")``), Kaufman's
+Jacobian ``-(I - P) (dF/dtheta) b`` built from exact derivative trees
+(:func:`symid.expr.derivative`) that run in the same compiled evaluator as the features:
+one call of the program gives the features, their derivatives and the guard values, with
+no Python loop over samples.
+
+A tuning is accepted only when it lowers the training RMSE, keeps every value finite, and
+leaves every protected or branching operator (``/``, ``log``, ``sqrt``, ``sign``, ``exp``,
+``tan``) on the same branch on every training row: a step that would switch one is
+reported to the optimiser as non-finite, which shrinks its trust region.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from symid.expr import Call, Const, Expr, LinearModel, Var, compile_trees, derivative
+from symid.expr._functions import DIV_EPS, EXP_MAX
+
+MAX_CONSTANTS = 40
+"""Most constants tuned at once (a model with more is returned as it is)."""
+MAX_EVALUATIONS = 60
+"""Default bound on the optimiser's evaluations of the model (each one program run)."""
+HUGE = 1e150
+"""Feature values beyond this magnitude count as overflow."""
+_GUARDED = ("/", "log", "sqrt", "sign", "exp", "tan")
+
+
+@dataclass(frozen=True)
+class TunedFeatures:
+    """What :func:`tune_constants` returns.
+
+    Attributes
+    ----------
+    features : tuple of Expr
+        The feature trees, with the tuned constants (the given trees when not accepted).
+    coefficients : ndarray of shape (n_features,)
+    intercept : float
+    rmse : float
+        Training RMSE of this model (never above ``rmse_before``).
+    rmse_before : float
+        Training RMSE of the given features with least-squares coefficients.
+    n_constants : int
+        Constants that were free to move.
+    n_evaluations : int
+        Program runs the optimiser made.
+    accepted : bool
+        Whether the tuned constants were kept.
+    reason : str
+        ``"improved"``, ``"no constants"``, ``"too many constants"``, ``"not better"``,
+        ``"non-finite"`` or ``"branch switch"``.
+    constants : tuple of (float, float)
+        ``(before, after)`` of each tuned constant, in tree order.
+    """
+
+    features: tuple[Expr, ...]
+    coefficients: np.ndarray
+    intercept: float
+    rmse: float
+    rmse_before: float
+    n_constants: int = 0
+    n_evaluations: int = 0
+    accepted: bool = False
+    reason: str = "no constants"
+    constants: tuple = field(default=())
+
+
+def stable_lstsq(F: np.ndarray, y: np.ndarray):
+    """``(coef, b0, rmse, basis)``: least squares with intercept on centred, equilibrated
+    columns; ``basis`` is an orthonormal basis of the centred columns' span (SVD)."""
+    n = y.shape[0]
+    ym = float(np.mean(y))
+    if F.shape[1] == 0:
+        return np.zeros(0), ym, float(np.sqrt(np.mean((y - ym) ** 2))), np.zeros((n, 0))
+    means = F.mean(axis=0)
+    centred = F - means
+    scale = np.sqrt(np.mean(centred**2, axis=0))
+    scale[~(scale > 0)] = 1.0
+    U, s, Vt = np.linalg.svd(centred / scale, full_matrices=False)
+    keep = s > s[0] * max(F.shape) * np.finfo(float).eps if s.size and s[0] > 0 else s > 0
+    U, s, Vt = U[:, keep], s[keep], Vt[keep]
+    coef = (Vt.T @ ((U.T @ (y - ym)) / s)) / scale
+    b0 = ym - float(means @ coef)
+    rmse = float(np.sqrt(np.mean((y - b0 - F @ coef) ** 2)))
+    return coef, b0, rmse, U
+
+
+class _Parametrised:
+    """Feature trees with their constants replaced by placeholder variables, compiled with
+    their derivative trees and guard arguments into one program."""
+
+    def __init__(self, features, variables):
+        self.variables = list(variables)
+        taken = set(self.variables)
+        prefix = "theta_"
+        while any(v.startswith(prefix) for v in taken):
+            prefix = "_" + prefix
+        self.values: list[float] = []
+        self.owner: list[int] = []          # feature index of each constant
+        self.names: list[str] = []
+        self._has_var = [bool(f.variables()) for f in features]
+        self.trees = [self._lift(f, i, prefix) for i, f in enumerate(features)]
+        self.guards = [g for t in self.trees for g in _guard_args(t, set(self.names))]
+        self.jac = [derivative(self.trees[i], name) for name, i in zip(self.names, self.owner,
+                                                                       strict=True)]
+        self.program = compile_trees(self.trees + [g for _, g in self.guards] + self.jac,
+                                     self.variables + self.names)
+
+    def _lift(self, e: Expr, owner: int, prefix: str) -> Expr:
+        if isinstance(e, Const):
+            if not self._has_var[owner]:
+                return e
+            self.names.append(f"{prefix}{len(self.names)}")
+            self.values.append(float(e.value))
+            self.owner.append(owner)
+            return Var(self.names[-1])
+        if isinstance(e, Call):
+            return Call(e.function, tuple(self._lift(a, owner, prefix) for a in e.args))
+        return e
+
+    def evaluate(self, X: np.ndarray, theta: np.ndarray):
+        """``(F, guards, J)``: features ``(n, m)``, guard values ``(n, g)`` and the
+        derivative of each constant's feature ``(n, k)``."""
+        Xa = np.hstack([X, np.broadcast_to(theta, (X.shape[0], theta.shape[0]))])
+        with np.errstate(all="ignore"):
+            out = self.program.evaluate(Xa)
+        m, g = len(self.trees), len(self.guards)
+        return out[:m].T, out[m:m + g].T, out[m + g:].T
+
+    def codes(self, guard_values: np.ndarray) -> np.ndarray:
+        """The branch each guarded operator takes on each row (an integer code)."""
+        codes = np.empty(guard_values.shape, dtype=np.int64)
+        for j, (name, _) in enumerate(self.guards):
+            codes[:, j] = _branch(name, guard_values[:, j])
+        return codes
+
+    def trees_at(self, theta: np.ndarray) -> tuple[Expr, ...]:
+        """The feature trees with the placeholders replaced by ``theta``."""
+        at = {n: Const(float(v)) for n, v in zip(self.names, theta, strict=True)}
+        return tuple(_substitute(t, at) for t in self.trees)
+
+
+def _substitute(e: Expr, at: dict) -> Expr:
+    if isinstance(e, Var):
+        return at.get(e.name, e)
+    if isinstance(e, Call):
+        return Call(e.function, tuple(_substitute(a, at) for a in e.args))
+    return e
+
+
+def _guard_args(tree: Expr, names: set) -> list[tuple[str, Expr]]:
+    """``(function, argument)`` of every guarded operator whose argument holds a constant."""
+    out: list[tuple[str, Expr]] = []
+
+    def walk(e: Expr) -> bool:
+        if isinstance(e, Var):
+            return e.name in names
+        if isinstance(e, Const):
+            return False
+        held = [walk(a) for a in e.args]
+        if e.function in _GUARDED and held[-1]:
+            out.append((e.function, e.args[-1]))
+        return any(held)
+
+    walk(tree)
+    return out
+
+
+def _branch(name: str, a: np.ndarray) -> np.ndarray:
+    """Integer branch code of a guarded operator's (last) argument values."""
+    if name == "/":
+        return np.where(np.abs(a) < DIV_EPS, 0, np.sign(a)).astype(np.int64)
+    if name == "exp":
+        return (a > EXP_MAX).astype(np.int64)
+    if name == "tan":
+        with np.errstate(all="ignore"):
+            k = np.floor(a / np.pi + 0.5)
+        return np.where(np.isfinite(k), k, 0).astype(np.int64)
+    return np.sign(a).astype(np.int64)      # log, sqrt (of |a|), sign
+
+
+def tune_constants(features, X, y, variables, *, max_evaluations: int = MAX_EVALUATIONS,
+                   max_constants: int = MAX_CONSTANTS, min_gain: float = 1e-9,
+                   ) -> TunedFeatures:
+    """Tune the constants inside ``features`` by variable projection.
+
+    Parameters
+    ----------
+    features : sequence of Expr or str
+        Feature trees ``F_i`` (text is parsed over ``variables``).
+    X : array-like of shape (n_samples, n_variables)
+        Inputs, columns in the order of ``variables``.
+    y : array-like of shape (n_samples,)
+        Target.
+    variables : sequence of str
+        Variable names.
+    max_evaluations : int, default=60
+        Bound on the optimiser's model evaluations (one compiled program run each: the
+        features, their derivatives with respect to every constant and the guards).
+    max_constants : int, default=40
+        A model with more constants than this is returned as it is.
+    min_gain : float, default=1e-9
+        Relative RMSE decrease below which the tuning is not kept.
+
+    Returns
+    -------
+    TunedFeatures
+        Never a higher training RMSE than least squares on the given features.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 3, 50)[:, None]
+    >>> out = tune_constants(["exp(-(0.5*t))"], t, 2.0 * np.exp(-0.73 * t[:, 0]), ["t"])
+    >>> out.reason, round(out.constants[0][1], 6)
+    ('improved', 0.73)
+    """
+    features, X, y, variables = _check_inputs(features, X, y, variables, max_evaluations)
+    coef, b0, rmse0, _ = stable_lstsq(_columns(features, X, variables), y)
+    base = TunedFeatures(tuple(features), coef, b0, rmse0, rmse0)
+    if rmse0 <= 1e-14 * max(float(np.std(y)), 1e-300):
+        return base
+    try:
+        par = _Parametrised(features, variables)
+    except (RecursionError, ValueError):
+        return base
+    k = len(par.values)
+    if k == 0 or k > max_constants:
+        return _replace(base, n_constants=k, reason="no constants" if k == 0
+                        else "too many constants")
+    return _optimise(par, X, y, base, max_evaluations, min_gain)
+
+
+def _optimise(par: _Parametrised, X, y, base: TunedFeatures, max_evaluations, min_gain):
+    theta0 = np.asarray(par.values, dtype=float)
+    problem = _Problem(par, X, y, theta0)
+    start = problem.residual(theta0)
+    if start is None:
+        return _replace(base, n_constants=theta0.size, reason="non-finite")
+    problem.free = _identifiable(start[1], theta0)
+    done = _replace(base, n_constants=int(problem.free.size))
+    if problem.free.size == 0:
+        return _replace(done, reason="no constants")
+    try:
+        with np.errstate(all="ignore"):
+            sol = least_squares(problem.fun, theta0[problem.free], jac=problem.jac,
+                                method="trf", x_scale="jac", max_nfev=max_evaluations,
+                                ftol=1e-12, xtol=1e-12, gtol=1e-12)
+        theta = problem.full(sol.x)
+    except (ValueError, np.linalg.LinAlgError):
+        theta = theta0
+    done = _replace(done, n_evaluations=problem.n_calls)
+    F, G, _ = par.evaluate(X, theta)
+    if not _finite(F):
+        return _replace(done, reason="non-finite")
+    if not np.array_equal(par.codes(G), problem.codes0):
+        return _replace(done, reason="branch switch")
+    coef, b0, rmse, _ = stable_lstsq(F, y)
+    if not (np.isfinite(rmse) and np.all(np.isfinite(coef)) and np.isfinite(b0)):
+        return _replace(done, reason="non-finite")
+    if not rmse < base.rmse_before * (1.0 - min_gain):
+        return _replace(done, reason="not better")
+    moved = tuple((float(theta0[j]), float(theta[j])) for j in problem.free)
+    return _replace(done, features=par.trees_at(theta), coefficients=coef, intercept=b0,
+                    rmse=rmse, accepted=True, reason="improved", constants=moved)
+
+
+def _identifiable(J: np.ndarray, theta0: np.ndarray, rtol: float = 1e-7) -> np.ndarray:
+    """Indices of constants whose projected Jacobian columns are independent (modified
+    Gram--Schmidt), those other than +-1 first: ``1 + 0.5*x**2`` in a denominator tunes
+    the ``0.5`` and keeps the ``1`` (scaling both changes nothing the coefficient does not
+    absorb), and a constant that is only a scale of its feature stays as it is."""
+    order = sorted(range(theta0.size), key=lambda j: (abs(abs(theta0[j]) - 1.0) < 1e-12, j))
+    scale = max(float(np.max(np.linalg.norm(J, axis=0))), 1e-300) if J.size else 1.0
+    basis: list[np.ndarray] = []
+    free = []
+    for j in order:
+        v = J[:, j].astype(float).copy()
+        norm0 = float(np.linalg.norm(v))
+        for q in basis:
+            v -= (q @ v) * q
+        norm = float(np.linalg.norm(v))
+        if norm > rtol * max(norm0, 1e-300) and norm > 1e-12 * scale:
+            basis.append(v / norm)
+            free.append(j)
+    return np.asarray(sorted(free), dtype=np.int64)
+
+
+class _Problem:
+    """The projected residual and its Kaufman Jacobian, from one program run per point."""
+
+    def __init__(self, par: _Parametrised, X, y, theta0):
+        self.par, self.X, self.y = par, X, y
+        self.owner = np.asarray(par.owner, dtype=np.int64)
+        self.codes0 = par.codes(par.evaluate(X, theta0)[1])
+        self.theta0 = np.asarray(theta0, dtype=float)
+        self.free = np.arange(self.theta0.size)
+        self.n_calls = 0
+        self._key, self._value = None, None
+
+    def full(self, phi) -> np.ndarray:
+        """All constants, the free ones set to ``phi``."""
+        theta = self.theta0.copy()
+        theta[self.free] = phi
+        return theta
+
+    def residual(self, theta):
+        """``(r, J)`` at ``theta``, or None where a value is non-finite or a guard switches."""
+        key = np.asarray(theta, dtype=float).tobytes()
+        if key == self._key:
+            return self._value
+        self.n_calls += 1
+        F, G, D = self.par.evaluate(self.X, np.asarray(theta, dtype=float))
+        value = None
+        if _finite(F) and np.array_equal(self.par.codes(G), self.codes0):
+            coef, b0, _, U = stable_lstsq(F, self.y)
+            if np.all(np.isfinite(coef)):
+                r = self.y - b0 - F @ coef
+                dA = np.where(np.isfinite(D), D, 0.0) * coef[self.owner]
+                dA -= dA.mean(axis=0)
+                J = -(dA - U @ (U.T @ dA))
+                value = (r, np.where(np.isfinite(J), J, 0.0))
+        self._key, self._value = key, value
+        return value
+
+    def fun(self, phi):
+        value = self.residual(self.full(phi))
+        return np.full(self.y.shape[0], np.nan) if value is None else value[0]
+
+    def jac(self, phi):
+        value = self.residual(self.full(phi))
+        if value is None:
+            return np.zeros((self.y.shape[0], phi.shape[0]))
+        return value[1][:, self.free]
+
+
+def _finite(F: np.ndarray) -> bool:
+    return bool(np.all(np.abs(F) < HUGE))
+
+
+def _replace(base: TunedFeatures, **changes) -> TunedFeatures:
+    from dataclasses import replace
+
+    return replace(base, **changes)
+
+
+def _columns(features, X, variables) -> np.ndarray:
+    if not features:
+        return np.empty((X.shape[0], 0))
+    with np.errstate(all="ignore"):
+        return compile_trees(features, variables).evaluate(X).T
+
+
+def _check_inputs(features, X, y, variables, max_evaluations):
+    """Parsed features and checked arrays; a ``ValueError`` names what is wrong."""
+    from symid.expr import parse
+
+    if isinstance(variables, str) or not all(isinstance(v, str) for v in variables):
+        raise ValueError("variables must be a sequence of names (str)")
+    variables = list(variables)
+    if isinstance(features, (str, Expr)):
+        raise ValueError("features must be a sequence of trees or expressions, not one")
+    features = [f if isinstance(f, Expr) else parse(str(f), variables, what=f"feature {i + 1}")
+                for i, f in enumerate(features)]
+    X = np.asarray(X, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if X.ndim != 2 or X.shape[1] != len(variables):
+        raise ValueError(f"X must have shape (n_samples, {len(variables)}) for variables "
+                         f"{variables}, got {X.shape}")
+    if y.ndim != 1 or y.shape[0] != X.shape[0]:
+        raise ValueError(f"y must have shape ({X.shape[0]},), got {y.shape}")
+    for name, arr in (("X", X), ("y", y)):
+        bad = np.argwhere(~np.isfinite(arr))
+        if bad.size:
+            raise ValueError(f"{name} has a non-finite value at row {int(bad[0][0])}"
+                             + (f", column {variables[int(bad[0][1])]!r}" if arr.ndim == 2
+                                else ""))
+    if not isinstance(max_evaluations, (int, np.integer)) or max_evaluations < 1:
+        raise ValueError(f"max_evaluations must be a positive integer, got {max_evaluations!r}")
+    return features, np.ascontiguousarray(X), y, variables
+
+
+def tune_model(model: LinearModel, X, y, **options) -> LinearModel:
+    """``model`` with the constants inside its features tuned on ``X, y``.
+
+    The coefficients and intercept are refitted by least squares; the model's metadata
+    gains ``"constants_tuned"`` (RMSE before and after, constants moved), and its printing
+    is planned on ``X, y``.  When the tuning does not lower the training RMSE (or would
+    switch a protected operator's branch, or overflow), ``model`` itself is returned.
+
+    Parameters
+    ----------
+    model : LinearModel
+    X : array-like of shape (n_samples, n_variables) or DataFrame
+        Training inputs (a DataFrame is matched by column name).
+    y : array-like of shape (n_samples,)
+    **options
+        Passed to :func:`tune_constants`.
+    """
+    from symid.expr import plan_printing
+
+    if not isinstance(model, LinearModel):
+        raise ValueError(f"model must be a LinearModel, got {type(model).__name__}")
+    X = model._as_matrix(X)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    own = float(np.sqrt(np.mean((y - model.predict(X)) ** 2))) if y.shape[0] == X.shape[0] \
+        else np.inf
+    out = tune_constants(model.features, X, y, model.variables, **options)
+    if not out.accepted or not out.rmse < own:
+        return model
+    meta = dict(model.metadata)
+    meta["constants_tuned"] = {"rmse_before": own, "rmse_after": out.rmse,
+                               "n_constants": out.n_constants,
+                               "n_evaluations": out.n_evaluations}
+    tuned = LinearModel(out.intercept, out.coefficients, out.features, model.variables,
+                        target=model.target, units=model.units, metadata=meta)
+    plan_printing(tuned, X, y)
+    return tuned
