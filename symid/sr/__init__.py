@@ -2,6 +2,7 @@
 
 from symid.sr._bosngp import BOSNGPRegressor, Candidate
 from symid.sr._bosngp_search import BOConfig, BOResult, run_bosngp
+from symid.sr._constants import TunedFeatures, tune_constants, tune_model
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._memory import InsufficientMemoryError
 from symid.sr._mggp import MGGPRegressor
@@ -16,4 +17,4 @@ ESTIMATORS = {"sngp": SNGPRegressor, "bosngp": BOSNGPRegressor, "mggp": MGGPRegr
 __all__ = ["BOConfig", "BOResult", "BOSNGPRegressor", "Candidate", "ESTIMATORS", "FitInterrupted",
            "InsufficientMemoryError", "MGGPConfig", "MGGPRegressor", "MGGPResult",
            "MultiOutputSR", "SNGPConfig", "SNGPRegressor", "SNGPResult", "run_bosngp",
-           "run_mggp", "run_sngp"]
+           "run_mggp", "run_sngp", "TunedFeatures", "tune_constants", "tune_model"]

@@ -32,7 +32,15 @@ MAX_EVALUATIONS = 60
 """Default bound on the optimiser's evaluations of the model (each one program run)."""
 HUGE = 1e150
 """Feature values beyond this magnitude count as overflow."""
+TERM_RATIO = 100.0
+"""A tuning may not make a term ``|b_i F_i|`` larger than this many times the target's
+range on a training row (nor larger than the largest term before it, if that is more):
+terms that cancel are rejected, not created."""
 _GUARDED = ("/", "log", "sqrt", "sign", "exp", "tan")
+SCALED = ("exp", "sin", "cos", "tan", "tanh")
+"""Functions whose argument gets a tunable scale ``f(c*a)``, ``c = 1`` to start with,
+with ``scale_arguments``: ``exp(-t)`` becomes ``exp(-0.73*t)``; a scale that does not
+move is taken out again."""
 
 
 @dataclass(frozen=True)
@@ -57,7 +65,7 @@ class TunedFeatures:
         Whether the tuned constants were kept.
     reason : str
         ``"improved"``, ``"no constants"``, ``"too many constants"``, ``"not better"``,
-        ``"non-finite"`` or ``"branch switch"``.
+        ``"non-finite"``, ``"branch switch"`` or ``"cancelling terms"``.
     constants : tuple of (float, float)
         ``(before, after)`` of each tuned constant, in tree order.
     """
@@ -98,8 +106,10 @@ class _Parametrised:
     """Feature trees with their constants replaced by placeholder variables, compiled with
     their derivative trees and guard arguments into one program."""
 
-    def __init__(self, features, variables):
+    def __init__(self, features, variables, scale_arguments: bool = False):
         self.variables = list(variables)
+        self.scale_arguments = scale_arguments
+        self.inserted: set[str] = set()
         taken = set(self.variables)
         prefix = "theta_"
         while any(v.startswith(prefix) for v in taken):
@@ -117,15 +127,22 @@ class _Parametrised:
 
     def _lift(self, e: Expr, owner: int, prefix: str) -> Expr:
         if isinstance(e, Const):
-            if not self._has_var[owner]:
-                return e
-            self.names.append(f"{prefix}{len(self.names)}")
-            self.values.append(float(e.value))
-            self.owner.append(owner)
-            return Var(self.names[-1])
+            return self._new(float(e.value), owner, prefix) if self._has_var[owner] else e
         if isinstance(e, Call):
-            return Call(e.function, tuple(self._lift(a, owner, prefix) for a in e.args))
+            args = tuple(self._lift(a, owner, prefix) for a in e.args)
+            if self.scale_arguments and e.function in SCALED and e.args[0].variables():
+                scale = self._new(1.0, owner, prefix)
+                self.inserted.add(scale.name)
+                args = (Call("*", (scale, args[0])),)
+            return Call(e.function, args)
         return e
+
+    def _new(self, value: float, owner: int, prefix: str) -> Var:
+        """A placeholder for a constant of feature ``owner``."""
+        self.names.append(f"{prefix}{len(self.names)}")
+        self.values.append(value)
+        self.owner.append(owner)
+        return Var(self.names[-1])
 
     def evaluate(self, X: np.ndarray, theta: np.ndarray):
         """``(F, guards, J)``: features ``(n, m)``, guard values ``(n, g)`` and the
@@ -146,14 +163,18 @@ class _Parametrised:
     def trees_at(self, theta: np.ndarray) -> tuple[Expr, ...]:
         """The feature trees with the placeholders replaced by ``theta``."""
         at = {n: Const(float(v)) for n, v in zip(self.names, theta, strict=True)}
-        return tuple(_substitute(t, at) for t in self.trees)
+        unmoved = {n for n in self.inserted if at[n].value == 1.0}
+        return tuple(_substitute(t, at, unmoved) for t in self.trees)
 
 
-def _substitute(e: Expr, at: dict) -> Expr:
+def _substitute(e: Expr, at: dict, unmoved: set) -> Expr:
     if isinstance(e, Var):
         return at.get(e.name, e)
     if isinstance(e, Call):
-        return Call(e.function, tuple(_substitute(a, at) for a in e.args))
+        first = e.args[0]
+        if e.function == "*" and isinstance(first, Var) and first.name in unmoved:
+            return _substitute(e.args[1], at, unmoved)
+        return Call(e.function, tuple(_substitute(a, at, unmoved) for a in e.args))
     return e
 
 
@@ -190,7 +211,7 @@ def _branch(name: str, a: np.ndarray) -> np.ndarray:
 
 def tune_constants(features, X, y, variables, *, max_evaluations: int = MAX_EVALUATIONS,
                    max_constants: int = MAX_CONSTANTS, min_gain: float = 1e-9,
-                   ) -> TunedFeatures:
+                   scale_arguments: bool = True) -> TunedFeatures:
     """Tune the constants inside ``features`` by variable projection.
 
     Parameters
@@ -210,6 +231,9 @@ def tune_constants(features, X, y, variables, *, max_evaluations: int = MAX_EVAL
         A model with more constants than this is returned as it is.
     min_gain : float, default=1e-9
         Relative RMSE decrease below which the tuning is not kept.
+    scale_arguments : bool, default=True
+        Also tune a scale inserted in the argument of every ``exp``, ``sin``, ``cos``,
+        ``tan`` and ``tanh`` that depends on a variable (see :data:`SCALED`).
 
     Returns
     -------
@@ -230,7 +254,7 @@ def tune_constants(features, X, y, variables, *, max_evaluations: int = MAX_EVAL
     if rmse0 <= 1e-14 * max(float(np.std(y)), 1e-300):
         return base
     try:
-        par = _Parametrised(features, variables)
+        par = _Parametrised(features, variables, scale_arguments)
     except (RecursionError, ValueError):
         return base
     k = len(par.values)
@@ -267,6 +291,8 @@ def _optimise(par: _Parametrised, X, y, base: TunedFeatures, max_evaluations, mi
     coef, b0, rmse, _ = stable_lstsq(F, y)
     if not (np.isfinite(rmse) and np.all(np.isfinite(coef)) and np.isfinite(b0)):
         return _replace(done, reason="non-finite")
+    if _largest_term(F, coef) > problem.term_cap:
+        return _replace(done, reason="cancelling terms")
     if not rmse < base.rmse_before * (1.0 - min_gain):
         return _replace(done, reason="not better")
     moved = tuple((float(theta0[j]), float(theta[j])) for j in problem.free)
@@ -301,7 +327,11 @@ class _Problem:
     def __init__(self, par: _Parametrised, X, y, theta0):
         self.par, self.X, self.y = par, X, y
         self.owner = np.asarray(par.owner, dtype=np.int64)
-        self.codes0 = par.codes(par.evaluate(X, theta0)[1])
+        F0, G0, _ = par.evaluate(X, theta0)
+        self.codes0 = par.codes(G0)
+        self.term_cap = TERM_RATIO * max(float(np.ptp(y)), 1e-300)
+        if _finite(F0):
+            self.term_cap = max(self.term_cap, _largest_term(F0, stable_lstsq(F0, y)[0]))
         self.theta0 = np.asarray(theta0, dtype=float)
         self.free = np.arange(self.theta0.size)
         self.n_calls = 0
@@ -323,7 +353,7 @@ class _Problem:
         value = None
         if _finite(F) and np.array_equal(self.par.codes(G), self.codes0):
             coef, b0, _, U = stable_lstsq(F, self.y)
-            if np.all(np.isfinite(coef)):
+            if np.all(np.isfinite(coef)) and _largest_term(F, coef) <= self.term_cap:
                 r = self.y - b0 - F @ coef
                 dA = np.where(np.isfinite(D), D, 0.0) * coef[self.owner]
                 dA -= dA.mean(axis=0)
@@ -341,6 +371,14 @@ class _Problem:
         if value is None:
             return np.zeros((self.y.shape[0], phi.shape[0]))
         return value[1][:, self.free]
+
+
+def _largest_term(F: np.ndarray, coef: np.ndarray) -> float:
+    """``max |b_i (F_i - mean F_i)|`` over rows and features (the intercept takes the
+    means)."""
+    if F.shape[1] == 0:
+        return 0.0
+    return float(np.max(np.abs((F - F.mean(axis=0)) * coef)))
 
 
 def _finite(F: np.ndarray) -> bool:

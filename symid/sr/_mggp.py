@@ -11,7 +11,7 @@ from symid.sr._auto_terms import check_terms
 from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
 from symid.sr._prior_features import check_prior_features
 from symid.sr._restart_fit import RestartFitMixin
-from symid.sr._sngp import _check_constants, _check_functions
+from symid.sr._sngp import _check_constants, _check_functions, check_bool
 from symid.sr._working_set import SEARCH_SAMPLES, check_search_samples
 
 MAX_DEPTH = 10
@@ -85,6 +85,10 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Expressions placed in every model besides the evolved genes (a decomposed
         feature adds one per term); least squares still tunes their coefficients,
         and genes may build on them.
+    tune_constants : bool, default=True
+        Tune the constants inside the genes of the run's elites (each restart's best
+        individual and the run's best) when a run ends, and keep the best tuned model,
+        as :class:`SNGPRegressor` does (:func:`symid.sr.tune_constants`).
 
     Attributes
     ----------
@@ -166,6 +170,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "max_search_samples": check_search_samples,
         "verbose": Interval(int, 0, None),
         "prior_features": check_prior_features,
+        "tune_constants": check_bool,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, max_genes=4, max_depth=4,
@@ -173,7 +178,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  elite_fraction=0.02, p_crossover=0.84, p_high_level=0.2,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
-                 max_search_samples=SEARCH_SAMPLES):
+                 max_search_samples=SEARCH_SAMPLES, tune_constants=True):
         self.functions = functions
         self.max_genes = max_genes
         self.max_depth = max_depth
@@ -192,6 +197,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.verbose = verbose
         self.prior_features = prior_features
         self.max_search_samples = max_search_samples
+        self.tune_constants = tune_constants
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(
@@ -202,6 +208,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             tournament_size=self.tournament_size, p_pareto=float(self.p_pareto),
             elite_fraction=float(self.elite_fraction), p_crossover=float(self.p_crossover),
             p_high_level=float(self.p_high_level), n_fixed=n_prior, time_limit=self.time_limit,
+            tune_constants=bool(self.tune_constants),
         )
 
     @staticmethod

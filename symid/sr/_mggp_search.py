@@ -28,6 +28,7 @@ from symid.sr import _mggp_kernels as mk
 from symid.sr._budget import Cadence, Deadline
 from symid.sr._population import randbelow
 from symid.sr._search import QUANTUM_REL, STALL_REL, finalize
+from symid.sr._tuned_elites import EliteArchive, tune_elites
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,8 @@ class MGGPConfig:
     time_limit: float | None = None
     #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
     deadline: Deadline | None = None
+    #: tune the constants inside the genes of the run's elites when it ends
+    tune_constants: bool = False
 
 
 @dataclass(frozen=True)
@@ -92,6 +95,7 @@ class MGGPResult:
     n_cache_misses: int = 0
     n_search_rows: int = 0
     n_clock_checks: int = 0
+    tuning: dict | None = None
 
 
 # --------------------------------------------------------------------- breeding
@@ -456,8 +460,10 @@ class _Interrupted(Exception):
         self.best, self.history = best, history
 
 
-def _generations(pop: _Population, config: MGGPConfig, rng, progress, cadence):
-    """The generation loop of :func:`run_mggp`; returns ``(best genes, history, stopped_by)``."""
+def _generations(pop: _Population, config: MGGPConfig, rng, progress, cadence,
+                 archive: EliteArchive, variables=()):
+    """The generation loop of :func:`run_mggp`; returns ``(best genes, history, stopped_by)``.
+    The best individual of a stalled population goes to ``archive`` before the restart."""
     best_key, best = pop.best_key, pop.snapshot()
     history: list[float] = []
     stopped_by, polish = "generations", None
@@ -483,10 +489,13 @@ def _generations(pop: _Population, config: MGGPConfig, rng, progress, cadence):
                     stopped_by = "exact_fit"
                     break
             elif since >= config.stall_generations:
+                archive.offer(pop.best_key, lambda: (_gene_trees(pop.snapshot(), config,
+                                                                 variables), None))
                 pop.reset(rng)
                 since, run_best = 0, pop.best_key[0]
     except KeyboardInterrupt:
         raise _Interrupted(best, history) from None
+    archive.offer(pop.best_key, lambda: (_gene_trees(pop.snapshot(), config, variables), None))
     return best, history, stopped_by
 
 
@@ -502,12 +511,19 @@ def _final_model(pop, best, X, y, variables, config):
     """The best genes as trees, refitted on the run's rows."""
     variables = list(variables)
     fixed_names = variables[len(variables) - config.n_fixed:] if config.n_fixed else []
-    trees = [Var(v) for v in fixed_names]
-    trees += [gene_tree(ops, args, config.constants, variables) for ops, args in best]
+    trees = _gene_trees(best, config, variables)
     columns = (compile_trees(trees, variables).evaluate(X).T if trees
                else np.empty((len(y), 0)))
     return finalize(trees, columns, np.asarray(y, dtype=float), pop.quantum,
                     {Var(v) for v in fixed_names})
+
+
+def _gene_trees(genes, config, variables) -> list[Expr]:
+    """The prior-feature variables and the genes of an individual, as trees."""
+    variables = list(variables)
+    fixed_names = variables[len(variables) - config.n_fixed:] if config.n_fixed else []
+    return ([Var(v) for v in fixed_names]
+            + [gene_tree(ops, args, config.constants, variables) for ops, args in genes])
 
 
 def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
@@ -537,11 +553,18 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
     pop = _Population(X, y, config)
     pop.reset(rng)
     cadence = _cadence(config, start, 0.0)
+    archive = EliteArchive(config.tune_constants)
     try:
-        best, history, stopped_by = _generations(pop, config, rng, progress, cadence)
+        best, history, stopped_by = _generations(pop, config, rng, progress, cadence,
+                                                 archive, variables)
     except _Interrupted as stop:
         best, history, stopped_by = stop.best, stop.history, "interrupted"
-    trees, coef, intercept, rmse = _final_model(pop, best, X, y, variables, config)
+    final = _final_model(pop, best, X, y, variables, config)
+    fixed = set(_gene_trees([], config, variables))
+    (trees, coef, intercept, rmse), tuning = tune_elites(
+        final, archive, np.asarray(X, dtype=float), np.asarray(y, dtype=float), variables,
+        pop.quantum, fixed, finalize,
+        None if cadence is None else cadence.deadline.remaining)
     counters = pop.counters
     return MGGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
@@ -550,4 +573,5 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
         seconds=time.perf_counter() - start, stopped_by=stopped_by,
         n_cache_hits=int(counters[mk.N_HITS]), n_cache_misses=int(counters[mk.N_MISSES]),
         n_search_rows=len(y),
-        n_clock_checks=0 if cadence is None else cadence.n_checks)
+        n_clock_checks=0 if cadence is None else cadence.n_checks,
+        tuning=tuning if config.tune_constants else None)

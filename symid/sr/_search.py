@@ -29,6 +29,7 @@ from symid.sr._population import (
     new_population,
     reinit_unused,
 )
+from symid.sr._tuned_elites import EliteArchive, tune_elites
 
 QUANTUM_REL = 1e-10
 """RMSE differences below this fraction of the target's spread count as ties."""
@@ -36,6 +37,8 @@ STALL_REL = 0.05
 """An epoch that improves the RMSE by less than this fraction counts as stalled."""
 POST_SECONDS = 0.1
 """Seconds a fit keeps for what it does after its searches (the model's equation)."""
+TUNE_RESERVE = 4.0
+"""With constant tuning, a run keeps this many times ``finalize``'s estimated time."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,8 @@ class SNGPConfig:
     time_limit: float | None = None
     #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
     deadline: Deadline | None = None
+    #: tune the constants inside the features of the run's elites when it ends
+    tune_constants: bool = False
 
 
 @dataclass(frozen=True)
@@ -91,6 +96,9 @@ class SNGPResult:
         ``max_search_samples``).
     n_clock_checks : int
         Times the run read the clock within its epochs (0 without a time limit).
+    tuning : dict or None
+        What tuning the elites' constants did (:func:`symid.sr._tuned_elites.tune_elites`),
+        or None when the run did not tune.
     """
 
     features: tuple[Expr, ...]
@@ -105,6 +113,7 @@ class SNGPResult:
     stopped_by: str = field(default="epochs")
     n_search_rows: int = 0
     n_clock_checks: int = 0
+    tuning: dict | None = None
 
 
 class _Population:
@@ -209,8 +218,10 @@ class _Interrupted(Exception):
         self.best_model, self.history = best_model, history
 
 
-def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cadence):
-    """The epoch loop of :func:`run_sngp`; returns ``(best_model, history, stopped_by)``."""
+def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cadence,
+            archive: EliteArchive):
+    """The epoch loop of :func:`run_sngp`; returns ``(best_model, history, stopped_by)``.
+    The model a stalled run ends with goes to ``archive`` before the restart."""
     best_key, best_model = pop.key, pop.snapshot(variables)
     history: list[float] = []
     stopped_by, fresh = "epochs", True
@@ -242,10 +253,12 @@ def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cade
                 stopped_by = "exact_fit"
                 break
             if since_improved >= config.stall_epochs:
+                archive.offer(pop.key, lambda: pop.snapshot(variables))
                 pop.reset(rng)
                 since_improved, run_best, fresh = 0, pop.rmse, True
     except KeyboardInterrupt:
         raise _Interrupted(best_model, history) from None
+    archive.offer(pop.key, lambda: pop.snapshot(variables))
     return best_model, history, stopped_by
 
 
@@ -291,17 +304,24 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
         X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
     pop = _Population(X, y, config)
     pop.reset(rng)
-    cadence = _cadence(config, start, lambda: final_reserve(pop.values[pop.feat].T, y,
-                                                            pop.n_feat))
+    tune_share = TUNE_RESERVE if config.tune_constants else 1.0
+    cadence = _cadence(config, start, lambda: tune_share * final_reserve(
+        pop.values[pop.feat].T, y, pop.n_feat))
+    archive = EliteArchive(config.tune_constants)
     try:
         best_model, history, stopped_by = _epochs(pop, config, rng, variables, progress,
-                                                  cadence)
+                                                  cadence, archive)
     except _Interrupted as stop:
         best_model, history, stopped_by = stop.best_model, stop.history, "interrupted"
     trees, columns = best_model
     names = list(variables)[len(variables) - config.n_fixed:] if config.n_fixed else []
     fixed = {Var(v) for v in names}
-    trees, coef, intercept, rmse = finalize(trees, columns, y, pop.state[ls.QUANTUM], fixed)
+    quantum = pop.state[ls.QUANTUM]
+    final = finalize(trees, columns, y, quantum, fixed)
+    (trees, coef, intercept, rmse), tuning = tune_elites(
+        final, archive, pop.X, y, variables, quantum, fixed, finalize,
+        None if cadence is None
+        else lambda: cadence.deadline.remaining() - cadence.reserve / tune_share)
     return SNGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
         complexity=int(sum(t.size for t in trees)), history=tuple(history),
@@ -310,6 +330,7 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
         seconds=time.perf_counter() - start, stopped_by=stopped_by,
         n_search_rows=int(X.shape[0]),
         n_clock_checks=0 if cadence is None else cadence.n_checks,
+        tuning=tuning if config.tune_constants else None,
     )
 
 

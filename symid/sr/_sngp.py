@@ -23,6 +23,11 @@ def _check_functions(value):
     return None
 
 
+def check_bool(value):
+    """A parameter check: None when ``value`` is a bool, else what it must be."""
+    return None if isinstance(value, (bool, np.bool_)) else "must be True or False"
+
+
 def _check_constants(value):
     try:
         arr = np.asarray(value, dtype=float).reshape(-1)
@@ -87,6 +92,13 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Expressions placed in every model besides the ``n_features`` evolved ones
         (a decomposed feature adds one per term); least squares still tunes their
         coefficients, and evolved features may build on them.
+    tune_constants : bool, default=True
+        Tune the constants inside the features (nonlinear least squares by variable
+        projection, :func:`symid.sr.tune_constants`) of the run's elites -- the model each
+        restart ends with and the run's best -- when a run ends, and keep the best tuned
+        one: ``exp(-0.73*t)`` or ``x*y/(1 + 0.37*x**2)`` are reachable from the constant
+        set (0.5, 1, 2).  A tuning never raises the training RMSE nor moves a protected
+        operator to another branch on the training rows; an exact fit is not tuned.
 
     Attributes
     ----------
@@ -146,13 +158,14 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "max_search_samples": check_search_samples,
         "verbose": Interval(int, 0, None),
         "prior_features": check_prior_features,
+        "tune_constants": check_bool,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, n_features=10, max_depth=7,
                  population_size=400, n_epochs=30, epoch_length=1000,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
-                 max_search_samples=SEARCH_SAMPLES):
+                 max_search_samples=SEARCH_SAMPLES, tune_constants=True):
         self.functions = functions
         self.n_features = n_features
         self.max_depth = max_depth
@@ -167,6 +180,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.verbose = verbose
         self.prior_features = prior_features
         self.max_search_samples = max_search_samples
+        self.tune_constants = tune_constants
 
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
         n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
@@ -174,6 +188,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             **self._search_set(), n_features=n_features + n_prior, n_fixed=n_prior,
             max_depth=self.max_depth, population_size=self.population_size,
             n_epochs=self.n_epochs, epoch_length=self.epoch_length, time_limit=self.time_limit,
+            tune_constants=bool(self.tune_constants),
         )
 
     @staticmethod
