@@ -23,26 +23,21 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from symid.expr import Call, Const, Expr, LinearModel, Var, compile_trees, derivative
-from symid.expr._functions import DIV_EPS, EXP_MAX
+from symid.expr import Expr, LinearModel, compile_trees
+from symid.sr._parametrised import Parametrised
 
 MAX_CONSTANTS = 40
 """Most constants tuned at once (a model with more is returned as it is)."""
-MAX_EVALUATIONS = 60
+MAX_EVALUATIONS = 100
 """Default bound on the optimiser's evaluations of the model (each one program run)."""
+BLOCK_EVALUATIONS = 8
+"""Least evaluations a pass over one feature's constants may take."""
 HUGE = 1e150
 """Feature values beyond this magnitude count as overflow."""
-TERM_RATIO = 100.0
+TERM_RATIO = 10.0
 """A tuning may not make a term ``|b_i F_i|`` larger than this many times the target's
 range on a training row (nor larger than the largest term before it, if that is more):
 terms that cancel are rejected, not created."""
-_GUARDED = ("/", "log", "sqrt", "sign", "exp", "tan")
-SCALED = ("exp", "sin", "cos", "tan", "tanh")
-"""Functions whose argument gets a tunable scale ``f(c*a)``, ``c = 1`` to start with,
-with ``scale_arguments``: ``exp(-t)`` becomes ``exp(-0.73*t)``; a scale that does not
-move is taken out again."""
-
-
 @dataclass(frozen=True)
 class TunedFeatures:
     """What :func:`tune_constants` returns.
@@ -102,116 +97,10 @@ def stable_lstsq(F: np.ndarray, y: np.ndarray):
     return coef, b0, rmse, U
 
 
-class _Parametrised:
-    """Feature trees with their constants replaced by placeholder variables, compiled with
-    their derivative trees and guard arguments into one program."""
-
-    def __init__(self, features, variables, scale_arguments: bool = False):
-        self.variables = list(variables)
-        self.scale_arguments = scale_arguments
-        self.inserted: set[str] = set()
-        taken = set(self.variables)
-        prefix = "theta_"
-        while any(v.startswith(prefix) for v in taken):
-            prefix = "_" + prefix
-        self.values: list[float] = []
-        self.owner: list[int] = []          # feature index of each constant
-        self.names: list[str] = []
-        self._has_var = [bool(f.variables()) for f in features]
-        self.trees = [self._lift(f, i, prefix) for i, f in enumerate(features)]
-        self.guards = [g for t in self.trees for g in _guard_args(t, set(self.names))]
-        self.jac = [derivative(self.trees[i], name) for name, i in zip(self.names, self.owner,
-                                                                       strict=True)]
-        self.program = compile_trees(self.trees + [g for _, g in self.guards] + self.jac,
-                                     self.variables + self.names)
-
-    def _lift(self, e: Expr, owner: int, prefix: str) -> Expr:
-        if isinstance(e, Const):
-            return self._new(float(e.value), owner, prefix) if self._has_var[owner] else e
-        if isinstance(e, Call):
-            args = tuple(self._lift(a, owner, prefix) for a in e.args)
-            if self.scale_arguments and e.function in SCALED and e.args[0].variables():
-                scale = self._new(1.0, owner, prefix)
-                self.inserted.add(scale.name)
-                args = (Call("*", (scale, args[0])),)
-            return Call(e.function, args)
-        return e
-
-    def _new(self, value: float, owner: int, prefix: str) -> Var:
-        """A placeholder for a constant of feature ``owner``."""
-        self.names.append(f"{prefix}{len(self.names)}")
-        self.values.append(value)
-        self.owner.append(owner)
-        return Var(self.names[-1])
-
-    def evaluate(self, X: np.ndarray, theta: np.ndarray):
-        """``(F, guards, J)``: features ``(n, m)``, guard values ``(n, g)`` and the
-        derivative of each constant's feature ``(n, k)``."""
-        Xa = np.hstack([X, np.broadcast_to(theta, (X.shape[0], theta.shape[0]))])
-        with np.errstate(all="ignore"):
-            out = self.program.evaluate(Xa)
-        m, g = len(self.trees), len(self.guards)
-        return out[:m].T, out[m:m + g].T, out[m + g:].T
-
-    def codes(self, guard_values: np.ndarray) -> np.ndarray:
-        """The branch each guarded operator takes on each row (an integer code)."""
-        codes = np.empty(guard_values.shape, dtype=np.int64)
-        for j, (name, _) in enumerate(self.guards):
-            codes[:, j] = _branch(name, guard_values[:, j])
-        return codes
-
-    def trees_at(self, theta: np.ndarray) -> tuple[Expr, ...]:
-        """The feature trees with the placeholders replaced by ``theta``."""
-        at = {n: Const(float(v)) for n, v in zip(self.names, theta, strict=True)}
-        unmoved = {n for n in self.inserted if at[n].value == 1.0}
-        return tuple(_substitute(t, at, unmoved) for t in self.trees)
-
-
-def _substitute(e: Expr, at: dict, unmoved: set) -> Expr:
-    if isinstance(e, Var):
-        return at.get(e.name, e)
-    if isinstance(e, Call):
-        first = e.args[0]
-        if e.function == "*" and isinstance(first, Var) and first.name in unmoved:
-            return _substitute(e.args[1], at, unmoved)
-        return Call(e.function, tuple(_substitute(a, at, unmoved) for a in e.args))
-    return e
-
-
-def _guard_args(tree: Expr, names: set) -> list[tuple[str, Expr]]:
-    """``(function, argument)`` of every guarded operator whose argument holds a constant."""
-    out: list[tuple[str, Expr]] = []
-
-    def walk(e: Expr) -> bool:
-        if isinstance(e, Var):
-            return e.name in names
-        if isinstance(e, Const):
-            return False
-        held = [walk(a) for a in e.args]
-        if e.function in _GUARDED and held[-1]:
-            out.append((e.function, e.args[-1]))
-        return any(held)
-
-    walk(tree)
-    return out
-
-
-def _branch(name: str, a: np.ndarray) -> np.ndarray:
-    """Integer branch code of a guarded operator's (last) argument values."""
-    if name == "/":
-        return np.where(np.abs(a) < DIV_EPS, 0, np.sign(a)).astype(np.int64)
-    if name == "exp":
-        return (a > EXP_MAX).astype(np.int64)
-    if name == "tan":
-        with np.errstate(all="ignore"):
-            k = np.floor(a / np.pi + 0.5)
-        return np.where(np.isfinite(k), k, 0).astype(np.int64)
-    return np.sign(a).astype(np.int64)      # log, sqrt (of |a|), sign
-
-
 def tune_constants(features, X, y, variables, *, max_evaluations: int = MAX_EVALUATIONS,
                    max_constants: int = MAX_CONSTANTS, min_gain: float = 1e-9,
-                   scale_arguments: bool = True) -> TunedFeatures:
+                   scale_arguments: bool = True, max_depth: int | None = None,
+                   ) -> TunedFeatures:
     """Tune the constants inside ``features`` by variable projection.
 
     Parameters
@@ -224,16 +113,20 @@ def tune_constants(features, X, y, variables, *, max_evaluations: int = MAX_EVAL
         Target.
     variables : sequence of str
         Variable names.
-    max_evaluations : int, default=60
+    max_evaluations : int, default=100
         Bound on the optimiser's model evaluations (one compiled program run each: the
-        features, their derivatives with respect to every constant and the guards).
+        features, their derivatives with respect to every constant and the guards),
+        shared by a pass over each feature's constants (the other features' columns
+        stay in the least squares) and a final joint pass.
     max_constants : int, default=40
         A model with more constants than this is returned as it is.
     min_gain : float, default=1e-9
         Relative RMSE decrease below which the tuning is not kept.
     scale_arguments : bool, default=True
         Also tune a scale inserted in the argument of every ``exp``, ``sin``, ``cos``,
-        ``tan`` and ``tanh`` that depends on a variable (see :data:`SCALED`).
+        ``tan`` and ``tanh`` that depends on a variable (see :data:`symid.sr._parametrised.SCALED`).
+    max_depth : int or None, default=None
+        Deepest feature tree an inserted scale may make (a search's ``max_depth``).
 
     Returns
     -------
@@ -254,7 +147,7 @@ def tune_constants(features, X, y, variables, *, max_evaluations: int = MAX_EVAL
     if rmse0 <= 1e-14 * max(float(np.std(y)), 1e-300):
         return base
     try:
-        par = _Parametrised(features, variables, scale_arguments)
+        par = Parametrised(features, variables, scale_arguments, max_depth)
     except (RecursionError, ValueError):
         return base
     k = len(par.values)
@@ -264,58 +157,87 @@ def tune_constants(features, X, y, variables, *, max_evaluations: int = MAX_EVAL
     return _optimise(par, X, y, base, max_evaluations, min_gain)
 
 
-def _optimise(par: _Parametrised, X, y, base: TunedFeatures, max_evaluations, min_gain):
+def _optimise(par: Parametrised, X, y, base: TunedFeatures, max_evaluations, min_gain):
+    """Block passes (the constants of one feature at a time, the others' columns still in
+    the least squares), then one joint pass; each pass is kept only when it passes
+    :func:`_verdict` and lowers the RMSE."""
     theta0 = np.asarray(par.values, dtype=float)
     problem = _Problem(par, X, y, theta0)
     start = problem.residual(theta0)
     if start is None:
         return _replace(base, n_constants=theta0.size, reason="non-finite")
-    problem.free = _identifiable(start[1], theta0)
-    done = _replace(base, n_constants=int(problem.free.size))
-    if problem.free.size == 0:
-        return _replace(done, reason="no constants")
+    free = _identifiable(start[1], start[2], theta0)
+    if free.size == 0:
+        return _replace(base, reason="no constants")
+    owners = problem.owner[free]
+    blocks = [free[owners == i] for i in np.unique(owners)] if np.unique(owners).size > 1 else []
+    share = max(BLOCK_EVALUATIONS, max_evaluations // (2 * max(len(blocks), 1)))
+    theta, best, reason = theta0, None, "not better"
+    for k, block in enumerate(blocks + [free]):
+        left = max_evaluations - problem.n_calls
+        if left < 1:
+            break
+        trial = _solve(problem, theta, block, left if k == len(blocks) else min(share, left))
+        verdict, fit = _verdict(par, problem, X, y, trial)
+        if verdict == "ok" and fit[2] < (base.rmse_before if best is None else best[2]) * (
+                1.0 - min_gain):
+            theta, best, reason = trial, fit, "improved"
+        elif best is None:
+            reason = "not better" if verdict == "ok" else verdict
+    done = _replace(base, n_constants=int(free.size), n_evaluations=problem.n_calls)
+    if best is None:
+        return _replace(done, reason=reason)
+    moved = tuple((float(theta0[j]), float(theta[j])) for j in free)
+    return _replace(done, features=par.trees_at(theta), coefficients=best[0],
+                    intercept=best[1], rmse=best[2], accepted=True, reason="improved",
+                    constants=moved)
+
+
+def _solve(problem: _Problem, theta: np.ndarray, free: np.ndarray, budget: int) -> np.ndarray:
+    """``theta`` with the constants ``free`` optimised (trust-region LM, ``budget`` runs)."""
+    problem.theta0, problem.free = theta, free
     try:
         with np.errstate(all="ignore"):
-            sol = least_squares(problem.fun, theta0[problem.free], jac=problem.jac,
-                                method="trf", x_scale="jac", max_nfev=max_evaluations,
-                                ftol=1e-12, xtol=1e-12, gtol=1e-12)
-        theta = problem.full(sol.x)
+            sol = least_squares(problem.fun, theta[free], jac=problem.jac, method="trf",
+                                x_scale="jac", max_nfev=budget, ftol=1e-12, xtol=1e-12,
+                                gtol=1e-12)
+        return problem.full(sol.x)
     except (ValueError, np.linalg.LinAlgError):
-        theta = theta0
-    done = _replace(done, n_evaluations=problem.n_calls)
+        return theta
+
+
+def _verdict(par: Parametrised, problem: _Problem, X, y, theta):
+    """``("ok", (coef, b0, rmse))`` when the model at ``theta`` is acceptable, else the
+    reason it is not and None."""
     F, G, _ = par.evaluate(X, theta)
     if not _finite(F):
-        return _replace(done, reason="non-finite")
+        return "non-finite", None
     if not np.array_equal(par.codes(G), problem.codes0):
-        return _replace(done, reason="branch switch")
+        return "branch switch", None
     coef, b0, rmse, _ = stable_lstsq(F, y)
     if not (np.isfinite(rmse) and np.all(np.isfinite(coef)) and np.isfinite(b0)):
-        return _replace(done, reason="non-finite")
+        return "non-finite", None
     if _largest_term(F, coef) > problem.term_cap:
-        return _replace(done, reason="cancelling terms")
-    if not rmse < base.rmse_before * (1.0 - min_gain):
-        return _replace(done, reason="not better")
-    moved = tuple((float(theta0[j]), float(theta[j])) for j in problem.free)
-    return _replace(done, features=par.trees_at(theta), coefficients=coef, intercept=b0,
-                    rmse=rmse, accepted=True, reason="improved", constants=moved)
+        return "cancelling terms", None
+    return "ok", (coef, b0, rmse)
 
 
-def _identifiable(J: np.ndarray, theta0: np.ndarray, rtol: float = 1e-7) -> np.ndarray:
-    """Indices of constants whose projected Jacobian columns are independent (modified
-    Gram--Schmidt), those other than +-1 first: ``1 + 0.5*x**2`` in a denominator tunes
+def _identifiable(J: np.ndarray, raw: np.ndarray, theta0: np.ndarray,
+                  rtol: float = 1e-7) -> np.ndarray:
+    """Indices of constants whose projected Jacobian columns ``J`` are independent (modified
+    Gram--Schmidt, relative to the norms ``raw`` of the columns before the projection on
+    the features' complement), those other than +-1 first: ``1 + 0.5*x**2`` in a denominator tunes
     the ``0.5`` and keeps the ``1`` (scaling both changes nothing the coefficient does not
     absorb), and a constant that is only a scale of its feature stays as it is."""
     order = sorted(range(theta0.size), key=lambda j: (abs(abs(theta0[j]) - 1.0) < 1e-12, j))
-    scale = max(float(np.max(np.linalg.norm(J, axis=0))), 1e-300) if J.size else 1.0
     basis: list[np.ndarray] = []
     free = []
     for j in order:
         v = J[:, j].astype(float).copy()
-        norm0 = float(np.linalg.norm(v))
         for q in basis:
             v -= (q @ v) * q
         norm = float(np.linalg.norm(v))
-        if norm > rtol * max(norm0, 1e-300) and norm > 1e-12 * scale:
+        if norm > rtol * raw[j] and norm > 0:
             basis.append(v / norm)
             free.append(j)
     return np.asarray(sorted(free), dtype=np.int64)
@@ -324,7 +246,7 @@ def _identifiable(J: np.ndarray, theta0: np.ndarray, rtol: float = 1e-7) -> np.n
 class _Problem:
     """The projected residual and its Kaufman Jacobian, from one program run per point."""
 
-    def __init__(self, par: _Parametrised, X, y, theta0):
+    def __init__(self, par: Parametrised, X, y, theta0):
         self.par, self.X, self.y = par, X, y
         self.owner = np.asarray(par.owner, dtype=np.int64)
         F0, G0, _ = par.evaluate(X, theta0)
@@ -358,7 +280,7 @@ class _Problem:
                 dA = np.where(np.isfinite(D), D, 0.0) * coef[self.owner]
                 dA -= dA.mean(axis=0)
                 J = -(dA - U @ (U.T @ dA))
-                value = (r, np.where(np.isfinite(J), J, 0.0))
+                value = (r, np.where(np.isfinite(J), J, 0.0), np.linalg.norm(dA, axis=0))
         self._key, self._value = key, value
         return value
 

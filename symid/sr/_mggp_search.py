@@ -564,7 +564,7 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
     (trees, coef, intercept, rmse), tuning = tune_elites(
         final, archive, np.asarray(X, dtype=float), np.asarray(y, dtype=float), variables,
         pop.quantum, fixed, finalize,
-        None if cadence is None else cadence.deadline.remaining)
+        None if cadence is None else cadence.deadline.remaining, config.max_depth)
     counters = pop.counters
     return MGGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,

@@ -321,7 +321,8 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     (trees, coef, intercept, rmse), tuning = tune_elites(
         final, archive, pop.X, y, variables, quantum, fixed, finalize,
         None if cadence is None
-        else lambda: cadence.deadline.remaining() - cadence.reserve / tune_share)
+        else lambda: cadence.deadline.remaining() - cadence.reserve / tune_share,
+        config.max_depth)
     return SNGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
         complexity=int(sum(t.size for t in trees)), history=tuple(history),

@@ -17,10 +17,12 @@ import time
 import numpy as np
 
 from symid.expr import compile_trees
-from symid.sr._constants import tune_constants
+from symid.sr._constants import stable_lstsq, tune_constants
 
 MAX_ELITES = 6
 """Most elites tuned at the end of a run (the best by untuned RMSE, then the most recent)."""
+SUBMODEL_SIZES = (1, 2, 3)
+"""Sizes of the final model's backward-stepwise submodels tuned as candidates too."""
 
 
 class EliteArchive:
@@ -44,8 +46,9 @@ class EliteArchive:
 
 
 def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, finalize,
-                time_left=None) -> tuple[tuple, dict]:
-    """The best of the run's final model and its tuned elites, and what tuning did.
+                time_left=None, max_depth=None) -> tuple[tuple, dict]:
+    """The best of the run's final model, its small submodels and its elites, all tuned,
+    and what tuning did.
 
     Parameters
     ----------
@@ -64,6 +67,8 @@ def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, f
     time_left : callable or None
         Seconds left in the run's budget for tuning; a candidate is tuned only while
         some are left.
+    max_depth : int or None
+        The search's deepest tree (inserted argument scales keep within it).
 
     Returns
     -------
@@ -82,7 +87,7 @@ def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, f
         if time_left is not None and time_left() <= 0:
             break
         trees, coef, b0, rmse = candidate
-        out = tune_constants(trees, X, y, variables)
+        out = tune_constants(trees, X, y, variables, max_depth=max_depth)
         info["n_tuned"] += 1
         if out.accepted:
             info["n_improved"] += 1
@@ -97,8 +102,10 @@ def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, f
 
 
 def _candidates(final, archive, X, y, variables, quantum, fixed, finalize):
-    """The final model, then each archived elite, finalized on the run's rows."""
+    """The final model, its small backward-stepwise submodels, then each archived elite,
+    finalized on the run's rows."""
     yield final
+    yield from _submodels(final, X, y, variables, fixed)
     for _, trees, columns in archive.items:
         if columns is None:
             columns = (compile_trees(trees, variables).evaluate(X).T if trees
@@ -118,6 +125,28 @@ def _refinalize(out, X, y, variables, quantum, fixed, finalize):
     if np.floor(again[3] / quantum) <= np.floor(out.rmse / quantum) and np.isfinite(again[3]):
         return again
     return (trees, out.coefficients, out.intercept, out.rmse)
+
+
+def _submodels(final, X, y, variables, fixed, sizes=SUBMODEL_SIZES):
+    """The backward-stepwise submodels of ``final`` with ``sizes`` evolved features (each
+    step drops the feature whose removal raises the least-squares RMSE least): on clean
+    data one tuned feature can be the whole model, which the joint tuning of ten
+    features, most of them junk, misses."""
+    trees = list(final[0])
+    if len(trees) <= min(sizes):
+        return
+    F = compile_trees(trees, variables).evaluate(X).T
+    held = [j for j, t in enumerate(trees) if t in fixed]
+    keep = [j for j in range(len(trees)) if j not in held]
+    found = []
+    while len(keep) > 1:
+        costs = [stable_lstsq(F[:, held + [k for k in keep if k != j]], y)[2] for j in keep]
+        keep = [k for i, k in enumerate(keep) if i != int(np.argmin(costs))]
+        if len(keep) in sizes:
+            found.append(sorted(held + keep))
+    for idx in found:
+        coef, b0, rmse, _ = stable_lstsq(F[:, idx], y)
+        yield [trees[j] for j in idx], coef, b0, rmse
 
 
 def _key(model, quantum) -> tuple:
