@@ -34,10 +34,13 @@ BLOCK_EVALUATIONS = 8
 """Least evaluations a pass over one feature's constants may take."""
 HUGE = 1e150
 """Feature values beyond this magnitude count as overflow."""
-TERM_RATIO = 10.0
-"""A tuning may not make a term ``|b_i F_i|`` larger than this many times the target's
-range on a training row (nor larger than the largest term before it, if that is more):
-terms that cancel are rejected, not created."""
+TERM_RATIO = 4.0
+"""A tuning may not make the model's gross size, ``|b0| + sum_i |b_i F_i|`` on a training
+row, larger than this many times the target's range (or largest magnitude), nor larger
+than it was before if that is more: terms that cancel (``17*cos(0.18*x*y) - 17``) are not
+created."""
+
+
 @dataclass(frozen=True)
 class TunedFeatures:
     """What :func:`tune_constants` returns.
@@ -217,7 +220,7 @@ def _verdict(par: Parametrised, problem: _Problem, X, y, theta):
     coef, b0, rmse, _ = stable_lstsq(F, y)
     if not (np.isfinite(rmse) and np.all(np.isfinite(coef)) and np.isfinite(b0)):
         return "non-finite", None
-    if _largest_term(F, coef) > problem.term_cap:
+    if _gross(F, coef, b0) > problem.term_cap:
         return "cancelling terms", None
     return "ok", (coef, b0, rmse)
 
@@ -251,9 +254,10 @@ class _Problem:
         self.owner = np.asarray(par.owner, dtype=np.int64)
         F0, G0, _ = par.evaluate(X, theta0)
         self.codes0 = par.codes(G0)
-        self.term_cap = TERM_RATIO * max(float(np.ptp(y)), 1e-300)
+        self.term_cap = TERM_RATIO * max(float(np.ptp(y)), float(np.max(np.abs(y))), 1e-300)
         if _finite(F0):
-            self.term_cap = max(self.term_cap, _largest_term(F0, stable_lstsq(F0, y)[0]))
+            fit0 = stable_lstsq(F0, y)
+            self.term_cap = max(self.term_cap, _gross(F0, fit0[0], fit0[1]))
         self.theta0 = np.asarray(theta0, dtype=float)
         self.free = np.arange(self.theta0.size)
         self.n_calls = 0
@@ -275,7 +279,7 @@ class _Problem:
         value = None
         if _finite(F) and np.array_equal(self.par.codes(G), self.codes0):
             coef, b0, _, U = stable_lstsq(F, self.y)
-            if np.all(np.isfinite(coef)) and _largest_term(F, coef) <= self.term_cap:
+            if np.all(np.isfinite(coef)) and _gross(F, coef, b0) <= self.term_cap:
                 r = self.y - b0 - F @ coef
                 dA = np.where(np.isfinite(D), D, 0.0) * coef[self.owner]
                 dA -= dA.mean(axis=0)
@@ -295,12 +299,12 @@ class _Problem:
         return value[1][:, self.free]
 
 
-def _largest_term(F: np.ndarray, coef: np.ndarray) -> float:
-    """``max |b_i (F_i - mean F_i)|`` over rows and features (the intercept takes the
-    means)."""
+def _gross(F: np.ndarray, coef: np.ndarray, b0: float) -> float:
+    """``max over rows of |b0| + sum_i |b_i F_i|``: the model's size before its terms
+    cancel (``17*cos(0.18*x*y) - 17`` is 34 where it predicts 0)."""
     if F.shape[1] == 0:
-        return 0.0
-    return float(np.max(np.abs((F - F.mean(axis=0)) * coef)))
+        return abs(b0)
+    return abs(b0) + float(np.max(np.abs(F * coef).sum(axis=1)))
 
 
 def _finite(F: np.ndarray) -> bool:
