@@ -161,8 +161,9 @@ def test_tuned_model_round_trips_through_json(tmp_path):
 ])
 def test_estimators_tune_and_are_never_worse_than_without(cls, kw):
     t, y = _decay(noise=0.0, seed=5, n=60)
-    off = cls(functions="+,-,*,exp", tune_constants=False, random_state=0, **kw).fit(t, y)
-    on = cls(functions="+,-,*,exp", tune_constants=True, random_state=0, **kw).fit(t, y)
+    kw = {**kw, "functions": "+,-,*,exp", "random_state": 0, "validation_fraction": 0}
+    off = cls(tune_constants=False, **kw).fit(t, y)
+    on = cls(tune_constants=True, **kw).fit(t, y)
     assert off.results_[0].tuning is None
     info = on.results_[0].tuning
     assert info["n_tuned"] >= 1 and info["rmse_after"] <= info["rmse_before"]

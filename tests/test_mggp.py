@@ -106,8 +106,9 @@ def test_same_seed_same_model():
 
 def test_restarts_do_not_depend_on_n_jobs():
     X, y = _problem(noise=0.05)
-    serial = _small(n_restarts=3, n_jobs=1, random_state=7).fit(X, y)
-    threads = _small(n_restarts=3, n_jobs=2, random_state=7).fit(X, y)
+    # validation_fraction=0: the restarts' own models, not a front's pick among them
+    serial = _small(n_restarts=3, n_jobs=1, random_state=7, validation_fraction=0).fit(X, y)
+    threads = _small(n_restarts=3, n_jobs=2, random_state=7, validation_fraction=0).fit(X, y)
     assert serial.equation_ == threads.equation_
     np.testing.assert_array_equal(serial.predict(X), threads.predict(X))
     for a, b in zip(serial.results_, threads.results_, strict=True):

@@ -152,8 +152,9 @@ def test_different_seeds_explore_differently():
 
 def test_restarts_do_not_depend_on_n_jobs():
     X, y = _problem()
-    serial = _small(n_restarts=3, n_jobs=1, random_state=7).fit(X, y)
-    threads = _small(n_restarts=3, n_jobs=2, random_state=7).fit(X, y)
+    # validation_fraction=0: the restarts' own models, not a front's pick among them
+    serial = _small(n_restarts=3, n_jobs=1, random_state=7, validation_fraction=0).fit(X, y)
+    threads = _small(n_restarts=3, n_jobs=2, random_state=7, validation_fraction=0).fit(X, y)
     assert serial.equation_ == threads.equation_
     np.testing.assert_array_equal(serial.predict(X), threads.predict(X))
     assert len(serial.results_) == len(threads.results_) == 3
@@ -164,7 +165,7 @@ def test_restarts_do_not_depend_on_n_jobs():
 
 def test_restarts_pick_the_best_run():
     X, y = _problem()
-    est = _small(n_restarts=3, random_state=1).fit(X, y)
+    est = _small(n_restarts=3, random_state=1, validation_fraction=0).fit(X, y)
     best = min(est.results_, key=lambda r: (r.rmse, r.complexity))
     assert est.rmse_ <= best.rmse + 1e-10 * np.std(y)
 

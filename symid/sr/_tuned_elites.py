@@ -19,8 +19,10 @@ import numpy as np
 from symid.expr import compile_trees
 from symid.sr._constants import stable_lstsq, tune_constants
 
-MAX_ELITES = 6
-"""Most elites tuned at the end of a run (the best by untuned RMSE, then the most recent)."""
+MAX_ELITES = 2
+"""Most restart elites tuned at the end of a run (the best by untuned RMSE)."""
+RUN_EVALUATIONS = 40
+"""Model evaluations the tuning of one candidate may take at the end of a run."""
 SUBMODEL_SIZES = (1, 2, 3)
 """Sizes of the final model's backward-stepwise submodels tuned as candidates too."""
 
@@ -87,7 +89,8 @@ def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, f
         if time_left is not None and time_left() <= 0:
             break
         trees, coef, b0, rmse = candidate
-        out = tune_constants(trees, X, y, variables, max_depth=max_depth)
+        out = tune_constants(trees, X, y, variables, max_depth=max_depth,
+                             max_evaluations=RUN_EVALUATIONS)
         info["n_tuned"] += 1
         if out.accepted:
             info["n_improved"] += 1
