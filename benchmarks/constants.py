@@ -14,7 +14,11 @@ Sections
    tuning happens when it ends), on clean and noisy data.  Recovered, clean: RMSE on
    fresh rows below 1e-6 of the target's spread.  Recovered, noisy: RMSE against the
    noise-free target on fresh rows within 1.5x that of least squares on the true form
-   (``scipy.optimize.curve_fit``, same rows), with at most 3 features.
+   (``scipy.optimize.curve_fit``, same rows), with at most 3 features.  The estimator's
+   other settings are its defaults (the accuracy--complexity front on held-out rows
+   included).  "front+tune": the tuned fit's backward-stepwise submodels of 1-3 features,
+   each through :func:`symid.sr.tune_model` on all rows, the smallest whose training RMSE
+   is within 10 % of the best of them -- what tuning the models of a front gives.
 2. Cost: seconds per fit and per generation with and without tuning (the ratio of the
    same runs), the seconds spent tuning, how many elites were tuned, and where the
    chosen model came from (the run's best with tuned constants, or another restart's
@@ -23,6 +27,8 @@ Sections
    coil law, ``d`` in cm, ``c = 1.75`` cm^2, 600 noisy samples on |d| <= 2 cm):
    extrapolation RMSE on 2 <= |d| <= 4 cm of SNGP without / with tuning, of least
    squares on the true form, and of predicting zero.
+4. The clean mobile robot (24 transitions): exact recoveries and seconds per model
+   with and without tuning (an exact fit is not tuned, so it costs nothing there).
 """
 
 from __future__ import annotations
@@ -225,6 +231,33 @@ def _print_magman(runs: list) -> None:
         print(f"       f+t:     {r['eqfront'][:110]}")
 
 
+def robot(seed: int, kw: dict) -> dict:
+    """Clean mobile robot (24 transitions), the three next-state models, both settings."""
+    from symid.systems import make
+
+    robot = make("mobile-robot")
+    X, Y = robot.sample_transitions(24, np.random.default_rng([seed, 0]))
+    Xt, Yt = robot.sample_transitions(1000, np.random.default_rng([seed, 1]))
+    out = {False: [], True: []}
+    for model in range(Y.shape[1]):
+        for tune in (False, True):
+            est = SNGPRegressor(tune_constants=tune, random_state=seed, **kw)
+            t0 = time.perf_counter()
+            est.fit(X, Y[:, model])
+            seconds = time.perf_counter() - t0
+            err = float(np.sqrt(np.mean((est.predict(Xt) - Yt[:, model]) ** 2)))
+            out[tune].append((err < 1e-8, seconds))
+    return out
+
+
+def _print_robot(runs: list) -> None:
+    print("\n4. Clean mobile robot, 24 transitions, x/y/phi models (SNGP defaults)")
+    for tune in (False, True):
+        fits = [f for r in runs for f in r[tune]]
+        print(f"  tune_constants={tune!s:5s}: {sum(ok for ok, _ in fits)}/{len(fits)} exact, "
+              f"median {fmt(median([s for _, s in fits]))} s per model")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=5)
@@ -243,6 +276,7 @@ def main(argv=None) -> None:
     _print_reachability(results, n_seeds)
     _print_cost(results)
     _print_magman([magman_force(s, kw) for s in range(n_seeds)])
+    _print_robot([robot(s, kw) for s in range(n_seeds)])
 
 
 if __name__ == "__main__":

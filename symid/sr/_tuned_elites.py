@@ -24,7 +24,8 @@ MAX_ELITES = 2
 RUN_EVALUATIONS = 40
 """Model evaluations the tuning of one candidate may take at the end of a run."""
 SUBMODEL_SIZES = (1, 2, 3)
-"""Sizes of the final model's backward-stepwise submodels tuned as candidates too."""
+"""Sizes of the final model's submodels tuned as candidates too (size 1: every feature
+alone; sizes 2 and 3: the backward-stepwise ones)."""
 
 
 class EliteArchive:
@@ -131,21 +132,21 @@ def _refinalize(out, X, y, variables, quantum, fixed, finalize):
 
 
 def _submodels(final, X, y, variables, fixed, sizes=SUBMODEL_SIZES):
-    """The backward-stepwise submodels of ``final`` with ``sizes`` evolved features (each
-    step drops the feature whose removal raises the least-squares RMSE least): on clean
-    data one tuned feature can be the whole model, which the joint tuning of ten
-    features, most of them junk, misses."""
+    """Every single feature of ``final``, and its backward-stepwise submodels with the
+    other ``sizes`` of evolved features (each step drops the feature whose removal raises
+    the least-squares RMSE least): on clean data one tuned feature can be the whole
+    model, which the joint tuning of ten features, most of them junk, misses."""
     trees = list(final[0])
     if len(trees) <= min(sizes):
         return
     F = compile_trees(trees, variables).evaluate(X).T
     held = [j for j, t in enumerate(trees) if t in fixed]
     keep = [j for j in range(len(trees)) if j not in held]
-    found = []
+    found = [sorted(held + [j]) for j in keep] if 1 in sizes else []
     while len(keep) > 1:
         costs = [stable_lstsq(F[:, held + [k for k in keep if k != j]], y)[2] for j in keep]
         keep = [k for i, k in enumerate(keep) if i != int(np.argmin(costs))]
-        if len(keep) in sizes:
+        if len(keep) in sizes and len(keep) > 1:
             found.append(sorted(held + keep))
     for idx in found:
         coef, b0, rmse, _ = stable_lstsq(F[:, idx], y)
