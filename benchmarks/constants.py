@@ -20,9 +20,10 @@ Sections
    each through :func:`symid.sr.tune_model` on all rows, the smallest whose training RMSE
    is within 10 % of the best of them -- what tuning the models of a front gives.
 2. Cost: seconds per fit and per generation with and without tuning (the ratio of the
-   same runs), the seconds spent tuning, how many elites were tuned, and where the
-   chosen model came from (the run's best with tuned constants, or another restart's
-   elite that won once tuned).
+   same runs), the seconds spent tuning, how many candidates were tuned, in how many
+   fits tuning improved one, and where the run's chosen model came from ("won f/s/e":
+   the run's best model, tuned or not / one of its 1-3-feature submodels, tuned / another
+   restart's elite, tuned); "f+t s": seconds of the front+tune step.
 3. The magnetic-levitation force of the issue, ``f = a*d/(d**2 + c)**3`` (the magman
    coil law, ``d`` in cm, ``c = 1.75`` cm^2, 600 noisy samples on |d| <= 2 cm):
    extrapolation RMSE on 2 <= |d| <= 4 cm of SNGP without / with tuning, of least
@@ -177,7 +178,7 @@ def _print_cost(results: dict) -> None:
     print("\n2. Cost (medians over the seeds; ratio = with / without, same runs)")
     print(f"{'case':22s} {'data':6s} {'s/fit w/o':>9s} {'s/fit w/':>9s} {'ratio':>6s} "
           f"{'ms/gen w/o':>10s} {'ms/gen w/':>9s} {'tune s':>7s} {'elites':>6s} "
-          f"{'improved':>8s} {'from elite':>10s} {'f+t s':>6s}")
+          f"{'improved':>8s} {'won f/s/e':>10s} {'f+t s':>6s}")
     for (name, noisy), runs in results.items():
         tun = [r[True]["tuning"] for r in runs]
         ratio = median([r[True]["seconds"] / r[False]["seconds"] for r in runs])
@@ -189,8 +190,14 @@ def _print_cost(results: dict) -> None:
               f"{fmt(median([t['seconds'] for t in tun])):>7s} "
               f"{median([t['n_tuned'] for t in tun]):>6.3g} "
               f"{sum(t['n_improved'] > 0 for t in tun):>8d} "
-              f"{sum(t['from_elite'] for t in tun):>10d} "
+              f"{_won(tun):>10s} "
               f"{fmt(median([r['front']['seconds'] for r in runs])):>6s}")
+
+
+def _won(tunings) -> str:
+    """How often the chosen model was the run's best (f), a submodel (s), an elite (e)."""
+    return "/".join(str(sum(t["won_by"] == k for t in tunings))
+                    for k in ("final", "submodel", "elite"))
 
 
 def magman_force(seed: int, kw: dict) -> dict:

@@ -77,16 +77,18 @@ def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, f
     -------
     (trees, coef, b0, rmse), dict
         The chosen model, and ``{"n_tuned", "n_improved", "seconds", "rmse_before",
-        "rmse_after", "from_elite"}``.
+        "rmse_after", "from_elite", "won_by"}``; ``won_by`` is ``"final"`` (the run's best
+        model, tuned or not), ``"submodel"`` (one of its small submodels) or ``"elite"``
+        (another restart's model).
     """
     start = time.perf_counter()
     info = {"n_tuned": 0, "n_improved": 0, "seconds": 0.0, "rmse_before": float(final[3]),
-            "rmse_after": float(final[3]), "from_elite": False}
+            "rmse_after": float(final[3]), "from_elite": False, "won_by": "final"}
     if not archive.enabled or final[3] < quantum:
         return final, info
     best, best_key = final, _key(final, quantum)
-    for k, candidate in enumerate(_candidates(final, archive, X, y, variables, quantum,
-                                              fixed, finalize)):
+    for kind, candidate in _candidates(final, archive, X, y, variables, quantum, fixed,
+                                       finalize):
         if time_left is not None and time_left() <= 0:
             break
         trees, coef, b0, rmse = candidate
@@ -99,7 +101,7 @@ def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, f
         key = _key(candidate, quantum)
         if key < best_key:
             best, best_key = candidate, key
-            info["from_elite"] = k > 0
+            info["from_elite"], info["won_by"] = kind == "elite", kind
     info["rmse_after"] = float(best[3])
     info["seconds"] = time.perf_counter() - start
     return best, info
@@ -108,8 +110,8 @@ def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, f
 def _candidates(final, archive, X, y, variables, quantum, fixed, finalize):
     """The final model, its small backward-stepwise submodels, then each archived elite,
     finalized on the run's rows."""
-    yield final
-    yield from _submodels(final, X, y, variables, fixed)
+    yield "final", final
+    yield from (("submodel", m) for m in _submodels(final, X, y, variables, fixed))
     for _, trees, columns in archive.items:
         if columns is None:
             columns = (compile_trees(trees, variables).evaluate(X).T if trees
@@ -118,7 +120,7 @@ def _candidates(final, archive, X, y, variables, quantum, fixed, finalize):
             continue
         candidate = finalize(trees, columns, y, quantum, fixed)
         if list(candidate[0]) != list(final[0]):
-            yield candidate
+            yield "elite", candidate
 
 
 def _refinalize(out, X, y, variables, quantum, fixed, finalize):
