@@ -95,9 +95,9 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         an upper bound.  ``0`` (or fewer than 8 rows) keeps the papers' rule: the search
         sees every row and the model is its whole model.
     tune_constants : bool, default=True
-        Tune the constants inside the genes of the run's elites (each restart's best
-        individual and the run's best) when a run ends, and keep the best tuned model,
-        as :class:`SNGPRegressor` does (:func:`symid.sr.tune_constants`).
+        When a run ends, tune the constants inside the genes of its best individual, of
+        its small submodels and of two restarts' best individuals, and keep the best tuned
+        model, as :class:`SNGPRegressor` does (:func:`symid.sr.tune_constants`).
 
     Attributes
     ----------

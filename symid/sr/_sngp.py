@@ -102,12 +102,16 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         an upper bound.  ``0`` (or fewer than 8 rows) keeps the papers' rule: the search
         sees every row and the model is its whole model.
     tune_constants : bool, default=True
-        Tune the constants inside the features (nonlinear least squares by variable
-        projection, :func:`symid.sr.tune_constants`) of the run's elites -- the model each
-        restart ends with and the run's best -- when a run ends, and keep the best tuned
-        one: ``exp(-0.73*t)`` or ``x*y/(1 + 0.37*x**2)`` are reachable from the constant
-        set (0.5, 1, 2).  A tuning never raises the training RMSE nor moves a protected
-        operator to another branch on the training rows; an exact fit is not tuned.
+        When a run ends, tune the constants inside the features (nonlinear least squares
+        by variable projection, :func:`symid.sr.tune_constants`) of its best model, of each
+        of that model's features alone and its 2- and 3-feature stepwise submodels, and of
+        the best two models other restarts ended with; the best tuned one (training RMSE,
+        then size) is the run's model: ``exp(-0.73*t)``, ``x*y/(1 + 0.37*x**2)`` or
+        ``a*x/(x**2 + 1.75)**3`` are reachable from the constant set (0.5, 1, 2).  A
+        tuning never raises the training RMSE, never moves a protected operator to another
+        branch on the training rows and never makes terms that cancel.  An exact fit is not
+        tuned (no cost); otherwise it costs about 0.5-1.5 s a fit on 200 rows on a loaded
+        machine (``benchmarks/constants.py``), within ``time_limit``.
 
     Attributes
     ----------
