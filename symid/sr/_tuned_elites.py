@@ -5,7 +5,10 @@ a tuned constant cannot go back into the population.  Instead a run keeps an arc
 elites -- the model a restart ends with, before its population is replaced, and the
 run's best -- and when the search ends, each elite is refitted (:func:`finalize`), its
 constants are tuned (:func:`symid.sr._constants.tune_constants`), and the best tuned
-model (quantised training RMSE, then complexity) is the run's result.  A structure that
+model (quantised training RMSE, then complexity) is the run's result.  The run's best
+model is tuned with each of its features alone and with its 2- and 3-feature
+backward-stepwise submodels too: a single tuned feature can be an exact model that the
+joint tuning of ten features, most of them junk, does not reach.  A structure that
 lost to the best one with the set's constants can win once its constants are tuned
 (``x*y/(1 + 0.37*x**2)`` found as ``x*y/(1 + 0.5*x**2)`` in a restart that stalled).
 """
