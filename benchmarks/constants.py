@@ -26,7 +26,8 @@ Sections
    restart's elite, tuned); "f+t s": seconds of the front+tune step.
 3. The magnetic-levitation force of the issue, ``f = a*d/(d**2 + c)**3`` (the magman
    coil law, ``d`` in cm, ``c = 1.75`` cm^2, 600 noisy samples on |d| <= 2 cm):
-   extrapolation RMSE on 2 <= |d| <= 4 cm of SNGP without / with tuning, of least
+   extrapolation RMSE on 2 <= |d| <= 4 cm of SNGP without / with tuning, of front+tune,
+   of ``tune_constants`` given the true structure with ``c`` starting at 2, of least
    squares on the true form, and of predicting zero.
 4. The clean mobile robot (24 transitions): exact recoveries and seconds per model
    with and without tuning (an exact fit is not tuned, so it costs nothing there).
@@ -44,7 +45,7 @@ from _machine import fmt, load_average, median
 from scipy.optimize import curve_fit
 
 from symid.expr import LinearModel
-from symid.sr import SNGPRegressor, tune_model
+from symid.sr import SNGPRegressor, tune_constants, tune_model
 from symid.sr._constants import stable_lstsq
 
 
@@ -210,6 +211,9 @@ def magman_force(seed: int, kw: dict) -> dict:
     y = clean + 0.02 * float(np.max(np.abs(clean))) * rng.standard_normal(600)
     out = {"true form": _true_form_rmse(case, d, y, far, clean_far),
            "zero": float(np.sqrt(np.mean(clean_far**2)))}
+    given = tune_constants(["x/cube(square(x) + 2)"], d, y, ["x"])   # c from 2
+    model = LinearModel(given.intercept, given.coefficients, given.features, ["x"])
+    out["structure"] = float(np.sqrt(np.mean((model.predict(far) - clean_far) ** 2)))
     for tune in (False, True):
         est, _ = _fit(case, d, y, tune, seed, kw)
         with np.errstate(all="ignore"):
@@ -229,9 +233,10 @@ def _print_magman(runs: list) -> None:
     ref = median([r["true form"] for r in runs])
     for label, key in (("SNGP without tuning", False), ("SNGP with tuning", True),
                        ("front+tune", "front"),
+                       ("tune_constants, true structure", "structure"),
                        ("least squares, true form", "true form"), ("predict zero", "zero")):
         value = median([r[key] for r in runs])
-        print(f"  {label:26s} {fmt(value):>10s}   ({fmt(value / ref)} x the true form)")
+        print(f"  {label:30s} {fmt(value):>10s}   ({fmt(value / ref)} x the true form)")
     for r in runs[:2]:
         print(f"  e.g. without: {r['eqFalse'][:110]}")
         print(f"       with:    {r['eqTrue'][:110]}")
