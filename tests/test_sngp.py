@@ -152,7 +152,7 @@ def test_different_seeds_explore_differently():
 
 def test_restarts_do_not_depend_on_n_jobs():
     X, y = _problem()
-    # validation_fraction=0: the restarts' own models, not a front's pick among them
+    # the papers' rule (no front): model_ is the best restart's model as it is
     serial = _small(n_restarts=3, n_jobs=1, random_state=7, validation_fraction=0).fit(X, y)
     threads = _small(n_restarts=3, n_jobs=2, random_state=7, validation_fraction=0).fit(X, y)
     assert serial.equation_ == threads.equation_
