@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python benchmarks/constants.py            # 5 seeds per case, a few minutes on 2 cores
+    python benchmarks/constants.py            # 5 seeds per case, ~12 min on 2 loaded cores
     python benchmarks/constants.py --quick    # smoke test (1 seed, small search)
     python benchmarks/constants.py --seeds 10
 
