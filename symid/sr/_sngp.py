@@ -26,6 +26,11 @@ def _check_functions(value):
     return None
 
 
+def check_bool(value):
+    """A parameter check: None when ``value`` is a bool, else what it must be."""
+    return None if isinstance(value, (bool, np.bool_)) else "must be True or False"
+
+
 def _check_constants(value):
     try:
         arr = np.asarray(value, dtype=float).reshape(-1)
@@ -98,6 +103,17 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         (:mod:`symid.sr._front`); it is then refitted on all rows.  ``n_features`` is thus
         an upper bound.  ``0`` (or fewer than 8 rows) keeps the papers' rule: the search
         sees every row and the model is its whole model.
+    tune_constants : bool, default=True
+        When a run ends, tune the constants inside the features (nonlinear least squares
+        by variable projection, :func:`symid.sr.tune_constants`) of its best model, of each
+        of that model's features alone and its 2- and 3-feature stepwise submodels, and of
+        the best two models other restarts ended with; the best tuned one (training RMSE,
+        then size) is the run's model: ``exp(-0.73*t)``, ``x*y/(1 + 0.37*x**2)`` or
+        ``a*x/(x**2 + 1.75)**3`` are reachable from the constant set (0.5, 1, 2).  A
+        tuning never raises the training RMSE, never moves a protected operator to another
+        branch on the training rows and never makes terms that cancel.  An exact fit is not
+        tuned (no cost); otherwise it costs about 0.5-1.5 s a fit on 200 rows on a loaded
+        machine (``benchmarks/constants.py``), within ``time_limit``.
 
     Attributes
     ----------
@@ -166,6 +182,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "verbose": Interval(int, 0, None),
         "prior_features": check_prior_features,
         "validation_fraction": check_fraction,
+        "tune_constants": check_bool,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, n_features=10, max_depth=7,
@@ -173,7 +190,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
-                 validation_fraction=VALIDATION_FRACTION):
+                 validation_fraction=VALIDATION_FRACTION, tune_constants=True):
         self.functions = functions
         self.n_features = n_features
         self.max_depth = max_depth
@@ -189,6 +206,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.prior_features = prior_features
         self.max_search_samples = max_search_samples
         self.validation_fraction = validation_fraction
+        self.tune_constants = tune_constants
 
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
         n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
@@ -196,6 +214,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             **self._search_set(), n_features=n_features + n_prior, n_fixed=n_prior,
             max_depth=self.max_depth, population_size=self.population_size,
             n_epochs=self.n_epochs, epoch_length=self.epoch_length, time_limit=self.time_limit,
+            tune_constants=bool(self.tune_constants),
         )
 
     @staticmethod
