@@ -36,7 +36,8 @@ class FrontMixin:
         groups = [tuple(r.features) + (tuple(getattr(r, "library", ())) if split else ())
                   for r in found]
         entries, chosen = build_front(groups, X, y, variables, split, set(prior_trees),
-                                      quantum, self.random_state, max_terms)
+                                      quantum, self.random_state, max_terms,
+                                      bool(getattr(self, "tune_constants", False)))
         if chosen is None:
             self._set_model(result, variables, target, X, y)
         else:
