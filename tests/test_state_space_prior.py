@@ -72,7 +72,7 @@ def _brute_force(train, val, prior, seed=0):
     """Validation RMSE_sim and C_c of every candidate, from separately fitted models."""
     rmse, cc = [], []
     for features in X_SETS:
-        m = StateSpaceModel(GrayBoxRegressor(list(features)), states=["x"]).fit(train)
+        m = StateSpaceModel(GrayBoxRegressor(list(features)), states=["x"], refine=None).fit(train)
         rmse.append(m.rmse_sim(val, "x"))
         p = m.predictors_["x"]
         cols = list(p.columns)
@@ -91,7 +91,8 @@ PRIORS = [(turtlebot_prior("x"), 2), (PriorKnowledge([Invariant("x", {"vf": 0.3}
     (CandidatesOnly(), *PRIORS[0])])
 def test_fit_installs_the_candidate_of_algorithm_2(robot, regressor, prior, chosen, tmp_path):
     train, val = robot
-    model = StateSpaceModel(regressor, states=["x"], prior=prior).fit(train, validation=val)
+    model = StateSpaceModel(regressor, states=["x"], prior=prior, refine=None).fit(
+        train, validation=val)
     rmse, cc = _brute_force(train, val, prior)
     plausible = np.flatnonzero(cc <= np.median(cc))
     expected = int(plausible[np.argmin(rmse[plausible])])
@@ -102,7 +103,8 @@ def test_fit_installs_the_candidate_of_algorithm_2(robot, regressor, prior, chos
     assert model.rmse_sim(val, "x") == pytest.approx(rmse[expected], rel=1e-9)
     assert model.models_["x"].model_ is model.models_["x"].candidates_[expected].model
     assert model.equations()["x"] == StateSpaceModel(GrayBoxRegressor(list(X_SETS[chosen])),
-                                                     states=["x"]).fit(train).equations()["x"]
+                                                     states=["x"], refine=None).fit(
+        train).equations()["x"]
     model.save(tmp_path / "m.json")
     back = symid.load(tmp_path / "m.json")
     assert back.equations() == model.equations()
@@ -123,7 +125,7 @@ def test_dict_prior_reaches_the_right_clone(robot):
     pk_x = PriorKnowledge([Invariant("x", {"vf": 0.0, "va": 0.0})])
     sets = (("x", "y", "vf*cos(phi)", "vf*sin(phi)"),)
     model = StateSpaceModel(CandidateRegressor(sets), states=["x", "y"],
-                            prior={"x": pk_x}).fit(train)
+                            prior={"x": pk_x}, validation_fraction=0).fit(train)
     assert model.models_["x"].prior is pk_x
     assert model.models_["y"].prior is None
     assert model.selection_ == {}
@@ -165,7 +167,8 @@ def test_bosngp_state_space_model_with_a_prior_per_state(robot):
     train, val = robot
     est = symid.BOSNGPRegressor(**SMALL)
     priors = {s: turtlebot_prior(s) for s in ("x", "phi")}
-    model = StateSpaceModel(est, prior=priors).fit(train, validation=val)
+    model = StateSpaceModel(est, prior=priors, refine=None, joint_selection=False).fit(
+        train, validation=val)
     assert set(model.selection_) == {"x", "y", "phi"}
     for state, sel in model.selection_.items():
         fitted = model.models_[state]

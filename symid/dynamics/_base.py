@@ -184,13 +184,18 @@ class DynamicModelBase(BaseEstimator):
             setattr(self, k, tuple(v) if isinstance(v, list) else v)
 
 
-def check_prior_use(regressor, priors: dict, validation) -> None:
-    """Refuse validation data or a prior that the regressor cannot use."""
+def check_prior_use(regressor, priors: dict, validation, uses_validation: bool) -> None:
+    """Refuse validation data or a prior that the regressor cannot use.
+
+    ``uses_validation``: whether the fit has a use for validation data (selection
+    among candidates, or the simulation-error refinement of a symbolic model).
+    """
     name = type(regressor).__name__
-    if validation is not None and not offers_candidates(regressor):
+    if validation is not None and not uses_validation:
         raise ValueError(f"validation data serve final model selection among a regressor's "
-                         f"candidate models, and {name} keeps none (no use_candidate); fit "
-                         "without validation and judge the model with rmse_sim(validation)")
+                         f"candidate models and judge a refinement, and {name} keeps none "
+                         "(no use_candidate) and is not refined; fit without validation and "
+                         "judge the model with rmse_sim(validation)")
     if validation is None and any(p is not None for p in priors.values()) and not takes_prior(
             regressor):
         raise ValueError(f"a prior is given but {name} has no 'prior' parameter; use a "

@@ -13,7 +13,10 @@ from symid.dynamics._base import (
     resolve_priors,
     takes_prior,
 )
-from symid.dynamics._selection import Selection, check_validation, select_candidates
+from symid.dynamics._fitting import fit_selected, needs_validation
+from symid.dynamics._holdout import DEFAULT_FRACTION
+from symid.dynamics._refine import DEFAULT_HORIZON
+from symid.dynamics._selection import Selection, check_validation
 from symid.dynamics._settings import check_narx
 from symid.expr import register_kind
 
@@ -45,6 +48,12 @@ class NARXModel(DynamicModelBase):
         (``h``, ``h_1``, ``u``, ...) and constrain the regressor's output.
     random_state : int, default=0
         Seed of the validation constraint samples of final model selection.
+    validation_fraction, refine, refine_horizon, joint_selection
+        As for :class:`StateSpaceModel`: the held-out tail when ``fit`` needs
+        validation data and gets none (default 20 % of each sequence), the
+        simulation-error refinement of the constants (default ``"simulation"``), its
+        free-run windows (default 50 predictions) and the joint choice of several
+        outputs' candidates on their joint free run (default True).
 
     Attributes
     ----------
@@ -53,7 +62,10 @@ class NARXModel(DynamicModelBase):
         Columns of the regressor vector, outputs' lags then inputs' lags.
     Ts_ : float
     selection_ : dict of str to Selection
-        Final model selection per output when ``fit`` got validation data.
+        Final model selection per output when ``fit`` had validation data.
+    refinement_ : Refinement or None
+    validation_source_ : {"given", "tail", None}
+        As for :class:`StateSpaceModel` (not saved).
 
     Examples
     --------
@@ -71,7 +83,8 @@ class NARXModel(DynamicModelBase):
     """
 
     def __init__(self, ny=2, nu=1, regressor=None, outputs=None, target="next", prior=None,
-                 random_state=0):
+                 random_state=0, validation_fraction=DEFAULT_FRACTION, refine="simulation",
+                 refine_horizon=DEFAULT_HORIZON, joint_selection=True):
         self.ny = ny
         self.nu = nu
         self.regressor = regressor
@@ -79,12 +92,22 @@ class NARXModel(DynamicModelBase):
         self.target = target
         self.prior = prior
         self.random_state = random_state
+        self.validation_fraction = validation_fraction
+        self.refine = refine
+        self.refine_horizon = refine_horizon
+        self.joint_selection = joint_selection
 
     def fit(self, data, validation=None) -> NARXModel:
-        """Fit one regressor per output on the lagged regressors of ``data``.
+        """Fit one regressor per output on the lagged regressors of ``data``, then
+        choose and refine the model on simulation error.
 
         ``validation`` (a Dataset) runs final model selection per output, as in
-        :meth:`StateSpaceModel.fit`, for regressors that keep candidate models.
+        :meth:`StateSpaceModel.fit` (diverging candidates rejected; several outputs
+        chosen coordinate-wise on their joint free run), for regressors that keep
+        candidate models, and judges the refinement (``refine``).  Without it, when
+        the fit needs validation data, the tail of ``data`` is held out
+        (``validation_fraction``) and the chosen model's constants are finally
+        re-estimated on all of ``data`` (see ``symid.dynamics._fitting``).
         """
         data = check_dataset(data)
         self._check_settings()
@@ -93,25 +116,32 @@ class NARXModel(DynamicModelBase):
         unknown = [o for o in outs if o not in data.variables]
         if unknown:
             raise ValueError(f"unknown output(s) {unknown}; the dataset has {list(data.variables)}")
-        X, Y = data.lagged(self.ny, self.nu, outs)
-        if self.target == "delta":
-            Y = Y - X[outs].to_numpy()
         self.outputs_, self.inputs_ = tuple(outs), tuple(data.inputs)
         self.angles_ = tuple(a for a in data.angles if a in outs)
         self.Ts_ = float(data.Ts)
-        self.regressor_names_ = tuple(X.columns)
-        columns = {o: list(X.columns) for o in outs}
+        self.regressor_names_ = tuple(lag_names(outs, self.ny)
+                                      + lag_names(list(data.inputs), self.nu))
+        columns = {o: list(self.regressor_names_) for o in outs}
         priors = resolve_priors(self.prior, outs, columns)
         base = self._base_regressor()
-        check_prior_use(base, priors, validation)
+        check_prior_use(base, priors, validation, needs_validation(self, base))
         if validation is not None:
             validation = check_validation(validation, self.outputs_ + self.inputs_)
         params = ({o: {"prior": pk} for o, pk in priors.items()}
                   if self.prior is not None and takes_prior(base) else None)
-        self._fit_variables(X, Y, columns, params)
-        self.selection_ = ({} if validation is None else
-                           select_candidates(self, validation, priors, int(self.random_state)))
+        fit_selected(self, data, validation, columns, params, priors)
         return self
+
+    def _regression_data(self, data):
+        """Lagged regressor rows and the outputs' targets (next value or change)."""
+        X, Y = data.lagged(self.ny, self.nu, list(self.outputs_))
+        if self.target == "delta":
+            Y = Y - X[list(self.outputs_)].to_numpy()
+        return X, Y
+
+    def _tail_limits(self) -> tuple[int, int]:
+        """Fewest samples of a held-out tail and of the part that stays."""
+        return self.lag + 3, self.lag + 2
 
     _META_NAMES = ("outputs_", "inputs_", "angles_", "regressor_names_")
 

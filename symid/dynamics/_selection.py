@@ -19,12 +19,13 @@ candidate models a regressor keeps (``candidates_``, e.g. :class:`symid.BOSNGPRe
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from symid.dynamics._base import check_dataset
 from symid.dynamics._predictor import Predictor
+from symid.dynamics._simulation import modelled, sim_score
 from symid.integrate import SimulationDiverged
 from symid.prior import PriorKnowledge, data_bounds
 
@@ -202,3 +203,65 @@ def select_candidates(model, validation, priors: dict, seed: int = 0) -> dict:
             estimator, model.predictors_[name].columns)
         selections[name] = sel
     return selections
+
+
+JOINT_CANDIDATES = 20   # most candidates of a variable tried in the joint sweep
+JOINT_SWEEPS = 2
+
+
+def _install(model, variable: str, index: int) -> None:
+    estimator = copy.copy(model.models_[variable])
+    estimator.use_candidate(index)
+    model.predictors_[variable] = Predictor.from_estimator(
+        estimator, model.predictors_[variable].columns)
+
+
+def _eligible(sel: Selection) -> list[int]:
+    """Candidates that Algorithm 2 could choose, best RMSE_sim first (at most
+    ``JOINT_CANDIDATES``)."""
+    ok = sel.usable & (sel.c_c <= sel.median_c_c)
+    return [int(i) for i in sel.order if ok[i]][:JOINT_CANDIDATES]
+
+
+def couples(model) -> bool:
+    """Whether the model simulates several variables fed back together."""
+    if hasattr(model, "regressor_names_"):
+        return len(model.outputs_) > 1
+    return len(model.states_) > 1 and len(modelled(model)) == len(model.states_)
+
+
+def select_jointly(model, validation, selections: dict) -> dict:
+    """Coordinate-wise choice of the candidates by the joint free-run score.
+
+    Starting from the per-variable choices of :func:`select_candidates` (each judged
+    with the other variables taken from the data), every variable in turn gets the
+    candidate that minimises :func:`symid.dynamics._simulation.sim_score` on
+    ``validation`` with all variables fed back and the others' current choice in the
+    loop; at most ``JOINT_SWEEPS`` sweeps over the variables, fewer when one changes
+    nothing.  Only candidates that Algorithm 2 could choose take part (RMSE_sim
+    within the variable's range, ``C_c`` at most the median), at most
+    ``JOINT_CANDIDATES`` per variable.  Installs the choice; returns the updated
+    ``{variable: Selection}``.
+    """
+    if not couples(model) or not selections:
+        return selections
+    chosen = {v: sel.index for v, sel in selections.items()}
+    best, _ = sim_score(model, validation)
+    for _ in range(JOINT_SWEEPS):
+        changed = False
+        for v, sel in selections.items():
+            for i in _eligible(sel):
+                if i == chosen[v]:
+                    continue
+                _install(model, v, i)
+                score, _ = sim_score(model, validation)
+                if score < best:
+                    best, chosen[v], changed = score, i, True
+            _install(model, v, chosen[v])
+        if not changed:
+            break
+    for v, i in chosen.items():
+        model.models_[v].use_candidate(i)
+        model.predictors_[v] = Predictor.from_estimator(model.models_[v],
+                                                        model.predictors_[v].columns)
+    return {v: replace(sel, index=chosen[v]) for v, sel in selections.items()}

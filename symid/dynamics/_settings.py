@@ -70,6 +70,20 @@ def check_state_space(model, where: str = "") -> None:
                                    and all(_names(v) for v in inputs.values())):
         _fail(where, "model_inputs", "a mapping of a state to a list of column names", inputs)
     check_int(where, "random_state", model.random_state, 0)
+    check_fitting(model, where)
+
+
+def check_fitting(model, where: str = "") -> None:
+    """The selection and refinement settings both dynamic models share."""
+    fraction = model.validation_fraction
+    if not (isinstance(fraction, Real) and not isinstance(fraction, bool)
+            and 0 <= fraction < 1):
+        _fail(where, "validation_fraction", "a number in [0, 1)", fraction)
+    if model.refine not in (None, "simulation"):
+        _fail(where, "refine", "'simulation' or None", model.refine)
+    check_int(where, "refine_horizon", model.refine_horizon, 1)
+    if not isinstance(model.joint_selection, bool | np.bool_):
+        _fail(where, "joint_selection", "True or False", model.joint_selection)
 
 
 def check_narx(model, where: str = "") -> None:
@@ -79,6 +93,7 @@ def check_narx(model, where: str = "") -> None:
     check_choice(where, "target", model.target, ("next", "delta"))
     check_optional_names(where, "outputs", model.outputs)
     check_int(where, "random_state", model.random_state, 0)
+    check_fitting(model, where)
 
 
 def check_meta(meta: dict, names: tuple[str, ...], where: str = "meta.") -> None:

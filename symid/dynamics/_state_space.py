@@ -13,7 +13,10 @@ from symid.dynamics._base import (
     resolve_priors,
     takes_prior,
 )
-from symid.dynamics._selection import Selection, check_validation, select_candidates
+from symid.dynamics._fitting import fit_selected, needs_validation
+from symid.dynamics._holdout import DEFAULT_FRACTION
+from symid.dynamics._refine import DEFAULT_HORIZON
+from symid.dynamics._selection import Selection, check_validation
 from symid.dynamics._settings import check_state_space
 from symid.expr import register_kind
 
@@ -59,6 +62,23 @@ class StateSpaceModel(DynamicModelBase):
     random_state : int, default=0
         Seed of the constraint samples drawn on the validation data for final model
         selection (the same samples judge every candidate of a state).
+    validation_fraction : float, default=0.2
+        Share of the end of each training sequence held out as validation data when
+        ``fit`` gets none but needs some (a regressor that keeps candidate models, or
+        ``refine="simulation"`` with a symid regressor); the rule is in
+        ``symid.dynamics._holdout``.  0 holds out nothing.
+    refine : {"simulation", None}, default="simulation"
+        ``"simulation"``: after selection, tune the linear constants of the symbolic
+        state models jointly on truncated free runs of ``refine_horizon`` steps
+        (``scipy.optimize.least_squares``), kept only if they lower the validation
+        simulation error.  ``None``: the regressors' least-squares constants.
+    refine_horizon : int, default=50
+        Steps of each free-run window of the refinement.
+    joint_selection : bool, default=True
+        For a model of every state: after each state's candidate is chosen with the
+        other states taken from the data (Algorithm 2), choose again coordinate-wise
+        on the full free run, every state fed back (``select_jointly``).  False keeps
+        the per-state choice of the paper.
 
     Attributes
     ----------
@@ -68,7 +88,12 @@ class StateSpaceModel(DynamicModelBase):
     Ts_ : float
     selection_ : dict of str to Selection
         Final model selection of each state whose regressor kept candidates, when
-        ``fit`` got validation data (empty otherwise); saved with the model.
+        ``fit`` had validation data (empty otherwise); saved with the model.
+    refinement_ : Refinement or None
+        What the simulation-error refinement did (validation score before and after,
+        whether it was kept); not saved.
+    validation_source_ : {"given", "tail", None}
+        Where the validation data of ``fit`` came from; not saved.
 
     References
     ----------
@@ -88,7 +113,9 @@ class StateSpaceModel(DynamicModelBase):
 
     def __init__(self, regressor=None, target="next", integrator="euler", substeps=1,
                  derivative="forward", filter_cutoff=None, states=None, model_inputs=None,
-                 prior=None, random_state=0):
+                 prior=None, random_state=0, validation_fraction=DEFAULT_FRACTION,
+                 refine="simulation", refine_horizon=DEFAULT_HORIZON,
+                 joint_selection=True):
         self.regressor = regressor
         self.target = target
         self.integrator = integrator
@@ -99,10 +126,15 @@ class StateSpaceModel(DynamicModelBase):
         self.model_inputs = model_inputs
         self.prior = prior
         self.random_state = random_state
+        self.validation_fraction = validation_fraction
+        self.refine = refine
+        self.refine_horizon = refine_horizon
+        self.joint_selection = joint_selection
 
     # ------------------------------------------------------------------ fit
     def fit(self, data, validation=None) -> StateSpaceModel:
-        """Fit one regressor per state variable on the one-step transitions of ``data``.
+        """Fit one regressor per state variable on the one-step transitions of ``data``,
+        then choose and refine the model on simulation error.
 
         Parameters
         ----------
@@ -112,31 +144,42 @@ class StateSpaceModel(DynamicModelBase):
             selection (:func:`select_model`, Algorithm 2): for every state whose fitted
             regressor kept ``candidates_`` (e.g. :class:`symid.BOSNGPRegressor`), the
             candidate with the lowest validation RMSE_sim among those whose validation
-            ``C_c`` is at most the median is installed (``use_candidate``).  A state
-            without prior knowledge has ``C_c = 0`` for all: the lowest RMSE_sim wins.
-            Needs a regressor that keeps candidates.
+            ``C_c`` is at most the median is installed (``use_candidate``); a
+            diverging candidate, or one whose RMSE_sim exceeds the state's range, is
+            rejected.  A state without prior knowledge has ``C_c = 0`` for all: the
+            lowest RMSE_sim wins.  A model of every state then chooses its states'
+            candidates coordinate-wise on the full free run.  The validation data also
+            judge the refinement (``refine``).  Without them, when the fit needs
+            some, the tail of ``data`` is held out (``validation_fraction``) and the
+            constants of the chosen model are finally re-estimated on all of
+            ``data`` (see ``symid.dynamics._fitting``).
         """
         data = check_dataset(data)
         self._check_params(data)
-        X, Y = data.transitions(self.target, self.derivative, self.filter_cutoff)
-        if len(X) == 0:
-            raise ValueError("the dataset has no transitions (every sequence has one sample)")
         self.states_, self.inputs_ = tuple(data.states), tuple(data.inputs)
         self.angles_ = tuple(a for a in data.angles if a in data.states)
         self.Ts_ = float(data.Ts)
-        modelled = list(self.states) if self.states is not None else list(data.states)
-        columns = {s: list((self.model_inputs or {}).get(s, X.columns)) for s in modelled}
-        priors = resolve_priors(self.prior, modelled, columns)
+        self._modelled = list(self.states) if self.states is not None else list(data.states)
+        names = list(data.states) + list(data.inputs)
+        columns = {s: list((self.model_inputs or {}).get(s, names)) for s in self._modelled}
+        priors = resolve_priors(self.prior, self._modelled, columns)
         base = self._base_regressor()
-        check_prior_use(base, priors, validation)
+        check_prior_use(base, priors, validation, needs_validation(self, base))
         if validation is not None:
             validation = check_validation(validation, self.states_ + self.inputs_)
         params = ({s: {"prior": pk} for s, pk in priors.items()}
                   if self.prior is not None and takes_prior(base) else None)
-        self._fit_variables(X, Y[modelled], columns, params)
-        self.selection_ = ({} if validation is None else
-                           select_candidates(self, validation, priors, int(self.random_state)))
+        fit_selected(self, data, validation, columns, params, priors)
         return self
+
+    def _regression_data(self, data):
+        """One-step regression rows and the modelled states' targets."""
+        X, Y = data.transitions(self.target, self.derivative, self.filter_cutoff)
+        return X, Y[self._modelled]
+
+    def _tail_limits(self) -> tuple[int, int]:
+        """Fewest samples of a held-out tail and of the part that stays."""
+        return 3, 3
 
     _META_NAMES = ("states_", "inputs_", "angles_")
 
