@@ -1,7 +1,8 @@
 """Noisy variants of the project's protocols for ``benchmarks/real_data.py``.
 
 Per protocol and seed: symid (``SNGPRegressor`` with default settings and the paper's
-function set) beside least squares on the true structure
+function set, the dynamic model's defaults, and the protocol's validation data where it
+has some) beside least squares on the true structure
 (:class:`symid.baselines.GrayBoxRegressor` on the true features, same model class,
 same data).  Reported per variable: symid's model size against the true term count and
 its free-run (RMSE_sim) test error against that of the least-squares fit.
@@ -68,21 +69,26 @@ PROTOCOLS = {
 
 
 def protocol_data(key: str, seed: int):
-    """``(train, [test datasets])`` of one seed."""
+    """``(train, validation or None, [test datasets])`` of one seed.
+
+    The validation data are the protocol's own (TurtleBot's validation sequence, the
+    drone's second figure-8 flight, magman's coil-3 settle run); without them symid
+    holds out the tail of the training record when it needs validation data.
+    """
     if key == "turtlebot":
-        train, _, test = turtlebot_data(seed)
-        return train, [test.select([i]) for i in test.sequence_ids]
+        train, val, test = turtlebot_data(seed)
+        return train, val, [test.select([i]) for i in test.sequence_ids]
     if key == "pendulum":
         train, test = pendulum_data(seed, noise_std=PENDULUM_NOISE)
-        return train, [test]
+        return train, None, [test]
     if key == "hopper":
         train, test = hopper_data(seed, noise_std=HOPPER_NOISE)
-        return train, [test]
+        return train, None, [test]
     if key == "drone":
         train, tests = drone_data(seed)
     else:
         train, tests = magman_data(seed, noise_std=MAGMAN_NOISE)
-    return train, [d for name, d in tests.items() if name != "validation"]
+    return train, tests["validation"], [d for name, d in tests.items() if name != "validation"]
 
 
 def _model(p: Protocol, regressor, variable=None):
@@ -117,10 +123,10 @@ def protocol_seed(key: str, seed: int) -> dict:
     from symid.baselines import GrayBoxRegressor
 
     p = PROTOCOLS[key]
-    train, tests = protocol_data(key, seed)
+    train, validation, tests = protocol_data(key, seed)
     t0 = time.perf_counter()
     model = _model(p, symid.SNGPRegressor(functions=p.functions, random_state=seed,
-                                          n_jobs=1)).fit(train)
+                                          n_jobs=1)).fit(train, validation)
     seconds = (time.perf_counter() - t0) / len(p.variables)
     out = {}
     for v in p.variables:

@@ -106,7 +106,8 @@ def test_split_tail_follows_the_documented_rule(lengths, fraction):
     split = split_tail(data, fraction, min_tail=3, min_head=3)
     tails = [int(round(fraction * n)) for n in lengths]
     own = [t if t >= 3 and n - t >= 3 else 0 for n, t in zip(lengths, tails, strict=True)]
-    if sum(own) == 0 and len(lengths) < 2:
+    n_out = max(1, int(round(fraction * len(lengths))))
+    if sum(own) == 0 and (len(lengths) < 2 or min(lengths[-n_out:]) < 3):
         assert split is None
         return
     head, tail = split
@@ -118,7 +119,6 @@ def test_split_tail_follows_the_documented_rule(lengths, fraction):
                                                                         strict=True)])
         np.testing.assert_array_equal(y_tail, expected)   # the end of every long sequence
     else:                                                 # the last whole sequences
-        n_out = max(1, int(round(fraction * len(lengths))))
         assert tail.sequence_ids == list(range(len(lengths)))[-n_out:]
 
 

@@ -10,7 +10,8 @@ refinement), it holds out the *end* of the record, as system identification does
   for fitting (a shorter sequence stays whole in the fitting part);
 - when no sequence can give a tail that way but the data have several sequences, the
   last ``max(1, round(fraction * n_sequences))`` whole sequences are held out instead
-  (as long as one stays for fitting);
+  (as long as one stays for fitting, and each of them has at least ``min_tail``
+  samples: a validation sequence must be long enough for a free run);
 - otherwise nothing is held out.
 """
 
@@ -58,6 +59,8 @@ def split_tail(data: Dataset, fraction: float = DEFAULT_FRACTION, min_tail: int 
         if len(bounds) < 2:
             return None
         n_out = max(1, int(round(fraction * len(bounds))))
+        if any(b - a < min_tail for _, a, b in bounds[-n_out:]):
+            return None
         head_rows = [np.arange(a, b) for _, a, b in bounds[:-n_out]]
         tail_rows = [np.arange(a, b) for _, a, b in bounds[-n_out:]]
     head = np.concatenate(head_rows)

@@ -54,9 +54,9 @@ def sim_score(model, data) -> tuple[float, dict[str, float]]:
 
     The score is the mean over the modelled variables of RMSE_sim divided by the
     variable's range in ``data``; ``inf`` when a run diverges (``SimulationDiverged``
-    or a non-finite error) or a variable's RMSE_sim exceeds its range (the
-    simulation is then worse than any constant inside the range, see
-    ``symid.dynamics._selection``).
+    or a non-finite error).  (A score above 1 is worse than any constant inside the
+    range; candidate selection rejects such models, see ``symid.dynamics._selection``,
+    but a drifting plant's free runs can all be that bad, and they still compare.)
     """
     try:
         with np.errstate(all="ignore"):
@@ -66,7 +66,7 @@ def sim_score(model, data) -> tuple[float, dict[str, float]]:
     ratios = []
     for v, value in rmse.items():
         scale = _scale(data.frame[v].to_numpy(dtype=float))
-        if not np.isfinite(value) or value > scale:
+        if not np.isfinite(value):
             return np.inf, rmse
         ratios.append(value / scale)
     return float(np.mean(ratios)), rmse
