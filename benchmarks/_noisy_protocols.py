@@ -91,14 +91,14 @@ def protocol_data(key: str, seed: int):
     return train, tests["validation"], [d for name, d in tests.items() if name != "validation"]
 
 
-def _model(p: Protocol, regressor, variable=None):
+def _model(p: Protocol, regressor, variable=None, **kw):
     from symid.dynamics import NARXModel, StateSpaceModel
 
     if p.narx is not None:
-        return NARXModel(ny=p.narx[0], nu=p.narx[1], regressor=regressor)
+        return NARXModel(ny=p.narx[0], nu=p.narx[1], regressor=regressor, **kw)
     states = list(p.variables) if variable is None else [variable]
     inputs = None if p.model_inputs is None else {v: p.model_inputs[v] for v in states}
-    return StateSpaceModel(regressor, states=states, model_inputs=inputs)
+    return StateSpaceModel(regressor, states=states, model_inputs=inputs, **kw)
 
 
 def _rmse(model, tests, variable) -> float:
@@ -131,7 +131,8 @@ def protocol_seed(key: str, seed: int) -> dict:
     out = {}
     for v in p.variables:
         feats = None if p.truth is None else p.truth[v]
-        ref = _model(p, GrayBoxRegressor(feats), v).fit(train)
+        # least squares on the true structure, as before simulation-error refinement
+        ref = _model(p, GrayBoxRegressor(feats), v, refine=None).fit(train)
         true_terms = len(feats) if feats else len(ref.predictors_[v].model.coefficients)
         out[v] = {"terms": int(model.predictors_[v].model.n_features), "true terms": true_terms,
                   "rmse": _rmse(model, tests, v), "ls rmse": _rmse(ref, tests, v),
