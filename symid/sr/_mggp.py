@@ -14,7 +14,7 @@ from symid.sr._front import VALIDATION_FRACTION, check_fraction
 from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
 from symid.sr._prior_features import check_prior_features
 from symid.sr._restart_fit import RestartFitMixin
-from symid.sr._sngp import _check_constants, _check_functions
+from symid.sr._sngp import _check_constants, _check_functions, check_bool
 from symid.sr._working_set import SEARCH_SAMPLES, check_search_samples
 
 MAX_DEPTH = 10
@@ -96,6 +96,10 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         (:mod:`symid.sr._front`); it is then refitted on all rows.  ``max_genes`` is thus
         an upper bound.  ``0`` (or fewer than 8 rows) keeps the papers' rule: the search
         sees every row and the model is its whole model.
+    tune_constants : bool, default=True
+        When a run ends, tune the constants inside the genes of its best individual, of
+        its small submodels and of two restarts' best individuals, and keep the best tuned
+        model, as :class:`SNGPRegressor` does (:func:`symid.sr.tune_constants`).
 
     Attributes
     ----------
@@ -186,6 +190,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "verbose": Interval(int, 0, None),
         "prior_features": check_prior_features,
         "validation_fraction": check_fraction,
+        "tune_constants": check_bool,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, max_genes=4, max_depth=4,
@@ -194,7 +199,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
-                 validation_fraction=VALIDATION_FRACTION):
+                 validation_fraction=VALIDATION_FRACTION, tune_constants=True):
         self.functions = functions
         self.max_genes = max_genes
         self.max_depth = max_depth
@@ -214,6 +219,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.prior_features = prior_features
         self.max_search_samples = max_search_samples
         self.validation_fraction = validation_fraction
+        self.tune_constants = tune_constants
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(
@@ -224,6 +230,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             tournament_size=self.tournament_size, p_pareto=float(self.p_pareto),
             elite_fraction=float(self.elite_fraction), p_crossover=float(self.p_crossover),
             p_high_level=float(self.p_high_level), n_fixed=n_prior, time_limit=self.time_limit,
+            tune_constants=bool(self.tune_constants),
         )
 
     @staticmethod

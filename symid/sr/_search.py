@@ -31,6 +31,7 @@ from symid.sr._population import (
     new_population,
     reinit_unused,
 )
+from symid.sr._tuned_elites import EliteArchive, tune_elites
 from symid.sr._working_set import REFIT_SECONDS_PER_CELL
 
 QUANTUM_REL = 1e-10
@@ -41,6 +42,8 @@ POST_SECONDS = 0.1
 """Seconds a fit keeps for what it does after its searches (the model's equation)."""
 LIBRARY_ROWS = 5000
 """Most rows (evenly strided) on which the final population's nodes are forward-selected."""
+TUNE_RESERVE = 4.0
+"""With constant tuning, a run keeps this many times ``finalize``'s estimated time."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,8 @@ class SNGPConfig:
     deadline: Deadline | None = None
     #: most nodes of the final population returned as further candidate features
     n_library: int = 0
+    #: tune the constants inside the features of the run's elites when it ends
+    tune_constants: bool = False
 
 
 @dataclass(frozen=True)
@@ -98,6 +103,9 @@ class SNGPResult:
         ``max_search_samples``).
     n_clock_checks : int
         Times the run read the clock within its epochs (0 without a time limit).
+    tuning : dict or None
+        What tuning the elites' constants did (:func:`symid.sr._tuned_elites.tune_elites`),
+        or None when the run did not tune.
     """
 
     features: tuple[Expr, ...]
@@ -114,6 +122,7 @@ class SNGPResult:
     n_clock_checks: int = 0
     #: further candidate features from the final population (:mod:`symid.sr._library`)
     library: tuple[Expr, ...] = ()
+    tuning: dict | None = None
 
 
 class _Population:
@@ -232,8 +241,10 @@ class _Interrupted(Exception):
         self.best_model, self.history = best_model, history
 
 
-def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cadence):
-    """The epoch loop of :func:`run_sngp`; returns ``(best_model, history, stopped_by)``."""
+def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cadence,
+            archive: EliteArchive):
+    """The epoch loop of :func:`run_sngp`; returns ``(best_model, history, stopped_by)``.
+    The model a stalled run ends with goes to ``archive`` before the restart."""
     best_key, best_model = pop.key, pop.snapshot(variables)
     history: list[float] = []
     stopped_by, fresh = "epochs", True
@@ -265,10 +276,12 @@ def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cade
                 stopped_by = "exact_fit"
                 break
             if since_improved >= config.stall_epochs:
+                archive.offer(pop.key, lambda: pop.snapshot(variables))
                 pop.reset(rng)
                 since_improved, run_best, fresh = 0, pop.rmse, True
     except KeyboardInterrupt:
         raise _Interrupted(best_model, history) from None
+    archive.offer(pop.key, lambda: pop.snapshot(variables))
     return best_model, history, stopped_by
 
 
@@ -322,19 +335,27 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
         X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
     pop = _Population(X, y, config)
     pop.reset(rng)
-    cadence = _cadence(config, start, lambda: final_reserve(pop.values[pop.feat].T, y,
-                                                            pop.n_feat)
-                       + library_reserve(pop.n_nodes, y.shape[0], config.n_library))
+    tune_share = TUNE_RESERVE if config.tune_constants else 1.0
+    cadence = _cadence(config, start, lambda: tune_share * final_reserve(
+        pop.values[pop.feat].T, y, pop.n_feat)
+        + library_reserve(pop.n_nodes, y.shape[0], config.n_library))
+    archive = EliteArchive(config.tune_constants)
     try:
         best_model, history, stopped_by = _epochs(pop, config, rng, variables, progress,
-                                                  cadence)
+                                                  cadence, archive)
     except _Interrupted as stop:
         best_model, history, stopped_by = stop.best_model, stop.history, "interrupted"
     trees, columns = best_model
     library = pop.library(variables, config.n_library) if config.n_library else ()
     names = list(variables)[len(variables) - config.n_fixed:] if config.n_fixed else []
     fixed = {Var(v) for v in names}
-    trees, coef, intercept, rmse = finalize(trees, columns, y, pop.state[ls.QUANTUM], fixed)
+    quantum = pop.state[ls.QUANTUM]
+    final = finalize(trees, columns, y, quantum, fixed)
+    (trees, coef, intercept, rmse), tuning = tune_elites(
+        final, archive, pop.X, y, variables, quantum, fixed, finalize,
+        None if cadence is None
+        else lambda: cadence.deadline.remaining() - cadence.reserve / tune_share,
+        config.max_depth)
     return SNGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
         complexity=int(sum(t.size for t in trees)), history=tuple(history),
@@ -344,6 +365,7 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
         n_search_rows=int(X.shape[0]),
         n_clock_checks=0 if cadence is None else cadence.n_checks,
         library=tuple(t for t in library if t not in set(trees)),
+        tuning=tuning if config.tune_constants else None,
     )
 
 
