@@ -26,7 +26,8 @@ def _check_front(est):
     assert front["selected"].sum() == 1
     assert np.all(np.diff(front["complexity"]) > 0)
     assert np.all(np.diff(front["val_rmse"]) < 0)          # non-dominated
-    assert len(est.front_models_) == len(front) == len(est.candidates_)
+    assert len(est.front_models_) == len(front)
+    assert all(m.n_features > 0 for m in est.candidates_) or len(est.candidates_) == len(front)
     assert est.model_ is est.front_models_[est.selected_]
 
 
@@ -64,8 +65,10 @@ def test_select_switches_the_model():
     assert est.selected_ == 0 and est.model_.n_features == 0
     np.testing.assert_allclose(est.predict(X[:5]), est.front_models_[0].predict(X[:5]))
     assert bool(est.front_["selected"].iloc[0])
-    est.use_candidate(len(est.front_models_) - 1)
-    assert est.selected_ == len(est.front_models_) - 1
+    est.use_candidate(len(est.candidates_) - 1)
+    assert est.selected_ == len(est.front_models_) - 1 and est.model_ is est.candidates_[-1]
+    with pytest.raises(IndexError, match="out of range"):
+        est.use_candidate(len(est.candidates_))
     with pytest.raises(IndexError, match="out of range"):
         est.select(99)
     with pytest.raises(TypeError, match="must be an int"):

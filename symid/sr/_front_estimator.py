@@ -78,11 +78,20 @@ class FrontMixin:
 
     @property
     def candidates_(self) -> list:
-        """The models of the front (the candidates :class:`symid.StateSpaceModel` and
-        :class:`symid.NARXModel` choose from by simulation error); none when the fit
-        kept the papers' rule (no held-out rows), whose model is the searched one."""
+        """The models of the front with at least one term (the candidates
+        :class:`symid.StateSpaceModel` and :class:`symid.NARXModel` choose from by
+        simulation error: a constant is no model of a dynamic variable, and on a drifting
+        plant its bounded error would beat every real model on a short free run); none
+        when the fit kept the papers' rule (no held-out rows), whose model is the
+        searched one."""
         check_is_fitted(self, "front_models_")
-        return [] if self.selected_ is None else list(self.front_models_)
+        return [self.front_models_[i] for i in self._candidate_rows()]
+
+    def _candidate_rows(self) -> list[int]:
+        if self.selected_ is None:
+            return []
+        rows = [i for i, m in enumerate(self.front_models_) if m.n_features > 0]
+        return rows or list(range(len(self.front_models_)))
 
     def select(self, index: int):
         """Make model ``index`` of ``front_`` the one ``predict`` uses.
@@ -109,5 +118,16 @@ class FrontMixin:
         return self
 
     def use_candidate(self, index: int):
-        """:meth:`select` under the name the dynamic models' candidate protocol uses."""
-        return self.select(index)
+        """Make ``candidates_[index]`` the model ``predict`` uses (the dynamic models'
+        candidate protocol).
+
+        Returns
+        -------
+        self
+        """
+        rows = self._candidate_rows()
+        if isinstance(index, bool) or not isinstance(index, int | np.integer) or not (
+                0 <= index < len(rows)):
+            raise IndexError(f"candidate index {index!r} out of range: the fit has "
+                             f"{len(rows)} candidates")
+        return self.select(rows[int(index)])
