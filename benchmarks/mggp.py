@@ -276,7 +276,8 @@ def mggp_kernel_sweep(pop, min_seconds=0.02):
         mk.sweep(cache, empty, 0)
         trial, e0 = (code.copy(), template.copy(), rmse.copy()), int(cache[7][mk.N_EVALS])
         t0 = time.perf_counter()
-        mk.evaluate_offspring(trial, cache, pop.XT, pop.CT, pop.yc, pop.scratch, pop.isc)
+        mk.evaluate_offspring(trial, cache, pop.XT, pop.CT, pop.yc, pop.scratch, pop.isc,
+                              pop.dom)
         seconds += time.perf_counter() - t0
         evals += int(cache[7][mk.N_EVALS]) - e0
     rows = np.flatnonzero(cache[3][:, mk.CLEN] > 0)

@@ -418,7 +418,8 @@ def test_engine_evaluates_bitwise_like_the_model_evaluator(name):
     nodes[A1] = [0, 0, 1 if FUNCTIONS[name].arity == 2 else 0]
     flags = np.zeros((3, 3), dtype=np.bool_)
     engine = np.zeros((3, 64))
-    evaluate_all(nodes, flags, engine, X, np.zeros(0))
+    unchecked = np.zeros((2, 0))  # the domain check off: every row as evaluated
+    evaluate_all(nodes, flags, engine, unchecked, X, np.zeros(0))
     evaluator = np.zeros((3, 64))
     run_program(nodes[OP].copy(), nodes[A0].copy(), nodes[A1].copy(), np.zeros(0), X, evaluator)
     direct = np.zeros(64)
@@ -427,7 +428,7 @@ def test_engine_evaluates_bitwise_like_the_model_evaluator(name):
     np.testing.assert_array_equal(engine[2], direct, err_msg="stale numba cache?")
     flags[STALE] = True
     engine[:] = 0.0
-    refresh(nodes, flags, engine, X, np.zeros(0), 2)
+    refresh(nodes, flags, engine, unchecked, X, np.zeros(0), 2)
     np.testing.assert_array_equal(engine[2], direct, err_msg="stale numba cache?")
     model = LinearModel(0.0, [1.0], [Call(name, (Var("a"), Var("b"))[: FUNCTIONS[name].arity])],
                         ["a", "b"])

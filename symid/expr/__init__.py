@@ -7,6 +7,7 @@ ensure_fresh_cache()
 # ruff: noqa: E402 -- the cache check must run before any kernel module is imported
 
 from symid.expr._diff import derivative
+from symid.expr._domain import feature_safe, model_safe, training_box, unsafe_features
 from symid.expr._functions import (
     DEFAULT_FUNCTIONS,
     FUNCTIONS,
@@ -33,6 +34,10 @@ from symid.expr._tree import (
 
 __all__ = [
     "derivative",
+    "feature_safe",
+    "model_safe",
+    "training_box",
+    "unsafe_features",
     "write_json",
     "DEFAULT_FUNCTIONS",
     "FUNCTIONS",

@@ -31,7 +31,8 @@ from sklearn.base import clone
 from sklearn.utils import _safe_indexing
 
 from symid._utils._random import check_random_state
-from symid.expr import compile_trees
+from symid.expr import compile_trees, training_box
+from symid.expr._domain import unsafe_trees
 from symid.sr._budget import Deadline
 from symid.sr._prior_features import as_prior_features, prior_columns
 from symid.sr._search import QUANTUM_REL, finalize
@@ -136,6 +137,9 @@ def _keep_better(final, winner, X: np.ndarray, y: np.ndarray) -> None:
         trees, coef, b0, rmse = refit_all_rows(
             trees, evaluate_blocks(trees, variables, X[rows]), y_work, X, y, variables,
             quanta, set(p_trees))
+    evolved = [t for t in trees if t not in p_trees]
+    if unsafe_trees(evolved, variables, *training_box(X)):
+        return   # searched on part of the rows, it may be unsafe on all of theirs
     complexity = int(sum(t.size for t in trees))
     if (np.floor(rmse / quantum), complexity) >= (np.floor(final.rmse_ / quantum),
                                                   final.complexity_):

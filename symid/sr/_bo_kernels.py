@@ -39,6 +39,7 @@ from symid.sr._local_search import (
     _reevaluate,
     _undo_shape,
     _undo_values,
+    undo_bounds,
 )
 from symid.sr._lstsq import CONSTANT_TOL, _cholesky_drop, _cholesky_solve
 from symid.sr._population import (
@@ -357,8 +358,8 @@ def _accept(parent, trial, child, quantum):
 
 
 @njit(cache=True, nogil=True)
-def _try_feature(rng, nodes, flags, values, X, constants, feat, n_train, yc, cons, params,
-                 tw, counters, cone_list, parent, obj, theta, trial_obj, trial_theta):
+def _try_feature(rng, nodes, flags, values, bounds, X, constants, feat, n_train, yc, cons,
+                 params, tw, counters, cone_list, parent, obj, theta, trial_obj, trial_theta):
     n_vars = counters[N_VARS]
     n_terminals = counters[N_TERMINALS]
     n_fixed = counters[N_FIXED]
@@ -369,7 +370,8 @@ def _try_feature(rng, nodes, flags, values, X, constants, feat, n_train, yc, con
     target = r if r < n_vars else n_terminals + r - n_vars
     if target == feat[slot]:
         return False
-    counters[N_EVALS] += refresh(nodes, flags, values, X, constants, target) * X.shape[0]
+    counters[N_EVALS] += refresh(nodes, flags, values, bounds, X, constants,
+                                 target) * X.shape[0]
     old = feat[slot]
     feat[slot] = target
     evaluate_model(nodes, values, feat, n_train, yc, cons, params, tw, trial_theta, trial_obj)
@@ -383,8 +385,8 @@ def _try_feature(rng, nodes, flags, values, X, constants, feat, n_train, yc, con
 
 
 @njit(cache=True, nogil=True)
-def _try_node(rng, nodes, flags, values, X, constants, feat, func_ops, n_train, yc, cons,
-              params, tw, state, counters, scratch, parent, obj, theta, trial_obj,
+def _try_node(rng, nodes, flags, values, bounds, X, constants, feat, func_ops, n_train, yc,
+              cons, params, tw, state, counters, scratch, parent, obj, theta, trial_obj,
               trial_theta):
     """SNGP's node mutation (:func:`symid.sr._local_search.mutate_node`), BO acceptance."""
     _, changed, old_shape, _, cone_list = scratch
@@ -414,7 +416,7 @@ def _try_node(rng, nodes, flags, values, X, constants, feat, func_ops, n_train, 
         _undo_shape(nodes, flags, changed, old_shape, n)
         nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
         return False
-    n_staled, evals = _reevaluate(nodes, flags, values, X, constants, i, n, scratch)
+    n_staled, evals = _reevaluate(nodes, flags, values, bounds, X, constants, i, n, scratch)
     counters[N_EVALS] += evals * X.shape[0]
     evaluate_model(nodes, values, feat, n_train, yc, cons, params, tw, trial_theta, trial_obj)
     if _accept(parent, trial_obj, obj, params[QUANTUM]):
@@ -427,25 +429,26 @@ def _try_node(rng, nodes, flags, values, X, constants, feat, func_ops, n_train, 
     _undo_values(flags, values, n, n_staled, scratch)
     _undo_shape(nodes, flags, changed, old_shape, n)
     nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
+    undo_bounds(nodes, flags, bounds, constants, n, scratch)
     return False
 
 
 @njit(cache=True, nogil=True)
-def iterate_child(rng, n_iterations, nodes, flags, values, X, constants, feat, func_ops,
-                  n_train, yc, cons, params, tw, state, counters, scratch, parent, obj, theta,
-                  trial_obj, trial_theta):
+def iterate_child(rng, n_iterations, nodes, flags, values, bounds, X, constants, feat,
+                  func_ops, n_train, yc, cons, params, tw, state, counters, scratch, parent,
+                  obj, theta, trial_obj, trial_theta):
     """Lines 11-18 of Algorithm 1 on a clone of the parent; returns the mutations kept."""
     kept = 0
     cone_list = scratch[4]
     for _ in range(n_iterations):
         if rng.random() < state[P_FEATURE]:
-            ok = _try_feature(rng, nodes, flags, values, X, constants, feat, n_train, yc, cons,
-                              params, tw, counters, cone_list, parent, obj, theta, trial_obj,
-                              trial_theta)
+            ok = _try_feature(rng, nodes, flags, values, bounds, X, constants, feat, n_train,
+                              yc, cons, params, tw, counters, cone_list, parent, obj, theta,
+                              trial_obj, trial_theta)
         else:
-            ok = _try_node(rng, nodes, flags, values, X, constants, feat, func_ops, n_train,
-                           yc, cons, params, tw, state, counters, scratch, parent, obj, theta,
-                           trial_obj, trial_theta)
+            ok = _try_node(rng, nodes, flags, values, bounds, X, constants, feat, func_ops,
+                           n_train, yc, cons, params, tw, state, counters, scratch, parent,
+                           obj, theta, trial_obj, trial_theta)
         kept += ok
     return kept
 

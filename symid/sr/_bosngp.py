@@ -25,6 +25,7 @@ from symid.prior import ConstraintSamples, PriorKnowledge, data_bounds
 from symid.sr import _nsga
 from symid.sr._bosngp_search import BOConfig, BOResult, RawCandidate, run_bosngp
 from symid.sr._budget import Deadline
+from symid.sr._domain_check import safe_candidates
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._memory import check_memory
 from symid.sr._prior_features import (
@@ -265,6 +266,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.history_ = np.asarray(self.result_.history or (0.0,))
         self.n_generations_ = len(self.result_.history)
         self.n_evaluations_ = self.result_.n_evaluations
+        raw = safe_candidates(raw, np.hstack([X, p_cols]), variables + p_names, set(p_names))
         self.candidates_ = [self._candidate(c, mapping, variables, target, X, y)
                             for c in raw]
         objectives = np.array([[c.c_t, c.c_c] for c in self.candidates_])

@@ -23,12 +23,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symid.expr import Expr, tree_from_nodes
+from symid.expr import Expr, training_box, tree_from_nodes
 from symid.sr import _bo_kernels as bk
 from symid.sr import _local_search as ls
 from symid.sr import _nsga
 from symid.sr._budget import Cadence, Deadline
-from symid.sr._population import SIZE, compute_cone, evaluate_all, init_population, new_population
+from symid.sr._population import (
+    SIZE,
+    compute_cone,
+    evaluate_all,
+    init_population,
+    new_bounds,
+    new_population,
+)
 from symid.sr._search import QUANTUM_REL
 
 
@@ -54,6 +61,8 @@ class BOConfig:
     n_jobs: int = 1
     #: the end of the fit's budget (else ``time_limit`` from the run's start)
     deadline: Deadline | None = None
+    #: features must be safe on the training box plus this margin (None: no check)
+    domain_margin: float | None = 0.1
 
 
 @dataclass(frozen=True)
@@ -89,6 +98,9 @@ class _Problem:
 
     def __init__(self, X, y, stacked, config: BOConfig):
         self.n_train = X.shape[0]
+        margin = config.domain_margin
+        # the box of the training rows: constraint points may lie beyond it
+        self.box = None if margin is None else training_box(X, margin)
         self.X = np.ascontiguousarray(np.vstack([X, stacked.points]), dtype=np.float64)
         self.n_vars = X.shape[1]
         self.y_mean = float(np.mean(y))
@@ -126,7 +138,8 @@ class _Problem:
 class _Model:
     """One phase-I model: an SNGP population and the features it uses."""
 
-    __slots__ = ("nodes", "flags", "values", "feat", "theta", "obj", "counters", "ancestor")
+    __slots__ = ("nodes", "flags", "values", "bounds", "feat", "theta", "obj", "counters",
+                 "ancestor")
 
     def clone(self) -> _Model:
         other = _Model.__new__(_Model)
@@ -140,9 +153,10 @@ def _new_model(prob: _Problem, rng, ancestor: int, tw) -> tuple[_Model, int]:
     cfg = prob.config
     m = _Model()
     m.nodes, m.flags, m.values = new_population(prob.n_nodes, prob.X.shape[0])
+    m.bounds = new_bounds(prob.n_nodes, prob.box)
     init_population(rng, m.nodes, prob.n_vars, prob.constants.shape[0], prob.func_ops,
                     cfg.max_depth, cfg.p_terminal)
-    n_eval = evaluate_all(m.nodes, m.flags, m.values, prob.X, prob.constants)
+    n_eval = evaluate_all(m.nodes, m.flags, m.values, m.bounds, prob.X, prob.constants)
     targets = np.concatenate([np.arange(prob.n_vars), np.arange(prob.n_terminals, prob.n_nodes)])
     m.feat = rng.choice(targets, size=prob.n_feat).astype(np.int64)
     m.feat[:cfg.n_fixed] = np.arange(prob.n_vars - cfg.n_fixed, prob.n_vars)
@@ -164,9 +178,10 @@ def _grow_child(prob: _Problem, parent: _Model, rng, tw, scratch) -> _Model:
                                              prob.n_terminals, scratch[4])
     trial_obj, trial_theta = np.zeros(3), np.zeros(prob.n_feat + 1)
     bk.iterate_child(rng, prob.config.n_iterations, child.nodes, child.flags, child.values,
-                     prob.X, prob.constants, child.feat, prob.func_ops, prob.n_train, prob.yc,
-                     prob.cons, prob.params, tw, prob.state, child.counters, scratch,
-                     parent.obj, child.obj, child.theta, trial_obj, trial_theta)
+                     child.bounds, prob.X, prob.constants, child.feat, prob.func_ops,
+                     prob.n_train, prob.yc, prob.cons, prob.params, tw, prob.state,
+                     child.counters, scratch, parent.obj, child.obj, child.theta, trial_obj,
+                     trial_theta)
     return child
 
 

@@ -6,7 +6,9 @@ changed nodes the model uses, updates the least-squares system for the
 changed feature columns and keeps the change when the objective does not get
 worse.  The objective is the training RMSE, quantised to ``q``, ties broken by
 lower complexity (total size of the model's feature trees).  A rejected change
-is undone exactly: structure, cached rows, stale flags and the Gram system.
+is undone exactly: structure, cached rows and enclosures, stale flags and the Gram
+system.  A node unsafe on the training box (:mod:`symid.expr._domain`) has a ``nan``
+row, so the least squares never uses it as a feature.
 
 The whole epoch runs in compiled code; Python only sees epoch boundaries.
 """
@@ -27,6 +29,7 @@ from symid.sr._population import (
     compute_cone,
     eval_node,
     is_binary,
+    node_bounds,
     node_shape,
     pick_operand,
     randbelow,
@@ -138,8 +141,8 @@ def _try_model(values, nodes, feat, yc, lsq, state):
 
 
 @njit(cache=True, nogil=True)
-def mutate_feature(rng, nodes, flags, values, X, constants, feat, yc, lsq, state, counters,
-                   cone_list):
+def mutate_feature(rng, nodes, flags, values, bounds, X, constants, feat, yc, lsq, state,
+                   counters, cone_list):
     """Re-point one feature to a random variable or function node.
 
     The first ``counters[N_FIXED]`` slots hold prior features and never move.
@@ -155,7 +158,8 @@ def mutate_feature(rng, nodes, flags, values, X, constants, feat, yc, lsq, state
     target = t if t < n_vars else n_terminals + t - n_vars
     if target == feat[slot]:
         return False
-    counters[N_EVALS] += refresh(nodes, flags, values, X, constants, target) * yc.shape[0]
+    counters[N_EVALS] += refresh(nodes, flags, values, bounds, X, constants,
+                                 target) * yc.shape[0]
     _save_lsq(lsq)
     old = feat[slot]
     feat[slot] = target
@@ -226,23 +230,23 @@ def _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, p_terminal):
 
 
 @njit(cache=True, nogil=True)
-def _reevaluate(nodes, flags, values, X, constants, i, n, scratch):
+def _reevaluate(nodes, flags, values, bounds, X, constants, i, n, scratch):
     """After a change at cone node ``i``: evaluate the changed cone nodes, stale the rest.
 
     Returns ``(n_staled, n_evaluated)``; the old rows of the changed cone nodes
     are kept in ``backup``, in the order of ``changed``.
     """
     backup, changed, _, staled, _ = scratch
-    refreshed = refresh(nodes, flags, values, X, constants, nodes[A0, i])
+    refreshed = refresh(nodes, flags, values, bounds, X, constants, nodes[A0, i])
     if is_binary(nodes[OP, i]):
-        refreshed += refresh(nodes, flags, values, X, constants, nodes[A1, i])
+        refreshed += refresh(nodes, flags, values, bounds, X, constants, nodes[A1, i])
     n_rows = 0
     n_staled = 0
     for p in range(n):
         k = changed[p]
         if flags[CONE, k]:
             backup[n_rows, :] = values[k]
-            eval_node(nodes, values, X, constants, k)
+            eval_node(nodes, values, bounds, X, constants, k)
             n_rows += 1
         elif not flags[STALE, k]:
             flags[STALE, k] = True
@@ -264,8 +268,18 @@ def _undo_values(flags, values, n, n_staled, scratch):
 
 
 @njit(cache=True, nogil=True)
-def mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq, state,
-                counters, scratch):
+def undo_bounds(nodes, flags, bounds, constants, n, scratch):
+    """After the structure of a rejected change is restored: the enclosures of its
+    re-evaluated (cone) nodes, recomputed in order from their restored operands."""
+    changed = scratch[1]
+    for p in range(n):
+        if flags[CONE, changed[p]]:
+            node_bounds(nodes, bounds, constants, changed[p])
+
+
+@njit(cache=True, nogil=True)
+def mutate_node(rng, nodes, flags, values, bounds, X, constants, feat, yc, func_ops, lsq,
+                state, counters, scratch):
     """Change an operand or the function of one function node."""
     _, changed, old_shape, _, cone_list = scratch
     n_terminals = counters[N_TERMINALS]
@@ -294,7 +308,7 @@ def mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq
         _undo_shape(nodes, flags, changed, old_shape, n)
         nodes[OP, i], nodes[A0, i], nodes[A1, i] = saved
         return False
-    n_staled, evals = _reevaluate(nodes, flags, values, X, constants, i, n, scratch)
+    n_staled, evals = _reevaluate(nodes, flags, values, bounds, X, constants, i, n, scratch)
     counters[N_EVALS] += evals * yc.shape[0]
     _save_lsq(lsq)
     G, Fy, means, colok = lsq[:4]
@@ -310,23 +324,24 @@ def mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq
     _undo_values(flags, values, n, n_staled, scratch)
     _undo_shape(nodes, flags, changed, old_shape, n)
     nodes[OP, i], nodes[A0, i], nodes[A1, i] = saved
+    undo_bounds(nodes, flags, bounds, constants, n, scratch)
     _restore_lsq(lsq)
     return False
 
 
 @njit(cache=True, nogil=True)
-def run_generations(rng, n_generations, nodes, flags, values, X, constants, feat, yc, func_ops,
-                    lsq, state, counters, scratch):
+def run_generations(rng, n_generations, nodes, flags, values, bounds, X, constants, feat, yc,
+                    func_ops, lsq, state, counters, scratch):
     """Run ``n_generations`` mutations of the local search; returns how many were kept."""
     cone_list = scratch[4]
     accepted = 0
     for _ in range(n_generations):
         if rng.random() < state[P_FEATURE]:
-            ok = mutate_feature(rng, nodes, flags, values, X, constants, feat, yc, lsq, state,
-                                counters, cone_list)
+            ok = mutate_feature(rng, nodes, flags, values, bounds, X, constants, feat, yc, lsq,
+                                state, counters, cone_list)
         else:
-            ok = mutate_node(rng, nodes, flags, values, X, constants, feat, yc, func_ops, lsq,
-                             state, counters, scratch)
+            ok = mutate_node(rng, nodes, flags, values, bounds, X, constants, feat, yc, func_ops,
+                             lsq, state, counters, scratch)
         accepted += ok
     counters[N_GENS] += n_generations
     counters[N_ACCEPTED] += accepted

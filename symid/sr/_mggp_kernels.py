@@ -28,6 +28,11 @@ again; ``free`` the free rows, ``table`` an open-addressing hash table of
 ``(hash, row + 1)`` pairs (``row + 1 == 0``: empty slot), and ``counters`` the
 statistics below.
 
+A new gene is also enclosed by interval arithmetic over the training box
+(:func:`gene_safe`, ``dom``); a gene unsafe somewhere in the box (pole, overflow,
+protected-operator switch: :mod:`symid.expr._domain`) gets a ``nan`` column, so it is
+unusable and pruned like a gene with invalid values.
+
 A gene that an operator did not touch keeps its parent's cache row; a changed
 gene is looked up by its structure hash and evaluated only when it is new.
 Evaluation calls :func:`symid.expr._kernels.apply_op`, the one definition of
@@ -41,6 +46,7 @@ import numpy as np
 from numba import njit
 
 from symid.expr import _opcodes as oc
+from symid.expr._domain import interval_op
 from symid.expr._kernels import apply_op
 from symid.sr._lstsq import _FAST, CONSTANT_TOL, solve_n
 from symid.sr._population import randbelow
@@ -304,6 +310,39 @@ def eval_gene(code, p, g, length, XT, CT, scratch, out, isc):
     return n_func
 
 
+@njit(cache=True, nogil=True)
+def gene_safe(code, p, g, length, CT, dom, isc):
+    """Whether gene ``(p, g)`` is safe on the box, by interval arithmetic in O(length).
+
+    ``dom[:, :n_vars]`` holds the box of the variables, ``dom[:, n_vars + i]`` receives
+    the enclosure of node ``i``; ``dom`` of shape ``(2, 0)`` turns the check off.
+    """
+    if dom.shape[1] == 0:
+        return True
+    n_vars = dom.shape[1] - code.shape[3]
+    sp = 0
+    for i in range(length - 1, -1, -1):
+        op, arg, at = code[p, g, 0, i], code[p, g, 1, i], n_vars + i
+        if op == oc.VAR:
+            dom[0, at], dom[1, at] = dom[0, arg], dom[1, arg]
+        elif op == oc.CONST:
+            dom[0, at] = dom[1, at] = CT[arg, 0]
+        else:
+            sp -= 1
+            a = n_vars + isc[STACK, sp]
+            b = a
+            if op < oc.FIRST_UNARY:
+                sp -= 1
+                b = n_vars + isc[STACK, sp]
+            lo, hi = interval_op(op, dom[0, a], dom[1, a], dom[0, b], dom[1, b])
+            if not lo == lo:
+                return False
+            dom[0, at], dom[1, at] = lo, hi
+        isc[STACK, sp] = i
+        sp += 1
+    return True
+
+
 @njit(cache=True, nogil=True, inline="always")
 def gene_hash(code, p, g, length):
     """64-bit structure hash of gene ``(p, g)`` (splitmix64 over its ``(op, arg)``)."""
@@ -392,7 +431,7 @@ def prune(code, meta, p, cstats):
 
 
 @njit(cache=True, nogil=True)
-def evaluate_offspring(pop, cache, XT, CT, yc, scratch, isc):
+def evaluate_offspring(pop, cache, XT, CT, yc, scratch, isc, dom):
     """Give every gene waiting for a column its cache row -- found by its structure,
     or evaluated into a free row -- then prune the changed individuals."""
     code, meta = pop[0], pop[1]
@@ -413,6 +452,8 @@ def evaluate_offspring(pop, cache, XT, CT, yc, scratch, isc):
                 counters[N_FREE] -= 1
                 c = free[counters[N_FREE]]
                 n_eval = eval_gene(code, p, g, length, XT, CT, scratch, cols[c], isc)
+                if not gene_safe(code, p, g, length, CT, dom, isc):
+                    cols[c, :] = np.nan
                 counters[N_EVALS] += n_eval * cols.shape[1]
                 counters[N_MISSES] += 1
                 fill_stats(cols, cstats, c, yc)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from symid.expr import Call, Const, Expr, Var, compile_trees
+from symid.expr import Call, Const, Expr, Var, compile_trees, training_box
 from symid.expr import _opcodes as oc
 from symid.expr._functions import BY_OPCODE
 from symid.sr import _mggp_kernels as mk
@@ -68,6 +68,8 @@ class MGGPConfig:
     time_limit: float | None = None
     #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
     deadline: Deadline | None = None
+    #: genes must be safe on the training box plus this margin (None: no check)
+    domain_margin: float | None = 0.1
 
 
 @dataclass(frozen=True)
@@ -313,7 +315,7 @@ def _new_cache(n_rows, n_samples, max_nodes):
 class _Population:
     """The arrays of one MGGP run: two population buffers, the column cache, scratch."""
 
-    def __init__(self, X, y, config: MGGPConfig):
+    def __init__(self, X, y, config: MGGPConfig, box=None):
         X = np.array(X, dtype=np.float64, order="C", copy=True)
         n_samples, n_vars = X.shape
         self.config = config
@@ -347,6 +349,11 @@ class _Population:
         self.pairs = (np.full((n_pairs, 4), -1, np.int64), np.zeros(n_pairs))
         self.scratch = np.zeros((M, n_samples))
         self.isc = np.zeros((5, M + 1), np.int64)
+        # the variables' box, then one enclosure per node position (gene_safe)
+        self.dom = np.zeros((2, 0))
+        if box is not None:
+            self.dom = np.zeros((2, n_vars + M))
+            self.dom[0, :n_vars], self.dom[1, :n_vars] = box
         self.tmp = np.zeros((2, 1, 2, M), np.int32)
         self.sel = np.zeros((4, 2 * G), np.int64)
         self.ws = mk.fit_workspace(fixed + G, n_samples)
@@ -403,7 +410,7 @@ class _Population:
 
     def evaluate(self, pop) -> None:
         mk.evaluate_offspring(pop, self.cache, self.XT, self.CT, self.yc, self.scratch,
-                              self.isc)
+                              self.isc, self.dom)
 
     def fit(self, pop) -> None:
         mk.fit_population(pop, self.cache, self.pairs, self.yc, self.fcfg[mk.Y_SCALE],
@@ -532,9 +539,11 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
     only when its measured cost fits in the time left.
     """
     start = time.perf_counter()
+    margin = config.domain_margin
+    box = None if margin is None else training_box(X, margin)
     if rows is not None:
         X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
-    pop = _Population(X, y, config)
+    pop = _Population(X, y, config, box)
     pop.reset(rng)
     cadence = _cadence(config, start, 0.0)
     try:

@@ -8,6 +8,13 @@ Layout (``L`` nodes, ``T`` terminals):
   ``T .. L-1`` function nodes whose operands lie strictly to their left, so the
   array is a feed-forward DAG.  A unary node keeps ``A1 == A0``.
 * ``values[k, :]`` -- cached value of node ``k`` on every training sample.
+* ``bounds[:, k]`` -- enclosure ``[lo, hi]`` of node ``k``'s values over the
+  training box (:mod:`symid.expr._domain`), computed with its row from its
+  operands' enclosures; ``nan`` marks a node that is unsafe somewhere in the box
+  (pole, overflow, protected-operator switch), and such a node's row is all
+  ``nan``, so the least squares drops it like any invalid column.  The variables'
+  columns hold the box itself and never change.  An array of shape ``(2, 0)``
+  turns the check off.
 * ``flags[STALE | CONE | MARK, k]`` -- ``STALE``: the cached row is out of
   date (only ever true outside the model's cone); ``CONE``: node ``k`` is used
   by the current model; ``MARK``: scratch for one mutation.
@@ -21,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from symid.expr import _opcodes as oc
+from symid.expr._domain import interval_op
 from symid.expr._kernels import apply_op
 
 OP, A0, A1, DEPTH, SIZE = 0, 1, 2, 3, 4
@@ -103,10 +111,36 @@ def init_population(rng, nodes, n_vars, n_consts, func_ops, max_depth, p_termina
 
 
 @njit(cache=True, nogil=True)
-def eval_node(nodes, values, X, constants, k):
-    """Compute the cached row of node ``k`` from its operands' rows."""
+def node_bounds(nodes, bounds, constants, k):
+    """Recompute the enclosure of node ``k`` from its operands'; False if it is unsafe.
+
+    O(1); a variable keeps its box, a check that is off (``bounds`` of shape
+    ``(2, 0)``) always says True.
+    """
+    if bounds.shape[1] == 0:
+        return True
     op = nodes[OP, k]
     if op == oc.VAR:
+        return True
+    if op == oc.CONST:
+        bounds[0, k] = bounds[1, k] = constants[nodes[A0, k]]
+        return True
+    a, b = nodes[A0, k], nodes[A1, k]
+    lo, hi = interval_op(op, bounds[0, a], bounds[1, a], bounds[0, b], bounds[1, b])
+    bounds[0, k], bounds[1, k] = lo, hi
+    return lo == lo
+
+
+@njit(cache=True, nogil=True)
+def eval_node(nodes, values, bounds, X, constants, k):
+    """Compute the cached row and the enclosure of node ``k`` from its operands'.
+
+    An unsafe node's row is filled with ``nan`` instead of its values.
+    """
+    op = nodes[OP, k]
+    if not node_bounds(nodes, bounds, constants, k):
+        values[k, :] = np.nan
+    elif op == oc.VAR:
         values[k, :] = X[:, nodes[A0, k]]
     elif op == oc.CONST:
         values[k, :] = constants[nodes[A0, k]]
@@ -115,16 +149,16 @@ def eval_node(nodes, values, X, constants, k):
 
 
 @njit(cache=True, nogil=True)
-def evaluate_all(nodes, flags, values, X, constants):
+def evaluate_all(nodes, flags, values, bounds, X, constants):
     """Evaluate every node afresh; nothing is stale afterwards."""
     for k in range(nodes.shape[1]):
-        eval_node(nodes, values, X, constants, k)
+        eval_node(nodes, values, bounds, X, constants, k)
         flags[STALE, k] = False
     return nodes.shape[1]
 
 
 @njit(cache=True, nogil=True)
-def refresh(nodes, flags, values, X, constants, k):
+def refresh(nodes, flags, values, bounds, X, constants, k):
     """Bring node ``k`` and every stale node it depends on up to date.
 
     A downward scan from ``k`` marks the stale ancestors (they all lie to its
@@ -155,7 +189,7 @@ def refresh(nodes, flags, values, X, constants, k):
     n_eval = 0
     for j in range(lowest, k + 1):
         if flags[MARK, j]:
-            eval_node(nodes, values, X, constants, j)
+            eval_node(nodes, values, bounds, X, constants, j)
             flags[MARK, j] = False
             flags[STALE, j] = False
             n_eval += 1
@@ -202,3 +236,22 @@ def new_population(n_nodes, n_samples):
     flags = np.zeros((3, n_nodes), dtype=np.bool_)
     values = np.zeros((n_nodes, n_samples), dtype=np.float64)
     return nodes, flags, values
+
+
+def new_bounds(n_nodes, box=None):
+    """The enclosure array of a population whose first variables span ``box``.
+
+    Parameters
+    ----------
+    n_nodes : int
+    box : tuple of ndarray or None
+        ``(lower, upper)`` of the variables (:func:`symid.expr.training_box`); None
+        turns the domain check off (an array of shape ``(2, 0)``).
+    """
+    if box is None:
+        return np.zeros((2, 0))
+    lower, upper = (np.asarray(b, dtype=np.float64) for b in box)
+    bounds = np.zeros((2, n_nodes))
+    bounds[0, :lower.shape[0]] = lower
+    bounds[1, :upper.shape[0]] = upper
+    return bounds

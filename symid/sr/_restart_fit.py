@@ -26,6 +26,7 @@ from symid._utils._random import check_random_state, spawn
 from symid.expr import LinearModel, plan_printing, resolve_functions, sanitize_names
 from symid.sr._auto_terms import AUTO, fit_auto
 from symid.sr._budget import Deadline
+from symid.sr._domain_check import safe_result
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._memory import check_memory, gib
 from symid.sr._prior_features import as_prior_features, prior_columns, restore
@@ -77,6 +78,9 @@ class RestartFitMixin:
             results, best = self._search_all(np.hstack([X, p_cols]), y, variables + p_names,
                                              config, rng, deadline)
             results = [restore(r, p_names, p_trees) for r in results]
+            # the final domain check (the search already rejects unsafe features)
+            results[best] = safe_result(results[best], X, y, variables, set(p_trees),
+                                        config.domain_margin)
         if any(r.stopped_by == "interrupted" for r in results):
             warnings.warn("the fit was interrupted: the model is the best one found so far",
                           FitInterrupted, stacklevel=2)

@@ -20,12 +20,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symid.expr import Expr, Var, tree_from_nodes
+from symid.expr import Expr, Var, training_box, tree_from_nodes
 from symid.sr import _local_search as ls
 from symid.sr._budget import Cadence, Deadline
 from symid.sr._population import (
     evaluate_all,
     init_population,
+    new_bounds,
     new_population,
     reinit_unused,
 )
@@ -62,6 +63,8 @@ class SNGPConfig:
     time_limit: float | None = None
     #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
     deadline: Deadline | None = None
+    #: features must be safe on the training box plus this margin (None: no check)
+    domain_margin: float | None = 0.1
 
 
 @dataclass(frozen=True)
@@ -110,7 +113,7 @@ class SNGPResult:
 class _Population:
     """The arrays of one SNGP population and the model it carries."""
 
-    def __init__(self, X, y, config: SNGPConfig):
+    def __init__(self, X, y, config: SNGPConfig, box=None):
         # a private, writeable, C-ordered copy: numba specialises on the array type
         # (a read-only view compiles to other code), and the result must not
         self.X = np.array(X, dtype=np.float64, order="C", copy=True)
@@ -123,6 +126,7 @@ class _Population:
         self.n_nodes = self.n_terminals + n_functions
         self.func_ops = np.asarray(config.opcodes, dtype=np.int64)
         self.nodes, self.flags, self.values = new_population(self.n_nodes, n_samples)
+        self.bounds = new_bounds(self.n_nodes, box)
         self.yc = np.ascontiguousarray(y, dtype=np.float64) - float(np.mean(y))
         y_scale = max(float(np.std(y)), 1e-300)
         self.n_feat = max(1, config.n_features)
@@ -156,7 +160,8 @@ class _Population:
         cfg = self.config
         init_population(rng, self.nodes, self.n_vars, self.constants.shape[0], self.func_ops,
                         cfg.max_depth, cfg.p_terminal)
-        n = evaluate_all(self.nodes, self.flags, self.values, self.X, self.constants)
+        n = evaluate_all(self.nodes, self.flags, self.values, self.bounds, self.X,
+                         self.constants)
         self.counters[ls.N_EVALS] += n * self.X.shape[0]
         targets = np.concatenate([np.arange(self.n_vars),
                                   np.arange(self.n_terminals, self.n_nodes)])
@@ -188,7 +193,7 @@ class _Population:
                            lambda k: self.generations(rng, k)) == cfg.epoch_length
 
     def generations(self, rng, n: int) -> None:
-        ls.run_generations(rng, n, self.nodes, self.flags, self.values, self.X,
+        ls.run_generations(rng, n, self.nodes, self.flags, self.values, self.bounds, self.X,
                            self.constants, self.feat, self.yc, self.func_ops, self.lsq,
                            self.state, self.counters, self.scratch)
 
@@ -287,9 +292,11 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     check slice of it, keeping time for ``finalize``.
     """
     start = time.perf_counter()
+    margin = config.domain_margin
+    box = None if margin is None else training_box(X, margin)
     if rows is not None:
         X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
-    pop = _Population(X, y, config)
+    pop = _Population(X, y, config, box)
     pop.reset(rng)
     cadence = _cadence(config, start, lambda: final_reserve(pop.values[pop.feat].T, y,
                                                             pop.n_feat))
