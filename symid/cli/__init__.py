@@ -27,6 +27,7 @@ from symid.cli._demo import demo
 from symid.cli._experiments import report, reproduce, runs
 from symid.cli._show import show
 from symid.cli._simulate import simulate
+from symid.expr import DEFAULT_FUNCTIONS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="symid: analytic models of robot dynamics from small data sets.",
@@ -97,7 +98,8 @@ def fit(
     prior: Annotated[Path | None, Opt(help="Prior-knowledge TOML file: constraints (need "
                                       "--method bosngp; 'target' picks a state) and "
                                       "[[feature]] entries.")] = None,
-    functions: Annotated[str, Opt(help="Comma-separated function set.")] = "+,-,*,sin,cos,sign",
+    functions: Annotated[str, Opt(help="Comma-separated function set.")] = ",".join(
+        DEFAULT_FUNCTIONS),
     n_features: Annotated[int, Opt(help="Maximum number of features (sngp, "
                                    "bosngp).")] = 10,
     max_genes: Annotated[int, Opt(help="Maximum number of genes (mggp).")] = 4,

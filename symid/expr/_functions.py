@@ -133,11 +133,14 @@ BY_OPCODE: dict[int, Function] = {f.opcode: f for f in _FUNCTIONS}
 _ALIASES = {"add": "+", "sub": "-", "mul": "*", "div": "/", "plus": "+", "minus": "-",
             "times": "*", "multiply": "*", "divide": "/", "sq": "square"}
 
-DEFAULT_FUNCTIONS = ("+", "-", "*", "sin", "cos", "sign")
-"""The default function set: the papers' tail set (Plus, Minus, Multiply, Sine, Cosine)
-and ``sign``, the Coulomb (dry) friction of robot joints and wheels, which the papers add
-for the TurtleBot and the hopper.  The studies that reproduce the papers set their own
-function sets explicitly."""
+DEFAULT_FUNCTIONS = ("+", "-", "*", "/", "sin", "cos", "sign")
+"""The default function set: the papers' tail set (Plus, Minus, Multiply, Sine, Cosine),
+protected division ``/`` and ``sign``, the Coulomb (dry) friction of robot joints and
+wheels, which the papers add for the TurtleBot and the hopper.  Division reaches the
+rational laws of physics (``x*y/(1 + 0.5*square(x))``, ``cos(theta)/v``, as Operon and
+PySR include it by default); it is safe because the searches reject every feature with a
+pole or a protection switch in the training box (:mod:`symid.expr._domain`).  The studies
+that reproduce the papers set their own function sets explicitly."""
 
 
 def get_function(name: str) -> Function:

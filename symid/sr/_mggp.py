@@ -36,7 +36,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
 
     Parameters
     ----------
-    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos", "sign")
+    functions : sequence of str or str, default=("+", "-", "*", "/", "sin", "cos", "sign")
         The function set (see :data:`symid.expr.FUNCTIONS`).
     max_genes : int or "auto", default=4
         Most genes of an individual.  ``"auto"`` chooses it on held-out data, as

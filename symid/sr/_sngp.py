@@ -41,7 +41,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
 
     Parameters
     ----------
-    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos", "sign")
+    functions : sequence of str or str, default=("+", "-", "*", "/", "sin", "cos", "sign")
         The function set (see :data:`symid.expr.FUNCTIONS`).
     n_features : int or "auto", default=10
         Maximum number of features ``n_f``.  ``"auto"`` chooses it on held-out data
