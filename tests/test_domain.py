@@ -197,3 +197,23 @@ def test_the_check_can_be_turned_off_and_then_poles_are_found():
 
 def test_default_functions_include_protected_division():
     assert "/" in DEFAULT_FUNCTIONS
+
+
+@pytest.mark.parametrize("cls", [SNGPRegressor, MGGPRegressor, BOSNGPRegressor])
+def test_domain_margin_is_a_checked_parameter(cls):
+    X, y = np.random.default_rng(0).uniform(-1, 1, (20, 2)), np.arange(20.0)
+    assert cls().get_params()["domain_margin"] == 0.1
+    with pytest.raises(ValueError, match="domain_margin"):
+        cls(domain_margin=-0.5).fit(X, y)
+
+
+def test_a_timed_fit_starts_from_unsafe_random_features():
+    # the random first model often holds unsafe (nan) columns; the timed run's clock
+    # schedule measures a least-squares fit on them and must not fail on the nans
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, (40, 2))
+    y = X[:, 0] / (X[:, 1] + 2.0)
+    for seed in range(5):
+        est = SNGPRegressor(population_size=60, n_epochs=2, epoch_length=200, time_limit=5.0,
+                            random_state=seed).fit(X, y)
+        assert model_safe(est.model_, *training_box(X))

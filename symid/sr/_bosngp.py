@@ -132,6 +132,13 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         and raises ``MemoryError`` naming the numbers otherwise.
     random_state : int, Generator or None, default=None
     verbose : int, default=0
+    domain_margin : float or None, default=0.1
+        Every feature of every candidate is safe on the box spanned by the training
+        inputs plus this fraction of each input's range on each side (an input of one
+        sign keeps it; constraint points may lie outside): no pole, overflow or
+        protected-operator switch there.  The search treats an unsafe feature as
+        invalid, by interval arithmetic (:mod:`symid.expr._domain`).  ``None``: no
+        check.
 
     Attributes
     ----------
@@ -185,6 +192,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         "n_jobs": Interval(int, 1, None),
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
         "max_search_samples": check_search_samples,
+        "domain_margin": Interval(float, 0, None, allow_none=True),
         "verbose": Interval(int, 0, None),
     }
 
@@ -192,7 +200,8 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
                  max_depth=7, population_size=400, n_models=50, ancestor_limit=5,
                  n_iterations=50, n_generations=None, n_mixing_generations=None,
                  constants=(0.5, 1.0, 2.0), prior_features=None, n_jobs=1, time_limit=None,
-                 random_state=None, verbose=0, max_search_samples=BO_SEARCH_SAMPLES):
+                 random_state=None, verbose=0, max_search_samples=BO_SEARCH_SAMPLES,
+                 domain_margin=0.1):
         self.prior = prior
         self.phases = phases
         self.functions = functions
@@ -211,6 +220,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.random_state = random_state
         self.verbose = verbose
         self.max_search_samples = max_search_samples
+        self.domain_margin = domain_margin
 
     # ------------------------------------------------------------------ fit
     def fit(self, X, y):
@@ -266,7 +276,8 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.history_ = np.asarray(self.result_.history or (0.0,))
         self.n_generations_ = len(self.result_.history)
         self.n_evaluations_ = self.result_.n_evaluations
-        raw = safe_candidates(raw, np.hstack([X, p_cols]), variables + p_names, set(p_names))
+        raw = safe_candidates(raw, np.hstack([X, p_cols]), variables + p_names, set(p_names),
+                              self.domain_margin)
         self.candidates_ = [self._candidate(c, mapping, variables, target, X, y)
                             for c in raw]
         objectives = np.array([[c.c_t, c.c_c] for c in self.candidates_])
@@ -311,6 +322,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
             ancestor_limit=self.ancestor_limit, n_iterations=self.n_iterations,
             n_generations=g1, n_mixing_generations=g2, time_limit=self.time_limit,
             n_jobs=self.n_jobs,
+            domain_margin=None if self.domain_margin is None else float(self.domain_margin),
         )
 
     def _candidate(self, raw: RawCandidate, mapping, variables, target, X, y) -> Candidate:

@@ -85,6 +85,12 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Expressions placed in every model besides the evolved genes (a decomposed
         feature adds one per term); least squares still tunes their coefficients,
         and genes may build on them.
+    domain_margin : float or None, default=0.1
+        Every feature of the model is safe on the box spanned by the training inputs
+        plus this fraction of each input's range on each side (an input of one sign
+        keeps it): no pole, overflow or protected-operator switch there.  The search
+        treats an unsafe candidate feature as invalid, by interval arithmetic
+        (:mod:`symid.expr._domain`).  ``None``: no check.
 
     Attributes
     ----------
@@ -166,6 +172,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "max_search_samples": check_search_samples,
         "verbose": Interval(int, 0, None),
         "prior_features": check_prior_features,
+        "domain_margin": Interval(float, 0, None, allow_none=True),
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, max_genes=4, max_depth=4,
@@ -173,7 +180,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  elite_fraction=0.02, p_crossover=0.84, p_high_level=0.2,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
-                 max_search_samples=SEARCH_SAMPLES):
+                 max_search_samples=SEARCH_SAMPLES, domain_margin=0.1):
         self.functions = functions
         self.max_genes = max_genes
         self.max_depth = max_depth
@@ -192,6 +199,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.verbose = verbose
         self.prior_features = prior_features
         self.max_search_samples = max_search_samples
+        self.domain_margin = domain_margin
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(

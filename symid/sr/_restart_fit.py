@@ -24,6 +24,7 @@ from joblib import Parallel, delayed
 from symid._utils._params import check_params
 from symid._utils._random import check_random_state, spawn
 from symid.expr import LinearModel, plan_printing, resolve_functions, sanitize_names
+from symid.expr._domain import MARGIN
 from symid.sr._auto_terms import AUTO, fit_auto
 from symid.sr._budget import Deadline
 from symid.sr._domain_check import safe_result
@@ -156,10 +157,12 @@ class RestartFitMixin:
         return capped
 
     def _search_set(self) -> dict:
-        """The ``opcodes`` and ``constants`` of the run config."""
+        """The ``opcodes``, ``constants`` and ``domain_margin`` of the run config."""
+        margin = getattr(self, "domain_margin", MARGIN)
         return {"opcodes": tuple(f.opcode for f in resolve_functions(self.functions)),
                 "constants": tuple(float(c) for c in
-                                   np.asarray(self.constants, float).reshape(-1))}
+                                   np.asarray(self.constants, float).reshape(-1)),
+                "domain_margin": None if margin is None else float(margin)}
 
     def _constant_result(self, y):
         return self._result_type(features=(), coefficients=np.zeros(0), intercept=float(y[0]),

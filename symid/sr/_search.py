@@ -268,6 +268,7 @@ def _cadence(config: SNGPConfig, start: float, reserve) -> Cadence | None:
 def final_reserve(columns: np.ndarray, y: np.ndarray, n_features: int) -> float:
     """Seconds to keep for ``finalize`` after a search (*ours*): about ``n_features + 3``
     least-squares fits on the search's rows, one of them timed here on ``columns``."""
+    columns = np.where(np.isfinite(columns), columns, 0.0)  # an unsafe node's row is nan
     t0 = time.perf_counter()
     lstsq_fit(columns, y)
     return (n_features + 3) * (time.perf_counter() - t0)

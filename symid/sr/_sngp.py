@@ -87,6 +87,12 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Expressions placed in every model besides the ``n_features`` evolved ones
         (a decomposed feature adds one per term); least squares still tunes their
         coefficients, and evolved features may build on them.
+    domain_margin : float or None, default=0.1
+        Every feature of the model is safe on the box spanned by the training inputs
+        plus this fraction of each input's range on each side (an input of one sign
+        keeps it): no pole, overflow or protected-operator switch there.  The search
+        treats an unsafe candidate feature as invalid, by interval arithmetic
+        (:mod:`symid.expr._domain`).  ``None``: no check.
 
     Attributes
     ----------
@@ -146,13 +152,14 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "max_search_samples": check_search_samples,
         "verbose": Interval(int, 0, None),
         "prior_features": check_prior_features,
+        "domain_margin": Interval(float, 0, None, allow_none=True),
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, n_features=10, max_depth=7,
                  population_size=400, n_epochs=30, epoch_length=1000,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
-                 max_search_samples=SEARCH_SAMPLES):
+                 max_search_samples=SEARCH_SAMPLES, domain_margin=0.1):
         self.functions = functions
         self.n_features = n_features
         self.max_depth = max_depth
@@ -167,6 +174,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.verbose = verbose
         self.prior_features = prior_features
         self.max_search_samples = max_search_samples
+        self.domain_margin = domain_margin
 
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
         n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
