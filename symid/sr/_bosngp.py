@@ -20,6 +20,7 @@ from symid.expr import (
     plan_printing,
     resolve_functions,
     sanitize_names,
+    training_box,
 )
 from symid.prior import ConstraintSamples, PriorKnowledge, data_bounds
 from symid.sr import _nsga
@@ -262,6 +263,10 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
             Xs, ys = np.hstack([X, p_cols]), y
             rows = working_rows(X.shape[0], self.max_search_samples, run_rng)
             if rows is not None:
+                if config.domain_margin is not None:   # the box of all the rows
+                    box = training_box(Xs, config.domain_margin)
+                    config = replace(config, domain_box=tuple(tuple(map(float, side))
+                                                              for side in box))
                 Xs, ys = Xs[rows], y[rows]
             self._check_memory(config, Xs.shape, stacked.points.shape[0])
             with epoch_progress(self.verbose, config.n_generations + config.n_mixing_generations,

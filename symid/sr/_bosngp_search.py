@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symid.expr import Expr, training_box, tree_from_nodes
+from symid.expr import Expr, tree_from_nodes
 from symid.sr import _bo_kernels as bk
 from symid.sr import _local_search as ls
 from symid.sr import _nsga
@@ -36,7 +36,7 @@ from symid.sr._population import (
     new_bounds,
     new_population,
 )
-from symid.sr._search import QUANTUM_REL
+from symid.sr._search import QUANTUM_REL, search_box
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,8 @@ class BOConfig:
     deadline: Deadline | None = None
     #: features must be safe on the training box plus this margin (None: no check)
     domain_margin: float | None = 0.1
+    #: that box, ``(lower, upper)``, when the run sees only some of the training rows
+    domain_box: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -98,9 +100,8 @@ class _Problem:
 
     def __init__(self, X, y, stacked, config: BOConfig):
         self.n_train = X.shape[0]
-        margin = config.domain_margin
         # the box of the training rows: constraint points may lie beyond it
-        self.box = None if margin is None else training_box(X, margin)
+        self.box = search_box(X, config)
         self.X = np.ascontiguousarray(np.vstack([X, stacked.points]), dtype=np.float64)
         self.n_vars = X.shape[1]
         self.y_mean = float(np.mean(y))

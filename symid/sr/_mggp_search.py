@@ -21,13 +21,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from symid.expr import Call, Const, Expr, Var, compile_trees, training_box
+from symid.expr import Call, Const, Expr, Var, compile_trees
 from symid.expr import _opcodes as oc
 from symid.expr._functions import BY_OPCODE
 from symid.sr import _mggp_kernels as mk
 from symid.sr._budget import Cadence, Deadline
 from symid.sr._population import randbelow
-from symid.sr._search import QUANTUM_REL, STALL_REL, finalize
+from symid.sr._search import QUANTUM_REL, STALL_REL, finalize, search_box
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,8 @@ class MGGPConfig:
     deadline: Deadline | None = None
     #: genes must be safe on the training box plus this margin (None: no check)
     domain_margin: float | None = 0.1
+    #: that box, ``(lower, upper)``, when the run sees only some of the training rows
+    domain_box: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -539,8 +541,7 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
     only when its measured cost fits in the time left.
     """
     start = time.perf_counter()
-    margin = config.domain_margin
-    box = None if margin is None else training_box(X, margin)
+    box = search_box(X, config)
     if rows is not None:
         X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
     pop = _Population(X, y, config, box)
