@@ -159,7 +159,7 @@ def test_mggp_and_bosngp_models_are_safe_on_their_training_box(make):
     est = make().fit(X, y)
     _assert_safe_everywhere(est.model_, X)
     for candidate in getattr(est, "candidates_", []):
-        assert model_safe(candidate.model, *training_box(X))
+        assert model_safe(getattr(candidate, "model", candidate), *training_box(X))
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -156,7 +156,7 @@ def _new_model(prob: _Problem, rng, ancestor: int, tw) -> tuple[_Model, int]:
     m.nodes, m.flags, m.values = new_population(prob.n_nodes, prob.X.shape[0])
     m.bounds = new_bounds(prob.n_nodes, prob.box)
     init_population(rng, m.nodes, prob.n_vars, prob.constants.shape[0], prob.func_ops,
-                    cfg.max_depth, cfg.p_terminal)
+                    cfg.max_depth, cfg.p_terminal, m.bounds, prob.constants)
     n_eval = evaluate_all(m.nodes, m.flags, m.values, m.bounds, prob.X, prob.constants)
     targets = np.concatenate([np.arange(prob.n_vars), np.arange(prob.n_terminals, prob.n_nodes)])
     m.feat = rng.choice(targets, size=prob.n_feat).astype(np.int64)

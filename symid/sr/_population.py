@@ -34,6 +34,7 @@ from symid.expr._kernels import apply_op
 OP, A0, A1, DEPTH, SIZE = 0, 1, 2, 3, 4
 STALE, CONE, MARK = 0, 1, 2
 TOURNAMENT = 2
+SAFE_DRAWS = 4
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -84,20 +85,31 @@ def pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal):
 
 
 @njit(cache=True, nogil=True)
-def random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal):
-    """Give node ``k`` a random function and random admissible operands."""
-    op = func_ops[randbelow(rng, func_ops.shape[0])]
-    nodes[OP, k] = op
-    nodes[A0, k] = pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal)
-    if is_binary(op):
-        nodes[A1, k] = pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal)
-    else:
-        nodes[A1, k] = nodes[A0, k]
+def random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal, bounds, constants):
+    """Give node ``k`` a random function and random admissible operands.
+
+    A draw that is unsafe on the box by its operands' enclosures is drawn again, up to
+    ``SAFE_DRAWS`` times in all (*ours*): with ``/`` in the function set most random
+    divisions by a variable that crosses zero would otherwise be dead nodes, and dead
+    nodes make their users dead too.  The enclosures of stale operands may be old, so
+    this only steers the draw; the node's evaluation decides.
+    """
+    for _ in range(SAFE_DRAWS):
+        op = func_ops[randbelow(rng, func_ops.shape[0])]
+        nodes[OP, k] = op
+        nodes[A0, k] = pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal)
+        if is_binary(op):
+            nodes[A1, k] = pick_operand(rng, nodes, k, n_terminals, max_depth, p_terminal)
+        else:
+            nodes[A1, k] = nodes[A0, k]
+        if node_bounds(nodes, bounds, constants, k):
+            break
     node_shape(nodes, k)
 
 
 @njit(cache=True, nogil=True)
-def init_population(rng, nodes, n_vars, n_consts, func_ops, max_depth, p_terminal):
+def init_population(rng, nodes, n_vars, n_consts, func_ops, max_depth, p_terminal, bounds,
+                    constants):
     """Terminals first (variables, then constants), then random function nodes."""
     n_terminals = n_vars + n_consts
     for k in range(n_terminals):
@@ -106,8 +118,10 @@ def init_population(rng, nodes, n_vars, n_consts, func_ops, max_depth, p_termina
         nodes[A1, k] = 0
         nodes[DEPTH, k] = 1
         nodes[SIZE, k] = 1
+        node_bounds(nodes, bounds, constants, k)
     for k in range(n_terminals, nodes.shape[1]):
-        random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal)
+        random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal, bounds,
+                    constants)
 
 
 @njit(cache=True, nogil=True)
@@ -220,12 +234,13 @@ def compute_cone(nodes, flags, feat, n_terminals, cone_list):
 
 @njit(cache=True, nogil=True)
 def reinit_unused(rng, nodes, flags, feat, func_ops, n_terminals, max_depth, p_terminal,
-                  cone_list):
+                  cone_list, bounds, constants):
     """Re-randomise every function node that the model does not use."""
     compute_cone(nodes, flags, feat, n_terminals, cone_list)
     for k in range(n_terminals, nodes.shape[1]):
         if not flags[CONE, k]:
-            random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal)
+            random_node(rng, nodes, k, func_ops, n_terminals, max_depth, p_terminal, bounds,
+                        constants)
             flags[STALE, k] = True
     return compute_cone(nodes, flags, feat, n_terminals, cone_list)
 

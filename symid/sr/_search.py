@@ -167,7 +167,7 @@ class _Population:
         """A new random population and a random model."""
         cfg = self.config
         init_population(rng, self.nodes, self.n_vars, self.constants.shape[0], self.func_ops,
-                        cfg.max_depth, cfg.p_terminal)
+                        cfg.max_depth, cfg.p_terminal, self.bounds, self.constants)
         n = evaluate_all(self.nodes, self.flags, self.values, self.bounds, self.X,
                          self.constants)
         self.counters[ls.N_EVALS] += n * self.X.shape[0]
@@ -193,7 +193,7 @@ class _Population:
         if not fresh:
             self.counters[ls.N_CONE] = reinit_unused(
                 rng, self.nodes, self.flags, self.feat, self.func_ops, self.n_terminals,
-                cfg.max_depth, cfg.p_terminal, self.work.cone_list)
+                cfg.max_depth, cfg.p_terminal, self.work.cone_list, self.bounds, self.constants)
         if cadence is None:
             self.generations(rng, cfg.epoch_length)
             return True
