@@ -20,7 +20,7 @@ of the target), PySINDy's number of non-zero terms.
 Settings (what a fair user would choose, same wall-time budget ``B`` per run)
 ----------------------------------------------------------------------------
 ``symid-sngp``
-    ``symid.SNGPRegressor`` defaults (functions ``+ - * sin cos sign``, 10 features,
+    ``symid.SNGPRegressor`` defaults (functions ``+ - * / sin cos sign``, 10 features,
     depth 7, 400 nodes, 30 epochs x 1000 generations) with ``time_limit=B``,
     ``n_jobs=1``, ``random_state=seed``; fitted on a DataFrame so the model is
     over the variable names.  Model: ``model_.sympy()``; native size ``complexity_``.
