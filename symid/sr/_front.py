@@ -59,6 +59,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symid._utils._random import check_random_state
+from symid.expr import feature_safe
 from symid.sr._working_set import REFIT_SECONDS_PER_CELL, evaluate_blocks, refine
 
 VALIDATION_FRACTION = 0.25
@@ -302,7 +303,7 @@ def _cap(rows: np.ndarray, rng) -> np.ndarray:
 
 
 def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_state,
-                max_terms: int, tune: bool = False):
+                max_terms: int, tune: bool = False, box=None):
     """The front of one or more searched models and the index of the chosen entry.
 
     Parameters
@@ -327,6 +328,9 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
         Tune the constants inside the features of the front's models on the fit rows
         (:func:`symid.sr.tune_constants`); a tuned model replaces its subset when its
         held-out RMSE is lower.
+    box : tuple of ndarray or None
+        ``(lower, upper)``: every evolved feature must be safe there
+        (:func:`symid.expr.feature_safe`; tuned constants too); None: no check.
 
     Returns
     -------
@@ -334,6 +338,8 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
         The front by complexity and the chosen entry (None without held-out rows: the
         caller keeps the searched model, the papers' result).
     """
+    safe = _safety(variables, box, fixed_trees)
+    groups = [tuple(t for t in g if safe(t)) for g in groups]
     trees = list(dict.fromkeys(t for g in groups for t in g))
     columns = evaluate_blocks(trees, variables, X)
     rng = check_random_state(random_state)
@@ -352,23 +358,31 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
     front = nondominated(scored) or [_intercept_only(y[fit], y[val])]
     if tune and split is not None:
         front = nondominated([s if fixed & set(s.subset)   # prior features stay as given
-                              else _tuned(s, trees, X, y, variables, fit, val)
+                              else _tuned(s, trees, X, y, variables, fit, val, safe)
                               for s in front])
     chosen = None if split is None else choose(front, max(float(np.std(y)), 1e-300))
     return [_entry(s, trees, columns, y, quantum, split is not None, X, variables)
             for s in front], chosen
 
 
-def _tuned(s: _Scored, trees, X, y, variables, fit, val) -> _Scored:
+def _safety(variables, box, fixed_trees):
+    """A test ``tree -> bool``: safe on ``box`` (prior features always pass)."""
+    if box is None:
+        return lambda tree: True
+    lower, upper = box
+    return lambda tree: tree in fixed_trees or feature_safe(tree, variables, lower, upper)
+
+
+def _tuned(s: _Scored, trees, X, y, variables, fit, val, safe) -> _Scored:
     """``s`` with the constants inside its features tuned on the fit rows, when that
-    lowers its held-out RMSE (else ``s``)."""
+    keeps them safe and lowers its held-out RMSE (else ``s``)."""
     from symid.sr._constants import tune_constants  # which imports the search
 
     features = tuple(trees[j] for j in s.subset)
     if not features:
         return s
     t = tune_constants(features, X[fit], y[fit], variables, max_evaluations=TUNE_EVALUATIONS)
-    if not t.accepted:
+    if not t.accepted or not all(safe(f) for f in t.features):
         return s
     with np.errstate(all="ignore"):
         cols = evaluate_blocks(t.features, variables, X[val])

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 from sklearn.utils.validation import check_is_fitted
 
-from symid.expr import LinearModel, plan_printing
+from symid.expr import LinearModel, plan_printing, training_box
 from symid.sr._front import build_front, split_rows
 from symid.sr._search import QUANTUM_REL
 
@@ -35,9 +35,11 @@ class FrontMixin:
         result = found[0]
         groups = [tuple(r.features) + (tuple(getattr(r, "library", ())) if split else ())
                   for r in found]
+        margin = getattr(self, "domain_margin", None)
+        box = None if margin is None else training_box(X, margin)
         entries, chosen = build_front(groups, X, y, variables, split, set(prior_trees),
                                       quantum, self.random_state, max_terms,
-                                      bool(getattr(self, "tune_constants", False)))
+                                      bool(getattr(self, "tune_constants", False)), box)
         if chosen is None:
             self._set_model(result, variables, target, X, y)
         else:

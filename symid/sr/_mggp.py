@@ -39,7 +39,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
 
     Parameters
     ----------
-    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos", "sign")
+    functions : sequence of str or str, default=("+", "-", "*", "/", "sin", "cos", "sign")
         The function set (see :data:`symid.expr.FUNCTIONS`).
     max_genes : int or "auto", default=4
         Most genes of an individual.  ``"auto"`` chooses it on held-out data, as
@@ -100,6 +100,12 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         When a run ends, tune the constants inside the genes of its best individual, of
         its small submodels and of two restarts' best individuals, and keep the best tuned
         model, as :class:`SNGPRegressor` does (:func:`symid.sr.tune_constants`).
+    domain_margin : float or None, default=0.1
+        Every feature of the model is safe on the box spanned by the training inputs
+        plus this fraction of each input's range on each side (an input of one sign
+        keeps it): no pole, overflow or protected-operator switch there.  The search
+        treats an unsafe candidate feature as invalid, by interval arithmetic
+        (:mod:`symid.expr._domain`).  ``None``: no check.
 
     Attributes
     ----------
@@ -191,6 +197,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "prior_features": check_prior_features,
         "validation_fraction": check_fraction,
         "tune_constants": check_bool,
+        "domain_margin": Interval(float, 0, None, allow_none=True),
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, max_genes=4, max_depth=4,
@@ -199,7 +206,8 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
-                 validation_fraction=VALIDATION_FRACTION, tune_constants=True):
+                 validation_fraction=VALIDATION_FRACTION, tune_constants=True,
+                 domain_margin=0.1):
         self.functions = functions
         self.max_genes = max_genes
         self.max_depth = max_depth
@@ -220,6 +228,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.max_search_samples = max_search_samples
         self.validation_fraction = validation_fraction
         self.tune_constants = tune_constants
+        self.domain_margin = domain_margin
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(

@@ -23,9 +23,17 @@ from joblib import Parallel, delayed
 
 from symid._utils._params import check_params
 from symid._utils._random import check_random_state, spawn
-from symid.expr import LinearModel, plan_printing, resolve_functions, sanitize_names
+from symid.expr import (
+    LinearModel,
+    plan_printing,
+    resolve_functions,
+    sanitize_names,
+    training_box,
+)
+from symid.expr._domain import MARGIN
 from symid.sr._auto_terms import AUTO, fit_auto
 from symid.sr._budget import Deadline
+from symid.sr._domain_check import safe_result
 from symid.sr._front import front_seconds, ladder_sizes
 from symid.sr._front_estimator import FrontMixin
 from symid.sr._interrupt import FitInterrupted
@@ -73,6 +81,9 @@ class RestartFitMixin(FrontMixin):
         split = self._split(X.shape[0])
         rows = slice(None) if split is None else split[0]
         config = self._config(len(y[rows]), len(p_names))
+        if split is not None and config.domain_margin is not None:  # the box of all rows
+            box = training_box(np.hstack([X, p_cols]), config.domain_margin)
+            config = replace(config, domain_box=tuple(tuple(map(float, side)) for side in box))
         rng = check_random_state(self.random_state)
         if np.ptp(y) == 0:
             results, best, extra = [self._constant_result(y)], 0, []
@@ -82,6 +93,9 @@ class RestartFitMixin(FrontMixin):
                                                   deadline, len(y))
             results = [restore(r, p_names, p_trees) for r in results]
             extra = [restore(r, p_names, p_trees) for r in extra]
+            # the final domain check (the search already rejects unsafe features)
+            results[best] = safe_result(results[best], X, y, variables, set(p_trees),
+                                        config.domain_margin)
         if any(r.stopped_by == "interrupted" for r in results + extra):
             warnings.warn("the fit was interrupted: the model is the best one found so far",
                           FitInterrupted, stacklevel=2)
@@ -178,10 +192,12 @@ class RestartFitMixin(FrontMixin):
         return capped
 
     def _search_set(self) -> dict:
-        """The ``opcodes`` and ``constants`` of the run config."""
+        """The ``opcodes``, ``constants`` and ``domain_margin`` of the run config."""
+        margin = getattr(self, "domain_margin", MARGIN)
         return {"opcodes": tuple(f.opcode for f in resolve_functions(self.functions)),
                 "constants": tuple(float(c) for c in
-                                   np.asarray(self.constants, float).reshape(-1))}
+                                   np.asarray(self.constants, float).reshape(-1)),
+                "domain_margin": None if margin is None else float(margin)}
 
     def _constant_result(self, y):
         return self._result_type(features=(), coefficients=np.zeros(0), intercept=float(y[0]),

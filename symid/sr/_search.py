@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symid.expr import Expr, Var, tree_from_nodes
+from symid.expr import Expr, Var, training_box, tree_from_nodes
 from symid.sr import _local_search as ls
 from symid.sr._budget import Cadence, Deadline
 from symid.sr._library import forward_nodes
@@ -28,6 +28,7 @@ from symid.sr._population import (
     SIZE,
     evaluate_all,
     init_population,
+    new_bounds,
     new_population,
     reinit_unused,
 )
@@ -74,6 +75,10 @@ class SNGPConfig:
     n_library: int = 0
     #: tune the constants inside the features of the run's elites when it ends
     tune_constants: bool = False
+    #: features must be safe on the training box plus this margin (None: no check)
+    domain_margin: float | None = 0.1
+    #: that box, ``(lower, upper)``, when the run sees only some of the training rows
+    domain_box: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -128,7 +133,7 @@ class SNGPResult:
 class _Population:
     """The arrays of one SNGP population and the model it carries."""
 
-    def __init__(self, X, y, config: SNGPConfig):
+    def __init__(self, X, y, config: SNGPConfig, box=None):
         # a private, writeable, C-ordered copy: numba specialises on the array type
         # (a read-only view compiles to other code), and the result must not
         self.X = np.array(X, dtype=np.float64, order="C", copy=True)
@@ -141,6 +146,7 @@ class _Population:
         self.n_nodes = self.n_terminals + n_functions
         self.func_ops = np.asarray(config.opcodes, dtype=np.int64)
         self.nodes, self.flags, self.values = new_population(self.n_nodes, n_samples)
+        self.bounds = new_bounds(self.n_nodes, box)
         self.yc = np.ascontiguousarray(y, dtype=np.float64) - float(np.mean(y))
         y_scale = max(float(np.std(y)), 1e-300)
         self.n_feat = max(1, config.n_features)
@@ -173,8 +179,9 @@ class _Population:
         """A new random population and a random model."""
         cfg = self.config
         init_population(rng, self.nodes, self.n_vars, self.constants.shape[0], self.func_ops,
-                        cfg.max_depth, cfg.p_terminal)
-        n = evaluate_all(self.nodes, self.flags, self.values, self.X, self.constants)
+                        cfg.max_depth, cfg.p_terminal, self.bounds, self.constants)
+        n = evaluate_all(self.nodes, self.flags, self.values, self.bounds, self.X,
+                         self.constants)
         self.counters[ls.N_EVALS] += n * self.X.shape[0]
         targets = np.concatenate([np.arange(self.n_vars),
                                   np.arange(self.n_terminals, self.n_nodes)])
@@ -198,7 +205,7 @@ class _Population:
         if not fresh:
             self.counters[ls.N_CONE] = reinit_unused(
                 rng, self.nodes, self.flags, self.feat, self.func_ops, self.n_terminals,
-                cfg.max_depth, cfg.p_terminal, self.work.cone_list)
+                cfg.max_depth, cfg.p_terminal, self.work.cone_list, self.bounds, self.constants)
         if cadence is None:
             self.generations(rng, cfg.epoch_length)
             return True
@@ -206,7 +213,7 @@ class _Population:
                            lambda k: self.generations(rng, k)) == cfg.epoch_length
 
     def generations(self, rng, n: int) -> None:
-        ls.run_generations(rng, n, self.nodes, self.flags, self.values, self.X,
+        ls.run_generations(rng, n, self.nodes, self.flags, self.values, self.bounds, self.X,
                            self.constants, self.feat, self.yc, self.func_ops, self.lsq,
                            self.state, self.counters, self.scratch)
 
@@ -221,7 +228,7 @@ class _Population:
     def library(self, variables, k: int) -> tuple[Expr, ...]:
         """Up to ``k`` nodes of the population chosen by forward selection, as trees."""
         self.counters[ls.N_EVALS] += self.X.shape[0] * evaluate_all(
-            self.nodes, self.flags, self.values, self.X, self.constants)
+            self.nodes, self.flags, self.values, self.bounds, self.X, self.constants)
         fixed = self.config.n_fixed
         free = np.concatenate([np.arange(self.n_vars - fixed),
                                np.arange(self.n_terminals, self.n_nodes)])
@@ -296,9 +303,20 @@ def _cadence(config: SNGPConfig, start: float, reserve) -> Cadence | None:
     return Cadence(deadline, reserve())
 
 
+def search_box(X, config):
+    """The box a run's features must be safe on: ``config.domain_box``, else the box of
+    ``X`` with ``config.domain_margin`` (None: no check)."""
+    if config.domain_margin is None:
+        return None
+    if config.domain_box is not None:
+        return config.domain_box
+    return training_box(X, config.domain_margin)
+
+
 def final_reserve(columns: np.ndarray, y: np.ndarray, n_features: int) -> float:
     """Seconds to keep for ``finalize`` after a search (*ours*): about ``n_features + 3``
     least-squares fits on the search's rows, one of them timed here on ``columns``."""
+    columns = np.where(np.isfinite(columns), columns, 0.0)  # an unsafe node's row is nan
     t0 = time.perf_counter()
     lstsq_fit(columns, y)
     return (n_features + 3) * (time.perf_counter() - t0)
@@ -331,9 +349,10 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     check slice of it, keeping time for ``finalize``.
     """
     start = time.perf_counter()
+    box = search_box(X, config)
     if rows is not None:
         X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
-    pop = _Population(X, y, config)
+    pop = _Population(X, y, config, box)
     pop.reset(rng)
     tune_share = TUNE_RESERVE if config.tune_constants else 1.0
     cadence = _cadence(config, start, lambda: tune_share * final_reserve(

@@ -49,7 +49,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
 
     Parameters
     ----------
-    functions : sequence of str or str, default=("+", "-", "*", "sin", "cos", "sign")
+    functions : sequence of str or str, default=("+", "-", "*", "/", "sin", "cos", "sign")
         The function set (see :data:`symid.expr.FUNCTIONS`).
     n_features : int or "auto", default=10
         Maximum number of features ``n_f``.  ``"auto"`` chooses it on held-out data
@@ -114,6 +114,12 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         branch on the training rows and never makes terms that cancel.  An exact fit is not
         tuned (no cost); otherwise it costs about 0.5-1.5 s a fit on 200 rows on a loaded
         machine (``benchmarks/constants.py``), within ``time_limit``.
+    domain_margin : float or None, default=0.1
+        Every feature of the model is safe on the box spanned by the training inputs
+        plus this fraction of each input's range on each side (an input of one sign
+        keeps it): no pole, overflow or protected-operator switch there.  The search
+        treats an unsafe candidate feature as invalid, by interval arithmetic
+        (:mod:`symid.expr._domain`).  ``None``: no check.
 
     Attributes
     ----------
@@ -183,6 +189,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "prior_features": check_prior_features,
         "validation_fraction": check_fraction,
         "tune_constants": check_bool,
+        "domain_margin": Interval(float, 0, None, allow_none=True),
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, n_features=10, max_depth=7,
@@ -190,7 +197,8 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
-                 validation_fraction=VALIDATION_FRACTION, tune_constants=True):
+                 validation_fraction=VALIDATION_FRACTION, tune_constants=True,
+                 domain_margin=0.1):
         self.functions = functions
         self.n_features = n_features
         self.max_depth = max_depth
@@ -207,6 +215,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.max_search_samples = max_search_samples
         self.validation_fraction = validation_fraction
         self.tune_constants = tune_constants
+        self.domain_margin = domain_margin
 
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
         n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
