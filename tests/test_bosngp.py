@@ -238,7 +238,8 @@ def test_inequality_and_monotonic_constraints_are_honoured():
                          Inequality("<", 0.0, n_samples=40)])
     est = BOSNGPRegressor(prior=pk, random_state=0, **SMALL).fit(X, y)
     sngp = SNGPRegressor(functions=SMALL["functions"], population_size=40, n_epochs=4,
-                         epoch_length=400, random_state=0).fit(X, y)
+                         epoch_length=400, random_state=0,
+                         validation_fraction=0).fit(X, y)   # the papers' baseline
     assert est.c_c_ <= est.constraint_samples_.violation(sngp.model_.predict) + 1e-12
     assert est.c_c_ < 1e-4
 

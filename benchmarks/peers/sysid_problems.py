@@ -111,7 +111,7 @@ def noisy_problems(seed: int, wanted=None) -> list[Problem]:
         family = f"{NOISY}/{key}"
         if not _wanted(wanted, family):
             continue  # simulating costs (the hopper's ~15 s)
-        train, tests = protocol_data(key, seed)
+        train, _, tests = protocol_data(key, seed)   # the validation data stay unused
         for v in protocol.variables:
             X, y = _stack([train], protocol, v)
             Xt, yt = _stack(tests, protocol, v)

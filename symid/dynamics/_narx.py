@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from symid import integrate
+from symid._utils._threads import single_blas
 from symid.data import lag_names
 from symid.dynamics._base import (
     DynamicModelBase,
@@ -97,6 +98,7 @@ class NARXModel(DynamicModelBase):
         self.refine_horizon = refine_horizon
         self.joint_selection = joint_selection
 
+    @single_blas
     def fit(self, data, validation=None) -> NARXModel:
         """Fit one regressor per output on the lagged regressors of ``data``, then
         choose and refine the model on simulation error.

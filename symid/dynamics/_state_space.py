@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from symid import integrate
+from symid._utils._threads import single_blas
 from symid.dynamics import _jacobian
 from symid.dynamics._base import (
     DynamicModelBase,
@@ -132,6 +133,7 @@ class StateSpaceModel(DynamicModelBase):
         self.joint_selection = joint_selection
 
     # ------------------------------------------------------------------ fit
+    @single_blas
     def fit(self, data, validation=None) -> StateSpaceModel:
         """Fit one regressor per state variable on the one-step transitions of ``data``,
         then choose and refine the model on simulation error.

@@ -19,6 +19,7 @@ import traceback
 import warnings
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from symid.experiments._spec import RunSpec
 from symid.experiments._store import RunRecord
@@ -376,7 +377,10 @@ def execute(run: RunSpec) -> RunRecord:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            metrics, model_doc = _fit_and_measure(run, wall)
+            # one BLAS thread in every worker: the rounding of least squares (and of the
+            # constant tuning it steers) must not depend on how many workers run
+            with threadpool_limits(limits=1):
+                metrics, model_doc = _fit_and_measure(run, wall)
         except Exception:  # noqa: BLE001 -- a failed run is data: stored with its traceback
             status, error = "failed", traceback.format_exc()
     if any(issubclass(w.category, FitInterrupted) for w in caught):

@@ -13,6 +13,7 @@ from sklearn.utils.validation import check_is_fitted
 from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_params
 from symid._utils._random import check_random_state, spawn
+from symid._utils._threads import single_blas
 from symid.expr import (
     DEFAULT_FUNCTIONS,
     LinearModel,
@@ -224,6 +225,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.domain_margin = domain_margin
 
     # ------------------------------------------------------------------ fit
+    @single_blas
     def fit(self, X, y):
         """Evolve the set of models of ``y`` from ``X``.
 

@@ -63,6 +63,7 @@ class TunedFeatures:
         Whether the tuned constants were kept.
     reason : str
         ``"improved"``, ``"no constants"``, ``"too many constants"``, ``"not better"``,
+        ``"not worth its constants"`` (the Bayesian information criterion, :func:`pays`),
         ``"non-finite"``, ``"branch switch"`` or ``"cancelling terms"``.
     constants : tuple of (float, float)
         ``(before, after)`` of each tuned constant, in tree order.
@@ -191,9 +192,25 @@ def _optimise(par: Parametrised, X, y, base: TunedFeatures, max_evaluations, min
     if best is None:
         return _replace(done, reason=reason)
     moved = tuple((float(theta0[j]), float(theta[j])) for j in free)
+    if not pays(base.rmse_before, best[2], y.shape[0], moved):
+        return _replace(done, reason="not worth its constants")
     return _replace(done, features=par.trees_at(theta), coefficients=best[0],
                     intercept=best[1], rmse=best[2], accepted=True, reason="improved",
                     constants=moved)
+
+
+def pays(rmse_before: float, rmse_after: float, n: int, moved) -> bool:
+    """Whether moving constants lowers the Bayesian information criterion: ``n *
+    log(RSS_before / RSS_after)`` must exceed ``log(n)`` for each constant that moved
+    (*ours*).  On noisy data a scale inserted into ``cos(x)`` lowers the RSS by about one
+    part in ``n`` and is refused; a wrong constant set right (``exp(-0.5*t)`` to
+    ``exp(-0.73*t)``) lowers it by far more."""
+    k = sum(1 for a, b in moved if abs(b - a) > 1e-12 * max(abs(a), 1.0))
+    if k == 0 or not rmse_before > 0:
+        return True
+    if not rmse_after > 0:
+        return True
+    return 2.0 * n * float(np.log(rmse_before / rmse_after)) > k * float(np.log(max(n, 2)))
 
 
 def _solve(problem: _Problem, theta: np.ndarray, free: np.ndarray, budget: int) -> np.ndarray:

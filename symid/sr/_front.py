@@ -303,7 +303,7 @@ def _cap(rows: np.ndarray, rng) -> np.ndarray:
 
 
 def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_state,
-                max_terms: int, tune: bool = False, box=None):
+                max_terms: int, tune: bool = False, box=None, max_depth: int | None = None):
     """The front of one or more searched models and the index of the chosen entry.
 
     Parameters
@@ -331,6 +331,8 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
     box : tuple of ndarray or None
         ``(lower, upper)``: every evolved feature must be safe there
         (:func:`symid.expr.feature_safe`; tuned constants too); None: no check.
+    max_depth : int or None
+        Deepest feature the tuning may make (it may insert a scale inside a function).
 
     Returns
     -------
@@ -358,7 +360,8 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
     front = nondominated(scored) or [_intercept_only(y[fit], y[val])]
     if tune and split is not None:
         front = nondominated([s if fixed & set(s.subset)   # prior features stay as given
-                              else _tuned(s, trees, X, y, variables, fit, val, safe)
+                              else _tuned(s, trees, X, y, variables, (fit, val), safe,
+                                          max_depth)
                               for s in front])
     chosen = None if split is None else choose(front, max(float(np.std(y)), 1e-300))
     return [_entry(s, trees, columns, y, quantum, split is not None, X, variables)
@@ -373,7 +376,7 @@ def _safety(variables, box, fixed_trees):
     return lambda tree: tree in fixed_trees or feature_safe(tree, variables, lower, upper)
 
 
-def _tuned(s: _Scored, trees, X, y, variables, fit, val, safe) -> _Scored:
+def _tuned(s: _Scored, trees, X, y, variables, rows, safe, max_depth) -> _Scored:
     """``s`` with the constants inside its features tuned on the fit rows, when that
     keeps them safe and lowers its held-out RMSE (else ``s``)."""
     from symid.sr._constants import tune_constants  # which imports the search
@@ -381,7 +384,9 @@ def _tuned(s: _Scored, trees, X, y, variables, fit, val, safe) -> _Scored:
     features = tuple(trees[j] for j in s.subset)
     if not features:
         return s
-    t = tune_constants(features, X[fit], y[fit], variables, max_evaluations=TUNE_EVALUATIONS)
+    fit, val = rows
+    t = tune_constants(features, X[fit], y[fit], variables, max_evaluations=TUNE_EVALUATIONS,
+                       max_depth=max_depth)
     if not t.accepted or not all(safe(f) for f in t.features):
         return s
     with np.errstate(all="ignore"):

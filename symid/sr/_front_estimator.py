@@ -39,7 +39,8 @@ class FrontMixin:
         box = None if margin is None else training_box(X, margin)
         entries, chosen = build_front(groups, X, y, variables, split, set(prior_trees),
                                       quantum, self.random_state, max_terms,
-                                      bool(getattr(self, "tune_constants", False)), box)
+                                      bool(getattr(self, "tune_constants", False)), box,
+                                      getattr(self, "max_depth", None))
         if chosen is None:
             self._set_model(result, variables, target, X, y)
         else:

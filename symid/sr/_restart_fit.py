@@ -23,6 +23,7 @@ from joblib import Parallel, delayed
 
 from symid._utils._params import check_params
 from symid._utils._random import check_random_state, spawn
+from symid._utils._threads import single_blas
 from symid.expr import (
     LinearModel,
     plan_printing,
@@ -50,6 +51,7 @@ class RestartFitMixin(FrontMixin):
     _result_type: type
     _terms_param: str
 
+    @single_blas
     def fit(self, X, y):
         """Evolve a model of ``y`` from ``X``.
 
