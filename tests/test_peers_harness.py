@@ -328,7 +328,7 @@ def _gray_box(p, features):
 def test_noisy_problems_are_the_protocols_one_step_data(noisy):
     assert [p.name for p in noisy] == ["noisy/pendulum/alpha", "noisy/pendulum/omega",
                                        "noisy/magman/y"]
-    train, tests = SP.protocol_data("pendulum", 0)
+    train, _, tests = SP.protocol_data("pendulum", 0)
     X, Y = train.transitions("next")
     omega = noisy[1]
     assert omega.variables == ("alpha", "omega", "u") and omega.family == "noisy/pendulum"
