@@ -100,9 +100,9 @@ def front_seconds(n_samples: int, config, n_searches: int = 1) -> float:
     row and column (each search keeps its own time for the nodes it forward-selects)."""
     from symid.sr._restart_fit import config_terms  # which imports this module
 
-    terms = (config_terms(config) + 1) * (2 if getattr(config, "n_library", 0) else 1)
+    terms = config_terms(config) + 1
     rows = min(n_samples, SCORE_ROWS)
-    return REFIT_SECONDS_PER_CELL * n_searches * terms * (3 * n_samples + 20 * rows)
+    return REFIT_SECONDS_PER_CELL * terms * (1.5 * n_samples + 20 * n_searches * rows)
 
 
 def ladder_sizes(n_terms: int, n_fit: int) -> tuple[int, ...]:

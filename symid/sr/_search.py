@@ -33,7 +33,6 @@ from symid.sr._population import (
     reinit_unused,
 )
 from symid.sr._tuned_elites import EliteArchive, tune_elites
-from symid.sr._working_set import REFIT_SECONDS_PER_CELL
 
 QUANTUM_REL = 1e-10
 """RMSE differences below this fraction of the target's spread count as ties."""
@@ -43,6 +42,12 @@ POST_SECONDS = 0.1
 """Seconds a fit keeps for what it does after its searches (the model's equation)."""
 LIBRARY_ROWS = 5000
 """Most rows (evenly strided) on which the final population's nodes are forward-selected."""
+NODE_SECONDS_PER_ROW = 2.5e-8
+"""Time to evaluate a node on a row (measured on a loaded machine: 0.27 s for 545 nodes on
+20 000 rows)."""
+PRODUCT_SECONDS_PER_CELL = 4e-9
+"""Time of a node value in a matrix-vector product of the forward selection (measured
+loaded: 0.94 s for 10 steps over 545 nodes and 20 000 rows)."""
 TUNE_RESERVE = 4.0
 """With constant tuning, a run keeps this many times ``finalize``'s estimated time."""
 
@@ -327,7 +332,8 @@ def library_reserve(n_nodes: int, n_rows: int, k: int) -> float:
     afresh and about ``2 k`` passes over its values on at most ``LIBRARY_ROWS`` rows."""
     if not k:
         return 0.0
-    return REFIT_SECONDS_PER_CELL * n_nodes * (n_rows + 2 * k * min(n_rows, LIBRARY_ROWS))
+    return n_nodes * (NODE_SECONDS_PER_ROW * n_rows
+                      + PRODUCT_SECONDS_PER_CELL * 2 * k * min(n_rows, LIBRARY_ROWS))
 
 
 def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
