@@ -69,8 +69,11 @@ def takes_prior(regressor) -> bool:
 
 
 def offers_candidates(regressor) -> bool:
-    """Whether ``regressor`` keeps candidate models (``candidates_`` and ``use_candidate``)."""
-    return callable(getattr(regressor, "use_candidate", None))
+    """Whether ``regressor`` keeps candidate models (``candidates_`` and ``use_candidate``);
+    an SR regressor under the papers' rule (``validation_fraction=0``) keeps one model."""
+    if not callable(getattr(regressor, "use_candidate", None)):
+        return False
+    return getattr(regressor, "validation_fraction", None) != 0
 
 
 class DynamicModelBase(BaseEstimator):

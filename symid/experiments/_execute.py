@@ -59,9 +59,10 @@ class BusyRegressor:
 
 
 ESTIMATORS = ("sngp", "bosngp", "mggp", "graybox", "busy")
-PAPERS_RULE = {"validation_fraction": 0.0}
+PAPERS_RULE = {"validation_fraction": 0.0, "tune_constants": False}
 """The studies reproduce the papers: SNGP and MGGP keep every feature the search evolved
-(no accuracy--complexity front) unless a method's ``params`` set ``validation_fraction``."""
+(no accuracy--complexity front) and tune no constant inside a feature, unless a method's
+``params`` set ``validation_fraction`` or ``tune_constants``."""
 
 
 def _estimator_class(name: str, method_name: str):
@@ -179,6 +180,7 @@ def make_model(problem, variable: str, estimator):
     from symid.dynamics._base import offers_candidates, takes_prior
 
     opts = dict(problem.model)
+    opts.setdefault("refine", None)   # the papers fit on one-step error (PAPERS_RULE)
     kind = opts.pop("kind", "state-space")
     opts.pop("horizon", None)
     opts.pop("validation", None)

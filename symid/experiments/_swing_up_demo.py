@@ -59,10 +59,12 @@ def run_swing_up_demo(seed: int = 0, quick: bool = False, out_dir="symid-demo",
             else pendulum_swing_up())
     data = pendulum.collect("random-5s", seed=seed)
     start = time.perf_counter()
-    # the paper's experiment, with its rule: every feature the search evolved (the front's
-    # choice on 75 of the 100 rows fails to swing up: symid's real-data issue, point 6)
+    # the paper's experiment, with its rule: every feature the search evolved, no constant
+    # tuned inside them (with the front's choice on 75 of the 100 rows, or with the tuning,
+    # the learned model fails to swing up: symid's real-data issue)
     model = StateSpaceModel(SNGPRegressor(functions=PENDULUM_FUNCTIONS, random_state=seed,
-                                          n_jobs=n_jobs, validation_fraction=0)).fit(data)
+                                          n_jobs=n_jobs, validation_fraction=0,
+                                          tune_constants=False), refine=None).fit(data)
     fit_s = time.perf_counter() - start
     result, policy = plan(model.predict_step, task)
     learned = execute(pendulum, policy, task)
