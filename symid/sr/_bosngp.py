@@ -28,6 +28,7 @@ from symid.sr import _nsga
 from symid.sr._bosngp_search import BOConfig, BOResult, RawCandidate, run_bosngp
 from symid.sr._budget import Deadline
 from symid.sr._domain_check import safe_candidates
+from symid.sr._front import front_row
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._memory import check_memory
 from symid.sr._prior_features import (
@@ -401,12 +402,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         """
         check_is_fitted(self, "candidates_")
         rows = _complexity_front(self.candidates_)
-        if isinstance(index, bool) or not isinstance(index, int | np.integer):
-            raise TypeError(f"select: index must be an int, got {type(index).__name__}")
-        if not -len(rows) <= index < len(rows):
-            raise IndexError(f"select: index {index} out of range: the front has {len(rows)} "
-                             "model(s)")
-        return self.use_candidate(rows[int(index)])
+        return self.use_candidate(rows[front_row(index, len(rows))])
 
 
 def _complexity_front(candidates) -> list[int]:

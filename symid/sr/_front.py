@@ -112,6 +112,16 @@ def ladder_sizes(n_terms: int, n_fit: int) -> tuple[int, ...]:
     return tuple(k for k in LADDER if k < n_terms)
 
 
+def front_row(index, n: int) -> int:
+    """``index`` of a front of ``n`` rows as a row number in ``[0, n)`` (negative counts
+    from the end); a TypeError or IndexError naming it otherwise."""
+    if isinstance(index, bool) or not isinstance(index, int | np.integer):
+        raise TypeError(f"select: index must be an int, got {type(index).__name__}")
+    if not -n <= index < n:
+        raise IndexError(f"select: index {index} out of range: the front has {n} model(s)")
+    return int(index) % n
+
+
 def check_fraction(value):
     """Parameter check of ``validation_fraction``: a number in ``[0, 0.5]``."""
     if (isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)

@@ -11,7 +11,7 @@ import pandas as pd
 from sklearn.utils.validation import check_is_fitted
 
 from symid.expr import LinearModel, plan_printing, training_box
-from symid.sr._front import build_front, split_rows
+from symid.sr._front import build_front, front_row, split_rows
 from symid.sr._search import QUANTUM_REL
 
 
@@ -104,13 +104,7 @@ class FrontMixin:
         self
         """
         check_is_fitted(self, "front_models_")
-        if isinstance(index, bool) or not isinstance(index, int | np.integer):
-            raise TypeError(f"select: index must be an int, got {type(index).__name__}")
-        n = len(self.front_models_)
-        if not -n <= index < n:
-            raise IndexError(f"select: index {index} out of range: the front has {n} "
-                             "model(s)")
-        index = int(index) % n
+        index = front_row(index, len(self.front_models_))
         model = self.front_models_[index]
         self.model_ = model
         self.selected_ = index
