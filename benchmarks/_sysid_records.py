@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_DATA = Path(os.environ.get("SYMID_SYSID_DATA") or ROOT.parent / "shared" / "data" / "sysid")
 VALIDATION_FRACTION = 0.25
 ARX_ORDERS = tuple((ny, nu) for ny in range(1, 9) for nu in range(1, 9))
+SCREENED_LAGS = 3           # lag choices of symid: the best ARX orders on validation
 
 TANKS_PUBLISHED = (
     ("linear ARX / LTI state space (Champneys et al. 2024)", "0.685 / 0.588"),
@@ -38,7 +39,7 @@ class Record:
     output: str
     Ts: float
     n_est: int | None           # chronological split point (None: separate test record)
-    lags: tuple                 # (ny, nu) choices for symid
+    lags: tuple                 # (ny, nu) choices of the peers harness (benchmarks/peers)
     functions: str | None       # None: symid's default function set
     seeds: int                  # default number of seeds
     published: tuple = ()
@@ -184,8 +185,15 @@ def arx_benchmark(est, test) -> dict:
         coef = fit_arx(y[fit], u[fit], ny, nu)
         sim = free_run(arx_step(coef), y[val], u[val], ny, nu)
         scores[(ny, nu)] = sim_rmse(sim, y[val], max(ny, nu))
-    ny, nu = min(scores, key=scores.get)
+    ranked = sorted(scores, key=scores.get)
+    ny, nu = ranked[0]
     coef = fit_arx(y, u, ny, nu)
     sim = free_run(arx_step(coef), yt, ut, ny, nu)
     return {"ny": ny, "nu": nu, "val": scores[(ny, nu)], "test": sim_rmse(sim, yt, max(ny, nu)),
-            "terms": ny + nu}
+            "terms": ny + nu, "ranked": ranked}
+
+
+def screened_lags(arx: dict, n: int = SCREENED_LAGS) -> tuple:
+    """The ``n`` ARX orders with the smallest validation free-run RMSE (training data only):
+    linear order screening, the lag choices symid's NARX models are tried with."""
+    return tuple(arx["ranked"][:n])

@@ -22,7 +22,9 @@ README gives each record's protocol and the published results.  Protocol, per re
   ``y[k] .. y[k-ny+1]``, ``u[k] .. u[k-nu+1]`` and a constant, ``ny, nu`` in 1..8.
 - **symid**: ``NARXModel(ny, nu, SNGPRegressor(...))`` with default settings, the function
   set the data's README suggests (``sqrt`` for the tanks) or symid's default otherwise,
-  a few lag choices, over ``--seeds`` seeds (SNGP seed = seed).
+  over ``--seeds`` seeds (SNGP seed = seed).  Its lag choices are screened by the linear
+  model: the three ARX orders with the smallest validation free-run RMSE (two with
+  ``--quick``), a training-data-only choice as in system identification practice.
 - **Free run** (simulation): started from the first ``max(ny, nu)`` measured outputs of the
   test part, driven by the measured input alone; the RMSE is over the samples after those
   (at most 8 of 1024 for the tanks; the technical note averages all 1024, the official
@@ -65,6 +67,7 @@ from _sysid_records import (  # noqa: E402, F401  (the loaders are re-exported f
     ARX_ORDERS,
     DEFAULT_DATA,
     RECORDS,
+    SCREENED_LAGS,
     Record,
     arx_benchmark,
     arx_step,
@@ -75,6 +78,7 @@ from _sysid_records import (  # noqa: E402, F401  (the loaders are re-exported f
     load_record,
     load_tanks,
     regressors,
+    screened_lags,
     sim_rmse,
     splits,
     validation_split,
@@ -154,7 +158,7 @@ def run_record(folder, key: str, n_seeds: int, quick: bool, jobs: int) -> Result
     rec = RECORDS[key]
     parts = splits(folder, key)
     result = Result(key, arx_benchmark(parts["est"], parts["test"]))
-    lags = rec.lags[:2] if quick else rec.lags
+    lags = screened_lags(result.arx, 2 if quick else SCREENED_LAGS)
     result.runs = Parallel(n_jobs=jobs)(
         delayed(symid_seed)(rec, parts["est"], parts["test"], lags, s) for s in range(n_seeds))
     return result

@@ -84,8 +84,9 @@ def test_state_space_selection_rejects_a_diverging_candidate_and_chooses_jointly
     diverging = (("a", "b"), 0.0, [1.5, 0.1])
     reg = FrontRegressor(feature_sets=(("a", "b"), ("b", "u"), ("a", "b", "u")),
                          fixed=(diverging,))
-    joint = StateSpaceModel(reg, refine=None).fit(data)
-    apart = StateSpaceModel(reg, refine=None, joint_selection=False).fit(data)
+    joint = StateSpaceModel(reg, refine=None, selection_tolerance=0.0).fit(data)
+    apart = StateSpaceModel(reg, refine=None, joint_selection=False,
+                            selection_tolerance=0.0).fit(data)
     for model in (joint, apart):
         assert not model.selection_["a"].usable[0]
         assert model.selection_["a"].index != 0
@@ -93,6 +94,38 @@ def test_state_space_selection_rejects_a_diverging_candidate_and_chooses_jointly
     _, tail = split_tail(data, 0.2)
     assert sim_score(joint, tail)[0] <= sim_score(apart, tail)[0] + 1e-12
     assert np.all(np.isfinite(joint.simulate_dataset(data)[0]))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_selection_takes_the_smallest_candidate_within_the_tolerance(seed):
+    data = _first_order(noise=0.01, seed=seed)
+    sets = (("y", "sqrt(u)", "u", "y*u", "u*u"), ("y", "sqrt(u)"), ("y", "sqrt(u)", "u"))
+    for tol in (0.0, 0.05, 0.5):
+        model = NARXModel(ny=1, nu=1, regressor=FrontRegressor(feature_sets=sets),
+                          refine=None, selection_tolerance=tol).fit(data)
+        sel = model.selection_["y"]
+        terms = np.array([len(f) for f in sets])
+        best = sel.rmse_sim.min()
+        within = sel.rmse_sim <= best * (1 + tol)
+        assert sel.tolerance == tol and within[sel.index]
+        assert terms[sel.index] == terms[within].min()
+        if tol == 0.0:
+            assert sel.rmse_sim[sel.index] == best            # Algorithm 2 as published
+        assert model.predictors_["y"].model.n_features == terms[sel.index]
+    # the true two-term structure simulates within 50 % of any larger model here
+    assert sel.index == 1
+
+
+def test_selection_tolerance_is_checked_and_saved(tmp_path):
+    data = _first_order(n=60)
+    for bad in (-0.1, 2.0, "5%", True):
+        with pytest.raises(ValueError, match=r"selection_tolerance must be a number in \[0, 1\]"):
+            NARXModel(selection_tolerance=bad).fit(data)
+    reg = FrontRegressor(feature_sets=(("y", "sqrt(u)"), ("y",)))
+    model = NARXModel(ny=1, nu=1, regressor=reg, refine=None, selection_tolerance=0.2).fit(data)
+    loaded = NARXModel.from_dict(model.to_dict())
+    assert loaded.selection_tolerance == 0.2
+    assert loaded.selection_["y"].tolerance == 0.2
 
 
 # ----------------------------------------------------------------- held-out tail

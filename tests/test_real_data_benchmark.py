@@ -89,6 +89,17 @@ def test_arx_recovers_a_known_linear_system(a0, a1, b0, b1, c):
     assert RD.sim_rmse(sim, y[1:], 2) < 1e-8
 
 
+def test_screened_lags_are_the_best_arx_orders_on_validation():
+    # a second-order plant with a little output noise: first-order models simulate worse
+    u, y = _linear_system((1.2, -0.5), (1.0, 0.6), 0.1, n=400)
+    y = y + np.random.default_rng(1).normal(scale=0.01, size=len(y))
+    arx = RD.arx_benchmark((u[:300], y[:300]), (u[300:], y[300:]))
+    lags = RD.screened_lags(arx, 3)
+    assert len(set(lags)) == 3 and lags[0] == (arx["ny"], arx["nu"])
+    assert all(ny >= 2 and nu >= 2 for ny, nu in lags)
+    assert set(lags) <= set(RD.ARX_ORDERS)
+
+
 def test_free_run_matches_a_hand_rolled_recursion():
     y = np.array([1.0, 2.0, 5.0, 7.0, 11.0])
     u = np.array([0.5, -1.0, 2.0, 0.0, 3.0])

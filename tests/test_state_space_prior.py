@@ -167,8 +167,8 @@ def test_bosngp_state_space_model_with_a_prior_per_state(robot):
     train, val = robot
     est = symid.BOSNGPRegressor(**SMALL)
     priors = {s: turtlebot_prior(s) for s in ("x", "phi")}
-    model = StateSpaceModel(est, prior=priors, refine=None, joint_selection=False).fit(
-        train, validation=val)
+    model = StateSpaceModel(est, prior=priors, refine=None, joint_selection=False,
+                            selection_tolerance=0.0).fit(train, validation=val)
     assert set(model.selection_) == {"x", "y", "phi"}
     for state, sel in model.selection_.items():
         fitted = model.models_[state]

@@ -8,7 +8,9 @@
    and the search fits on the rest.
 2. **Selection on simulation.**  Each variable's candidates are judged by validation
    RMSE_sim (Algorithm 2, ``select_candidates``: diverging candidates and those
-   whose RMSE_sim exceeds the variable's range are rejected), then, for a coupled
+   whose RMSE_sim exceeds the variable's range are rejected; with
+   ``selection_tolerance`` the smallest candidate within that share of the best
+   RMSE_sim), then, for a coupled
    model, chosen coordinate-wise on the joint free run (``select_jointly``).
 3. **Refinement.**  With ``refine="simulation"`` the linear constants are tuned on
    truncated free runs of the fitting data, kept only if the validation simulation
@@ -60,9 +62,10 @@ def fit_selected(model, data, validation, columns, params, priors) -> None:
     model._fit_variables(X, Y, columns, params)
     model.selection_, model.refinement_ = {}, None
     if validation is not None:
-        sel = select_candidates(model, validation, priors, int(model.random_state))
-        model.selection_ = (select_jointly(model, validation, sel) if model.joint_selection
-                            else sel)
+        tol = float(model.selection_tolerance)
+        sel = select_candidates(model, validation, priors, int(model.random_state), tol)
+        model.selection_ = (select_jointly(model, validation, sel, tol)
+                            if model.joint_selection else sel)
         if model.refine == "simulation" and symbolic(model):
             model.refinement_ = refine_constants(model, fit_data, validation,
                                                  model.refine_horizon)

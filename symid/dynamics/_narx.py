@@ -17,7 +17,7 @@ from symid.dynamics._base import (
 from symid.dynamics._fitting import fit_selected, needs_validation
 from symid.dynamics._holdout import DEFAULT_FRACTION
 from symid.dynamics._refine import DEFAULT_HORIZON
-from symid.dynamics._selection import Selection, check_validation
+from symid.dynamics._selection import DEFAULT_TOLERANCE, Selection, check_validation
 from symid.dynamics._settings import check_narx
 from symid.expr import register_kind
 
@@ -49,12 +49,14 @@ class NARXModel(DynamicModelBase):
         (``h``, ``h_1``, ``u``, ...) and constrain the regressor's output.
     random_state : int, default=0
         Seed of the validation constraint samples of final model selection.
-    validation_fraction, refine, refine_horizon, joint_selection
+    validation_fraction, refine, refine_horizon, joint_selection, selection_tolerance
         As for :class:`StateSpaceModel`: the held-out tail when ``fit`` needs
         validation data and gets none (default 20 % of each sequence), the
         simulation-error refinement of the constants (default ``"simulation"``), its
-        free-run windows (default 50 predictions) and the joint choice of several
-        outputs' candidates on their joint free run (default True).
+        free-run windows (default 50 predictions), the joint choice of several
+        outputs' candidates on their joint free run (default True) and the share of
+        the best validation RMSE_sim within which the smallest candidate is chosen
+        (default 0.05).
 
     Attributes
     ----------
@@ -85,7 +87,8 @@ class NARXModel(DynamicModelBase):
 
     def __init__(self, ny=2, nu=1, regressor=None, outputs=None, target="next", prior=None,
                  random_state=0, validation_fraction=DEFAULT_FRACTION, refine="simulation",
-                 refine_horizon=DEFAULT_HORIZON, joint_selection=True):
+                 refine_horizon=DEFAULT_HORIZON, joint_selection=True,
+                 selection_tolerance=DEFAULT_TOLERANCE):
         self.ny = ny
         self.nu = nu
         self.regressor = regressor
@@ -97,6 +100,7 @@ class NARXModel(DynamicModelBase):
         self.refine = refine
         self.refine_horizon = refine_horizon
         self.joint_selection = joint_selection
+        self.selection_tolerance = selection_tolerance
 
     @single_blas
     def fit(self, data, validation=None) -> NARXModel:

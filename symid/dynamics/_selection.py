@@ -12,6 +12,13 @@ than the range): its simulation has in effect diverged.  A bi-objective pool can
 many of them with a near-zero ``C_c`` (magman: most of the pool, with ``C_c`` of 1e-12,
 against 1e-11 for the model that simulates to 3e-3), and the literal median would then
 pick one of them.
+Ours as well, for real data: with ``tolerance > 0`` (the dynamic models'
+``selection_tolerance``, default 0.05) the choice is the *smallest* of the candidates
+Algorithm 2 allows whose RMSE_sim is within ``(1 + tolerance)`` of the best one's
+(fewest terms, then fewest nodes, then RMSE_sim).  Free-run errors a few per cent
+apart are within the noise of one validation record, and without the band the
+choice drifts to the largest model on noisy data (a heat exchanger's 9 terms where
+6 simulate as well).  ``tolerance=0`` is Algorithm 2 as published.
 ``select_candidates`` runs it inside ``StateSpaceModel.fit(data, validation)`` on the
 candidate models a regressor keeps (``candidates_``, e.g. :class:`symid.BOSNGPRegressor`).
 """
@@ -29,6 +36,8 @@ from symid.dynamics._simulation import modelled, sim_score
 from symid.integrate import SimulationDiverged
 from symid.prior import PriorKnowledge, data_bounds
 
+DEFAULT_TOLERANCE = 0.05   # selection_tolerance of the dynamic models (module docstring)
+
 
 @dataclass(frozen=True)
 class Selection:
@@ -39,6 +48,7 @@ class Selection:
     c_c: np.ndarray
     median_c_c: float
     rmse_bound: float = np.inf
+    tolerance: float = 0.0
 
     @property
     def usable(self) -> np.ndarray:
@@ -55,13 +65,13 @@ class Selection:
         """JSON-safe summary (non-finite values are written as text by the JSON writer)."""
         return {"index": self.index, "rmse_sim": [float(v) for v in self.rmse_sim],
                 "c_c": [float(v) for v in self.c_c], "median_c_c": float(self.median_c_c),
-                "rmse_bound": float(self.rmse_bound)}
+                "rmse_bound": float(self.rmse_bound), "tolerance": float(self.tolerance)}
 
     @classmethod
     def from_dict(cls, data: dict) -> Selection:
         return cls(int(data["index"]), np.array(data["rmse_sim"], dtype=float),
                    np.array(data["c_c"], dtype=float), float(data["median_c_c"]),
-                   float(data.get("rmse_bound", np.inf)))
+                   float(data.get("rmse_bound", np.inf)), float(data.get("tolerance", 0.0)))
 
 
 def _within(rmse_sim: np.ndarray, bound: float) -> np.ndarray:
@@ -113,8 +123,25 @@ def check_validation(validation, columns=()):
     return validation
 
 
+def size(model, variable: str) -> tuple[int, int]:
+    """``(terms, nodes)`` of ``variable``'s model in ``model`` (``(0, 0)`` when it has no
+    symbolic form)."""
+    m = model.predictors_[variable].model
+    return (int(m.n_features), int(m.complexity)) if model.predictors_[variable].is_symbolic \
+        else (0, 0)
+
+
+def smallest_within(scores: dict, sizes: dict, tolerance: float) -> int:
+    """The key of ``scores`` with the smallest size among those within ``(1 + tolerance)``
+    of the best score (ties: the lower score, then the lower key)."""
+    best = min(scores.values())
+    band = [i for i, v in scores.items() if v <= best * (1.0 + tolerance)] or \
+        [min(scores, key=scores.get)]
+    return min(band, key=lambda i: (sizes[i], scores[i], i))
+
+
 def select_model(candidates, validation, variable: str, prior: PriorKnowledge | None = None,
-                 seed: int = 0) -> Selection:
+                 seed: int = 0, tolerance: float = 0.0) -> Selection:
     """Choose one of ``candidates`` (fitted state-space models of ``variable``).
 
     Parameters
@@ -127,6 +154,9 @@ def select_model(candidates, validation, variable: str, prior: PriorKnowledge | 
         Its constraint samples are drawn in the validation data's bounds (``seed``; the
         same samples judge every candidate).  Without one every ``C_c`` is 0 and the
         candidate with the lowest validation RMSE_sim wins.
+    tolerance : float, default=0
+        With ``tolerance > 0``, the smallest allowed candidate whose RMSE_sim is within
+        ``(1 + tolerance)`` of the best allowed one (module docstring); 0 is Algorithm 2.
 
     Returns
     -------
@@ -148,10 +178,14 @@ def select_model(candidates, validation, variable: str, prior: PriorKnowledge | 
     bound = float(np.ptp(validation.frame[variable].to_numpy(dtype=float)))
     usable = _within(rmse, bound)
     median = float(np.median(cc[usable]))
-    for i in np.argsort(rmse, kind="stable"):
-        if usable[i] and cc[i] <= median:
-            return Selection(int(i), rmse, cc, median, bound)
-    raise AssertionError("unreachable: some usable C_c is at most their median")
+    allowed = [int(i) for i in np.flatnonzero(usable & (cc <= median))]
+    if tolerance > 0 and np.isfinite(rmse[allowed]).any():
+        finite = [i for i in allowed if np.isfinite(rmse[i])]
+        index = smallest_within({i: float(rmse[i]) for i in finite},
+                                {i: size(candidates[i], variable) for i in finite}, tolerance)
+    else:
+        index = next(int(i) for i in np.argsort(rmse, kind="stable") if int(i) in allowed)
+    return Selection(index, rmse, cc, median, bound, float(tolerance))
 
 
 def candidate_views(model, variable: str) -> list:
@@ -173,7 +207,8 @@ def candidate_views(model, variable: str) -> list:
     return views
 
 
-def select_candidates(model, validation, priors: dict, seed: int = 0) -> dict:
+def select_candidates(model, validation, priors: dict, seed: int = 0,
+                      tolerance: float = 0.0) -> dict:
     """Algorithm 2 for every modelled variable whose regressor kept ``candidates_``.
 
     Installs the chosen candidate in ``model`` (``use_candidate`` on its regressor, a
@@ -189,6 +224,8 @@ def select_candidates(model, validation, priors: dict, seed: int = 0) -> dict:
         has one, else selection by RMSE_sim alone.
     seed : int
         Seed of the validation constraint samples.
+    tolerance : float
+        Of :func:`select_model` (0: Algorithm 2).
     """
     selections = {}
     for name, estimator in model.models_.items():
@@ -197,7 +234,8 @@ def select_candidates(model, validation, priors: dict, seed: int = 0) -> dict:
         prior = priors.get(name)
         if prior is None and isinstance(getattr(estimator, "prior", None), PriorKnowledge):
             prior = estimator.prior  # the regressor's own prior (StateSpaceModel prior=None)
-        sel = select_model(candidate_views(model, name), validation, name, prior, seed)
+        sel = select_model(candidate_views(model, name), validation, name, prior, seed,
+                           tolerance)
         estimator.use_candidate(sel.index)
         model.predictors_[name] = Predictor.from_estimator(
             estimator, model.predictors_[name].columns)
@@ -230,34 +268,40 @@ def couples(model) -> bool:
     return len(model.states_) > 1 and len(modelled(model)) == len(model.states_)
 
 
-def select_jointly(model, validation, selections: dict) -> dict:
+def select_jointly(model, validation, selections: dict, tolerance: float = 0.0) -> dict:
     """Coordinate-wise choice of the candidates by the joint free-run score.
 
     Starting from the per-variable choices of :func:`select_candidates` (each judged
     with the other variables taken from the data), every variable in turn gets the
     candidate that minimises :func:`symid.dynamics._simulation.sim_score` on
     ``validation`` with all variables fed back and the others' current choice in the
-    loop; at most ``JOINT_SWEEPS`` sweeps over the variables, fewer when one changes
-    nothing.  Only candidates that Algorithm 2 could choose take part (RMSE_sim
-    within the variable's range, ``C_c`` at most the median), at most
-    ``JOINT_CANDIDATES`` per variable.  Installs the choice; returns the updated
-    ``{variable: Selection}``.
+    loop -- with ``tolerance > 0`` the smallest candidate whose score is within
+    ``(1 + tolerance)`` of that minimum; at most ``JOINT_SWEEPS`` sweeps over the
+    variables, fewer when one changes nothing.  Only candidates that Algorithm 2 could
+    choose take part (RMSE_sim within the variable's range, ``C_c`` at most the
+    median), at most ``JOINT_CANDIDATES`` per variable.  Installs the choice; returns
+    the updated ``{variable: Selection}``.
     """
     if not couples(model) or not selections:
         return selections
     chosen = {v: sel.index for v, sel in selections.items()}
-    best, _ = sim_score(model, validation)
     for _ in range(JOINT_SWEEPS):
         changed = False
         for v, sel in selections.items():
-            for i in _eligible(sel):
-                if i == chosen[v]:
-                    continue
+            scores, sizes = {}, {}
+            for i in dict.fromkeys([chosen[v], *_eligible(sel)]):
                 _install(model, v, i)
-                score, _ = sim_score(model, validation)
-                if score < best:
-                    best, chosen[v], changed = score, i, True
-            _install(model, v, chosen[v])
+                scores[i], sizes[i] = sim_score(model, validation)[0], size(model, v)
+            finite = {i: x for i, x in scores.items() if np.isfinite(x)}
+            if not finite:
+                pick = chosen[v]
+            elif tolerance > 0:
+                pick = smallest_within(finite, sizes, tolerance)
+            else:   # the current choice, then the eligible order, on ties (as published)
+                pick = min(finite, key=finite.get)
+            changed |= pick != chosen[v]
+            chosen[v] = pick
+            _install(model, v, pick)
         if not changed:
             break
     for v, i in chosen.items():

@@ -84,6 +84,9 @@ def check_fitting(model, where: str = "") -> None:
     check_int(where, "refine_horizon", model.refine_horizon, 1)
     if not isinstance(model.joint_selection, bool | np.bool_):
         _fail(where, "joint_selection", "True or False", model.joint_selection)
+    tol = model.selection_tolerance
+    if not (isinstance(tol, Real) and not isinstance(tol, bool) and 0 <= tol <= 1):
+        _fail(where, "selection_tolerance", "a number in [0, 1]", tol)
 
 
 def check_narx(model, where: str = "") -> None:

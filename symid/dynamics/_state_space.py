@@ -17,7 +17,7 @@ from symid.dynamics._base import (
 from symid.dynamics._fitting import fit_selected, needs_validation
 from symid.dynamics._holdout import DEFAULT_FRACTION
 from symid.dynamics._refine import DEFAULT_HORIZON
-from symid.dynamics._selection import Selection, check_validation
+from symid.dynamics._selection import DEFAULT_TOLERANCE, Selection, check_validation
 from symid.dynamics._settings import check_state_space
 from symid.expr import register_kind
 
@@ -80,6 +80,11 @@ class StateSpaceModel(DynamicModelBase):
         other states taken from the data (Algorithm 2), choose again coordinate-wise
         on the full free run, every state fed back (``select_jointly``).  False keeps
         the per-state choice of the paper.
+    selection_tolerance : float, default=0.05
+        Parsimony of the choice among candidates: the candidate with the fewest terms
+        (then nodes) among those whose validation RMSE_sim is within this share of the
+        best one's (``symid.dynamics._selection``).  0 takes the best, Algorithm 2 as
+        published.
 
     Attributes
     ----------
@@ -116,7 +121,7 @@ class StateSpaceModel(DynamicModelBase):
                  derivative="forward", filter_cutoff=None, states=None, model_inputs=None,
                  prior=None, random_state=0, validation_fraction=DEFAULT_FRACTION,
                  refine="simulation", refine_horizon=DEFAULT_HORIZON,
-                 joint_selection=True):
+                 joint_selection=True, selection_tolerance=DEFAULT_TOLERANCE):
         self.regressor = regressor
         self.target = target
         self.integrator = integrator
@@ -131,6 +136,7 @@ class StateSpaceModel(DynamicModelBase):
         self.refine = refine
         self.refine_horizon = refine_horizon
         self.joint_selection = joint_selection
+        self.selection_tolerance = selection_tolerance
 
     # ------------------------------------------------------------------ fit
     @single_blas

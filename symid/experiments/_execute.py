@@ -181,6 +181,7 @@ def make_model(problem, variable: str, estimator):
 
     opts = dict(problem.model)
     opts.setdefault("refine", None)   # the papers fit on one-step error (PAPERS_RULE)
+    opts.setdefault("selection_tolerance", 0.0)   # and select by Algorithm 2 as published
     kind = opts.pop("kind", "state-space")
     opts.pop("horizon", None)
     opts.pop("validation", None)
