@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python benchmarks/tanks_grey_box.py            # 12 starts per model (~3 min)
+    python benchmarks/tanks_grey_box.py            # 12 starts per model (~10 s)
     python benchmarks/tanks_grey_box.py --starts 4 --data DIR
 
 The reference for ``benchmarks/real_data.py``'s cascaded-tanks target.  Two-tank
