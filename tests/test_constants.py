@@ -120,6 +120,20 @@ def test_tuning_is_never_worse_and_keeps_every_guard(start, truth, seed, noise):
         assert np.all(values > 0)
 
 
+def test_a_feature_constant_to_rounding_gets_no_coefficient():
+    # exp(2e-16*x) varies by rounding only; fitting it made -4.4e13*exp(1e-15*x) + 4.4e13,
+    # whose predictions differ from the reported fit by 6e-4
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1.5, 1.5, (60, 2))
+    features = [parse(f, ["x", "y"]) for f in _model((0.0, 2.220446049250313e-16))]
+    y = LinearModel(0.3, [1.0, -0.5, 0.7], _model((0.0, 0.0)), ["x", "y"]).predict(X)
+    y = y + 0.5 * rng.standard_normal(60)
+    out = tune_constants(features, X, y, ["x", "y"], max_evaluations=20)
+    tuned = LinearModel(out.intercept, out.coefficients, out.features, ["x", "y"])
+    assert np.sqrt(np.mean((y - tuned.predict(X)) ** 2)) == pytest.approx(out.rmse, rel=1e-9)
+    assert np.max(np.abs(out.coefficients)) < 1e3 and abs(out.intercept) < 1e3
+
+
 def test_bad_input_is_named():
     X = np.zeros((5, 1))
     with pytest.raises(ValueError, match=r"X must have shape \(n_samples, 2\)"):

@@ -81,9 +81,16 @@ class TunedFeatures:
     constants: tuple = field(default=())
 
 
+SPREAD_REL = 1e-9
+"""A column whose standard deviation is below this fraction of its mean is a constant to
+the least squares (coefficient 0): what varies is rounding, and a coefficient fitted to it
+(``-4.4e13*exp(1e-15*x) + 4.4e13``) predicts differently on every evaluation."""
+
+
 def stable_lstsq(F: np.ndarray, y: np.ndarray):
     """``(coef, b0, rmse, basis)``: least squares with intercept on centred, equilibrated
-    columns; ``basis`` is an orthonormal basis of the centred columns' span (SVD)."""
+    columns; ``basis`` is an orthonormal basis of the centred columns' span (SVD).  A
+    column that is constant to rounding (``SPREAD_REL``) gets coefficient 0."""
     n = y.shape[0]
     ym = float(np.mean(y))
     if F.shape[1] == 0:
@@ -91,7 +98,9 @@ def stable_lstsq(F: np.ndarray, y: np.ndarray):
     means = F.mean(axis=0)
     centred = F - means
     scale = np.sqrt(np.mean(centred**2, axis=0))
-    scale[~(scale > 0)] = 1.0
+    flat = ~(scale > SPREAD_REL * np.abs(means))   # only rounding varies: a constant
+    centred[:, flat] = 0.0
+    scale[flat] = 1.0
     U, s, Vt = np.linalg.svd(centred / scale, full_matrices=False)
     keep = s > s[0] * max(F.shape) * np.finfo(float).eps if s.size and s[0] > 0 else s > 0
     U, s, Vt = U[:, keep], s[keep], Vt[keep]

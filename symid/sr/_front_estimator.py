@@ -10,9 +10,13 @@ import numpy as np
 import pandas as pd
 from sklearn.utils.validation import check_is_fitted
 
-from symid.expr import LinearModel, plan_printing, training_box
+from symid.expr import LinearModel, Var, plan_printing, training_box
 from symid.sr._front import build_front, front_row, split_rows
 from symid.sr._search import QUANTUM_REL
+
+LINEAR_GROUP_MAX = 64
+"""Most input variables for which the linear models on the raw variables (their
+stepwise paths) join the front's candidates."""
 
 
 class FrontMixin:
@@ -35,6 +39,8 @@ class FrontMixin:
         result = found[0]
         groups = [tuple(r.features) + (tuple(getattr(r, "library", ())) if split else ())
                   for r in found]
+        if split is not None and len(variables) <= LINEAR_GROUP_MAX:
+            groups.append(tuple(Var(v) for v in variables))   # the linear models
         margin = getattr(self, "domain_margin", None)
         box = None if margin is None else training_box(X, margin)
         entries, chosen = build_front(groups, X, y, variables, split, set(prior_trees),
