@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from symid._utils._optional import require
+
 PLACEHOLDER_BOUND = 1e6
 """Observation bounds of larger magnitude stand for "unbounded" (some envs write the
 float32 maximum); the grid then spans the data instead."""
@@ -143,11 +145,7 @@ def make_env(env):
     """``env`` itself, or ``gymnasium.make(env)`` for an id; its errors become ``ValueError``."""
     if not isinstance(env, str):
         return env
-    try:
-        import gymnasium
-    except ImportError:
-        raise ImportError('controlling a gymnasium env needs gymnasium: pip install '
-                          '"symid[gym]"') from None
+    gymnasium = require("gymnasium", "controlling a gymnasium env needs")
     try:
         return gymnasium.make(env)
     except gymnasium.error.Error as exc:

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from symid._utils._optional import require
 from symid.data import _derivatives
 from symid.data._validate import check_columns, check_time, clean_nan, group_rows
 
@@ -400,10 +401,7 @@ def _index(parts) -> pd.MultiIndex:
 
 
 def _pyarrow():
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:
-        raise ImportError('Parquet files need pyarrow: pip install "symid[parquet]"') from None
+    require("pyarrow", "Parquet files need")
 
 
 def read_parquet(path) -> pd.DataFrame:

@@ -8,13 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from symid._utils._optional import require
+
 
 def _gymnasium():
-    try:
-        import gymnasium
-    except ImportError:
-        raise ImportError('a model environment needs gymnasium: pip install "symid[gym]"') from None
-    return gymnasium
+    return require("gymnasium", "a model environment needs")
 
 
 def model_env(model, reward=None, *, action_bounds, initial_state=None, observation_bounds=None,

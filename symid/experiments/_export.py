@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from symid._utils._optional import require
+
 __all__ = ["write_runs"]
 
 
@@ -40,8 +42,5 @@ def write_runs(frame: pd.DataFrame, path) -> None:
     if suffix == ".csv":
         out.to_csv(path, index=False)
         return
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:
-        raise ImportError('Parquet files need pyarrow: pip install "symid[parquet]"') from None
+    require("pyarrow", "Parquet files need")
     out.to_parquet(path, index=False)

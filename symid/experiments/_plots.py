@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from symid._utils._optional import require
 from symid.experiments._report import PARAM, _done, _groups, _samples, group_label, quartiles
 
 DIVERGED = "C3"
@@ -21,10 +22,7 @@ DIVERGED = "C3"
 
 def require_matplotlib() -> None:
     """Raise ImportError naming the extra to install when matplotlib is missing."""
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise ImportError('plots need matplotlib: pip install "symid[plot]"') from None
+    require("matplotlib", "plots need")
 
 
 def _figure(width: float, height: float):

@@ -20,6 +20,7 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 
+from symid._utils._optional import require
 from symid.experiments._claims import LEASE_S, POLL_S, Claims
 from symid.experiments._execute import execute
 from symid.experiments._spec import Experiment
@@ -177,11 +178,8 @@ def _backend(jobs, scheduler, dask_local):
 
 @contextmanager
 def _dask_client(scheduler, dask_local):
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise ImportError('running on Dask needs dask.distributed: pip install '
-                          '"symid[dask]"') from None
+    distributed = require("distributed", "running on Dask needs")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(n_workers=int(dask_local), threads_per_worker=1, processes=True,

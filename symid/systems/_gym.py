@@ -17,17 +17,15 @@ from collections.abc import Callable
 
 import numpy as np
 
+from symid._utils._optional import require
 from symid._utils._random import check_random_state
 from symid.data import Dataset
 from symid.systems._base import System
 from symid.systems._registry import make
 
-try:
-    import gymnasium
-    from gymnasium import spaces
-except ImportError as exc:  # pragma: no cover - exercised only without the extra
-    raise ImportError('symid.systems.SystemEnv and symid.systems.collect need gymnasium: '
-                      'pip install "symid[gym]"') from exc
+_NEEDS = "symid.systems.SystemEnv and symid.systems.collect need"
+gymnasium = require("gymnasium", _NEEDS)
+spaces = require("gymnasium.spaces", _NEEDS)
 
 __all__ = ["SystemEnv", "collect"]
 
