@@ -1,0 +1,196 @@
+"""Same seed, same results: fixed runs of every engine and dynamic model, compared with the
+results recorded in ``tests/data/same_results.json``.
+
+The record is the safeguard of restructuring work (moving modules, sharing code between
+engines): a change that is meant to keep the arithmetic must keep every fitted structure
+and every constant.  A change that is *meant* to change results records them again, and
+says so in its commit::
+
+    python tests/test_same_results.py --record
+
+Structures (feature strings, lags, chosen candidates) must match exactly; constants to
+1e-12 relative (the same machine kind runs the same compiled code, so they match bit for
+bit in practice; the tolerance only absorbs a different order of a final BLAS sum).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+RECORD = Path(__file__).resolve().parent / "data" / "same_results.json"
+REL = 1e-12
+
+
+def _robot_xy(state: str, n: int = 24):
+    from symid.systems import make
+
+    data = make("mobile-robot").collect("uniform", seed=0, n_samples=n)
+    X, Y = data.transitions()
+    return X, Y[state]
+
+
+def _sngp():
+    import symid
+
+    X, y = _robot_xy("x")
+    return symid.SNGPRegressor(n_epochs=5, epoch_length=300, population_size=200,
+                               random_state=0, n_jobs=1).fit(X, y)
+
+
+def _mggp():
+    import symid
+
+    X, y = _robot_xy("phi")
+    return symid.MGGPRegressor(population_size=60, n_generations=8, random_state=0,
+                               n_jobs=1).fit(X, y)
+
+
+def _bosngp():
+    import symid
+
+    X, y = _robot_xy("y")
+    return symid.BOSNGPRegressor(n_models=4, population_size=30, n_iterations=5,
+                                 n_generations=3, n_mixing_generations=2, random_state=0,
+                                 n_jobs=1).fit(X, y)
+
+
+def _pendulum_state_space():
+    import symid
+    from symid.dynamics import StateSpaceModel
+    from symid.systems import make
+
+    data = make("pendulum").collect("random-5s", seed=0, noise_std=(0.005, 0.05))
+    est = symid.SNGPRegressor(functions="+,-,*,sin,cos,sign", n_epochs=4, epoch_length=300,
+                              population_size=200, random_state=0, n_jobs=1)
+    return StateSpaceModel(est).fit(data)
+
+
+def _narx():
+    import pandas as pd
+
+    import symid
+    from symid.data import Dataset
+    from symid.dynamics import NARXModel
+
+    rng = np.random.default_rng(0)
+    u = np.repeat(rng.uniform(0.1, 1.0, 31), 10)[:300]
+    y = np.zeros(300)
+    for k in range(299):
+        y[k + 1] = 0.9 * y[k] + 0.2 * np.sqrt(u[k])
+    y = y + 0.01 * rng.normal(size=300)
+    data = Dataset(pd.DataFrame({"y": y, "u": u}), outputs=["y"], inputs=["u"], Ts=1.0)
+    est = symid.SNGPRegressor(n_epochs=4, epoch_length=300, population_size=200,
+                              random_state=0, n_jobs=1)
+    return NARXModel(ny=2, nu=2, regressor=est).fit(data)
+
+
+def _summary_of_estimator(est) -> dict:
+    out = {"model": est.model_.to_dict()}
+    if hasattr(est, "front_models_"):
+        out["front"] = [m.to_dict() for m in est.front_models_]
+    return out
+
+
+def _summary_of_dynamic(model) -> dict:
+    data = model.to_dict()
+    data.pop("params", None)
+    return data
+
+
+RUNS = {
+    "sngp-robot-x": lambda: _summary_of_estimator(_sngp()),
+    "mggp-robot-phi": lambda: _summary_of_estimator(_mggp()),
+    "bosngp-robot-y": lambda: _summary_of_estimator(_bosngp()),
+    "state-space-pendulum": lambda: _summary_of_dynamic(_pendulum_state_space()),
+    "narx-first-order": lambda: _summary_of_dynamic(_narx()),
+}
+
+
+WALL_CLOCK = {"seconds"}
+"""Keys that hold measured times, left out of the record."""
+
+
+def _json(value):
+    """``value`` as plain JSON types (the record's form), without measured times."""
+    return _timeless(json.loads(json.dumps(value, default=_default)))
+
+
+def _timeless(value):
+    if isinstance(value, dict):
+        return {k: _timeless(v) for k, v in value.items() if k not in WALL_CLOCK}
+    if isinstance(value, list):
+        return [_timeless(v) for v in value]
+    return value
+
+
+def _default(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"cannot record {type(value).__name__}")
+
+
+def differences(expected, actual, where: str = "") -> list[str]:
+    """Where ``actual`` departs from ``expected`` (numbers to ``REL``, the rest exactly)."""
+    if isinstance(expected, dict) and isinstance(actual, dict):
+        if set(expected) != set(actual):
+            return [f"{where}: keys {sorted(set(expected) ^ set(actual))} differ"]
+        return [d for k in expected for d in differences(expected[k], actual[k], f"{where}.{k}")]
+    if isinstance(expected, list) and isinstance(actual, list):
+        if len(expected) != len(actual):
+            return [f"{where}: {len(actual)} items, recorded {len(expected)}"]
+        return [d for i, (e, a) in enumerate(zip(expected, actual, strict=True))
+                for d in differences(e, a, f"{where}[{i}]")]
+    numbers = (int, float)
+    if (isinstance(expected, numbers) and isinstance(actual, numbers)
+            and not isinstance(expected, bool) and not isinstance(actual, bool)):
+        if math.isnan(expected) and math.isnan(actual):
+            return []
+        if expected == actual or math.isclose(expected, actual, rel_tol=REL, abs_tol=0.0):
+            return []
+        return [f"{where}: {actual!r}, recorded {expected!r}"]
+    return [] if expected == actual else [f"{where}: {actual!r}, recorded {expected!r}"]
+
+
+def _recorded() -> dict:
+    if not RECORD.is_file():
+        pytest.fail(f"{RECORD.name} is missing: python tests/test_same_results.py --record")
+    return json.loads(RECORD.read_text())
+
+
+@pytest.mark.parametrize("name", sorted(RUNS))
+def test_the_same_seed_gives_the_recorded_results(name):
+    recorded = _recorded()
+    assert name in recorded, f"{name} is not recorded: python tests/test_same_results.py --record"
+    found = differences(recorded[name], _json(RUNS[name]()), name)
+    assert not found, "results changed:\n" + "\n".join(found[:20])
+
+
+def test_differences_finds_a_changed_constant_and_structure():
+    base = {"a": [1.0, "x*y"], "b": {"c": 2}}
+    assert differences(base, _json(base)) == []
+    assert differences(base, {"a": [1.0 + 1e-14, "x*y"], "b": {"c": 2}}) == []
+    assert differences(base, {"a": [1.0 + 1e-9, "x*y"], "b": {"c": 2}}) != []
+    assert differences(base, {"a": [1.0, "y*x"], "b": {"c": 2}}) != []
+    assert differences(base, {"a": [1.0], "b": {"c": 2}}) != []
+    assert differences(base, {"a": [1.0, "x*y"], "b": {"d": 2}}) != []
+
+
+def record() -> None:
+    RECORD.parent.mkdir(exist_ok=True)
+    RECORD.write_text(json.dumps({name: _json(run()) for name, run in sorted(RUNS.items())},
+                                 indent=1, sort_keys=True) + "\n")
+    print(f"recorded {len(RUNS)} runs in {RECORD}")
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] != ["--record"]:
+        sys.exit("usage: python tests/test_same_results.py --record")
+    record()
