@@ -77,7 +77,13 @@ def offers_candidates(regressor) -> bool:
 
 
 class DynamicModelBase(BaseEstimator):
-    """Shared ritual; subclasses say which variables they model and from which columns."""
+    """Shared ritual; subclasses say which variables they model and from which columns.
+
+    A subclass supplies ``_setup(data)`` (check the settings against the data, set the
+    fitted names, return ``{variable: its model's input columns}``), ``_data_columns()``
+    (the columns validation data must have) and ``_regression_data(data)`` (the design
+    matrix and the targets); ``symid.dynamics._fitting.fit_model`` does the rest.
+    """
 
     def _base_regressor(self):
         return self.regressor if self.regressor is not None else default_regressor()

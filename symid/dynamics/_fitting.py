@@ -29,10 +29,16 @@ from __future__ import annotations
 import numpy as np
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
-from symid.dynamics._base import offers_candidates
+from symid.dynamics._base import (
+    check_dataset,
+    check_prior_use,
+    offers_candidates,
+    resolve_priors,
+    takes_prior,
+)
 from symid.dynamics._holdout import split_tail
 from symid.dynamics._refine import install, optimise, refine_constants, symbolic
-from symid.dynamics._selection import select_candidates, select_jointly
+from symid.dynamics._selection import check_validation, select_candidates, select_jointly
 from symid.dynamics._simulation import sim_score
 from symid.expr import plan_printing
 
@@ -43,6 +49,27 @@ def needs_validation(model, regressor) -> bool:
     """Whether fitting ``model`` with ``regressor`` uses validation data."""
     refines = model.refine == "simulation" and isinstance(regressor, LinearModelEstimatorMixin)
     return offers_candidates(regressor) or refines
+
+
+def fit_model(model, data, validation=None):
+    """The fit of every dynamic model (``StateSpaceModel.fit``, ``NARXModel.fit``).
+
+    The model's ``_setup(data)`` checks its settings against the data, sets its fitted
+    names and returns ``{variable: input columns}``; then the priors are resolved and
+    checked, the validation data checked (``_data_columns()``), and
+    :func:`fit_selected` fits, selects and refines.  Returns the model.
+    """
+    data = check_dataset(data)
+    columns = model._setup(data)
+    priors = resolve_priors(model.prior, list(columns), columns)
+    base = model._base_regressor()
+    check_prior_use(base, priors, validation, needs_validation(model, base))
+    if validation is not None:
+        validation = check_validation(validation, model._data_columns())
+    params = ({v: {"prior": pk} for v, pk in priors.items()}
+              if model.prior is not None and takes_prior(base) else None)
+    fit_selected(model, data, validation, columns, params, priors)
+    return model
 
 
 def fit_selected(model, data, validation, columns, params, priors) -> None:

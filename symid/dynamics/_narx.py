@@ -7,17 +7,11 @@ import numpy as np
 from symid import integrate
 from symid._utils._threads import single_blas
 from symid.data import lag_names
-from symid.dynamics._base import (
-    DynamicModelBase,
-    check_dataset,
-    check_prior_use,
-    resolve_priors,
-    takes_prior,
-)
-from symid.dynamics._fitting import fit_selected, needs_validation
+from symid.dynamics._base import DynamicModelBase, check_dataset
+from symid.dynamics._fitting import fit_model
 from symid.dynamics._holdout import DEFAULT_FRACTION
 from symid.dynamics._refine import DEFAULT_HORIZON
-from symid.dynamics._selection import DEFAULT_TOLERANCE, Selection, check_validation
+from symid.dynamics._selection import DEFAULT_TOLERANCE, Selection
 from symid.dynamics._settings import check_narx
 from symid.expr import register_kind
 
@@ -115,7 +109,11 @@ class NARXModel(DynamicModelBase):
         (``validation_fraction``) and the chosen model's constants are finally
         re-estimated on all of ``data`` (see ``symid.dynamics._fitting``).
         """
-        data = check_dataset(data)
+        return fit_model(self, data, validation)
+
+    def _setup(self, data) -> dict[str, list[str]]:
+        """Check the settings against ``data``, set the fitted names; each output's
+        regressor columns."""
         self._check_settings()
         outs = list(self.outputs) if self.outputs is not None else list(
             data.outputs or data.states)
@@ -127,16 +125,10 @@ class NARXModel(DynamicModelBase):
         self.Ts_ = float(data.Ts)
         self.regressor_names_ = tuple(lag_names(outs, self.ny)
                                       + lag_names(list(data.inputs), self.nu))
-        columns = {o: list(self.regressor_names_) for o in outs}
-        priors = resolve_priors(self.prior, outs, columns)
-        base = self._base_regressor()
-        check_prior_use(base, priors, validation, needs_validation(self, base))
-        if validation is not None:
-            validation = check_validation(validation, self.outputs_ + self.inputs_)
-        params = ({o: {"prior": pk} for o, pk in priors.items()}
-                  if self.prior is not None and takes_prior(base) else None)
-        fit_selected(self, data, validation, columns, params, priors)
-        return self
+        return {o: list(self.regressor_names_) for o in outs}
+
+    def _data_columns(self) -> tuple[str, ...]:
+        return self.outputs_ + self.inputs_
 
     def _regression_data(self, data):
         """Lagged regressor rows and the outputs' targets (next value or change)."""

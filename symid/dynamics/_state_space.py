@@ -7,17 +7,11 @@ import numpy as np
 from symid import integrate
 from symid._utils._threads import single_blas
 from symid.dynamics import _jacobian
-from symid.dynamics._base import (
-    DynamicModelBase,
-    check_dataset,
-    check_prior_use,
-    resolve_priors,
-    takes_prior,
-)
-from symid.dynamics._fitting import fit_selected, needs_validation
+from symid.dynamics._base import DynamicModelBase, check_dataset
+from symid.dynamics._fitting import fit_model
 from symid.dynamics._holdout import DEFAULT_FRACTION
 from symid.dynamics._refine import DEFAULT_HORIZON
-from symid.dynamics._selection import DEFAULT_TOLERANCE, Selection, check_validation
+from symid.dynamics._selection import DEFAULT_TOLERANCE, Selection
 from symid.dynamics._settings import check_state_space
 from symid.expr import register_kind
 
@@ -162,23 +156,21 @@ class StateSpaceModel(DynamicModelBase):
             constants of the chosen model are finally re-estimated on all of
             ``data`` (see ``symid.dynamics._fitting``).
         """
-        data = check_dataset(data)
+        return fit_model(self, data, validation)
+
+    def _setup(self, data) -> dict[str, list[str]]:
+        """Check the settings against ``data``, set the fitted names; each modelled
+        state's model inputs."""
         self._check_params(data)
         self.states_, self.inputs_ = tuple(data.states), tuple(data.inputs)
         self.angles_ = tuple(a for a in data.angles if a in data.states)
         self.Ts_ = float(data.Ts)
         self._modelled = list(self.states) if self.states is not None else list(data.states)
         names = list(data.states) + list(data.inputs)
-        columns = {s: list((self.model_inputs or {}).get(s, names)) for s in self._modelled}
-        priors = resolve_priors(self.prior, self._modelled, columns)
-        base = self._base_regressor()
-        check_prior_use(base, priors, validation, needs_validation(self, base))
-        if validation is not None:
-            validation = check_validation(validation, self.states_ + self.inputs_)
-        params = ({s: {"prior": pk} for s, pk in priors.items()}
-                  if self.prior is not None and takes_prior(base) else None)
-        fit_selected(self, data, validation, columns, params, priors)
-        return self
+        return {s: list((self.model_inputs or {}).get(s, names)) for s in self._modelled}
+
+    def _data_columns(self) -> tuple[str, ...]:
+        return self.states_ + self.inputs_
 
     def _regression_data(self, data):
         """One-step regression rows and the modelled states' targets."""
