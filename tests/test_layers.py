@@ -16,7 +16,9 @@ ALLOWED = {
     "testing.py": ANYTHING,
     "__init__.py": ANYTHING,
     "__main__.py": ANYTHING,
-    "control": {"dynamics", "expr", "data", "systems", "sr", "prior", "integrate.py"},
+    "control": {"dynamics", "expr", "data", "systems", "sr", "prior", "integrate.py",
+                "learners.py"},
+    "learners.py": {"sr", "baselines"},
     "estimation": {"dynamics", "expr"},
     "sampling": {"data", "sr", "dynamics", "systems", "expr"},
     "baselines": {"expr", "dynamics", "prior"},
@@ -32,7 +34,8 @@ ALLOWED = {
     "_utils": set(),
     "_version.py": set(),
 }
-ALLOWED["experiments"] = {p for p in ALLOWED if not p.endswith(".py")} | {"integrate.py"}
+ALLOWED["experiments"] = {p for p in ALLOWED if not p.endswith(".py")} | {"integrate.py",
+                                                                           "learners.py"}
 ALWAYS = {"_utils", "_version.py"}
 
 

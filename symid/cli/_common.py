@@ -28,7 +28,7 @@ def names(text: str | None) -> list[str]:
     return [c.strip() for c in (text or "").split(",") if c.strip()]
 
 
-METHODS = ("sngp", "bosngp", "mggp")
+METHODS = ("sngp", "bosngp", "mggp")   # the SR engines of symid.learners
 
 
 def terms(option: str, text: str, auto: bool = True):
@@ -57,19 +57,17 @@ def make_regressor(method: str, common: dict, specific: dict):
     """
     import os
 
-    import symid
+    from symid.learners import make_learner
 
     if method not in METHODS:
         raise UserError(f"--method must be one of {list(METHODS)}, got {method!r}")
     params = {k: v for k, v in {**common, **specific.get(method, {})}.items()
               if v is not None or k == "n_jobs"}
-    if method == "sngp":
-        return symid.SNGPRegressor(**params)
-    if method == "mggp":
-        return symid.MGGPRegressor(**params)
-    n_jobs = params["n_jobs"]
-    n_jobs = 1 if n_jobs is None else (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
-    return symid.BOSNGPRegressor(**{**params, "n_jobs": n_jobs})
+    if method == "bosngp":
+        n_jobs = params["n_jobs"]
+        params["n_jobs"] = (1 if n_jobs is None else (os.cpu_count() or 1) if n_jobs == -1
+                            else n_jobs)
+    return make_learner(method, allowed=METHODS, **params)
 
 
 def read_prior(path: Path, targets, variables, estimator):

@@ -28,22 +28,22 @@ def _env_id(env: str) -> str:
 
 
 LEARNERS = ("sngp", "mggp")
+QUICK_LEARNER = {"sngp": {"population_size": 100, "n_epochs": 3, "epoch_length": 200},
+                 "mggp": {"population_size": 100, "n_generations": 20}}
+"""The small budgets of ``--quick``."""
 
 
 def _regressor(method: str, seed: int, quick: bool):
     """The SR learner of the models: SNGP or MGGP, at their defaults or a small budget."""
     from symid.control._gym_control import default_regressor
-    from symid.sr import MGGPRegressor, SNGPRegressor
+    from symid.learners import make_learner
 
     if method not in LEARNERS:
         raise UserError(f"--method must be one of {list(LEARNERS)}, got {method!r}")
-    if method == "mggp":
-        small = {"population_size": 100, "n_generations": 20} if quick else {}
-        return MGGPRegressor(**small, random_state=seed)
-    if quick:
-        return SNGPRegressor(population_size=100, n_epochs=3, epoch_length=200,
-                             random_state=seed)
-    return default_regressor(seed)
+    if method == "sngp" and not quick:
+        return default_regressor(seed)
+    return make_learner(method, seed=seed, allowed=LEARNERS, **(QUICK_LEARNER[method]
+                                                                if quick else {}))
 
 
 def _settings(quick: bool, **given) -> dict:

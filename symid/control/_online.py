@@ -22,6 +22,7 @@ from joblib.externals.loky import ProcessPoolExecutor
 
 from symid.control._tasks import Task
 from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
+from symid.learners import learner_class
 
 LEARNERS = ("sngp", "mggp")
 """Regressors the worker can fit: :class:`~symid.sr.SNGPRegressor` (the default) and
@@ -33,11 +34,7 @@ _WARM_UP = {"sngp": {"population_size": 20, "n_epochs": 1, "epoch_length": 20},
 
 
 def _regressor_class(learner: str):
-    if learner not in LEARNERS:
-        raise ValueError(f"unknown learner {learner!r}; known: {list(LEARNERS)}")
-    from symid.sr import ESTIMATORS
-
-    return ESTIMATORS[learner]
+    return learner_class(learner, LEARNERS)
 
 
 def _learn(data, seed: int, task: Task, regressor_params: dict, learner: str = "sngp"):

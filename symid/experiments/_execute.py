@@ -23,6 +23,7 @@ from threadpoolctl import threadpool_limits
 
 from symid.experiments._spec import RunSpec
 from symid.experiments._store import RunRecord
+from symid.learners import learner_class, learner_names
 from symid.sr._interrupt import FitInterrupted
 
 TEST_SEED_STRIDE = 1000
@@ -58,30 +59,28 @@ class BusyRegressor:
         return np.full(len(X), self.mean_)
 
 
-ESTIMATORS = ("sngp", "bosngp", "mggp", "graybox", "busy")
+ESTIMATORS = (*learner_names(), "busy")
 PAPERS_RULE = {"validation_fraction": 0.0, "tune_constants": False}
 """The studies reproduce the papers: SNGP and MGGP keep every feature the search evolved
 (no accuracy--complexity front) and tune no constant inside a feature, unless a method's
 ``params`` set ``validation_fraction`` or ``tune_constants``."""
 
 
+FIXED = {"sngp": {"n_jobs": 1, **PAPERS_RULE}, "mggp": {"n_jobs": 1, **PAPERS_RULE},
+         "bosngp": {"n_jobs": 1}, "busy": {}}
+"""The settings a method's estimator always gets (its ``params`` may override them);
+a learner without an entry is deterministic and gets no seed."""
+
+
 def _estimator_class(name: str, method_name: str):
-    if name == "sngp":
-        from symid.sr import SNGPRegressor
-
-        return SNGPRegressor, {"n_jobs": 1, **PAPERS_RULE}
-    if name in ("bosngp", "mggp"):
-        from symid.sr import ESTIMATORS as SR_ESTIMATORS
-
-        return SR_ESTIMATORS[name], {"n_jobs": 1, **(PAPERS_RULE if name == "mggp" else {})}
-    if name == "graybox":
-        from symid.baselines import GrayBoxRegressor
-
-        return GrayBoxRegressor, None
     if name == "busy":
-        return BusyRegressor, {}
-    raise ValueError(f"unknown estimator {name!r} in method {method_name!r}; "
-                     f"known: {', '.join(repr(e) for e in ESTIMATORS)}")
+        return BusyRegressor, FIXED[name]
+    try:
+        cls = learner_class(name, ESTIMATORS[:-1], "estimator")
+    except ValueError:
+        raise ValueError(f"unknown estimator {name!r} in method {method_name!r}; "
+                         f"known: {', '.join(repr(e) for e in ESTIMATORS)}") from None
+    return cls, FIXED.get(name)
 
 
 def estimator_params(method, problem=None, variable: str | None = None) -> dict:

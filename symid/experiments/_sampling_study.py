@@ -32,6 +32,7 @@ import pandas as pd
 from symid.experiments._plots import _figure, _save, _slug
 from symid.experiments._report import DASH, markdown_table, quartiles
 from symid.experiments._sampling_data import problem_data
+from symid.learners import learner_class, make_learner
 from symid.sampling import METHODS, IterativeSelection, SelectionHistory, make_method
 
 METHOD_LABELS = {"sequential": "Sequential", "random": "Random", "variance": "Max. variance",
@@ -108,9 +109,10 @@ class SelectionProblem:
     mggp: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if self.learner not in LEARNERS:
-            raise ValueError(f"unknown learner {self.learner!r} of sample-selection problem "
-                             f"{self.name!r}; known: {list(LEARNERS)}")
+        try:
+            learner_class(self.learner, LEARNERS)
+        except ValueError as exc:
+            raise ValueError(f"sample-selection problem {self.name!r}: {exc}") from None
 
     def replace(self, **changes) -> SelectionProblem:
         return dataclasses.replace(self, **changes)
@@ -123,10 +125,7 @@ class SelectionProblem:
 
     def make_regressor(self):
         """A new unseeded regressor of the learner (``IterativeSelection`` seeds clones)."""
-        from symid.sr import MGGPRegressor, SNGPRegressor
-
-        cls = SNGPRegressor if self.learner == "sngp" else MGGPRegressor
-        return cls(**self.learner_settings())
+        return make_learner(self.learner, allowed=LEARNERS, **self.learner_settings())
 
 
 # ------------------------------------------------------------------ problems
