@@ -140,6 +140,9 @@ def test_same_random_state_same_model():
     ({"input_scaling": 0.0}, "input_scaling"),
     ({"ridge": -1.0}, "ridge"),
     ({"washout": -1}, "washout"),
+    ({"spectral_radius": float("inf")}, r"'spectral_radius' must be a real number in \(0.0, inf\)"),
+    ({"ridge": float("nan")}, "ridge"),
+    ({"n_reservoir": True}, r"'n_reservoir' must be an int in \[1, inf\)"),
     ({"washout": 35}, r"washout=35 .* sequence 2 has 35 samples"),
 ])
 def test_bad_parameters_are_named(params, match):

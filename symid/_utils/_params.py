@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import numbers
 from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
 class Interval:
-    """A numeric range; ``None`` leaves a side open."""
+    """A numeric range of finite numbers; ``None`` leaves a side unbounded."""
 
     kind: type
     low: float | None = None
@@ -22,7 +23,8 @@ class Interval:
         if self.kind is int:
             if isinstance(value, bool) or not isinstance(value, numbers.Integral):
                 return False
-        elif isinstance(value, bool) or not isinstance(value, numbers.Real):
+        elif (isinstance(value, bool) or not isinstance(value, numbers.Real)
+              or not math.isfinite(value)):
             return False
         lo_ok = self.low is None or (value >= self.low if self.closed in ("both", "left")
                                      else value > self.low)
@@ -32,8 +34,8 @@ class Interval:
 
     def describe(self) -> str:
         name = "an int" if self.kind is int else "a real number"
-        left = "[" if self.closed in ("both", "left") else "("
-        right = "]" if self.closed in ("both", "right") else ")"
+        left = "[" if self.closed in ("both", "left") and self.low is not None else "("
+        right = "]" if self.closed in ("both", "right") and self.high is not None else ")"
         lo = "-inf" if self.low is None else self.low
         hi = "inf" if self.high is None else self.high
         extra = " or None" if self.allow_none else ""

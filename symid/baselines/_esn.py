@@ -32,17 +32,13 @@ follows the scikit-learn estimator contract and exposes an analytic input Jacobi
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 from scipy import linalg
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-
-def _is_int(value) -> bool:
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+from symid._utils._params import Interval, check_params
 
 
 def _ridge(A, B, ridge: float) -> np.ndarray:
@@ -53,6 +49,17 @@ def _ridge(A, B, ridge: float) -> np.ndarray:
         except linalg.LinAlgError:
             pass
     return np.linalg.lstsq(A, B, rcond=None)[0]
+
+
+_PARAMS = {
+    "n_reservoir": Interval(int, 1),
+    "spectral_radius": Interval(float, 0.0, closed="neither"),
+    "leak_rate": Interval(float, 0.0, 1.0, closed="right"),
+    "input_scaling": Interval(float, 0.0, closed="neither"),
+    "ridge": Interval(float, 0.0),
+    "washout": Interval(int, 0),
+}
+"""The parameters' ranges (checked at ``fit``)."""
 
 
 class ESNModel(RegressorMixin, BaseEstimator):
@@ -136,20 +143,7 @@ class ESNModel(RegressorMixin, BaseEstimator):
 
     # ------------------------------------------------------------------ checks
     def _check_params(self) -> None:
-        name = type(self).__name__
-        if not (_is_int(self.n_reservoir) and self.n_reservoir >= 1):
-            raise ValueError(f"{name}: n_reservoir must be an integer >= 1, "
-                             f"got {self.n_reservoir!r}")
-        checks = [("spectral_radius", self.spectral_radius, lambda v: v > 0, "> 0"),
-                  ("leak_rate", self.leak_rate, lambda v: 0 < v <= 1, "in (0, 1]"),
-                  ("input_scaling", self.input_scaling, lambda v: v > 0, "> 0"),
-                  ("ridge", self.ridge, lambda v: v >= 0, ">= 0")]
-        for param, value, ok, what in checks:
-            if not (isinstance(value, numbers.Real) and np.isfinite(value) and ok(value)):
-                raise ValueError(f"{name}: {param} must be a finite number {what}, "
-                                 f"got {value!r}")
-        if not (_is_int(self.washout) and self.washout >= 0):
-            raise ValueError(f"{name}: washout must be an integer >= 0, got {self.washout!r}")
+        check_params(type(self).__name__, self.get_params(), _PARAMS)
 
     def _lengths(self, sequence_lengths, n_samples: int) -> np.ndarray:
         name = type(self).__name__
