@@ -36,67 +36,100 @@ def _fail(where: str, name: str, what: str, value) -> None:
     raise ValueError(f"{where}{name} must be {what}, got {value!r}")
 
 
-def check_choice(where: str, name: str, value, choices) -> None:
-    """``value`` is one of ``choices`` (hashable strings)."""
-    if not (isinstance(value, str) and value in choices):
-        _fail(where, name, f"one of {list(choices)}", value)
+# ------------------------------------------------------------ rules of the tables
+# A rule returns None for a good value, else what the value must be.
+def one_of(choices):
+    def rule(value):
+        ok = (value is None and None in choices) or (isinstance(value, str) and value in choices)
+        return None if ok else f"one of {list(choices)}"
+    return rule
 
 
-def check_int(where: str, name: str, value, low: int) -> None:
-    if not is_int(value, low):
-        _fail(where, name, f"an integer >= {low}", value)
+def integer(low: int):
+    return lambda value: None if is_int(value, low) else f"an integer >= {low}"
 
 
-def check_optional_names(where: str, name: str, value) -> None:
-    """``None`` or a list of names."""
-    if value is not None and not _names(value):
-        _fail(where, name, "a list of names", value)
+def number(test, text: str):
+    def rule(value):
+        ok = isinstance(value, Real) and not isinstance(value, bool) and test(value)
+        return None if ok else text
+    return rule
+
+
+def _flag(value):
+    return None if isinstance(value, bool | np.bool_) else "True or False"
+
+
+def _optional_names(value):
+    return None if value is None or _names(value) else "a list of names"
+
+
+def _positive_or_none(value):
+    return None if value is None or _positive(value) else "a positive number of Hz or None"
+
+
+def _model_inputs(value):
+    ok = value is None or (isinstance(value, dict) and all(_names(v) for v in value.values()))
+    return None if ok else "a mapping of a state to a list of column names"
+
+
+def _integrator(value):
+    ok = isinstance(value, str) and value in integrate.SCHEMES
+    return None if ok else f"a known integrator, one of {sorted(integrate.SCHEMES)}"
+
+
+FITTING = {
+    "validation_fraction": number(lambda v: 0 <= v < 1, "a number in [0, 1)"),
+    "refine": lambda v: (None if v is None or (isinstance(v, str) and v == "simulation")
+                         else "'simulation' or None"),
+    "refine_horizon": integer(1),
+    "joint_selection": _flag,
+    "selection_tolerance": number(lambda v: 0 <= v <= 1, "a number in [0, 1]"),
+}
+"""The selection and refinement settings both dynamic models share."""
+
+STATE_SPACE = {
+    "target": one_of(("next", "delta", "derivative")),
+    "integrator": _integrator,
+    "substeps": integer(1),
+    "derivative": one_of(DERIVATIVES),
+    "filter_cutoff": _positive_or_none,
+    "states": _optional_names,
+    "model_inputs": _model_inputs,
+    "random_state": integer(0),
+    **FITTING,
+}
+"""The settings of a :class:`StateSpaceModel` that need no data."""
+
+NARX = {
+    "ny": integer(1),
+    "nu": integer(0),
+    "target": one_of(("next", "delta")),
+    "outputs": _optional_names,
+    "random_state": integer(0),
+    **FITTING,
+}
+"""The settings of a :class:`NARXModel` that need no data."""
+
+
+def check_table(model, table: dict, where: str = "") -> None:
+    """Every setting of ``table`` (name -> rule) on ``model``; ValueError naming the
+    first bad one (prefixed by ``where``)."""
+    for name, rule in table.items():
+        value = getattr(model, name)
+        what = rule(value)
+        if what:
+            _fail(where, name, what, value)
 
 
 def check_state_space(model, where: str = "") -> None:
     """The settings of a :class:`StateSpaceModel` that need no data."""
-    check_choice(where, "target", model.target, ("next", "delta", "derivative"))
-    if not (isinstance(model.integrator, str) and model.integrator in integrate.SCHEMES):
-        _fail(where, "integrator", f"a known integrator, one of {sorted(integrate.SCHEMES)}",
-              model.integrator)
-    check_int(where, "substeps", model.substeps, 1)
-    check_choice(where, "derivative", model.derivative, DERIVATIVES)
-    cutoff = model.filter_cutoff
-    if cutoff is not None and not _positive(cutoff):
-        _fail(where, "filter_cutoff", "a positive number of Hz or None", cutoff)
-    check_optional_names(where, "states", model.states)
-    inputs = model.model_inputs
-    if inputs is not None and not (isinstance(inputs, dict)
-                                   and all(_names(v) for v in inputs.values())):
-        _fail(where, "model_inputs", "a mapping of a state to a list of column names", inputs)
-    check_int(where, "random_state", model.random_state, 0)
-    check_fitting(model, where)
-
-
-def check_fitting(model, where: str = "") -> None:
-    """The selection and refinement settings both dynamic models share."""
-    fraction = model.validation_fraction
-    if not (isinstance(fraction, Real) and not isinstance(fraction, bool)
-            and 0 <= fraction < 1):
-        _fail(where, "validation_fraction", "a number in [0, 1)", fraction)
-    if model.refine not in (None, "simulation"):
-        _fail(where, "refine", "'simulation' or None", model.refine)
-    check_int(where, "refine_horizon", model.refine_horizon, 1)
-    if not isinstance(model.joint_selection, bool | np.bool_):
-        _fail(where, "joint_selection", "True or False", model.joint_selection)
-    tol = model.selection_tolerance
-    if not (isinstance(tol, Real) and not isinstance(tol, bool) and 0 <= tol <= 1):
-        _fail(where, "selection_tolerance", "a number in [0, 1]", tol)
+    check_table(model, STATE_SPACE, where)
 
 
 def check_narx(model, where: str = "") -> None:
     """The settings of a :class:`NARXModel` that need no data."""
-    check_int(where, "ny", model.ny, 1)
-    check_int(where, "nu", model.nu, 0)
-    check_choice(where, "target", model.target, ("next", "delta"))
-    check_optional_names(where, "outputs", model.outputs)
-    check_int(where, "random_state", model.random_state, 0)
-    check_fitting(model, where)
+    check_table(model, NARX, where)
 
 
 def check_meta(meta: dict, names: tuple[str, ...], where: str = "meta.") -> None:
