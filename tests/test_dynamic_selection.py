@@ -116,6 +116,20 @@ def test_selection_takes_the_smallest_candidate_within_the_tolerance(seed):
     assert sel.index == 1
 
 
+def test_candidate_views_leave_the_fitted_model_as_it_is():
+    from symid.dynamics._selection import candidate_views
+
+    data = _first_order(noise=0.01)
+    reg = FrontRegressor(feature_sets=(("y", "sqrt(u)"), ("y",), ("y", "u")))
+    model = NARXModel(ny=1, nu=1, regressor=reg, refine=None).fit(data)
+    est, before = model.models_["y"], dict(model.predictors_)
+    chosen = est.model_
+    views = candidate_views(model, "y")
+    assert [v.predictors_["y"].model for v in views] == [c.model for c in est.candidates_]
+    assert est.model_ is chosen and model.predictors_ == before
+    assert all(v.predictors_ is not model.predictors_ for v in views)
+
+
 def test_selection_tolerance_is_checked_and_saved(tmp_path):
     data = _first_order(n=60)
     for bad in (-0.1, 2.0, "5%", True):

@@ -33,6 +33,7 @@ import numpy as np
 from symid.dynamics._base import check_dataset
 from symid.dynamics._predictor import Predictor
 from symid.dynamics._simulation import modelled, sim_score
+from symid.expr import LinearModel
 from symid.integrate import SimulationDiverged
 from symid.prior import PriorKnowledge, data_bounds
 
@@ -188,23 +189,39 @@ def select_model(candidates, validation, variable: str, prior: PriorKnowledge | 
     return Selection(index, rmse, cc, median, bound, float(tolerance))
 
 
-def candidate_views(model, variable: str) -> list:
-    """One shallow copy of ``model`` per candidate of ``variable``'s fitted regressor.
+def candidate_predictor(model, variable: str, index: int) -> Predictor:
+    """A new predictor of candidate ``index`` of ``variable``'s fitted regressor; the
+    regressor is left as it is.
 
-    Each view shares everything with ``model`` except the predictor of ``variable``,
-    built from a shallow copy of the regressor on which ``use_candidate(i)`` was called.
+    A candidate that is a :class:`~symid.expr.LinearModel`, or holds one as ``.model``
+    (a BOSNGP candidate), is wrapped directly; any other candidate is read from a
+    shallow copy of the regressor on which ``use_candidate(index)`` was called.
     """
     estimator = model.models_[variable]
     columns = model.predictors_[variable].columns
-    views = []
-    for i in range(len(estimator.candidates_)):
-        chosen = copy.copy(estimator)
-        chosen.use_candidate(i)
-        view = copy.copy(model)
-        view.predictors_ = {**model.predictors_,
-                            variable: Predictor.from_estimator(chosen, columns)}
-        views.append(view)
-    return views
+    candidate = estimator.candidates_[index]
+    linear = candidate if isinstance(candidate, LinearModel) else getattr(candidate, "model",
+                                                                           None)
+    if isinstance(linear, LinearModel) and len(linear.variables) == len(columns):
+        return Predictor(linear, columns, estimator)
+    chosen = copy.copy(estimator)
+    chosen.use_candidate(index)
+    return Predictor.from_estimator(chosen, columns)
+
+
+def with_predictor(model, variable: str, predictor: Predictor):
+    """A shallow copy of ``model`` whose ``variable`` is predicted by ``predictor`` (its
+    other predictors shared)."""
+    view = copy.copy(model)
+    view.predictors_ = {**model.predictors_, variable: predictor}
+    return view
+
+
+def candidate_views(model, variable: str) -> list:
+    """One view of ``model`` per candidate of ``variable``'s fitted regressor
+    (:func:`with_predictor` of :func:`candidate_predictor`); ``model`` is not changed."""
+    return [with_predictor(model, variable, candidate_predictor(model, variable, i))
+            for i in range(len(model.models_[variable].candidates_))]
 
 
 def select_candidates(model, validation, priors: dict, seed: int = 0,
@@ -248,10 +265,9 @@ JOINT_SWEEPS = 2
 
 
 def _install(model, variable: str, index: int) -> None:
-    estimator = copy.copy(model.models_[variable])
-    estimator.use_candidate(index)
-    model.predictors_[variable] = Predictor.from_estimator(
-        estimator, model.predictors_[variable].columns)
+    """Let candidate ``index`` predict ``variable`` in ``model`` (the regressor unchanged;
+    the final choice is installed by ``use_candidate``)."""
+    model.predictors_[variable] = candidate_predictor(model, variable, index)
 
 
 def _eligible(sel: Selection) -> list[int]:
