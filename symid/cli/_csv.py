@@ -43,7 +43,7 @@ def read_csv(path: Path):
 
 
 def _read_parquet(path: Path):
-    from symid.data._dataset import read_parquet
+    from symid.data import read_parquet
 
     try:
         return read_parquet(path)

@@ -71,7 +71,7 @@ def _pendulum(seed: int, n_jobs, quiet: bool) -> None:
 
 
 def _swing_up(seed: int, n_jobs, quick: bool, out_dir: Path, quiet: bool) -> None:
-    from symid.experiments._swing_up_demo import run_swing_up_demo
+    from symid.experiments import run_swing_up_demo
 
     out.print("\nSwing-up: value iteration on the learned model (reward -(0.5|pi - |alpha|| "
               "+ 0.01|omega|) - 0.05|u|, gamma = 0.95), the greedy policy run on the true "

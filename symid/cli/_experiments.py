@@ -15,7 +15,7 @@ DEFAULT_DB = Path("symid-runs.db")
 
 
 def _open_store(path: Path, create: bool):
-    from symid.experiments._store import RunStore, StoreError
+    from symid.experiments import RunStore, StoreError
 
     try:
         return RunStore(path, create=create)
@@ -24,7 +24,7 @@ def _open_store(path: Path, create: bool):
 
 
 def _list() -> None:
-    from symid.experiments._library import get_experiment, list_experiments
+    from symid.experiments import get_experiment, list_experiments
 
     table = Table(title="Experiments (symid reproduce NAME)")
     for col in ("name", "runs", "problems", "methods", "description"):
@@ -58,8 +58,7 @@ def reproduce(
                          "--method PERMIT.")] = None,
 ):
     """Run an experiment (resumable: stored runs are skipped), then report it."""
-    from symid.experiments._library import get_experiment
-    from symid.experiments._runner import run_experiment
+    from symid.experiments import get_experiment, run_experiment
 
     if list_:
         _list()
@@ -93,8 +92,7 @@ def reproduce(
 
 def _write_report(store, experiment: str, out_dir: Path, hints: dict, spec=None,
                   selected: bool = False) -> None:
-    from symid.experiments._grid import grid_report
-    from symid.experiments._report import write_report
+    from symid.experiments import grid_report, write_report
 
     frame = store.frame(experiment)
     if selected:  # --problem / --method: the report covers the chosen ones
@@ -110,11 +108,11 @@ def _write_report(store, experiment: str, out_dir: Path, hints: dict, spec=None,
         grid.write_text(f"# {experiment}: medians over the parameter grid\n\n{text}\n")
         paths += [grid, *maps]
     if spec is not None:
-        from symid.experiments._traces import trace_plots
+        from symid.experiments import trace_plots
 
         paths += trace_plots(store, spec, out_dir)
         if hints.get("study"):
-            from symid.experiments._library import study_report
+            from symid.experiments import study_report
 
             paths += study_report(hints["study"])(store, spec, out_dir, frame=frame)
     out.print(f"report: {len(paths)} file(s) in {out_dir}")
@@ -126,7 +124,7 @@ def report(
     experiment: Annotated[str | None, Opt(help="Only this experiment.")] = None,
 ):
     """Write Markdown tables (median, IQR, Wilcoxon rank-sum tests) and plots of stored runs."""
-    from symid.experiments._library import EXPERIMENTS
+    from symid.experiments import EXPERIMENTS
 
     with _open_store(db, create=False) as store:
         names = [experiment] if experiment else store.experiments()

@@ -7,8 +7,13 @@ and actions, the greedy policy, closed-loop rollouts, and the papers' control ta
 
 from symid.control._diagnostics import ControlWarning
 from symid.control._grid import Grid, Interpolation
-from symid.control._gym_adapters import ADAPTERS, ObservationAdapter, observation_adapter
-from symid.control._gym_control import EnvPolicy, EnvPolicyResult, learn_env_policy
+from symid.control._gym_adapters import ADAPTERS, ObservationAdapter, make_env, observation_adapter
+from symid.control._gym_control import (
+    EnvPolicy,
+    EnvPolicyResult,
+    default_regressor,
+    learn_env_policy,
+)
 from symid.control._gym_evaluation import EnvEvaluation, evaluate_env_policy
 from symid.control._online import OnlineLearner, OnlineResult
 from symid.control._robot_studies import (
@@ -32,6 +37,7 @@ from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, v
 
 __all__ = ["ADAPTERS", "ControlWarning", "EnvEvaluation", "EnvPolicy", "EnvPolicyResult",
            "GreedyPolicy", "Grid", "Interpolation", "NARXLags", "NARXTask", "OnlineLearner",
+           "default_regressor", "make_env",
            "ObservationAdapter", "OnlineResult", "Rollout", "Task", "ValueIterationResult",
            "env_rollout", "evaluate_env_policy", "hopper_keep_hopping", "hopper_reference_model",
            "hopper_rollout", "hopper_study", "learn_env_policy", "mobile_robot_goal",

@@ -1,6 +1,6 @@
 """Trajectory data: ``Dataset``, transitions, derivatives, NARX lags, splits, CSV/Parquet I/O."""
 
-from symid.data._dataset import Dataset, lag_names, wrap_angle
+from symid.data._dataset import Dataset, lag_names, read_parquet, wrap_angle
 from symid.data._normalizer import Normalizer
 
-__all__ = ["Dataset", "Normalizer", "lag_names", "wrap_angle"]
+__all__ = ["Dataset", "Normalizer", "lag_names", "read_parquet", "wrap_angle"]

@@ -24,7 +24,7 @@ from threadpoolctl import threadpool_limits
 from symid.experiments._spec import RunSpec
 from symid.experiments._store import RunRecord
 from symid.learners import learner_class, learner_names
-from symid.sr._interrupt import FitInterrupted
+from symid.sr import FitInterrupted
 
 TEST_SEED_STRIDE = 1000
 
