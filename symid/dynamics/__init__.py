@@ -6,9 +6,11 @@ Both simulate, compute the papers' RMSE_sim, give Jacobians and save as JSON.
 """
 
 from symid.data import Dataset
+from symid.dynamics._base import offers_candidates, takes_prior
 from symid.dynamics._gym import model_env
 from symid.dynamics._narx import NARXModel
 from symid.dynamics._selection import Selection, select_model
 from symid.dynamics._state_space import StateSpaceModel
 
-__all__ = ["Dataset", "NARXModel", "Selection", "StateSpaceModel", "model_env", "select_model"]
+__all__ = ["Dataset", "NARXModel", "Selection", "StateSpaceModel", "model_env",
+           "offers_candidates", "select_model", "takes_prior"]

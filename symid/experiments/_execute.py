@@ -175,8 +175,7 @@ def _make_data(problem, seed: int):
 def make_model(problem, variable: str, estimator):
     """The dynamic model of one variable; a state-space model gets the problem's prior
     when its regressor can use it (takes a prior, or keeps candidates to select from)."""
-    from symid.dynamics import NARXModel, StateSpaceModel
-    from symid.dynamics._base import offers_candidates, takes_prior
+    from symid.dynamics import NARXModel, StateSpaceModel, offers_candidates, takes_prior
 
     opts = dict(problem.model)
     opts.setdefault("refine", None)   # the papers fit on one-step error (PAPERS_RULE)
@@ -399,7 +398,7 @@ def execute(run: RunSpec) -> RunRecord:
 
 
 def _fit_and_measure(run: RunSpec, wall: float):
-    from symid.dynamics._base import offers_candidates
+    from symid.dynamics import offers_candidates
 
     problem = run.problem
     if problem.model.get("kind") == "selection":   # an iterative sample-selection run

@@ -115,8 +115,7 @@ def object_data(obj: str, seed: int = 0, n_throws: int = 20, noise_std: float = 
         accelerations, ``measured`` ``(n_throws, n_frames, 7)`` poses fitted to the
         markers, ``Ts``.
     """
-    from symid.systems import FreeFlyingObject
-    from symid.systems._free_flying_data import second_order_data
+    from symid.systems import FreeFlyingObject, second_order_data
 
     system = FreeFlyingObject(obj)
     states, recorded = system.record_throws(seed, n_throws=n_throws, noise_std=noise_std)

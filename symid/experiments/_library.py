@@ -85,7 +85,7 @@ damping ``b / m = 0.5 1/s``) and is at rest to 0.01 mm after 1500."""
 def _drone_terms() -> dict[str, tuple[tuple[float, str], ...]]:
     """Terms ``(coefficient, expression)`` of the drone's ``dv/dt`` (Eqs. (5)-(6)): the two
     tilt terms times ``g`` and the drag ``-k_D v``, constants from the simulated system."""
-    from symid.systems._drone import DroneParams
+    from symid.systems import DroneParams
 
     p = DroneParams()
     return {"vx": ((p.g, "cos(psi)*tan(theta)/cos(phi)"), (p.g, "sin(psi)*tan(phi)"),

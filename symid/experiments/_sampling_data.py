@@ -63,7 +63,7 @@ def teleoperation(system, rng, n_samples: int = 1000, hold=(1.0, 3.0), speed: fl
     uniform in ``[-speed, speed]`` (hover with probability 0.25), a climb rate uniform in
     ``[-climb, climb]`` (0 with probability 0.5) and a heading (turned by up to
     ``pi/2`` with probability 0.5).  The drone's own tracking law turns the intent into
-    stick commands (:func:`symid.systems._drone.track` with velocity feedback only),
+    stick commands (:func:`symid.systems.track` with velocity feedback only),
     plus Gaussian stick jitter of ``jitter`` per channel; commands are clipped.
 
     ``noise_std`` (scalar or one per state) adds Gaussian measurement noise to the
@@ -75,7 +75,7 @@ def teleoperation(system, rng, n_samples: int = 1000, hold=(1.0, 3.0), speed: fl
     X : ndarray of shape (n_samples + 1, 6)
     U : ndarray of shape (n_samples, 4)
     """
-    from symid.systems._drone import TrackingGains, track
+    from symid.systems import TrackingGains, track
 
     gains = TrackingGains(kp=0.0, kd=1.0, kz=0.0, k_yaw=1.5)
     bounds = np.asarray(system.input_bounds, float)
