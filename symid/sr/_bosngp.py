@@ -27,6 +27,7 @@ from symid.prior import ConstraintSamples, PriorKnowledge, data_bounds
 from symid.sr import _nsga
 from symid.sr._bosngp_search import BOConfig, BOResult, RawCandidate, run_bosngp
 from symid.sr._budget import Deadline
+from symid.sr._checks import check_constants, check_functions
 from symid.sr._domain_check import safe_candidates
 from symid.sr._front import front_row
 from symid.sr._interrupt import FitInterrupted
@@ -39,7 +40,6 @@ from symid.sr._prior_features import (
 )
 from symid.sr._progress import epoch_progress
 from symid.sr._restart_fit import plain as _plain
-from symid.sr._sngp import _check_constants, _check_functions
 from symid.sr._working_set import BO_SEARCH_SAMPLES, check_search_samples, working_rows
 
 PAPER_GENERATIONS = {1: (100, 0), 2: (50, 50)}
@@ -181,7 +181,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
     _parameter_constraints = {
         "prior": _check_prior,
         "phases": lambda v: None if v in (1, 2) and not isinstance(v, bool) else "must be 1 or 2",
-        "functions": _check_functions,
+        "functions": check_functions,
         "n_features": Interval(int, 1, None),
         "max_depth": Interval(int, 1, 64),
         "population_size": Interval(int, 1, None),
@@ -190,7 +190,7 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         "n_iterations": Interval(int, 1, None),
         "n_generations": Interval(int, 0, None, allow_none=True),
         "n_mixing_generations": Interval(int, 0, None, allow_none=True),
-        "constants": _check_constants,
+        "constants": check_constants,
         "prior_features": check_prior_features,
         "n_jobs": Interval(int, 1, None),
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),

@@ -10,11 +10,11 @@ from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_n_jobs
 from symid.expr import DEFAULT_FUNCTIONS
 from symid.sr._auto_terms import check_terms
+from symid.sr._checks import check_bool, check_constants, check_functions
 from symid.sr._front import VALIDATION_FRACTION, check_fraction
 from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
 from symid.sr._prior_features import check_prior_features
 from symid.sr._restart_fit import RestartFitMixin
-from symid.sr._sngp import _check_constants, _check_functions, check_bool
 from symid.sr._working_set import SEARCH_SAMPLES, check_search_samples
 
 MAX_DEPTH = 10
@@ -178,7 +178,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     _progress = ("MGGP", "generations", "n_generations")
 
     _parameter_constraints = {
-        "functions": _check_functions,
+        "functions": check_functions,
         "max_genes": check_terms,
         "max_depth": Interval(int, 1, MAX_DEPTH),
         "population_size": Interval(int, 2, None),
@@ -188,7 +188,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "elite_fraction": Interval(float, 0, 1),
         "p_crossover": Interval(float, 0, 1),
         "p_high_level": Interval(float, 0, 1),
-        "constants": _check_constants,
+        "constants": check_constants,
         "n_restarts": Interval(int, 1, None),
         "n_jobs": check_n_jobs,
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),

@@ -4,39 +4,18 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_n_jobs
-from symid.expr import DEFAULT_FUNCTIONS, resolve_functions
+from symid.expr import DEFAULT_FUNCTIONS
 from symid.sr._auto_terms import check_terms
+from symid.sr._checks import check_bool, check_constants, check_functions
 from symid.sr._front import VALIDATION_FRACTION, check_fraction
 from symid.sr._prior_features import check_prior_features
 from symid.sr._restart_fit import RestartFitMixin
 from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
 from symid.sr._working_set import SEARCH_SAMPLES, check_search_samples
-
-
-def _check_functions(value):
-    try:
-        resolve_functions(value)
-    except ValueError as exc:
-        return f"is invalid: {exc}"
-    return None
-
-
-def check_bool(value):
-    """A parameter check: None when ``value`` is a bool, else what it must be."""
-    return None if isinstance(value, (bool, np.bool_)) else "must be True or False"
-
-
-def _check_constants(value):
-    try:
-        arr = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        return "must be a sequence of numbers"
-    return None if np.all(np.isfinite(arr)) else "must contain finite numbers only"
 
 
 class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
@@ -174,13 +153,13 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     _progress = ("SNGP", "epochs", "n_epochs")
 
     _parameter_constraints = {
-        "functions": _check_functions,
+        "functions": check_functions,
         "n_features": check_terms,
         "max_depth": Interval(int, 1, 64),
         "population_size": Interval(int, 1, None),
         "n_epochs": Interval(int, 1, None),
         "epoch_length": Interval(int, 0, None),
-        "constants": _check_constants,
+        "constants": check_constants,
         "n_restarts": Interval(int, 1, None),
         "n_jobs": check_n_jobs,
         "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
