@@ -9,8 +9,11 @@ says so in its commit::
     python tests/test_same_results.py --record
 
 Structures (feature strings, lags, chosen candidates) must match exactly; constants to
-1e-12 relative (the same machine kind runs the same compiled code, so they match bit for
-bit in practice; the tolerance only absorbs a different order of a final BLAS sum).
+1e-9 relative or 1e-12 absolute.  The same commit did not always reproduce the last bits:
+BOSNGP's intercept of 5.7e-4 (from coefficients of order 1) moved by 1e-15 between runs
+an hour apart, with every structure and coefficient equal (the cause is not established;
+vectorised sums that depend on memory alignment are one candidate).  A real change moves
+a constant far more.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import numpy as np
 import pytest
 
 RECORD = Path(__file__).resolve().parent / "data" / "same_results.json"
-REL = 1e-12
+REL, ABS = 1e-9, 1e-12
 
 
 def _robot_xy(state: str, n: int = 24):
@@ -153,7 +156,7 @@ def differences(expected, actual, where: str = "") -> list[str]:
             and not isinstance(expected, bool) and not isinstance(actual, bool)):
         if math.isnan(expected) and math.isnan(actual):
             return []
-        if expected == actual or math.isclose(expected, actual, rel_tol=REL, abs_tol=0.0):
+        if expected == actual or math.isclose(expected, actual, rel_tol=REL, abs_tol=ABS):
             return []
         return [f"{where}: {actual!r}, recorded {expected!r}"]
     return [] if expected == actual else [f"{where}: {actual!r}, recorded {expected!r}"]
@@ -176,8 +179,10 @@ def test_the_same_seed_gives_the_recorded_results(name):
 def test_differences_finds_a_changed_constant_and_structure():
     base = {"a": [1.0, "x*y"], "b": {"c": 2}}
     assert differences(base, _json(base)) == []
-    assert differences(base, {"a": [1.0 + 1e-14, "x*y"], "b": {"c": 2}}) == []
-    assert differences(base, {"a": [1.0 + 1e-9, "x*y"], "b": {"c": 2}}) != []
+    assert differences(base, {"a": [1.0 + 1e-12, "x*y"], "b": {"c": 2}}) == []
+    assert differences(base, {"a": [1.0 + 1e-7, "x*y"], "b": {"c": 2}}) != []
+    assert differences({"b0": 5.7e-4}, {"b0": 5.7e-4 + 1e-15}) == []   # last bits
+    assert differences({"b0": 5.7e-4}, {"b0": 5.7e-4 + 1e-10}) != []
     assert differences(base, {"a": [1.0, "y*x"], "b": {"c": 2}}) != []
     assert differences(base, {"a": [1.0], "b": {"c": 2}}) != []
     assert differences(base, {"a": [1.0, "x*y"], "b": {"d": 2}}) != []

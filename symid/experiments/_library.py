@@ -119,6 +119,73 @@ def _drone_methods(bosngp) -> tuple[Method, ...]:
             Method("BOSNGP-2p+PF3", "bosngp", bosngp, problems=drone, per_variable=three))
 
 
+def _turtlebot_problem() -> Problem:
+    """The TurtleBot protocol of the BOSNGP study (a random split of five sequences)."""
+    split = {"split": (1, 1, 1, 1, 1), "split_names": ("validation", "test1", "test2", "test3"),
+             "tests": {"validation": VALIDATION, "test1": TEST, "test2": TEST, "test3": TEST}}
+    return Problem(
+        name="turtlebot", system="mobile-robot", protocol="turtlebot",
+        options={"n_sequences": 5, "n_pairs": 30, "hold": 5}, variables=("x", "y", "phi"),
+        model={"kind": "state-space", "target": "next", "validation": "validation"},
+        prior="turtlebot", data_seed=0, **split,
+        estimator={"functions": list(TURTLEBOT_FUNCTIONS), "n_features": 10})
+
+
+def _drone_problem() -> Problem:
+    """The drone protocol of the BOSNGP study (figure 8 to train and validate, three tests)."""
+    drone_inputs = {v: [v, "theta", "phi", "psi"] for v in ("vx", "vy")}
+    noise = list(DRONE_NOISE)
+    return Problem(
+        name="drone", system="drone", protocol="figure8",
+        options={"n_samples": 160, "noise_std": noise},
+        tests={"validation": {"protocol": "figure8",
+                              "options": {"n_samples": 160, "noise_std": noise}, **VALIDATION},
+               "test-square": {"protocol": "square",
+                               "options": {"n_samples": 250, "noise_std": noise}, **TEST},
+               "test-roll": {"protocol": "test-roll",
+                             "options": {"n_samples": 150, "noise_std": noise}, **TEST},
+               "test-pitch": {"protocol": "test-pitch",
+                              "options": {"n_samples": 200, "noise_std": noise}, **TEST}},
+        variables=("vx", "vy"), prior="drone", data_seed=0,
+        model={"kind": "state-space", "target": "next", "validation": "validation",
+               "model_inputs": drone_inputs},
+        estimator={"functions": list(DRONE_FUNCTIONS), "n_features": 5})
+
+
+def _magman_problem() -> Problem:
+    """The magman protocol of the BOSNGP study (sparse coil-3 training set, settles)."""
+    magman_tests = {"validation": {"protocol": "settle", "options": {"coil": 3,
+                                                                     "n_samples": 425},
+                                   **VALIDATION}}
+    for i, coil in enumerate(MAGMAN_COILS, 1):
+        magman_tests[f"test{i}"] = {"protocol": "settle",
+                                    "options": {"coil": coil, "n_samples": 421}, **MAGMAN_TEST}
+    for i, coil in enumerate(MAGMAN_COILS, 1):
+        magman_tests[f"settle{i}"] = {"protocol": "settle", "metrics": ["offset"], "rest": 0.0,
+                                      "options": {"coil": coil,
+                                                  "n_samples": MAGMAN_SETTLE_SAMPLES}}
+    return Problem(
+        name="magman", system="magman", protocol="training", options={"coil": 3},
+        tests=magman_tests, variables=("y",), prior="magman", data_seed=0,
+        model={"kind": "state-space", "target": "next", "validation": "validation",
+               "model_inputs": {"y": ["y", "v"]}},
+        estimator={"functions": list(MAGMAN_FUNCTIONS), "n_features": 5})
+
+
+def _bosngp_methods() -> tuple:
+    """Baseline, BOSNGP-1p/2p, the prior-feature variants and the drone's gray box."""
+    bo2 = {"phases": 2}
+    pf = {"x": {"prior_features": ["vf*cos(phi)"]}, "y": {"prior_features": ["vf*sin(phi)"]},
+          "phi": {"prior_features": ["va"]}}
+    return (Method("Baseline", "sngp", BASELINE_BUDGET),
+            Method("BOSNGP-1p", "bosngp", {"phases": 1}),
+            Method("BOSNGP-2p", "bosngp", bo2),
+            Method("Baseline+PF", "sngp", BASELINE_BUDGET, problems=("turtlebot",),
+                   per_variable=pf),
+            Method("BOSNGP-2p+PF", "bosngp", bo2, problems=("turtlebot",), per_variable=pf),
+            *_drone_methods(bo2))
+
+
 def bosngp() -> Experiment:
     """Kubalik, Derner & Babuska (2021): Baseline vs BOSNGP-1p/-2p (+ Gray-box, prior features).
 
@@ -142,57 +209,8 @@ def bosngp() -> Experiment:
     I = 50, n_f = 10 (turtlebot) / 5 (drone, magman), the paper's function sets; the
     final model of every BOSNGP run is chosen by Algorithm 2 on the validation set.
     """
-    bo2 = {"phases": 2}
-    split = {"split": (1, 1, 1, 1, 1), "split_names": ("validation", "test1", "test2", "test3"),
-             "tests": {"validation": VALIDATION, "test1": TEST, "test2": TEST, "test3": TEST}}
-    turtlebot = Problem(
-        name="turtlebot", system="mobile-robot", protocol="turtlebot",
-        options={"n_sequences": 5, "n_pairs": 30, "hold": 5}, variables=("x", "y", "phi"),
-        model={"kind": "state-space", "target": "next", "validation": "validation"},
-        prior="turtlebot", data_seed=0, **split,
-        estimator={"functions": list(TURTLEBOT_FUNCTIONS), "n_features": 10})
-    drone_inputs = {v: [v, "theta", "phi", "psi"] for v in ("vx", "vy")}
-    noise = list(DRONE_NOISE)
-    drone = Problem(
-        name="drone", system="drone", protocol="figure8",
-        options={"n_samples": 160, "noise_std": noise},
-        tests={"validation": {"protocol": "figure8",
-                              "options": {"n_samples": 160, "noise_std": noise}, **VALIDATION},
-               "test-square": {"protocol": "square",
-                               "options": {"n_samples": 250, "noise_std": noise}, **TEST},
-               "test-roll": {"protocol": "test-roll",
-                             "options": {"n_samples": 150, "noise_std": noise}, **TEST},
-               "test-pitch": {"protocol": "test-pitch",
-                              "options": {"n_samples": 200, "noise_std": noise}, **TEST}},
-        variables=("vx", "vy"), prior="drone", data_seed=0,
-        model={"kind": "state-space", "target": "next", "validation": "validation",
-               "model_inputs": drone_inputs},
-        estimator={"functions": list(DRONE_FUNCTIONS), "n_features": 5})
-    magman_tests = {"validation": {"protocol": "settle", "options": {"coil": 3,
-                                                                     "n_samples": 425},
-                                   **VALIDATION}}
-    for i, coil in enumerate(MAGMAN_COILS, 1):
-        magman_tests[f"test{i}"] = {"protocol": "settle",
-                                    "options": {"coil": coil, "n_samples": 421}, **MAGMAN_TEST}
-    for i, coil in enumerate(MAGMAN_COILS, 1):
-        magman_tests[f"settle{i}"] = {"protocol": "settle", "metrics": ["offset"], "rest": 0.0,
-                                      "options": {"coil": coil,
-                                                  "n_samples": MAGMAN_SETTLE_SAMPLES}}
-    magman = Problem(
-        name="magman", system="magman", protocol="training", options={"coil": 3},
-        tests=magman_tests, variables=("y",), prior="magman", data_seed=0,
-        model={"kind": "state-space", "target": "next", "validation": "validation",
-               "model_inputs": {"y": ["y", "v"]}},
-        estimator={"functions": list(MAGMAN_FUNCTIONS), "n_features": 5})
-    pf = {"x": {"prior_features": ["vf*cos(phi)"]}, "y": {"prior_features": ["vf*sin(phi)"]},
-          "phi": {"prior_features": ["va"]}}
-    methods = (Method("Baseline", "sngp", BASELINE_BUDGET),
-               Method("BOSNGP-1p", "bosngp", {"phases": 1}),
-               Method("BOSNGP-2p", "bosngp", bo2),
-               Method("Baseline+PF", "sngp", BASELINE_BUDGET, problems=("turtlebot",),
-                      per_variable=pf),
-               Method("BOSNGP-2p+PF", "bosngp", bo2, problems=("turtlebot",), per_variable=pf),
-               *_drone_methods(bo2))
+    methods = _bosngp_methods()
+    turtlebot, drone, magman = _turtlebot_problem(), _drone_problem(), _magman_problem()
     summary = {"Baseline": ["Baseline", "Not included"],
                "Baseline+PF": ["Baseline", "Included"],
                "Baseline+PF1": ["Baseline", "1 prior feature"],

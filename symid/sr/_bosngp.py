@@ -246,36 +246,16 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         variables = sanitize_names(user_vars)
         rng = check_random_state(self.random_state)
         sample_rng, run_rng = spawn(rng, 2)
-        samples = None
-        if self.prior is not None:
-            samples = self.prior.samples(user_vars, data_bounds(X, user_vars), seed=sample_rng)
-        stacked = (samples.linear() if samples is not None
-                   else ConstraintSamples(tuple(user_vars), (), ()).linear())
         p_trees, p_cols, p_names = prior_columns(as_prior_features(self.prior_features), X,
                                                  variables)
-        if p_names:
-            at_points = compile_trees(p_trees, variables).evaluate(stacked.points).T \
-                if stacked.points.shape[0] else np.zeros((0, len(p_names)))
-            stacked = dataclasses.replace(stacked, points=np.hstack([stacked.points, at_points]))
+        samples, stacked = self._constraint_points(X, user_vars, variables, p_trees, sample_rng)
         self.constraint_samples_ = samples
         if np.ptp(y) == 0:
             raw = [RawCandidate((), np.zeros(0), float(y[0]), 0.0, 0.0, 1, 0)]
             self.result_ = BOResult(tuple(raw), 0, 0, 0.0, (0.0, 0.0), "constant_target")
         else:
-            config = replace(self._config(X.shape[0], len(p_names)), deadline=deadline)
-            Xs, ys = np.hstack([X, p_cols]), y
-            rows = working_rows(X.shape[0], self.max_search_samples, run_rng)
-            if rows is not None:
-                if config.domain_margin is not None:   # the box of all the rows
-                    box = training_box(Xs, config.domain_margin)
-                    config = replace(config, domain_box=tuple(tuple(map(float, side))
-                                                              for side in box))
-                Xs, ys = Xs[rows], y[rows]
-            self._check_memory(config, Xs.shape, stacked.points.shape[0])
-            with epoch_progress(self.verbose, config.n_generations + config.n_mixing_generations,
-                                label="BOSNGP", unit="generations") as advance:
-                self.result_ = run_bosngp(Xs, ys, variables + p_names, stacked, config,
-                                          run_rng, advance)
+            self.result_ = self._search(np.hstack([X, p_cols]), y, variables + p_names,
+                                        len(p_names), stacked, deadline, run_rng)
             raw = self.result_.candidates
             if self.result_.stopped_by == "interrupted":
                 warnings.warn("the fit was interrupted: the models are the best found so far",
@@ -291,6 +271,36 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         objectives = np.array([[c.c_t, c.c_c] for c in self.candidates_])
         self.pareto_front_ = [self.candidates_[i] for i in _nsga.pareto_indices(objectives)]
         return self.use_candidate(choose_index(objectives[:, 0], objectives[:, 1]))
+
+    def _constraint_points(self, X, user_vars, variables, p_trees, sample_rng):
+        """``(constraint samples or None, their stacked linear points)``; the points carry
+        the prior features' values as extra columns."""
+        samples = None
+        if self.prior is not None:
+            samples = self.prior.samples(user_vars, data_bounds(X, user_vars), seed=sample_rng)
+        stacked = (samples.linear() if samples is not None
+                   else ConstraintSamples(tuple(user_vars), (), ()).linear())
+        if p_trees:
+            at_points = compile_trees(p_trees, variables).evaluate(stacked.points).T \
+                if stacked.points.shape[0] else np.zeros((0, len(p_trees)))
+            stacked = dataclasses.replace(stacked, points=np.hstack([stacked.points, at_points]))
+        return samples, stacked
+
+    def _search(self, Xs, y, names, n_prior: int, stacked, deadline, run_rng) -> BOResult:
+        """The engine's run on the working rows of ``Xs`` (inputs and prior columns)."""
+        config = replace(self._config(Xs.shape[0], n_prior), deadline=deadline)
+        ys = y
+        rows = working_rows(Xs.shape[0], self.max_search_samples, run_rng)
+        if rows is not None:
+            if config.domain_margin is not None:   # the box of all the rows
+                box = training_box(Xs, config.domain_margin)
+                config = replace(config, domain_box=tuple(tuple(map(float, side))
+                                                          for side in box))
+            Xs, ys = Xs[rows], y[rows]
+        self._check_memory(config, Xs.shape, stacked.points.shape[0])
+        with epoch_progress(self.verbose, config.n_generations + config.n_mixing_generations,
+                            label="BOSNGP", unit="generations") as advance:
+            return run_bosngp(Xs, ys, names, stacked, config, run_rng, advance)
 
     def _check_memory(self, config: BOConfig, shape, n_cons: int) -> None:
         """Raise before allocating when the run would not fit in memory."""
