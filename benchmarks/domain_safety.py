@@ -29,18 +29,12 @@ import time
 
 import numpy as np
 
-from symid.expr import Call, Const, Var, compile_trees, feature_safe
-from symid.expr._functions import DIV_EPS, EXP_MAX, FUNCTIONS
+from symid.expr import Call, Const, Var, feature_safe
+from symid.expr._functions import FUNCTIONS
+from symid.testing import box_grid, sampled_violation
 
 VARS = ["a", "b"]
 CONSTS = (0.5, 1.0, 2.0, -1.5)
-BAD_RANGE = {
-    "/": lambda lo, hi: not (lo >= DIV_EPS or hi <= -DIV_EPS),
-    "log": lambda lo, hi: lo <= 0 <= hi,
-    "sqrt": lambda lo, hi: lo < 0 < hi,
-    "tan": lambda lo, hi: np.ceil((lo - np.pi / 2) / np.pi) * np.pi + np.pi / 2 <= hi,
-    "exp": lambda lo, hi: hi > EXP_MAX,
-}
 SEARCH_SET = ("+", "-", "*", "/", "sin", "cos", "tan", "log", "sqrt", "exp")
 
 
@@ -53,32 +47,9 @@ def random_tree(rng, depth: int):
     return Call(name, tuple(random_tree(rng, depth - 1) for _ in range(FUNCTIONS[name].arity)))
 
 
-def _calls(tree):
-    stack, out = [tree], []
-    while stack:
-        e = stack.pop()
-        if isinstance(e, Call):
-            out.append(e)
-            stack.extend(e.args)
-    return out
-
-
 def sampled_safe(tree, grid) -> bool:
     """Dense sampling's verdict on ``grid`` (rows: points of the box)."""
-    with np.errstate(all="ignore"):
-        if not np.all(np.isfinite(compile_trees([tree], VARS).evaluate(grid))):
-            return False
-        for call in _calls(tree):
-            if call.function in BAD_RANGE:
-                arg = compile_trees([call.args[-1]], VARS).evaluate(grid)[0]
-                if BAD_RANGE[call.function](arg.min(), arg.max()):
-                    return False
-    return True
-
-
-def grid_of(lower, upper, n=101):
-    axes = [np.linspace(lo, hi, n) for lo, hi in zip(lower, upper, strict=True)]
-    return np.stack([g.ravel() for g in np.meshgrid(*axes)], axis=1)
+    return sampled_violation(tree, VARS, grid) is None
 
 
 def part_intervals(n_features: int, seed: int = 0) -> None:
@@ -93,7 +64,7 @@ def part_intervals(n_features: int, seed: int = 0) -> None:
         t0 = time.perf_counter()
         by_interval = feature_safe(tree, VARS, lower, upper)
         t1 = time.perf_counter()
-        by_grid = sampled_safe(tree, grid_of(lower, upper))
+        by_grid = sampled_safe(tree, box_grid(lower, upper, 101))
         t2 = time.perf_counter()
         t_int += t1 - t0
         t_grid += t2 - t1

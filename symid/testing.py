@@ -15,6 +15,7 @@ import numpy as np
 import sympy
 
 import symid
+from symid.expr import DIV_EPS, EXP_MAX, Call, compile_trees
 from symid.sr import ESTIMATORS
 
 
@@ -314,3 +315,50 @@ def _check_same_predictions(a, b, data, name, what) -> None:
         same = np.array_equal(a.predict_step(Z[:, :n], Z[:, n:]),
                               b.predict_step(Z[:, :n], Z[:, n:]))
     assert same, f"{name}: {what} changes predictions"
+
+
+# ------------------------------------------------------------ domain safety by sampling
+BAD_OPERAND = {
+    "/": lambda lo, hi: not (lo >= DIV_EPS or hi <= -DIV_EPS),
+    "log": lambda lo, hi: lo <= 0 <= hi,
+    "sqrt": lambda lo, hi: lo < 0 < hi,
+    "tan": lambda lo, hi: np.ceil((lo - np.pi / 2) / np.pi) * np.pi + np.pi / 2 <= hi,
+    "exp": lambda lo, hi: hi > EXP_MAX,
+}
+"""For each protected or pole-bearing function: is an operand range ``[lo, hi]`` bad
+(a pole, a protected operator's switch, an overflow)?"""
+
+
+def box_grid(lower, upper, n: int = 41) -> np.ndarray:
+    """The ``n``-per-axis grid of the box ``[lower, upper]``, one point a row."""
+    axes = [np.linspace(lo, hi, n) for lo, hi in zip(lower, upper, strict=True)]
+    return np.stack([g.ravel() for g in np.meshgrid(*axes)], axis=1)
+
+
+def _calls(tree) -> list:
+    stack, out = [tree], []
+    while stack:
+        e = stack.pop()
+        if isinstance(e, Call):
+            out.append(e)
+            stack.extend(e.args)
+    return out
+
+
+def sampled_violation(tree, variables, X) -> str | None:
+    """What dense evaluation of the feature ``tree`` on the rows ``X`` finds wrong: a
+    non-finite value, or an operand whose range over the rows crosses a pole or a
+    protected operator's switch (:data:`BAD_OPERAND`); None when nothing.
+
+    The sampling reference that symid's interval check (:func:`symid.expr.feature_safe`)
+    is tested and benchmarked against.
+    """
+    with np.errstate(all="ignore"):
+        if not np.all(np.isfinite(compile_trees([tree], variables).evaluate(X))):
+            return "non-finite value"
+        for call in _calls(tree):
+            if call.function in BAD_OPERAND:
+                arg = compile_trees([call.args[-1]], variables).evaluate(X)[0]
+                if BAD_OPERAND[call.function](arg.min(), arg.max()):
+                    return f"{call}: operand spans [{arg.min()}, {arg.max()}]"
+    return None

@@ -18,8 +18,9 @@ from symid.expr import (
     parse,
     training_box,
 )
-from symid.expr._functions import DIV_EPS, EXP_MAX, FUNCTIONS
+from symid.expr._functions import FUNCTIONS
 from symid.sr import BOSNGPRegressor
+from symid.testing import box_grid, sampled_violation
 
 VARS = ["a", "b"]
 RISKY = ("/", "tan", "log", "sqrt", "exp")
@@ -36,50 +37,6 @@ def _trees(depth):
         lambda n: st.tuples(*[sub] * FUNCTIONS[n].arity).map(lambda args, n=n: Call(n, args))))
 
 
-def _grid(lower, upper, n=41):
-    axes = [np.linspace(lo, hi, n) for lo, hi in zip(lower, upper, strict=True)]
-    return np.stack([g.ravel() for g in np.meshgrid(*axes)], axis=1)
-
-
-def _calls(tree):
-    stack, out = [tree], []
-    while stack:
-        e = stack.pop()
-        if isinstance(e, Call):
-            out.append(e)
-            stack.extend(e.args)
-    return out
-
-
-def _tan_pole(lo, hi):
-    return np.ceil((lo - np.pi / 2) / np.pi) * np.pi + np.pi / 2 <= hi
-
-
-#: for each protected or pole-bearing function: is the operand range [lo, hi] bad?
-_BAD_RANGE = {
-    "/": lambda lo, hi: not (lo >= DIV_EPS or hi <= -DIV_EPS),
-    "log": lambda lo, hi: lo <= 0 <= hi,
-    "sqrt": lambda lo, hi: lo < 0 < hi,
-    "tan": _tan_pole,
-    "exp": lambda lo, hi: hi > EXP_MAX,
-}
-
-
-def switches_on(tree, variables, X) -> str | None:
-    """What a dense evaluation on the rows ``X`` finds wrong with ``tree``: a non-finite
-    value, or an operand that crosses a pole or a protected operator's switch (None:
-    nothing)."""
-    with np.errstate(all="ignore"):
-        if not np.all(np.isfinite(compile_trees([tree], variables).evaluate(X))):
-            return "non-finite value"
-        for call in _calls(tree):
-            if call.function in _BAD_RANGE:
-                arg = compile_trees([call.args[-1]], variables).evaluate(X)[0]
-                if _BAD_RANGE[call.function](arg.min(), arg.max()):
-                    return f"{call}: operand spans [{arg.min()}, {arg.max()}]"
-    return None
-
-
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(tree=_trees(4), lo=st.floats(-3, 3), width=st.floats(0.01, 4), lo2=st.floats(-3, 3),
        width2=st.floats(0.01, 4))
@@ -87,7 +44,7 @@ def test_a_safe_feature_is_finite_and_never_switches_on_a_dense_grid(tree, lo, w
                                                                      width2):
     lower, upper = np.array([lo, lo2]), np.array([lo + width, lo2 + width2])
     if feature_safe(tree, VARS, lower, upper):
-        assert switches_on(tree, VARS, _grid(lower, upper)) is None, str(tree)
+        assert sampled_violation(tree, VARS, box_grid(lower, upper)) is None, str(tree)
 
 
 @pytest.mark.parametrize("text, safe", [
@@ -123,9 +80,9 @@ def test_training_box_names_bad_input(X, match):
 def _assert_safe_everywhere(model, X):
     lower, upper = training_box(X)
     assert model_safe(model, lower, upper), str(model)
-    grid = _grid(lower, upper, 61 if X.shape[1] == 2 else 15)
+    grid = box_grid(lower, upper, 61 if X.shape[1] == 2 else 15)
     for feature in model.features:
-        assert switches_on(feature, list(model.variables), grid) is None, str(feature)
+        assert sampled_violation(feature, list(model.variables), grid) is None, str(feature)
     assert np.all(np.isfinite(model.predict(grid)))
 
 

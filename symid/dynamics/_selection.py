@@ -136,8 +136,7 @@ def smallest_within(scores: dict, sizes: dict, tolerance: float) -> int:
     """The key of ``scores`` with the smallest size among those within ``(1 + tolerance)``
     of the best score (ties: the lower score, then the lower key)."""
     best = min(scores.values())
-    band = [i for i, v in scores.items() if v <= best * (1.0 + tolerance)] or \
-        [min(scores, key=scores.get)]
+    band = [i for i, v in scores.items() if v <= best * (1.0 + tolerance)]   # holds the best
     return min(band, key=lambda i: (sizes[i], scores[i], i))
 
 

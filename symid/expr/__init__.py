@@ -10,6 +10,8 @@ from symid.expr._diff import derivative
 from symid.expr._domain import feature_safe, model_safe, training_box, unsafe_features
 from symid.expr._functions import (
     DEFAULT_FUNCTIONS,
+    DIV_EPS,
+    EXP_MAX,
     FUNCTIONS,
     Function,
     get_function,
@@ -40,6 +42,8 @@ __all__ = [
     "unsafe_features",
     "write_json",
     "DEFAULT_FUNCTIONS",
+    "DIV_EPS",
+    "EXP_MAX",
     "FUNCTIONS",
     "Call",
     "Const",

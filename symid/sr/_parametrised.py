@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from symid.expr import Call, Const, Expr, Var, compile_trees, derivative
-from symid.expr._functions import DIV_EPS, EXP_MAX
+from symid.expr import DIV_EPS, EXP_MAX, Call, Const, Expr, Var, compile_trees, derivative
 
 _GUARDED = ("/", "log", "sqrt", "sign", "exp", "tan")
 SCALED = ("exp", "sin", "cos", "tan", "tanh")
