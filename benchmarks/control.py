@@ -34,8 +34,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from symid.control import OnlineLearner, pendulum_swing_up, value_iteration
-from symid.control._pipelines import LEARNERS, PENDULUM_FUNCTIONS, summarize, swing_up_study
+from symid.control import pendulum_swing_up, value_iteration
+from symid.mbrl import OnlineLearner
+from symid.studies.control import LEARNERS, PENDULUM_FUNCTIONS, summarize, swing_up_study
 from symid.systems import make
 
 console = Console(width=None if sys.stdout.isatty() else 140)

@@ -32,7 +32,7 @@ import time
 from rich.console import Console
 from rich.table import Table
 
-from symid.control import hopper_study, mobile_robot_study, summarize_study
+from symid.studies.control import hopper_study, mobile_robot_study, summarize_study
 
 console = Console(width=None if sys.stdout.isatty() else 140)
 

@@ -28,10 +28,8 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from symid.experiments._library import runner_calibration
-from symid.experiments._runner import run_experiment
-from symid.experiments._spec import Method
-from symid.experiments._store import RunStore
+from symid.experiments import Method, RunStore, run_experiment
+from symid.studies.calibration import runner_calibration
 
 console = Console(width=None if sys.stdout.isatty() else 120)
 

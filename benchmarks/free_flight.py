@@ -33,15 +33,9 @@ from rich.table import Table
 
 from symid.estimation import ExtendedKalmanFilter, RigidBodyDynamics, predict_trajectory
 from symid.estimation._compiled import CompiledDynamics
-from symid.experiments._free_flight_study import (
-    ESN_HISTORY,
-    _esn_paths,
-    fit_method,
-    folds,
-    make_method,
-    object_data,
-)
 from symid.expr._kernels import run_program_point
+from symid.studies.free_flight import ESN_HISTORY, fit_method, folds, make_method, object_data
+from symid.studies.free_flight._measures import _esn_paths
 
 console = Console(width=None if sys.stdout.isatty() else 140)
 

@@ -27,10 +27,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from symid.experiments._sampling_data import problem_data
-from symid.experiments._sampling_study import STUDY_SR, get_problem
 from symid.sampling import PERMIT, IterativeSelection, MaxVariance, RobustPERMIT
 from symid.sr import SNGPRegressor
+from symid.studies.sample_selection import STUDY_SR, get_problem, problem_data
 
 console = Console(width=None if sys.stdout.isatty() else 120)
 METHODS = {"MaxVariance": MaxVariance, "PERMIT": PERMIT, "RobustPERMIT": RobustPERMIT}

@@ -24,7 +24,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from symid.experiments._sampling_study import control_check, mobile_robot_problem
+from symid.studies.sample_selection import control_check, mobile_robot_problem
 
 console = Console(width=None if sys.stdout.isatty() else 140)
 

@@ -31,7 +31,7 @@ from pathlib import Path
 
 from _machine import load_average
 
-from symid.experiments._store import RunStore
+from symid.experiments import RunStore
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMINGS = ("wall_s", "cpu_s", "finished_at", "host", "fit_s", "train_s")

@@ -8,25 +8,19 @@ import pytest
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid.cli import main
-from symid.experiments._bosngp_study import (
+from symid.experiments import DAGGER, Method, Problem, make_data, make_estimator
+from symid.experiments._execute import estimator_params, make_model, metrics_of, settle_offset
+from symid.experiments._spec import experiment_from_dict
+from symid.studies.bosngp import (
     DOUBLE_DAGGER,
+    bosngp,
     comparison_table,
     pool_table,
     problem_metrics,
     provenance_table,
     results_summary,
 )
-from symid.experiments._execute import (
-    estimator_params,
-    make_data,
-    make_estimator,
-    make_model,
-    metrics_of,
-    settle_offset,
-)
-from symid.experiments._library import bosngp, feature_size
-from symid.experiments._report import DAGGER
-from symid.experiments._spec import Method, Problem, experiment_from_dict
+from symid.studies.feature_size import feature_size
 from symid.systems import make
 from symid.systems._drone import gray_box_features
 

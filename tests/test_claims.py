@@ -16,10 +16,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from symid.experiments import RunStore, StoreError, run_experiment
 from symid.experiments._claims import Claims
-from symid.experiments._runner import run_experiment
 from symid.experiments._spec import experiment_from_dict
-from symid.experiments._store import RunStore, StoreError
 
 ROOT = Path(__file__).resolve().parents[1]
 BUSY = {
@@ -149,9 +148,9 @@ def test_a_runner_counts_a_run_finished_by_another_and_does_not_redo_it(tmp_path
 WORKER = textwrap.dedent("""
     import json, sys, time
     from pathlib import Path
-    from symid.experiments._runner import run_experiment
+    from symid.experiments import run_experiment
     from symid.experiments._spec import experiment_from_dict
-    from symid.experiments._store import RunStore
+    from symid.experiments import RunStore
     spec, db, go = json.loads(sys.argv[1]), sys.argv[2], Path(sys.argv[3])
     with RunStore(db) as store:
         Path(sys.argv[4]).touch()          # ready: imported and connected
@@ -314,7 +313,7 @@ def test_reproduce_on_a_read_only_store_with_nothing_to_do_reports(tmp_path):
 
 
 def _some_run(exp):
-    from symid.experiments._execute import execute
+    from symid.experiments import execute
 
     return execute(exp.run_specs()[0])
 

@@ -158,7 +158,7 @@ def test_true_pendulum_model_swings_up():
 
 # ------------------------------------------------------------------ pipelines, online loop
 def test_swing_up_pipeline_reports_returns_against_the_true_model_policy():
-    from symid.control._pipelines import swing_up_run
+    from symid.studies.control import swing_up_run
 
     def exact(seed):
         from symid.sr import SNGPRegressor
@@ -173,7 +173,7 @@ def test_swing_up_pipeline_reports_returns_against_the_true_model_policy():
 
 
 def test_online_learner_swaps_in_a_policy_after_min_samples():
-    from symid.control import OnlineLearner
+    from symid.mbrl import OnlineLearner
     from symid.systems import make
 
     task = pendulum_swing_up(n_points=(41, 41), n_actions=9, duration=4.0)
@@ -195,7 +195,7 @@ def test_online_learner_swaps_in_a_policy_after_min_samples():
 
 
 def test_online_learner_with_a_worker_process_installs_its_policy():
-    from symid.control import OnlineLearner
+    from symid.mbrl import OnlineLearner
     from symid.systems import make
 
     task = pendulum_swing_up(n_points=(21, 21), n_actions=5, duration=5.0)
@@ -209,7 +209,7 @@ def test_online_learner_with_a_worker_process_installs_its_policy():
 
 
 def test_online_learner_bad_settings_are_named():
-    from symid.control import OnlineLearner
+    from symid.mbrl import OnlineLearner
     from symid.systems import make
 
     with pytest.raises(ValueError, match="speed"):
@@ -238,7 +238,7 @@ def test_pendulum_prior_holds_for_the_true_pendulum():
 
 
 def test_swing_up_with_the_physics_aware_learner_runs_and_reports_it():
-    from symid.control._pipelines import swing_up_run
+    from symid.studies.control import swing_up_run
 
     def small(seed):
         from symid.sr import BOSNGPRegressor

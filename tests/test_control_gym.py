@@ -8,13 +8,8 @@ from hypothesis import strategies as st
 gymnasium = pytest.importorskip("gymnasium")
 
 from symid.cli import main  # noqa: E402
-from symid.control import (  # noqa: E402
-    ADAPTERS,
-    evaluate_env_policy,
-    learn_env_policy,
-    observation_adapter,
-)
-from symid.control._gym_control import collect_transitions  # noqa: E402
+from symid.control import ADAPTERS, evaluate_env_policy, observation_adapter  # noqa: E402
+from symid.mbrl import collect_transitions, learn_env_policy  # noqa: E402
 from symid.sr import SNGPRegressor  # noqa: E402
 
 TINY = dict(grid_points=15, n_actions=5)

@@ -12,23 +12,19 @@ from sklearn.linear_model import LinearRegression
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
 
-from symid.control import (
-    GreedyPolicy,
-    NARXLags,
+from symid.control import GreedyPolicy, NARXLags, narx_transition, rollout, value_iteration
+from symid.data import Dataset
+from symid.dynamics import NARXModel
+from symid.studies.control import (
+    MOBILE_ROBOT_STARTS,
     hopper_keep_hopping,
     hopper_rollout,
     hopper_study,
     mobile_robot_goal,
     mobile_robot_study,
-    narx_transition,
     reached_and_stayed,
-    rollout,
     summarize_study,
-    value_iteration,
 )
-from symid.control._robot_tasks import MOBILE_ROBOT_STARTS
-from symid.data import Dataset
-from symid.dynamics import NARXModel
 from symid.systems import Hopper, MobileRobot
 
 SMALL = (13, 13, 16)

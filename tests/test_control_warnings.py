@@ -20,11 +20,11 @@ from symid.control import (  # noqa: E402
     EnvEvaluation,
     Grid,
     evaluate_env_policy,
-    learn_env_policy,
     value_iteration,
 )
 from symid.control._diagnostics import reward_state_spread  # noqa: E402
-from symid.dynamics._predictor import Predictor  # noqa: E402
+from symid.dynamics import Predictor  # noqa: E402
+from symid.mbrl import learn_env_policy  # noqa: E402
 
 SMALL = dict(n_samples=60, grid_points=15, n_actions=5)
 

@@ -6,7 +6,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from symid import MGGPRegressor, SNGPRegressor
-from symid.experiments._library import DRONE_FUNCTIONS
 from symid.expr import (
     DEFAULT_FUNCTIONS,
     Call,
@@ -20,6 +19,7 @@ from symid.expr import (
 )
 from symid.expr._functions import FUNCTIONS
 from symid.sr import BOSNGPRegressor
+from symid.studies.bosngp import DRONE_FUNCTIONS
 from symid.testing import box_grid, sampled_violation
 
 VARS = ["a", "b"]

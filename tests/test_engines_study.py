@@ -5,10 +5,9 @@ import pandas as pd
 import pytest
 
 from symid.cli import main
-from symid.experiments._engines_study import comparison_table, engine_frame
-from symid.experiments._execute import make_estimator
-from symid.experiments._library import MGGP_DEPTH, MGGP_GENES, get_experiment
+from symid.experiments import get_experiment, make_estimator
 from symid.sr import MGGPRegressor, SNGPRegressor
+from symid.studies.engines import MGGP_DEPTH, MGGP_GENES, comparison_table, engine_frame
 
 
 def test_spec_runs_both_engines_on_the_four_systems_with_the_same_functions():

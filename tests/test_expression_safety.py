@@ -21,7 +21,8 @@ from sklearn.base import BaseEstimator
 
 import symid
 from symid.baselines import GrayBoxRegressor
-from symid.experiments._spec import experiment_from_dict, load_spec
+from symid.experiments import load_spec
+from symid.experiments._spec import experiment_from_dict
 from symid.expr import MAX_DEPTH, Call, Const, LinearModel, Var, compile_trees, parse, parse_sympy
 from symid.metrics import expression_size, symbolic_solution
 from symid.prior import Inequality, PriorFeature, parse_prior

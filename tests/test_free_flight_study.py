@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
-from symid.experiments._free_flight_study import (
+from symid.studies.free_flight import (
     HORIZONS,
     Standardized,
-    _reach,
     folds,
     free_flight_markdown,
     free_flight_run,
@@ -14,6 +13,7 @@ from symid.experiments._free_flight_study import (
     method_params,
     object_data,
 )
+from symid.studies.free_flight._measures import _reach
 
 
 def test_folds_partition_the_throws():
@@ -94,7 +94,7 @@ def test_report_tables_from_a_frame():
 def test_grid_search_table6_from_a_frame():
     import pandas as pd
 
-    from symid.experiments._free_flight_study import grid_markdown, grid_points, point_name
+    from symid.studies.free_flight import grid_markdown, grid_points, point_name
 
     points = grid_points("svr-rbf")
     assert len(points) == 9 and {"C", "gamma"} == set(points[0])

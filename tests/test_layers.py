@@ -8,35 +8,45 @@ import pytest
 import symid
 
 ROOT = Path(symid.__file__).resolve().parent
+DESIGN = ROOT.parent / "docs" / "design.md"
 ANYTHING = "*"
-
-# package (or top-level module) -> symid packages it may import (besides itself and _utils)
-ALLOWED = {
-    "cli": ANYTHING,
-    "testing.py": ANYTHING,
-    "__init__.py": ANYTHING,
-    "__main__.py": ANYTHING,
-    "control": {"dynamics", "expr", "data", "systems", "sr", "prior", "integrate.py",
-                "learners.py"},
-    "learners.py": {"sr", "baselines"},
-    "estimation": {"dynamics", "expr"},
-    "sampling": {"data", "sr", "dynamics", "systems", "expr"},
-    "baselines": {"expr", "dynamics", "prior"},
-    "dynamics": {"sr", "prior", "expr", "data", "integrate.py"},
-    "systems": {"data", "integrate.py"},
-    "sr": {"prior", "expr", "_utils"},
-    "prior": {"expr"},
-    "metrics": {"expr"},
-    "srbench.py": {"sr", "expr", "metrics"},
-    "data": set(),
-    "integrate.py": set(),
-    "expr": set(),
-    "_utils": set(),
-    "_version.py": set(),
-}
-ALLOWED["experiments"] = {p for p in ALLOWED if not p.endswith(".py")} | {"integrate.py",
-                                                                           "learners.py"}
+ENTRY_FILES = {"__init__.py": ANYTHING, "__main__.py": ANYTHING}
+"""The top package's own files: ``symid/__init__.py`` (the public estimators and models)
+and ``symid/__main__.py`` (the CLI) are above every layer."""
 ALWAYS = {"_utils", "_version.py"}
+
+
+def _unit_name(cell: str) -> str:
+    """``symid/cli/`` -> ``cli``; ``symid/learners.py`` -> ``learners.py``."""
+    return cell.strip().strip("`").removeprefix("symid/").rstrip("/")
+
+
+def _design_table(text: str) -> dict:
+    """The design document's layer table: unit -> the units it may import (or ANYTHING)."""
+    start = text.index("| package | concept | may import")
+    rows = {}
+    for line in text[start:].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        rows[_unit_name(cells[0])] = cells[-1]
+    units = set(rows)
+    table = {}
+    for unit, cell in rows.items():
+        if cell == "everything":
+            table[unit] = ANYTHING
+        elif cell.startswith("everything except"):
+            table[unit] = units - {unit} - {n.strip() for n in
+                                              cell.removeprefix("everything except").split(",")}
+        elif cell == "nothing":
+            table[unit] = set()
+        else:
+            names = {n.strip() for n in cell.split(",")}
+            table[unit] = {n if n in units else f"{n}.py" for n in names}
+    return table
+
+
+ALLOWED = {**_design_table(DESIGN.read_text()), **ENTRY_FILES}
 
 
 def _modules():
@@ -110,7 +120,7 @@ def test_the_walk_sees_the_package():
 @pytest.mark.parametrize("path", MODULES, ids=IDS)
 def test_imports_follow_the_layers(path):
     unit = _unit(path)
-    assert unit in ALLOWED, f"{unit!r} is not in the layering table of tests/test_layers.py"
+    assert unit in ALLOWED, f"{unit!r} has no row in the layer table of docs/design.md"
     allowed = ALLOWED[unit]
     if allowed == ANYTHING:
         return
@@ -159,3 +169,82 @@ def _violations(unit, source):
 ])
 def test_checker_examples(unit, source, bad):
     assert sorted(_violations(unit, source)) == bad
+
+
+def test_the_design_table_names_units_of_the_package():
+    units = {_unit(p) for p in MODULES}
+    table = _design_table(DESIGN.read_text())
+    assert set(table) <= units, f"rows for no unit: {set(table) - units}"
+    for unit, allowed in table.items():
+        if allowed != ANYTHING:
+            assert allowed <= units, f"{unit} may import unknown units {allowed - units}"
+    assert units - set(table) - set(ENTRY_FILES) == set(), "units without a row"
+
+
+def test_the_table_parser():
+    text = ("| package | concept | may import (symid units) |\n|---|---|---|\n"
+            "| `symid/cli/` | c | everything |\n| `symid/a/` | a | b, x |\n"
+            "| `symid/b/` | b | nothing |\n| `symid/x.py` | x | nothing |\n"
+            "| `symid/s/` | s | everything except cli |\n\nafter")
+    assert _design_table(text) == {"cli": ANYTHING, "a": {"b", "x.py"}, "b": set(),
+                                   "x.py": set(), "s": {"a", "b", "x.py"}}
+
+
+# ---------------------------------------------------------- no import cycles
+def _module_name(path) -> str:
+    rel = path.relative_to(ROOT.parent).with_suffix("")
+    parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+    return ".".join(parts)
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """Module -> the symid modules it imports (at the top or inside functions); an
+    ``from pkg import name`` counts ``pkg.name`` when that is a module, else ``pkg``."""
+    names = {_module_name(p) for p in MODULES}
+    graph = {}
+    for path in MODULES:
+        edges = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                edges |= {a.name for a in node.names if a.name in names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module in names:
+                for alias in node.names:
+                    sub = f"{node.module}.{alias.name}"
+                    edges.add(sub if sub in names else node.module)
+        graph[_module_name(path)] = edges - {_module_name(path)}
+    return graph
+
+
+def _cycle(graph):
+    """One import cycle among modules (ignoring edges into packages' ``__init__``), or None."""
+    packages = {_module_name(p) for p in MODULES if p.name == "__init__.py"}
+    state, stack = {}, []
+
+    def visit(node):
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if nxt in packages:
+                continue
+            if state.get(nxt) == 1:
+                return stack[stack.index(nxt):] + [nxt]
+            if nxt not in state and (found := visit(nxt)):
+                return found
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if node not in state and (found := visit(node)):
+            return found
+    return None
+
+
+def test_no_import_cycles_between_modules():
+    cycle = _cycle(_module_graph())
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+def test_the_cycle_finder_finds_one():
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set()}) is None

@@ -8,8 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from symid.experiments import _sampling_study as study
+from symid.sampling import METHODS
 from symid.sr import MGGPRegressor, SNGPRegressor
+from symid.studies import sample_selection as study
 
 TINY_SR = {"population_size": 40, "n_epochs": 2, "epoch_length": 200, "n_features": 3,
            "max_depth": 4, "n_jobs": 1}
@@ -55,8 +56,8 @@ def test_selection_run_with_the_mggp_learner_records_every_iteration():
 
 
 def test_default_selection_run_is_the_plain_sngp_run():
-    from symid.experiments._sampling_data import problem_data
     from symid.sampling import IterativeSelection, make_method
+    from symid.studies.sample_selection import problem_data
 
     problem = _tiny_problem()
     assert problem.learner == "sngp" and problem.mggp == {}
@@ -76,7 +77,7 @@ def test_default_selection_run_is_the_plain_sngp_run():
 
 
 def _selection_run(experiment, method_name, **params):
-    from symid.experiments._spec import RunSpec
+    from symid.experiments import RunSpec
 
     exp = experiment.select(problems=["mobile-robot"], methods=[method_name])
     (problem,), (method,) = exp.problems, exp.methods
@@ -90,7 +91,7 @@ def test_a_learner_param_of_the_method_selects_mggp_in_the_runner_hook():
     smoke = get_experiment("sample-selection").smoke_profile()
     assert all(set(m.params) - {"learner"} == {"method", "n_r", "n_i"} for m in smoke.methods)
     default = get_experiment("sample-selection")
-    assert [m.params for m in default.methods] == [*({"method": m} for m in study.METHODS),
+    assert [m.params for m in default.methods] == [*({"method": m} for m in METHODS),
                                                    {"method": "permit", "learner": "mggp"}]
     run = _selection_run(smoke, "PERMIT", learner="mggp", mggp=TINY_MGGP, n_r=2)
     metrics, _ = study.selection_metrics(run)
@@ -123,8 +124,9 @@ def test_report_keeps_the_learners_apart():
 def test_unknown_learners_are_named():
     with pytest.raises(ValueError, match=r"unknown learner 'gp'.*\['sngp', 'mggp'\]"):
         study.get_problem("mobile-robot", learner="gp")
-    from symid.control import OnlineLearner, pendulum_swing_up
-    from symid.control._pipelines import LEARNERS, swing_up_run
+    from symid.control import pendulum_swing_up
+    from symid.mbrl import OnlineLearner
+    from symid.studies.control import LEARNERS, swing_up_run
     from symid.systems import make
 
     with pytest.raises(ValueError, match=r"unknown learner 'gp'.*'mggp'"):
@@ -136,8 +138,9 @@ def test_unknown_learners_are_named():
 
 # ------------------------------------------------------------------ control
 def test_pendulum_mggp_learner_fits_a_model_that_predicts():
-    from symid.control._pipelines import PENDULUM_FUNCTIONS, _learner
     from symid.dynamics import StateSpaceModel
+    from symid.studies.control import PENDULUM_FUNCTIONS
+    from symid.studies.control._swing_up import _learner
     from symid.systems import make
 
     make_regressor, prior = _learner("mggp")
@@ -156,7 +159,7 @@ def test_pendulum_mggp_learner_fits_a_model_that_predicts():
 
 
 def test_swing_up_run_with_the_mggp_learner():
-    from symid.control._pipelines import swing_up_run
+    from symid.studies.control import swing_up_run
 
     record = swing_up_run(1, n_points=(31, 31), n_actions=5, refine=False, learner="mggp")
     assert record["learner"] == "mggp" and record["discounted"] < 0
@@ -164,7 +167,8 @@ def test_swing_up_run_with_the_mggp_learner():
 
 
 def test_online_learner_with_the_mggp_learner_swaps_in_a_policy():
-    from symid.control import OnlineLearner, pendulum_swing_up
+    from symid.control import pendulum_swing_up
+    from symid.mbrl import OnlineLearner
     from symid.systems import make
 
     task = pendulum_swing_up(n_points=(21, 21), n_actions=5, duration=4.0)
@@ -176,7 +180,7 @@ def test_online_learner_with_the_mggp_learner_swaps_in_a_policy():
 
 
 def test_robot_study_takes_an_mggp_regressor():
-    from symid.control import mobile_robot_goal, mobile_robot_study
+    from symid.studies.control import mobile_robot_goal, mobile_robot_study
 
     task = mobile_robot_goal(n_points=(11, 11, 12))
     (record,) = mobile_robot_study([0], n_samples=12, task=task, starts=[(0.3, 0.3, 0.0)],
@@ -187,7 +191,7 @@ def test_robot_study_takes_an_mggp_regressor():
 
 # ------------------------------------------------------------------ free flight
 def test_free_flight_sr_mggp_predicts_accelerations_with_a_jacobian():
-    from symid.experiments import _free_flight_study as ff
+    from symid.studies import free_flight as ff
 
     assert ff.LABELS["sr-mggp"] == "SR (MGGP)" and "sr-mggp" in ff.SR_METHODS
     assert ff.method_params("sr-mggp", "ball") == ff.method_params("sr", "ball")
@@ -206,7 +210,7 @@ def test_free_flight_sr_mggp_predicts_accelerations_with_a_jacobian():
 
 
 def test_free_flight_run_and_report_with_sr_mggp():
-    from symid.experiments import _free_flight_study as ff
+    from symid.studies import free_flight as ff
 
     m = ff.free_flight_run("ball", "sr-mggp", 0, n_throws=4, measures=("acc", "time"),
                            overrides=TINY_MGGP)

@@ -9,17 +9,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symid.experiments._plots import plot_distributions, plot_heatmap, plot_traces
-from symid.experiments._report import (
+from symid.experiments import (
     DAGGER,
     markdown_report,
-    metric_columns,
     pairwise_tests,
+    plot_distributions,
+    plot_heatmap,
+    plot_traces,
     quartiles,
-    status_table,
     summary_table,
     write_report,
 )
+from symid.experiments._report import metric_columns, status_table
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -12,10 +12,9 @@ import warnings
 import numpy as np
 import pytest
 
-from symid.experiments._library import feature_size, get_experiment, list_experiments
-from symid.experiments._runner import run_experiment
-from symid.experiments._spec import experiment_from_dict, load_spec
-from symid.experiments._store import RunStore
+from symid.experiments import RunStore, get_experiment, list_experiments, load_spec, run_experiment
+from symid.experiments._spec import experiment_from_dict
+from symid.studies.feature_size import feature_size
 
 TINY = {
     "name": "tiny",
@@ -124,9 +123,9 @@ def test_killing_a_dask_worker_still_completes_every_run_once(tmp_path):
 
 SCRIPT = textwrap.dedent("""
     import sys
-    from symid.experiments._runner import run_experiment
+    from symid.experiments import run_experiment
     from symid.experiments._spec import experiment_from_dict
-    from symid.experiments._store import RunStore
+    from symid.experiments import RunStore
     spec = {spec!r}
     with RunStore(sys.argv[1]) as store:
         run_experiment(experiment_from_dict(spec), store, jobs=1, quiet=True)

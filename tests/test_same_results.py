@@ -106,7 +106,42 @@ def _summary_of_dynamic(model) -> dict:
     return data
 
 
+STUDY_RUNS = {
+    "bosngp": [("magman", "BOSNGP-2p", "y", 0), ("turtlebot", "BOSNGP-2p+PF", "phi", 0),
+               ("drone", "Gray-box", "vy", 0), ("drone", "Baseline+PF1", "vx", 1)],
+    "feature-size": [("pendulum/n=25", "sngp/nf=3", "omega", 0),
+                     ("mobile-robot/n=10", "sngp/nf=10", "phi", 0)],
+    "free-flight": [("hammer", "ESN", "all", 0), ("ball", "SVR-Poly", "all", 0)],
+    "free-flight-grid": [("hammer", "ESN/n_reservoir=20,spectral_radius=0.1", "all", 0)],
+    "sample-selection": [("mobile-robot", "PERMIT", "all", 0)],
+    "sngp-vs-mggp": [("mobile-robot", "MGGP", "phi", 1), ("mobile-robot", "SNGP", "phi", 1)],
+}
+"""Runs of every study's smoke profile (``symid reproduce NAME --smoke``), each about a
+second: (problem, method, variable, seed)."""
+
+
+def _study_runs(name: str) -> dict:
+    """The study's chosen smoke runs through the runner: status, metrics and model."""
+    import symid.studies  # noqa: F401 -- registers the studies
+    from symid.experiments import execute, get_experiment
+
+    wanted = STUDY_RUNS[name]
+    specs = [r for r in get_experiment(name).smoke_profile().run_specs()
+             if (r.problem.name, r.method.name, r.variable, r.seed) in wanted]
+    assert len(specs) == len(wanted), f"{name}: runs {wanted} not all in the smoke profile"
+    out = {}
+    for run in specs:
+        rec = execute(run)
+        metrics = dict(rec.metrics)
+        if "record" in metrics:          # the sample-selection run's whole record
+            metrics["record"] = json.loads(metrics["record"])
+        metrics.pop("warnings", None)
+        out[run.key] = {"status": rec.status, "metrics": metrics, "model": rec.model}
+    return out
+
+
 RUNS = {
+    **{f"study-{name}": (lambda name=name: _study_runs(name)) for name in STUDY_RUNS},
     "sngp-robot-x": lambda: _summary_of_estimator(_sngp()),
     "mggp-robot-phi": lambda: _summary_of_estimator(_mggp()),
     "bosngp-robot-y": lambda: _summary_of_estimator(_bosngp()),
@@ -115,8 +150,13 @@ RUNS = {
 }
 
 
-WALL_CLOCK = {"seconds"}
-"""Keys that hold measured times, left out of the record."""
+WALL_CLOCK = {"seconds", "fit_s", "train_s", "traj_ms", "ekf_step_ms"}
+"""Keys that hold measured times, left out of the record (and any ending in ``_seconds``:
+the dynamic models' ``fit_seconds``, ``select_seconds``)."""
+
+
+def _is_time(key: str) -> bool:
+    return key in WALL_CLOCK or key.endswith("_seconds")
 
 
 def _json(value):
@@ -126,7 +166,7 @@ def _json(value):
 
 def _timeless(value):
     if isinstance(value, dict):
-        return {k: _timeless(v) for k, v in value.items() if k not in WALL_CLOCK}
+        return {k: _timeless(v) for k, v in value.items() if not _is_time(k)}
     if isinstance(value, list):
         return [_timeless(v) for v in value]
     return value

@@ -9,8 +9,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sklearn.base import BaseEstimator, RegressorMixin
 
-from symid.experiments import _sampling_data as sampling_data
-from symid.experiments import _sampling_study as study
 from symid.sampling import (
     PERMIT,
     REFUSED,
@@ -25,6 +23,8 @@ from symid.sampling import (
     inconsistency,
 )
 from symid.sr import SNGPRegressor
+from symid.studies import sample_selection as study
+from symid.studies.sample_selection import _data as sampling_data
 from symid.systems import MobileRobot
 
 TINY_SR = {"population_size": 40, "n_epochs": 2, "epoch_length": 200, "n_features": 3,
@@ -593,7 +593,7 @@ def test_reproduce_sample_selection_smoke_writes_curves_and_resumes(tmp_path, ca
 
 
 def test_control_check_learns_from_the_selected_samples_only():
-    from symid.experiments._sampling_study import control_check, selected_dataset
+    from symid.studies.sample_selection import control_check, selected_dataset
 
     data = selected_dataset("permit", seed=0, n_samples=14, n_r=3)
     assert len(data.sequence_ids) == 14 and data.n_samples == 28
@@ -605,7 +605,7 @@ def test_control_check_learns_from_the_selected_samples_only():
 
 
 def test_selected_dataset_comes_from_the_problems_buffer():
-    from symid.experiments._sampling_study import mobile_robot_problem, selected_dataset
+    from symid.studies.sample_selection import mobile_robot_problem, selected_dataset
     from symid.systems import make
 
     robot = make("mobile-robot")
@@ -620,7 +620,7 @@ def test_selected_dataset_comes_from_the_problems_buffer():
 
 
 def test_repetitive_task_noise_is_measurement_noise():
-    from symid.experiments._sampling_data import repetitive_task
+    from symid.studies.sample_selection import repetitive_task
     from symid.systems import make
 
     robot = make("mobile-robot")
@@ -632,8 +632,8 @@ def test_repetitive_task_noise_is_measurement_noise():
 
 
 def test_teleoperation_noise_is_on_the_buffer_only():
-    from symid.experiments import _sampling_study as study
-    from symid.experiments._sampling_data import teleoperation
+    from symid.studies import sample_selection as study
+    from symid.studies.sample_selection import teleoperation
     from symid.systems import make
 
     drone = make("drone")

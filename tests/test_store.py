@@ -21,13 +21,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import symid
-from symid.experiments._store import (
-    BUSY_TIMEOUT_S,
-    SCHEMA_VERSION,
-    RunRecord,
-    RunStore,
-    StoreError,
-)
+from symid.experiments import RunRecord, RunStore, StoreError
+from symid.experiments._store import BUSY_TIMEOUT_S, SCHEMA_VERSION
 
 PROPERTY = settings(max_examples=80, deadline=None)
 FIXED = ["key", "experiment", "spec_hash", "problem", "method", "variable", "seed", "status",

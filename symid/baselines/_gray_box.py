@@ -12,8 +12,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid.expr import LinearModel, compile_trees, plan_printing, sanitize_names
-from symid.prior import PriorFeature
-from symid.prior._features import evaluate_expression
+from symid.prior import PriorFeature, evaluate_expression
 
 
 class GrayBoxRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):

@@ -35,8 +35,8 @@ QUICK_LEARNER = {"sngp": {"population_size": 100, "n_epochs": 3, "epoch_length":
 
 def _regressor(method: str, seed: int, quick: bool):
     """The SR learner of the models: SNGP or MGGP, at their defaults or a small budget."""
-    from symid.control import default_regressor
     from symid.learners import make_learner
+    from symid.mbrl import default_regressor
 
     if method not in LEARNERS:
         raise UserError(f"--method must be one of {list(LEARNERS)}, got {method!r}")
@@ -97,7 +97,8 @@ def control(
 def _learn_and_evaluate(env_id: str, samples: int, seed: int, opts: dict, regressor,
                         gamma: float, method: str, quiet: bool):
     """The learned policy and its evaluation, with the stages shown on stderr."""
-    from symid.control import evaluate_env_policy, learn_env_policy, make_env
+    from symid.control import evaluate_env_policy, make_env
+    from symid.mbrl import learn_env_policy
 
     environment = make_env(env_id)
     try:

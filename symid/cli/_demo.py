@@ -28,7 +28,7 @@ def demo(
 
 
 def _robot(seed: int, n_train: int, n_jobs, quiet: bool) -> None:
-    from symid.experiments import run_demo
+    from symid.studies.demos import run_demo
 
     out.print(f"Unicycle mobile robot, Euler, Ts = 0.05 s: learning x, y, phi at the next "
               f"step from {n_train} random transitions (SNGP, default settings) ...")
@@ -49,7 +49,7 @@ def _robot(seed: int, n_train: int, n_jobs, quiet: bool) -> None:
 
 
 def _pendulum(seed: int, n_jobs, quiet: bool) -> None:
-    from symid.experiments import run_pendulum_demo
+    from symid.studies.demos import run_pendulum_demo
 
     out.print("\nLab pendulum (DC motor, Coulomb friction, Ts = 0.05 s): learning alpha and "
               "omega at the next step from 5 s of random input (100 samples) ...")
@@ -71,7 +71,7 @@ def _pendulum(seed: int, n_jobs, quiet: bool) -> None:
 
 
 def _swing_up(seed: int, n_jobs, quick: bool, out_dir: Path, quiet: bool) -> None:
-    from symid.experiments import run_swing_up_demo
+    from symid.studies.demos import run_swing_up_demo
 
     out.print("\nSwing-up: value iteration on the learned model (reward -(0.5|pi - |alpha|| "
               "+ 0.01|omega|) - 0.05|u|, gamma = 0.95), the greedy policy run on the true "

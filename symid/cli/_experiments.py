@@ -124,14 +124,15 @@ def report(
     experiment: Annotated[str | None, Opt(help="Only this experiment.")] = None,
 ):
     """Write Markdown tables (median, IQR, Wilcoxon rank-sum tests) and plots of stored runs."""
-    from symid.experiments import EXPERIMENTS
+    from symid.experiments import studies
 
+    known = studies()
     with _open_store(db, create=False) as store:
         names = [experiment] if experiment else store.experiments()
         if not names:
             raise UserError(f"{db}: no runs stored yet")
         for name in names:
-            spec = EXPERIMENTS[name]() if name in EXPERIMENTS else None
+            spec = known[name].experiment() if name in known else None
             _write_report(store, name, out_dir / name if len(names) > 1 else out_dir,
                           spec.report if spec is not None else {}, spec)
 

@@ -13,7 +13,7 @@ from contextlib import contextmanager
 
 from rich.markup import escape
 
-from symid.sr._progress import compile_message, needs_compiling, stderr_console
+from symid.sr import compile_message, needs_compiling, stderr_console
 
 err = stderr_console()
 """The console of progress and warnings (stderr)."""

@@ -1,45 +1,42 @@
-"""Model-based reinforcement learning with learned analytic models.
+"""Control with learned analytic models: grids, value iteration, tasks, policies, rollouts.
 
 State grids with periodic dimensions, value iteration vectorised over all grid points
-and actions, the greedy policy, closed-loop rollouts, and the papers' control tasks
-(Derner et al., "Model-Based RL Scheme" and swing-up slides).
+and actions, the greedy policy, closed-loop rollouts, control on a NARX model's lagged
+state, the swing-up task (Derner et al., "Model-Based RL Scheme" and swing-up slides),
+and gymnasium observation adapters and evaluation.  Nothing here learns a model: the
+loops that learn and control are in :mod:`symid.mbrl`, the papers' control studies in
+:mod:`symid.studies.control`.
 """
 
-from symid.control._diagnostics import ControlWarning
+from symid.control._diagnostics import (
+    ControlWarning,
+    warn_constant_reward,
+    warn_termination,
+    warn_worse_than_random,
+    worse_than_random,
+)
 from symid.control._grid import Grid, Interpolation
-from symid.control._gym_adapters import ADAPTERS, ObservationAdapter, make_env, observation_adapter
-from symid.control._gym_control import (
-    EnvPolicy,
-    EnvPolicyResult,
-    default_regressor,
-    learn_env_policy,
+from symid.control._gym_adapters import (
+    ADAPTERS,
+    SEED_HIGH,
+    ObservationAdapter,
+    action_sampler,
+    check_box_spaces,
+    env_name,
+    make_env,
+    observation_adapter,
 )
 from symid.control._gym_evaluation import EnvEvaluation, evaluate_env_policy
-from symid.control._online import OnlineLearner, OnlineResult
-from symid.control._robot_studies import (
-    hopper_reference_model,
-    hopper_study,
-    mobile_robot_study,
-    summarize_study,
-)
-from symid.control._robot_tasks import (
-    NARXLags,
-    NARXTask,
-    hopper_keep_hopping,
-    hopper_rollout,
-    mobile_robot_goal,
-    narx_transition,
-    reached_and_stayed,
-)
+from symid.control._narx import NARXLags, NARXTask, narx_transition
 from symid.control._rollout import Rollout, env_rollout, rollout
 from symid.control._tasks import Task, pendulum_swing_up, upright_for
 from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
 
-__all__ = ["ADAPTERS", "ControlWarning", "EnvEvaluation", "EnvPolicy", "EnvPolicyResult",
-           "GreedyPolicy", "Grid", "Interpolation", "NARXLags", "NARXTask", "OnlineLearner",
-           "default_regressor", "make_env",
-           "ObservationAdapter", "OnlineResult", "Rollout", "Task", "ValueIterationResult",
-           "env_rollout", "evaluate_env_policy", "hopper_keep_hopping", "hopper_reference_model",
-           "hopper_rollout", "hopper_study", "learn_env_policy", "mobile_robot_goal",
-           "observation_adapter", "mobile_robot_study", "narx_transition", "pendulum_swing_up",
-           "reached_and_stayed", "rollout", "summarize_study", "upright_for", "value_iteration"]
+__all__ = [
+    "ADAPTERS", "SEED_HIGH", "ControlWarning", "EnvEvaluation", "GreedyPolicy", "Grid",
+    "Interpolation", "NARXLags", "NARXTask", "ObservationAdapter", "Rollout", "Task",
+    "ValueIterationResult", "action_sampler", "check_box_spaces", "env_name", "env_rollout",
+    "evaluate_env_policy", "make_env", "narx_transition", "observation_adapter",
+    "pendulum_swing_up", "rollout", "upright_for", "value_iteration", "warn_constant_reward",
+    "warn_termination", "warn_worse_than_random", "worse_than_random",
+]

@@ -22,6 +22,7 @@ environment is made from its id or its spaces are checked.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -150,3 +151,14 @@ def make_env(env):
         return gymnasium.make(env)
     except gymnasium.error.Error as exc:
         raise ValueError(f"cannot make gymnasium environment {env!r}: {exc}") from None
+
+
+SEED_HIGH = 2**31 - 1
+"""Exclusive upper bound of the seeds drawn for episodes and action samplers."""
+
+
+def action_sampler(space, seed: int):
+    """``sample()`` of a copy of ``space`` seeded with ``seed`` (the env's own is untouched)."""
+    space = copy.deepcopy(space)
+    space.seed(seed)
+    return space.sample

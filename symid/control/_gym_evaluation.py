@@ -13,8 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from symid.control._diagnostics import warn_worse_than_random, worse_than_random
-from symid.control._gym_adapters import check_box_spaces, env_name, make_env
-from symid.control._gym_control import _SEED_HIGH, _action_sampler
+from symid.control._gym_adapters import (
+    SEED_HIGH,
+    action_sampler,
+    check_box_spaces,
+    env_name,
+    make_env,
+)
 from symid.control._rollout import env_rollout
 
 
@@ -84,8 +89,8 @@ def evaluate_env_policy(env, policy, episodes: int = 10, seed: int = 0,
     env = make_env(env)
     check_box_spaces(env)
     rng = np.random.default_rng(seed)
-    resets = [int(s) for s in rng.integers(_SEED_HIGH, size=episodes)]
-    sample = _action_sampler(env.action_space, int(rng.integers(_SEED_HIGH)))
+    resets = [int(s) for s in rng.integers(SEED_HIGH, size=episodes)]
+    sample = action_sampler(env.action_space, int(rng.integers(SEED_HIGH)))
 
     def random_policy(_obs):
         return sample()

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symid.control._grid import Grid
-from symid.data import wrap_angle
+from symid.dynamics import wrap_angle
 
 
 @dataclass(frozen=True)

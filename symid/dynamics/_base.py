@@ -10,8 +10,7 @@ from sklearn.base import BaseEstimator, clone
 from symid.data import Dataset, wrap_angle
 from symid.dynamics._predictor import Predictor
 from symid.dynamics._settings import check_meta
-from symid.expr import write_json
-from symid.expr._io import check_keys, get_mapping
+from symid.expr import check_keys, get_mapping, write_json
 from symid.prior import PriorKnowledge
 
 

@@ -11,8 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from symid.expr import LinearModel
-from symid.expr._io import get_mapping, get_strings
+from symid.expr import LinearModel, get_mapping, get_strings
 
 
 class Predictor:

@@ -13,7 +13,7 @@ from numbers import Real
 import numpy as np
 
 from symid import integrate
-from symid.data._derivatives import DERIVATIVES
+from symid.data import DERIVATIVES
 
 
 def is_int(value, low: int) -> bool:

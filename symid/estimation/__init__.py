@@ -13,6 +13,7 @@ from symid.estimation._dynamics import (
     JacobianUnavailable,
     RigidBodyDynamics,
     SecondOrderDynamics,
+    quat_times_pure,
 )
 from symid.estimation._ekf import (
     ExtendedKalmanFilter,
@@ -27,4 +28,5 @@ from symid.estimation._trajectory import predict_trajectory
 __all__ = ["RIGID_BODY_STATE", "CompiledDynamics", "ExtendedKalmanFilter", "FilterDiverged",
            "FilterResult",
            "JacobianUnavailable", "RigidBodyDynamics", "SecondOrderDynamics",
-           "discrete_process_noise", "ekf_predict", "ekf_update", "predict_trajectory"]
+           "discrete_process_noise", "ekf_predict", "ekf_update", "predict_trajectory",
+           "quat_times_pure"]

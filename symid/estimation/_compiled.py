@@ -21,6 +21,7 @@ from symid.expr import _kernels, compile_trees
 from symid.expr import _opcodes as oc
 
 SECOND_ORDER, RIGID_BODY = 0, 1
+"""The kinematics a learned dynamics adds to its accelerations (its ``kinematics``)."""
 
 
 @dataclass(frozen=True)
@@ -62,8 +63,6 @@ class CompiledDynamics:
 
     @classmethod
     def _build(cls, dynamics, models) -> CompiledDynamics | None:
-        from symid.estimation._dynamics import RigidBodyDynamics
-
         trees, owner, coef = [], [], []
         for j, m in enumerate(models):
             trees += list(m.features)
@@ -73,7 +72,7 @@ class CompiledDynamics:
         if any(m.variables != variables for m in models):
             return None
         program = compile_trees(trees, variables)
-        kind = RIGID_BODY if isinstance(dynamics, RigidBodyDynamics) else SECOND_ORDER
+        kind = RIGID_BODY if dynamics.kinematics == RIGID_BODY else SECOND_ORDER
         return cls(kind, dynamics.n_state, program.ops, program.arg0, program.arg1,
                    program.constants, np.asarray(program.roots, dtype=np.int64),
                    np.asarray(owner, dtype=np.int64), np.asarray(coef, dtype=float),

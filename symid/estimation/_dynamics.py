@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from symid.estimation._compiled import RIGID_BODY, SECOND_ORDER, CompiledDynamics
 from symid.expr import LinearModel
 
 RIGID_BODY_STATE = ("gx", "gy", "gz", "gqw", "gqx", "gqy", "gqz",
@@ -37,6 +38,7 @@ class JacobianUnavailable(TypeError):
 class _LearnedDynamics:
     n_state: int
     n_out: int
+    kinematics = SECOND_ORDER   # what the compiled path adds to the accelerations
 
     def __init__(self, regressor, output_normalizer=None):
         if not callable(getattr(regressor, "predict", None)):
@@ -131,8 +133,6 @@ class _LearnedDynamics:
     def _compiled(self):
         if self.symbolic_models() is None:
             return None
-        from symid.estimation._compiled import CompiledDynamics
-
         return CompiledDynamics.from_dynamics(self)
 
     def normalize(self, Z) -> np.ndarray:
@@ -196,11 +196,12 @@ class RigidBodyDynamics(_LearnedDynamics):
 
     n_state, n_out = 13, 6
     state_names = RIGID_BODY_STATE
+    kinematics = RIGID_BODY
 
     def _kinematics(self, Z, out):
         q, w = Z[:, 3:7], Z[:, 10:13]
         out[:, 0:3] = Z[:, 7:10]
-        out[:, 3:7] = 0.5 * _quat_times_pure(q, w)
+        out[:, 3:7] = 0.5 * quat_times_pure(q, w)
 
     def _kinematics_jacobian(self, Z, F):
         q, w = Z[:, 3:7], Z[:, 10:13]
@@ -223,7 +224,7 @@ class RigidBodyDynamics(_LearnedDynamics):
         return z - Hx
 
 
-def _quat_times_pure(q, w):
+def quat_times_pure(q, w):
     """``q (x) (0, w)`` for rows ``q`` ``(n, 4)`` and ``w`` ``(n, 3)``."""
     qw, qx, qy, qz = q.T
     wx, wy, wz = w.T

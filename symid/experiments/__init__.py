@@ -1,25 +1,56 @@
 """Experiments: specs, a resumable parallel runner, the SQLite run store and reports.
 
-The papers' experiments ship as specs (``symid reproduce --list``); ``symid.experiments``
-also holds the main job (``symid demo``).
+The generic machinery only: the papers' studies live in :mod:`symid.studies` and
+register with the runner (:class:`Study`, :func:`register_study`, found through the
+``symid.studies`` entry points); ``symid reproduce --list`` names them.
 """
 
-from symid.experiments._demo import DemoResult, PendulumDemoResult, run_demo, run_pendulum_demo
-from symid.experiments._execute import execute
+from symid.experiments._execute import execute, make_data, make_estimator
 from symid.experiments._grid import grid_report
-from symid.experiments._library import EXPERIMENTS, get_experiment, list_experiments, study_report
+from symid.experiments._plots import (
+    new_figure,
+    plot_distributions,
+    plot_heatmap,
+    plot_pool_scatter,
+    plot_trace_grid,
+    plot_traces,
+    save_figure,
+    slug,
+    spans_decades,
+)
 from symid.experiments._record import RunRecord
-from symid.experiments._report import markdown_report, summary_table, write_report
+from symid.experiments._registry import (
+    Study,
+    get_experiment,
+    list_experiments,
+    load_studies,
+    register_study,
+    studies,
+    study_report,
+)
+from symid.experiments._report import (
+    DAGGER,
+    DASH,
+    done_runs,
+    markdown_report,
+    markdown_table,
+    pairwise_tests,
+    quartiles,
+    summary_table,
+)
+from symid.experiments._report_files import write_report
 from symid.experiments._runner import RunSummary, run_experiment
 from symid.experiments._spec import Experiment, Method, Problem, RunSpec, load_spec
 from symid.experiments._store import RunStore, StoreError
-from symid.experiments._swing_up_demo import run_swing_up_demo
-from symid.experiments._traces import trace_plots
+from symid.experiments._traces import model_from_doc, trace_plots
 
 __all__ = [
-    "EXPERIMENTS", "DemoResult", "Experiment", "Method", "PendulumDemoResult", "Problem",
-    "RunRecord", "RunSpec", "RunStore", "RunSummary", "StoreError", "execute",
-    "get_experiment", "grid_report", "list_experiments", "load_spec", "markdown_report",
-    "run_demo", "run_experiment", "run_pendulum_demo", "run_swing_up_demo", "study_report",
-    "summary_table", "trace_plots", "write_report",
+    "DAGGER", "DASH", "Experiment", "Method", "Problem", "RunRecord", "RunSpec", "RunStore",
+    "RunSummary", "StoreError", "Study", "done_runs", "execute", "get_experiment",
+    "grid_report", "list_experiments", "load_spec", "load_studies", "make_data",
+    "make_estimator", "markdown_report", "markdown_table", "model_from_doc", "new_figure",
+    "pairwise_tests", "plot_distributions", "plot_heatmap", "plot_pool_scatter",
+    "plot_trace_grid", "plot_traces", "quartiles", "register_study", "run_experiment",
+    "save_figure", "slug", "spans_decades", "studies", "study_report", "summary_table",
+    "trace_plots", "write_report",
 ]

@@ -21,10 +21,13 @@ import warnings
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from symid._version import __version__
+from symid.experiments._registry import STANDARD_KINDS, run_kind
 from symid.experiments._spec import RunSpec
 from symid.experiments._store import RunRecord
 from symid.learners import learner_class, learner_names
-from symid.sr import FitInterrupted
+from symid.prior import paper_prior
+from symid.sr import FitInterrupted, pareto_indices
 
 TEST_SEED_STRIDE = 1000
 
@@ -109,28 +112,14 @@ def make_estimator(method, seed: int, problem=None, variable: str | None = None)
     return cls(**{**fixed, **params, "random_state": seed})
 
 
-def _paper_prior(system: str, variable: str):
-    from symid.prior import drone_prior, magman_prior, turtlebot_prior
-
-    if system == "magman":
-        if variable != "y":
-            raise ValueError(f"the magman prior is for y; got {variable!r}")
-        return magman_prior()
-    return {"turtlebot": turtlebot_prior, "drone": drone_prior}[system](variable)
-
-
-PAPER_PRIORS = ("turtlebot", "drone", "magman")
-"""Names of the prior knowledge of Kubalik, Derner & Babuska (2021), Secs. 5.1.3-5.3.3."""
-
-
 def prior_of(problem, variable: str):
     """The problem's prior knowledge of ``variable`` (``problem.prior``), or None."""
     if problem is None or problem.prior is None:
         return None
-    if problem.prior not in PAPER_PRIORS:
-        raise ValueError(f"unknown prior {problem.prior!r} in problem {problem.name!r}; "
-                         f"known: {list(PAPER_PRIORS)}")
-    return _paper_prior(problem.prior, variable)
+    try:
+        return paper_prior(problem.prior, variable)
+    except ValueError as exc:
+        raise ValueError(f"problem {problem.name!r}: {exc}") from None
 
 
 def make_data(problem, seed: int):
@@ -345,12 +334,10 @@ def pool_metrics(model, variable: str) -> dict:
             "train_c_c": [float(c.c_c) for c in cands]}
     selection = getattr(model, "selection_", {}).get(variable)
     if selection is not None:
-        from symid.sr import _nsga
-
         rmse, cc = np.asarray(selection.rmse_sim, float), np.asarray(selection.c_c, float)
         finite = np.where(np.isfinite(rmse), rmse, np.finfo(float).max)
         vfront = np.zeros(len(cands), dtype=bool)
-        vfront[list(_nsga.pareto_indices(np.column_stack([finite, cc])))] = True
+        vfront[list(pareto_indices(np.column_stack([finite, cc])))] = True
         out.update({f"n_vfront_p{k}": float(np.sum(vfront & (phase == k))) for k in (1, 2)})
         out["selected_phase"] = float(phase[selection.index])
         pool.update({"rmse_sim": rmse.tolist(), "c_c": cc.tolist(),
@@ -364,9 +351,7 @@ def _versions() -> dict:
     import numpy
     import sklearn
 
-    import symid
-
-    return {"symid": symid.__version__, "numpy": numpy.__version__,
+    return {"symid": __version__, "numpy": numpy.__version__,
             "numba": numba.__version__, "scikit-learn": sklearn.__version__,
             "python": platform.python_version()}
 
@@ -401,14 +386,9 @@ def _fit_and_measure(run: RunSpec, wall: float):
     from symid.dynamics import offers_candidates
 
     problem = run.problem
-    if problem.model.get("kind") == "selection":   # an iterative sample-selection run
-        from symid.experiments._sampling_study import selection_metrics
-
-        return selection_metrics(run)
-    if problem.model.get("kind") == "free-flight":   # a fold of the free-flying study
-        from symid.experiments._free_flight_study import free_flight_metrics
-
-        return free_flight_metrics(run)
+    kind = problem.model.get("kind", "state-space")
+    if kind not in STANDARD_KINDS:     # a study measures its own runs
+        return run_kind(kind)(run)
     train, tests = make_data(problem, run.seed)
     estimator = make_estimator(run.method, run.seed, problem, run.variable)
     model = make_model(problem, run.variable, estimator)

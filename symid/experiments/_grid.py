@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from symid.experiments._plots import _slug, plot_heatmap
+from symid.experiments._plots import plot_heatmap, slug
 from symid.experiments._report import markdown_table, quartiles
 
 
@@ -57,7 +57,7 @@ def grid_report(frame: pd.DataFrame, out_dir, specs) -> tuple[str, list[Path]]:
             shown.insert(0, f"{y} \\ {x}", table.index.astype(str))
             parts.append(f"### {system}, {variable}: median {metric}\n\n"
                          + markdown_table(shown.reset_index(drop=True)))
-            name = _slug(f"heatmap_{system}_{variable}_{metric}") + ".png"
+            name = slug(f"heatmap_{system}_{variable}_{metric}") + ".png"
             paths.append(plot_heatmap(group, x, y, metric, out_dir / name,
                                       title=f"{system}, {variable}: {metric}"))
     return "\n\n".join(parts), paths

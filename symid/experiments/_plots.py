@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from symid._utils._optional import require
-from symid.experiments._report import PARAM, _done, _groups, _samples, group_label, quartiles
+from symid.experiments._report import PARAM, _groups, _samples, done_runs, group_label, quartiles
 
 DIVERGED = "C3"
 
@@ -25,7 +25,7 @@ def require_matplotlib() -> None:
     require("matplotlib", "plots need")
 
 
-def _figure(width: float, height: float):
+def new_figure(width: float, height: float):
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -35,14 +35,14 @@ def _figure(width: float, height: float):
     return fig
 
 
-def _save(fig, out_path) -> Path:
+def save_figure(fig, out_path) -> Path:
     path = Path(out_path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     return path
 
 
-def _spans_decades(values, decades: float = 2.0) -> bool:
+def spans_decades(values, decades: float = 2.0) -> bool:
     """True when all values are positive and max / min exceeds ``10**decades``."""
     values = values[np.isfinite(values)]
     return bool(values.size and values.min() > 0
@@ -100,10 +100,10 @@ def plot_distributions(frame, metric: str, out_path, by_value: str = "",
         the method's tick label.
     """
     samples = _samples(frame, metric)
-    fig = _figure(max(4.0, 1.4 * len(samples) + 1.5), 4.0)
+    fig = new_figure(max(4.0, 1.4 * len(samples) + 1.5), 4.0)
     ax = fig.add_subplot()
     finite = np.concatenate([v[np.isfinite(v)] for v in samples.values()] or [np.empty(0)])
-    log = _spans_decades(finite) if log is None else log
+    log = spans_decades(finite) if log is None else log
     top, ceiling = _top(finite, log)
     boxes = [(p, _box(v, top)) for p, v in enumerate(samples.values(), 1) if v.size]
     if boxes:
@@ -127,7 +127,7 @@ def plot_distributions(frame, metric: str, out_path, by_value: str = "",
     ax.set_xlim(0.4, len(samples) + 0.6)
     ax.set_ylabel(metric)
     ax.set_title(f"{metric}: {by_value}" if by_value else metric)
-    return _save(fig, out_path)
+    return save_figure(fig, out_path)
 
 
 def _sorted_unique(series) -> list:
@@ -146,7 +146,7 @@ def _value_label(value) -> str:
 
 def _median_grid(frame, x, y, metric):
     """Median of ``metric`` per cell, shape (n_y, n_x), with the sorted x and y values."""
-    done = _done(frame)
+    done = done_runs(frame)
     xs, ys = _sorted_unique(done[x]), _sorted_unique(done[y])
     grid = np.full((len(ys), len(xs)), np.nan)
     for (xv, yv), cell in done.groupby([x, y], sort=False):
@@ -193,7 +193,7 @@ def plot_heatmap(frame, x: str, y: str, metric: str, out_path, title: str | None
     from matplotlib.colors import LogNorm
 
     grid, xs, ys = _median_grid(frame, x, y, metric)
-    fig = _figure(1.1 * len(xs) + 2.5, 0.7 * len(ys) + 1.8)
+    fig = new_figure(1.1 * len(xs) + 2.5, 0.7 * len(ys) + 1.8)
     ax = fig.add_subplot()
     norm = _norm(grid)
     cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.85")
@@ -211,7 +211,7 @@ def plot_heatmap(frame, x: str, y: str, metric: str, out_path, title: str | None
     ax.set_ylabel(y.removeprefix(PARAM))
     ax.set_title(title or f"median {metric}")
     fig.colorbar(image, ax=ax, label=metric)
-    return _save(fig, out_path)
+    return save_figure(fig, out_path)
 
 
 def _reference_limits(t_y, widen: float = 1.0) -> tuple[float, float] | None:
@@ -249,7 +249,7 @@ def plot_traces(traces: dict[str, tuple], out_path, ylabel: str = "",
         if t.shape != y.shape:
             raise ValueError(f"trace {label!r}: {t.size} times but {y.size} values")
         arrays[label] = (t, y)
-    fig = _figure(7.0, 3.5)
+    fig = new_figure(7.0, 3.5)
     ax = fig.add_subplot()
     for i, (label, (t, y)) in enumerate(arrays.items()):
         style = ({"color": "0.35", "lw": 2.2, "zorder": 2} if i == 0
@@ -263,10 +263,10 @@ def plot_traces(traces: dict[str, tuple], out_path, ylabel: str = "",
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=8, loc="best")
     ax.set_title(title or "")
-    return _save(fig, out_path)
+    return save_figure(fig, out_path)
 
 
-def _slug(text) -> str:
+def slug(text) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", str(text)).strip("_") or "all"
 
 
@@ -283,7 +283,7 @@ def distribution_plots(frame, by, metrics, plot_dir) -> list[tuple[str, Path]]:
         for metric in metrics:
             if not any(v.size for v in _samples(group, metric).values()):
                 continue
-            name = _slug("_".join([*(str(k) for k in key), metric]))
+            name = slug("_".join([*(str(k) for k in key), metric]))
             while name in seen:
                 name += "_"
             seen.add(name)
@@ -334,7 +334,7 @@ def plot_trace_grid(panels: dict, out_path, title: str | None = None,
     firsts = {next(iter(traces)) for traces in panels.values() if traces}
     labels = [lb for traces in panels.values() for lb in list(traces)[1:] if lb not in firsts]
     colors = {lb: f"C{i % 10}" for i, lb in enumerate(dict.fromkeys(labels))}
-    fig = _figure(3.6 * len(cols) + 0.6, 2.6 * len(rows) + 0.9)
+    fig = new_figure(3.6 * len(cols) + 0.6, 2.6 * len(rows) + 0.9)
     axes = fig.subplots(len(rows), len(cols), squeeze=False)
     legend = {}
     for (r, c), traces in panels.items():
@@ -361,7 +361,7 @@ def plot_trace_grid(panels: dict, out_path, title: str | None = None,
                ncols=min(len(legend), 5), fontsize=8)
     if title:
         fig.suptitle(title, fontsize=10)
-    return _save(fig, out_path)
+    return save_figure(fig, out_path)
 
 
 def _log_floor(values) -> float:
@@ -389,7 +389,7 @@ def plot_pool_scatter(pools: dict, out_path, title: str | None = None,
         Zeros (a model without violation) are drawn a decade below the smallest positive
         value; diverged models (infinite x) are left out and counted in the legend.
     """
-    fig = _figure(5.5, 4.2)
+    fig = new_figure(5.5, 4.2)
     ax = fig.add_subplot()
     arrays = {k: (np.asarray(x, float).ravel(), np.asarray(y, float).ravel())
               for k, (x, y) in pools.items()}
@@ -421,4 +421,4 @@ def plot_pool_scatter(pools: dict, out_path, title: str | None = None,
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=7, loc="best")
     ax.set_title(title or "")
-    return _save(fig, out_path)
+    return save_figure(fig, out_path)

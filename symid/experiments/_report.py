@@ -16,7 +16,6 @@ as the worst.
 from __future__ import annotations
 
 import itertools
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -45,7 +44,7 @@ def metric_columns(frame) -> list[str]:
             and not pd.api.types.is_bool_dtype(frame[c])]
 
 
-def _check(frame, by, metrics=None) -> tuple[list[str], list[str]]:
+def check_columns(frame, by, metrics=None) -> tuple[list[str], list[str]]:
     by = [by] if isinstance(by, str) else list(by)
     metrics = metric_columns(frame) if metrics is None else (
         [metrics] if isinstance(metrics, str) else list(metrics))
@@ -56,7 +55,7 @@ def _check(frame, by, metrics=None) -> tuple[list[str], list[str]]:
     return by, metrics
 
 
-def _done(frame):
+def done_runs(frame):
     """The rows of finished runs (every row when there is no ``status`` column)."""
     if "status" not in frame.columns:
         return frame
@@ -65,7 +64,7 @@ def _done(frame):
 
 def _values(frame, metric) -> np.ndarray:
     """Metric values of the done runs, shape (n,); NaN dropped, infinities kept."""
-    column = pd.to_numeric(_done(frame)[metric], errors="coerce")
+    column = pd.to_numeric(done_runs(frame)[metric], errors="coerce")
     values = column.to_numpy(dtype=float, na_value=np.nan)
     return values[~np.isnan(values)]
 
@@ -184,7 +183,7 @@ def summary_table(frame, metrics: list[str] | None = None, by=("problem", "varia
     0      a               2.0                     0            True
     1      b              20.0                     1           False
     """
-    by, metrics = _check(frame, by, metrics)
+    by, metrics = check_columns(frame, by, metrics)
     rows = []
     for key, group in _groups(frame, by):
         per_metric = {m: _metric_stats(_samples(group, m), alpha) for m in metrics}
@@ -216,7 +215,7 @@ def pairwise_tests(frame, metric: str, by=("problem", "variable"),
         ``significant`` (p < alpha) and ``better``: the method with the lower median
         (None when the medians are equal or a method has no runs).
     """
-    by, _ = _check(frame, by, [metric])
+    by, _ = check_columns(frame, by, [metric])
     rows = []
     for key, group in _groups(frame, by):
         samples = _samples(group, metric)
@@ -296,7 +295,7 @@ def group_label(by, key) -> str:
 
 def _group_table(summary, group, metrics, alpha) -> str:
     used = [m for m in metrics if summary[f"{m}_n"].sum() > 0]
-    runs = [int((_done(group)["method"] == m).sum()) for m in summary["method"]]
+    runs = [int((done_runs(group)["method"] == m).sum()) for m in summary["method"]]
     table = pd.DataFrame({"method": summary["method"].tolist(), "runs": runs,
                           **{m: [_cell(r, m) for _, r in summary.iterrows()] for m in used}})
     notes = (f"Median [first quartile, third quartile] over the done runs, 3 significant "
@@ -345,7 +344,7 @@ def markdown_report(frame, metrics=None, by=("problem", "variable"), alpha: floa
         with methods as rows and metrics as columns (metrics without runs in the group
         left out) and the pairwise tests as a table of method pairs by metrics.
     """
-    by, metrics = _check(frame, by, metrics)
+    by, metrics = check_columns(frame, by, metrics)
     parts = [f"# {title or 'Experiment report'}", "## Runs", markdown_table(status_table(frame))]
     for key, group in _groups(frame, by):
         summary = summary_table(group, metrics, by, alpha)
@@ -353,41 +352,3 @@ def markdown_report(frame, metrics=None, by=("problem", "variable"), alpha: floa
         pairwise = _pairwise_table(group, metrics, alpha)
         parts += [pairwise] if pairwise else []
     return "\n\n".join(parts) + "\n"
-
-
-def write_report(frame, out_dir, metrics=None, by=("problem", "variable"), alpha: float = 0.05,
-                 title: str | None = None, plots: bool = True) -> list[Path]:
-    """Write ``report.md``, ``summary.csv`` and the distribution plots to ``out_dir``.
-
-    Parameters
-    ----------
-    frame : pandas.DataFrame of shape (n_runs, n_columns)
-    out_dir : str or Path
-        Created when missing.
-    metrics, by, alpha, title
-        As in :func:`markdown_report`.
-    plots : bool, default=True
-        Also write one PNG per group and metric to ``out_dir/plots`` (needs
-        matplotlib: ``pip install "symid[plot]"``), linked from ``report.md``.
-
-    Returns
-    -------
-    list of Path
-        ``report.md``, ``summary.csv``, then the plots.
-    """
-    by, metrics = _check(frame, by, metrics)
-    if plots:
-        from symid.experiments._plots import distribution_plots, require_matplotlib
-
-        require_matplotlib()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = distribution_plots(frame, by, metrics, out_dir / "plots") if plots else []
-    text = markdown_report(frame, metrics, by, alpha, title)
-    if written:
-        text += "\n## Plots\n\n" + "\n\n".join(
-            f"![{label}](plots/{path.name})" for label, path in written) + "\n"
-    report, summary = out_dir / "report.md", out_dir / "summary.csv"
-    report.write_text(text, encoding="utf-8")
-    summary_table(frame, metrics, by, alpha).to_csv(summary, index=False)
-    return [report, summary, *(path for _, path in written)]

@@ -180,7 +180,7 @@ class Experiment:
     report : dict
         Hints for the report: ``metrics`` to tabulate, ``heatmaps`` as
         ``[[x, y, metric], ...]`` over parameter columns, ``study``: the name of a
-        study-specific report (:data:`symid.experiments._library.STUDY_REPORTS`).
+        study-specific report (the :class:`~symid.experiments.Study` of that name).
     """
 
     name: str

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from symid.experiments._execute import make_data
-from symid.experiments._plots import _slug, plot_traces
+from symid.experiments._plots import plot_traces, slug
 
 
 def _sim_metric(frame) -> str | None:
@@ -34,7 +34,7 @@ def _closest_to_median(runs, metric: str):
 
 def _trace(record, problem, metric: str):
     """``(t, measured, simulated)`` of the first sequence of the run's test set."""
-    model = _loaded(record.model)
+    model = model_from_doc(record.model)
     test_name = metric[:-len("_rmse_sim")]
     _, tests = make_data(problem, record.seed)
     data = tests[test_name]
@@ -44,7 +44,7 @@ def _trace(record, problem, metric: str):
     return t, truths[0], preds[0]
 
 
-def _loaded(doc: dict):
+def model_from_doc(doc: dict):
     from symid.dynamics import NARXModel, StateSpaceModel
 
     cls = NARXModel if "ny" in doc.get("params", {}) else StateSpaceModel
@@ -81,7 +81,7 @@ def trace_plots(store, experiment, out_dir, max_plots: int = 60) -> list[Path]:
             traces.setdefault("measured", (t, measured))
             traces[f"{method} (seed {record.seed})"] = (t, simulated)
         if len(traces) > 1:
-            path = Path(out_dir) / "traces" / (_slug(f"{problem}_{variable}") + ".png")
+            path = Path(out_dir) / "traces" / (slug(f"{problem}_{variable}") + ".png")
             paths.append(plot_traces(traces, path, ylabel=variable,
                                      title=f"{problem}: {variable}, fed back ({metric})"))
     return paths

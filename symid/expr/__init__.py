@@ -18,7 +18,7 @@ from symid.expr._functions import (
     resolve_functions,
 )
 from symid.expr._honest import plan_printing, printing_error
-from symid.expr._io import load, register_kind, write_json
+from symid.expr._io import check_keys, get_mapping, get_strings, load, register_kind, write_json
 from symid.expr._linear import LinearModel
 from symid.expr._names import sanitize_names
 from symid.expr._parse import MAX_DEPTH, MAX_LENGTH, parse, parse_sympy
@@ -35,7 +35,10 @@ from symid.expr._tree import (
 )
 
 __all__ = [
+    "check_keys",
     "derivative",
+    "get_mapping",
+    "get_strings",
     "feature_safe",
     "model_safe",
     "training_box",

@@ -16,14 +16,21 @@ from symid.prior._constraints import (
     Monotonic,
     Symmetric,
 )
-from symid.prior._features import PriorFeature
+from symid.prior._features import PriorFeature, evaluate_expression
 from symid.prior._knowledge import ConstraintSamples, PriorKnowledge, data_bounds
-from symid.prior._papers import drone_prior, magman_prior, pendulum_prior, turtlebot_prior
+from symid.prior._papers import (
+    PAPER_PRIORS,
+    drone_prior,
+    magman_prior,
+    paper_prior,
+    pendulum_prior,
+    turtlebot_prior,
+)
 from symid.prior._spec import load_prior, load_target_priors, parse_prior, parse_target_priors
 
 __all__ = [
-    "Constraint", "ConstraintSamples", "Equality", "Inequality", "Invariant", "Monotonic",
-    "PriorFeature", "PriorKnowledge", "Symmetric", "data_bounds", "drone_prior", "load_prior",
-    "load_target_priors", "magman_prior", "parse_prior", "parse_target_priors", "pendulum_prior",
-    "turtlebot_prior",
+    "PAPER_PRIORS", "Constraint", "ConstraintSamples", "Equality", "Inequality", "Invariant",
+    "Monotonic", "PriorFeature", "PriorKnowledge", "Symmetric", "data_bounds", "drone_prior",
+    "evaluate_expression", "load_prior", "load_target_priors", "magman_prior", "paper_prior",
+    "parse_prior", "parse_target_priors", "pendulum_prior", "turtlebot_prior",
 ]

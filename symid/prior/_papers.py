@@ -79,3 +79,18 @@ def pendulum_prior() -> dict[str, PriorKnowledge]:
         "omega": PriorKnowledge([Equality(0.0, at={"alpha": 0.0, **rest}),
                                  Equality(0.0, at={"alpha": float(PI), **rest})]),
     }
+
+
+PAPER_PRIORS = ("turtlebot", "drone", "magman")
+"""Systems with prior knowledge from Kubalik, Derner & Babuska (2021), Secs. 5.1.3-5.3.3."""
+
+
+def paper_prior(system: str, variable: str) -> PriorKnowledge:
+    """The published prior knowledge of ``variable`` of ``system`` (:data:`PAPER_PRIORS`)."""
+    if system not in PAPER_PRIORS:
+        raise ValueError(f"unknown prior {system!r}; known: {list(PAPER_PRIORS)}")
+    if system == "magman":
+        if variable != "y":
+            raise ValueError(f"the magman prior is for y; got {variable!r}")
+        return magman_prior()
+    return {"turtlebot": turtlebot_prior, "drone": drone_prior}[system](variable)

@@ -93,12 +93,17 @@ class FrontEntry:
     complexity: int
 
 
+def config_terms(config) -> int:
+    """The most terms a run's model has (features or genes, prior ones included)."""
+    return int(getattr(config, "n_features", 0) or getattr(config, "max_genes", 0)
+               + getattr(config, "n_fixed", 0))
+
+
 def front_seconds(n_samples: int, config, n_searches: int = 1) -> float:
     """Seconds a fit keeps for its front (*ours*; ``benchmarks/limits.py`` checks it): the
     candidates of ``n_searches`` searches evaluated and refitted on all the rows, and
     their subsets fitted on at most ``SCORE_ROWS`` rows, at ``REFIT_SECONDS_PER_CELL`` a
     row and column (each search keeps its own time for the nodes it forward-selects)."""
-    from symid.sr._restart_fit import config_terms  # which imports this module
 
     terms = config_terms(config) + 1
     rows = min(n_samples, SCORE_ROWS)

@@ -13,8 +13,7 @@ import dataclasses
 import numpy as np
 
 from symid.expr import Call, Expr, Var, compile_trees
-from symid.prior import PriorFeature
-from symid.prior._features import evaluate_expression
+from symid.prior import PriorFeature, evaluate_expression
 
 PREFIX = "_prior"
 

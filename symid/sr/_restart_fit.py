@@ -35,7 +35,7 @@ from symid.expr._domain import MARGIN
 from symid.sr._auto_terms import AUTO, fit_auto
 from symid.sr._budget import Deadline
 from symid.sr._domain_check import safe_result
-from symid.sr._front import front_seconds, ladder_sizes
+from symid.sr._front import config_terms, front_seconds, ladder_sizes
 from symid.sr._front_estimator import FrontMixin
 from symid.sr._interrupt import FitInterrupted
 from symid.sr._memory import check_memory, gib
@@ -237,12 +237,6 @@ def _n_workers(n_jobs, n_restarts: int) -> int:
     if n_jobs < 0:
         n_jobs = max(1, (os.cpu_count() or 1) + 1 + n_jobs)
     return max(1, min(n_jobs, n_restarts))
-
-
-def config_terms(config) -> int:
-    """The most terms a run's model has (features or genes, prior ones included)."""
-    return int(getattr(config, "n_features", 0) or getattr(config, "max_genes", 0)
-               + getattr(config, "n_fixed", 0))
 
 
 def rank(result, y) -> tuple:

@@ -18,7 +18,7 @@ from symid.systems._registry import list_systems, make, register, system_class
 
 def __getattr__(name):
     # the gymnasium adapters import gymnasium (an optional extra) only when asked for
-    if name in ("SystemEnv", "collect"):
+    if name in ("SystemEnv", "collect", "sampling_period"):
         from symid.systems import _gym
 
         return getattr(_gym, name)
@@ -29,6 +29,7 @@ __all__ = [
     "Drone", "DroneParams", "FreeFlyingObject", "FreeFlyingParams", "Hopper", "HopperParams",
     "Magman", "MagmanParams", "MobileRobot", "MobileRobotParams", "Pendulum", "PendulumParams",
     "System", "SystemEnv", "TrackingGains", "collect", "describe_params", "list_systems",
-    "make", "register", "euler_angles", "second_order_data", "system_class", "track",
+    "make", "register", "euler_angles", "sampling_period", "second_order_data", "system_class",
+    "track",
     "wrap_angle",
 ]

@@ -11,7 +11,7 @@ of ``xi_ddot = f(xi, xi_dot)``:
 3. all seven signals pass a zero-phase Butterworth filter at ``cutoff`` Hz and the quaternion
    is renormalised;
 4. velocities and accelerations are derivatives of interpolating cubic splines
-   (:func:`symid.data._derivatives.derivative`, ``method="spline"``), the acceleration the
+   (:func:`symid.data.derivative`, ``method="spline"``), the acceleration the
    spline derivative of the spline velocity;
 5. the angular velocity is in the **body frame**, ``(0, w) = 2 q* (x) q_dot`` (the simulator's
    ``wx, wy, wz``), and the angular acceleration is its spline derivative ``dw/dt`` (also the
@@ -29,7 +29,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from symid.data import Dataset, _derivatives
+from symid.data import Dataset, butterworth, derivative
 from symid.systems import _free_flying_kinematics as kin
 
 POSE = ("gx", "gy", "gz", "gqw", "gqx", "gqy", "gqz")
@@ -185,11 +185,11 @@ def _runs(mask) -> list[tuple[int, int]]:
 
 def _derive(pose, Ts, cutoff, order):
     """Filtered pose and its spline derivatives: ``X (n, 13)`` and ``Y (n, 6)``."""
-    pose = _derivatives.butterworth(pose, Ts, cutoff, order)
+    pose = butterworth(pose, Ts, cutoff, order)
     q = pose[:, 3:] / np.linalg.norm(pose[:, 3:], axis=1, keepdims=True)
-    v = _derivatives.derivative(pose[:, :3], Ts, "spline")
-    a = _derivatives.derivative(v, Ts, "spline")
-    qdot = _derivatives.derivative(q, Ts, "spline")
+    v = derivative(pose[:, :3], Ts, "spline")
+    a = derivative(v, Ts, "spline")
+    qdot = derivative(q, Ts, "spline")
     w = 2.0 * kin.quat_mul(q * [1.0, -1.0, -1.0, -1.0], qdot)[:, 1:]
-    wdot = _derivatives.derivative(w, Ts, "spline")
+    wdot = derivative(w, Ts, "spline")
     return np.hstack([pose[:, :3], q, v, w]), np.hstack([a, wdot])

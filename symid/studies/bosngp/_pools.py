@@ -3,8 +3,8 @@
 Every run that kept its candidates stores them as the ``pool`` metric (JSON); here they
 are unpacked into one DataFrame (:func:`pool_frame`), with the names of the one-phase
 and two-phase methods whose pools the study compares (:data:`ONE_PHASE`,
-:data:`TWO_PHASE`).  The tables (:mod:`symid.experiments._bosngp_study`) and the
-figures (:mod:`symid.experiments._bosngp_figures`) both read the pools from here.
+:data:`TWO_PHASE`).  The tables (:mod:`symid.studies.bosngp._report`) and the
+figures (:mod:`symid.studies.bosngp._figures`) both read the pools from here.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import json
 import numpy as np
 import pandas as pd
 
-from symid.experiments._report import _done
+from symid.experiments import done_runs
 
 ONE_PHASE, TWO_PHASE = "BOSNGP-1p", "BOSNGP-2p"
 
@@ -28,7 +28,7 @@ def pool_frame(frame) -> pd.DataFrame:
         Columns ``problem, variable, method, seed, candidate, phase, c_t, train_c_c,
         rmse_sim, c_c, selected`` (validation ``rmse_sim`` and ``c_c``).
     """
-    done = _done(frame)
+    done = done_runs(frame)
     if "pool" not in done.columns:
         return pd.DataFrame(columns=["problem", "variable", "method", "seed", "candidate",
                                      "phase", "c_t", "train_c_c", "rmse_sim", "c_c",

@@ -16,7 +16,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from symid.experiments._report import _done, markdown_table, quartiles
+from symid.experiments import (
+    done_runs,
+    markdown_table,
+    new_figure,
+    quartiles,
+    save_figure,
+    spans_decades,
+)
 
 QUANTITIES = {"rmse": "test RMSE", "rmse_sim": "RMSE_sim", "complexity": "complexity",
               "train_s": "fit time (s)"}
@@ -34,7 +41,7 @@ def _mean_of(frame: pd.DataFrame, columns) -> pd.Series:
 
 def engine_frame(frame: pd.DataFrame, rmse_columns, sim_columns) -> pd.DataFrame:
     """One row per done run: problem, variable, method, seed and the four quantities."""
-    done = _done(frame)
+    done = done_runs(frame)
     out = done[["problem", "variable", "method", "seed"]].copy()
     out["rmse"] = _mean_of(done, rmse_columns)
     out["rmse_sim"] = _mean_of(done, sim_columns)
@@ -91,10 +98,8 @@ def _ratio(b: float, a: float) -> str:
 
 def plot_comparison(engines: pd.DataFrame, out_path, methods=("SNGP", "MGGP")) -> Path:
     """One panel per quantity and (problem, variable): the methods' runs side by side."""
-    from symid.experiments._plots import _figure, _save, _spans_decades
-
     groups = list(engines.groupby(["problem", "variable"], sort=False))
-    fig = _figure(2.2 * max(1, len(groups)) + 1.0, 2.3 * len(QUANTITIES))
+    fig = new_figure(2.2 * max(1, len(groups)) + 1.0, 2.3 * len(QUANTITIES))
     axes = fig.subplots(len(QUANTITIES), max(1, len(groups)), squeeze=False)
     for col, ((problem, variable), group) in enumerate(groups):
         for row, (quantity, label) in enumerate(QUANTITIES.items()):
@@ -112,13 +117,13 @@ def plot_comparison(engines: pd.DataFrame, out_path, methods=("SNGP", "MGGP")) -
             ticks = [m + (f"\n({k} div.)" if k else "") for m, k in zip(methods, diverged,
                                                                         strict=True)]
             ax.set_xticks(range(1, len(methods) + 1), ticks, fontsize=8)
-            if _spans_decades(np.concatenate(finite), 1.0):
+            if spans_decades(np.concatenate(finite), 1.0):
                 ax.set_yscale("log")
             if row == 0:
                 ax.set_title(f"{problem}: {variable}", fontsize=9)
             if col == 0:
                 ax.set_ylabel(label)
-    return _save(fig, out_path)
+    return save_figure(fig, out_path)
 
 
 def engines_report(store, experiment, out_dir, frame=None) -> list:

@@ -15,7 +15,7 @@ bosngp``.
   RMSE_sim is closest to the median.
 - Fig. 10: magman, the last 1.5 s of the simulations on the test sets and on the long
   settles, models closest to the median validation RMSE_sim; and the settle offsets.
-  (The figures are drawn in :mod:`symid.experiments._bosngp_figures`.)
+  (The figures are drawn in :mod:`symid.studies.bosngp._figures`.)
 - Results Summary (seed): median one-step derivative error on the test sets
   ``e_d^test`` of Baseline / Constrained (BOSNGP-2p) without and with prior features.
 """
@@ -28,17 +28,17 @@ import numpy as np
 import pandas as pd
 from scipy.stats import ranksums
 
-from symid.experiments._bosngp_figures import offset_plots, pool_plots, trace_figures
-from symid.experiments._bosngp_pools import ONE_PHASE, TWO_PHASE, pool_frame
-from symid.experiments._report import (
+from symid.experiments import (
     DAGGER,
     DASH,
-    _done,
+    done_runs,
     markdown_table,
     pairwise_tests,
     quartiles,
     summary_table,
 )
+from symid.studies.bosngp._figures import offset_plots, pool_plots, trace_figures
+from symid.studies.bosngp._pools import ONE_PHASE, TWO_PHASE, pool_frame
 
 DOUBLE_DAGGER = "\u2021"
 TABLE_NUMBERS = {"turtlebot": 2, "drone": 3, "magman": 4}
@@ -97,7 +97,7 @@ def comparison_table(frame, metrics, methods=None, compare=None, alpha: float = 
         other method shown, a double dagger when it is significantly better than the
         other method of ``compare``, and ``(k/n diverged)`` for diverged runs.
     """
-    done = _done(frame)
+    done = done_runs(frame)
     if methods is not None:
         done = done[done["method"].isin(methods)]
     order = _ordered(done["method"], methods or [])
@@ -212,7 +212,7 @@ def provenance_table(frame, one: str = ONE_PHASE, two: str = TWO_PHASE) -> pd.Da
         RMSE_sim and C_c; mean counts per run of ``two`` as ``I / II``; and how many
         runs selected a phase-II model.
     """
-    done = _done(frame)
+    done = done_runs(frame)
     rows = []
     for (problem, variable), first, second, early in _pools(frame, one, two):
         runs = done[(done["problem"] == problem) & (done["variable"] == variable)
@@ -270,7 +270,7 @@ def results_summary(frame, mapping: dict, metric: str = "test_ed",
         [q1, q3]`` and ``vs not included``: the rank-sum p-value against the same
         scenario without prior features, with a double dagger when significantly lower.
     """
-    done = _done(frame)
+    done = done_runs(frame)
     done = done[done["method"].isin(list(mapping))]
     if metric not in done.columns:
         return pd.DataFrame()
@@ -316,7 +316,7 @@ MARKS = (f"Median over the runs, 3 significant digits. **Bold**: the lowest medi
 
 def markdown(frame, experiment, hints: dict, figures=()) -> str:
     """The study's Markdown: Tables 2-4, Table 1, offsets, Results Summary, figures."""
-    done = _done(frame)
+    done = done_runs(frame)
     parts = [f"# {experiment.name}: {experiment.description}"]
     methods = list(hints.get("table_methods") or [m.name for m in experiment.methods])
     compare = hints.get("compare")
@@ -390,7 +390,7 @@ def bosngp_report(store, experiment, out_dir, plots: bool = True,
     frame = store.frame(experiment.name) if frame is None else frame
     hints = experiment.report
     figures = []
-    if plots and not _done(frame).empty:
+    if plots and not done_runs(frame).empty:
         methods = list(hints.get("table_methods") or [m.name for m in experiment.methods])
         figures += pool_plots(frame, out_dir, *(hints.get("compare") or (ONE_PHASE,
                                                                           TWO_PHASE)))

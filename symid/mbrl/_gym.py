@@ -23,7 +23,6 @@ compares a policy with random actions on the real env.
 
 from __future__ import annotations
 
-import copy
 import time
 from dataclasses import dataclass, field
 
@@ -31,19 +30,24 @@ import numpy as np
 import pandas as pd
 from sklearn.base import clone
 
-from symid.control._diagnostics import warn_constant_reward, warn_termination
-from symid.control._grid import Grid
-from symid.control._gym_adapters import (
+from symid.control import (
+    SEED_HIGH,
+    GreedyPolicy,
+    Grid,
     ObservationAdapter,
+    ValueIterationResult,
+    action_sampler,
     check_box_spaces,
     env_name,
     make_env,
     observation_adapter,
+    value_iteration,
+    warn_constant_reward,
+    warn_termination,
 )
-from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
-from symid.data import Dataset
-from symid.dynamics import StateSpaceModel
-from symid.dynamics._predictor import Predictor
+from symid.dynamics import Dataset, Predictor, StateSpaceModel
+from symid.sr import SNGPRegressor
+from symid.systems import sampling_period
 
 DEFAULT_GAMMA = 0.98
 """Discount: a horizon of about 50 steps (2.5 s of Pendulum-v1), enough for a swing-up."""
@@ -55,17 +59,7 @@ MAX_TABLE_ENTRIES = 8_000_000
 MARGIN = 0.1
 """A grid dimension spanned by the data is widened by this fraction of its range per side."""
 
-_SEED_HIGH = 2**31 - 1
-
-
 # ---------------------------------------------------------------------- data
-def _action_sampler(space, seed: int):
-    """``sample()`` of a copy of ``space`` seeded with ``seed`` (the env's own is untouched)."""
-    space = copy.deepcopy(space)
-    space.seed(seed)
-    return space.sample
-
-
 def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: int,
                         return_terminated: bool = False):
     """``n_samples`` random-action transitions as a Dataset of states, and their rewards.
@@ -82,11 +76,11 @@ def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: 
         termination (not truncation) at the ``k``-th transition.
     """
     rng = np.random.default_rng(seed)
-    sample = _action_sampler(env.action_space, int(rng.integers(_SEED_HIGH)))
+    sample = action_sampler(env.action_space, int(rng.integers(SEED_HIGH)))
     X, U, ids, rewards, ends = [], [], [], [], []
     episode, k = 0, 0
     while k < n_samples:
-        obs, _ = env.reset(seed=int(rng.integers(_SEED_HIGH)))
+        obs, _ = env.reset(seed=int(rng.integers(SEED_HIGH)))
         states, actions = [adapter(obs)], []
         done = False
         while k < n_samples and not done:
@@ -113,8 +107,6 @@ def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: 
 
 def _sampling_period(env) -> float:
     """The env's sampling period if it tells one, else 1 (a step is the time unit)."""
-    from symid.systems._gym import sampling_period
-
     try:
         return sampling_period(env)
     except ValueError:
@@ -269,8 +261,6 @@ class EnvPolicyResult:
 
 def default_regressor(seed: int):
     """The SR learner of both models: :class:`symid.SNGPRegressor` with its default settings."""
-    from symid.sr import SNGPRegressor
-
     return SNGPRegressor(random_state=seed)
 
 

@@ -1,233 +1,15 @@
-"""The sample-selection study of Derner et al. ("Model Learning with Sample Selection").
-
-Building blocks of ``symid reproduce sample-selection``:
-
-- problems (:data:`PROBLEMS`): the simulated mobile robot -- a 500-sample buffer from a
-  repetitive task with 20 % random input, a test set of fresh random transitions in the
-  operating range, 50 models per iteration -- and the drone -- a buffer of about 1000
-  samples of simulated teleoperation, six state variables, 10 models per iteration;
-  both start from 5 samples and add 1 per variable and iteration;
-- the buffers and test sets of the problems (:func:`problem_data`, built in
-  :mod:`symid.experiments._sampling_data`);
-- :func:`run_selection`: one (problem, method, seed) -> a JSON-safe record;
-- the problem's model learner (:data:`LEARNERS`): SNGP (the seed's, the default) or
-  MGGP with settings derived from the SNGP ones (:func:`mggp_settings`); a method's
-  ``"learner": "mggp"`` param selects it (:func:`selection_metrics`);
-- :func:`selection_curves`, :func:`curves_table`, :func:`plot_selection_curves`: test
-  RMSE against the number of training samples per method (median and IQR over runs);
-- :func:`samples_needed`: the median number of training samples at which the test
-  RMSE first drops below a stated threshold (runs that never get there are counted).
-"""
+"""The sample-selection study's report: curves, samples needed, their ratios."""
 
 from __future__ import annotations
 
-import dataclasses
-import time
-from dataclasses import dataclass, field
+import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from symid.experiments._plots import _figure, _save, _slug
-from symid.experiments._report import DASH, markdown_table, quartiles
-from symid.experiments._sampling_data import problem_data
-from symid.learners import learner_class, make_learner
-from symid.sampling import METHODS, IterativeSelection, SelectionHistory, make_method
-
-METHOD_LABELS = {"sequential": "Sequential", "random": "Random", "variance": "Max. variance",
-                 "coverage": "Output coverage", "permit": "PERMIT",
-                 "robust-permit": "Robust PERMIT"}
-"""Display names of :data:`symid.sampling.METHODS` in tables and plots."""
-
-STUDY_SR = {"n_features": 4, "max_depth": 5, "population_size": 100, "n_epochs": 4,
-            "epoch_length": 250, "n_jobs": 1}
-"""SNGP settings of the study (ours; the seed does not give them): small and fast."""
-
-LEARNERS = ("sngp", "mggp")
-"""Model learners of the selection runs: ``SNGPRegressor`` (the default) and
-``MGGPRegressor`` (:func:`mggp_settings`)."""
-
-SNGP_GENERATIONS_PER_MGGP_GENERATION = 50
-"""The MGGP budget of :func:`mggp_settings`: one MGGP generation (``population_size``
-individuals) per 50 SNGP generations of the problem's settings."""
-
-_SHARED = ("functions", "constants", "n_restarts", "n_jobs", "time_limit")
-
-
-def mggp_settings(sngp: dict) -> dict:
-    """``MGGPRegressor`` settings comparable to the ``SNGPRegressor`` settings ``sngp``.
-
-    The same function set, constants, restarts, jobs and time limit; as many genes as
-    SNGP has features (``max_genes = n_features``), genes as deep as SNGP's features
-    (``max_depth``, at most 10); as many individuals as SNGP has nodes
-    (``population_size``) and one generation per
-    :data:`SNGP_GENERATIONS_PER_MGGP_GENERATION` SNGP generations
-    (``n_epochs * epoch_length``).  For :data:`STUDY_SR` that is 4 genes of depth 5,
-    100 individuals, 20 generations: about 20 ms a fit on the study's training sets
-    of 8-60 samples against SNGP's 17 ms (ours, both problems, median test RMSE no
-    worse).  Missing SNGP settings take ``SNGPRegressor``'s defaults.
-    """
-    from symid.sr import SNGPRegressor
-
-    full = {**SNGPRegressor().get_params(deep=False), **sngp}
-    generations = int(full["n_epochs"]) * int(full["epoch_length"])
-    out = {k: full[k] for k in _SHARED if k in sngp}
-    return {**out, "max_genes": int(full["n_features"]),
-            "max_depth": min(int(full["max_depth"]), 10),
-            "population_size": max(2, int(full["population_size"])),
-            "n_generations": max(1, round(generations / SNGP_GENERATIONS_PER_MGGP_GENERATION))}
-
-
-@dataclass(frozen=True)
-class SelectionProblem:
-    """One system of the study and the algorithm's settings on it.
-
-    ``threshold`` of a variable (for :func:`samples_needed`) is ``rel_threshold`` times
-    the test RMSE of the persistence model ``x_{k+1} = x_k``.  The buffer and the test
-    set come from ``data_seed`` (the same for every run, like the seed's one recorded
-    buffer) or, when it is ``None``, from the run's seed.
-
-    ``learner`` (a name of :data:`LEARNERS`) picks the model learner: ``"sngp"``
-    (``SNGPRegressor(**regressor)``) or ``"mggp"`` (``MGGPRegressor`` with
-    :func:`mggp_settings` of ``regressor``, updated by ``mggp``).
-    """
-
-    name: str
-    system: str
-    n_buffer: int
-    n_test: int
-    n0: int = 5
-    n_s: int = 1
-    n_i: int = 15
-    n_r: int = 50
-    data_seed: int | None = 0
-    rel_threshold: float = 0.1
-    options: dict = field(default_factory=dict)
-    regressor: dict = field(default_factory=lambda: dict(STUDY_SR))
-    learner: str = "sngp"
-    mggp: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        try:
-            learner_class(self.learner, LEARNERS)
-        except ValueError as exc:
-            raise ValueError(f"sample-selection problem {self.name!r}: {exc}") from None
-
-    def replace(self, **changes) -> SelectionProblem:
-        return dataclasses.replace(self, **changes)
-
-    def learner_settings(self) -> dict:
-        """The settings of the learner's regressor (without ``random_state``)."""
-        if self.learner == "sngp":
-            return dict(self.regressor)
-        return {**mggp_settings(self.regressor), **self.mggp}
-
-    def make_regressor(self):
-        """A new unseeded regressor of the learner (``IterativeSelection`` seeds clones)."""
-        return make_learner(self.learner, allowed=LEARNERS, **self.learner_settings())
-
-
-# ------------------------------------------------------------------ problems
-def mobile_robot_problem(**changes) -> SelectionProblem:
-    """The simulated mobile robot of the seed (500 samples, 20 % random input, 50 models)."""
-    return SelectionProblem("mobile-robot", "mobile-robot", n_buffer=500, n_test=500,
-                            n_r=50, options={"random_fraction": 0.2}).replace(**changes)
-
-
-def drone_problem(**changes) -> SelectionProblem:
-    """The drone of the seed (about 1000 teleoperation samples, 6 variables, 10 models)."""
-    return SelectionProblem("drone", "drone", n_buffer=1000, n_test=300, n_r=10,
-                            n_i=10).replace(**changes)
-
-
-PROBLEMS = {"mobile-robot": mobile_robot_problem, "drone": drone_problem}
-
-
-def get_problem(name: str, **changes) -> SelectionProblem:
-    """A problem of :data:`PROBLEMS` by name, with settings changed."""
-    if name not in PROBLEMS:
-        raise ValueError(f"unknown sample-selection problem {name!r}; known: {list(PROBLEMS)}")
-    return PROBLEMS[name](**changes)
-
-
-def thresholds(problem: SelectionProblem, test_X, test_Y) -> dict[str, float]:
-    """Per variable, ``rel_threshold`` times the test RMSE of ``x_{k+1} = x_k``."""
-    out = {}
-    for v in test_Y.columns:
-        step = test_Y[v].to_numpy() - test_X[v].to_numpy()
-        out[v] = float(problem.rel_threshold * np.sqrt(np.mean(step ** 2)))
-    return out
-
-
-# ------------------------------------------------------------------ one run
-def run_selection(problem: SelectionProblem, method: str, seed: int, n_jobs=None,
-                  client=None) -> dict:
-    """One (problem, method, seed): :class:`~symid.sampling.IterativeSelection` -> a record.
-
-    Parameters
-    ----------
-    problem : SelectionProblem
-    method : str
-        A name of :data:`symid.sampling.METHODS`.
-    seed : int
-        Seeds the SR instances and the random method (and the data when the problem has
-        no ``data_seed``).
-    n_jobs, client
-        Passed to :class:`~symid.sampling.IterativeSelection`.
-
-    Returns
-    -------
-    dict
-        JSON-safe (non-finite numbers are ``None``): ``problem``, ``method``, ``seed``,
-        ``settings``, ``thresholds``, ``history`` (:meth:`SelectionHistory.to_dict`:
-        per step the iteration, variable, training-set size, test RMSE, chosen and
-        refused indices, times), ``equations`` of the final models, ``seconds``.  With
-        a learner other than SNGP also ``learner``, and ``settings["regressor"]`` are
-        that learner's settings (an SNGP record is unchanged: no ``learner`` key).
-    """
-    if method not in METHODS:
-        raise ValueError(f"unknown selection method {method!r}; known: {list(METHODS)}")
-    start = time.perf_counter()
-    bX, bY, tX, tY = problem_data(problem, seed)
-    sel = IterativeSelection(make_method(method), problem.make_regressor(),
-                             n0=problem.n0, n_s=problem.n_s, n_i=problem.n_i, n_r=problem.n_r,
-                             n_jobs=n_jobs, client=client, random_state=seed)
-    history = sel.fit(bX, bY, tX, tY).history_
-    settings = {k: getattr(problem, k) for k in ("n_buffer", "n_test", "n0", "n_s", "n_i",
-                                                  "n_r", "data_seed", "rel_threshold")}
-    learner = {} if problem.learner == "sngp" else {"learner": problem.learner}
-    return {"problem": problem.name, "method": method, **learner, "seed": int(seed),
-            "settings": {**settings, "options": dict(problem.options),
-                         "regressor": problem.learner_settings()},
-            "thresholds": thresholds(problem, tX, tY), "history": history.to_dict(),
-            "equations": {v: getattr(m, "equation_", None) for v, m in sel.models_.items()},
-            "seconds": time.perf_counter() - start}
-
-
-def method_key(record) -> str:
-    """A record's method in curves and tables: ``permit``, or ``permit+mggp`` when the
-    learner is not SNGP (so the two learners' runs are never pooled)."""
-    learner = record.get("learner", "sngp")
-    return record["method"] if learner == "sngp" else f"{record['method']}+{learner}"
-
-
-def method_label(key: str) -> str:
-    """Display name of a :func:`method_key`: ``PERMIT``, ``PERMIT (MGGP)``."""
-    method, _, learner = key.partition("+")
-    label = METHOD_LABELS.get(method, method)
-    return f"{label} ({learner.upper()})" if learner else label
-
-
-def _steps(records) -> pd.DataFrame:
-    rows = []
-    for r in records:
-        for s in SelectionHistory.from_dict(r["history"]).steps:
-            rows.append({"problem": r["problem"], "method": method_key(r), "seed": r["seed"],
-                         "iteration": s.iteration, "variable": s.variable,
-                         "n_train": s.n_train, "test_rmse": s.test_rmse})
-    return pd.DataFrame(rows, columns=["problem", "method", "seed", "iteration", "variable",
-                                       "n_train", "test_rmse"])
+from symid.experiments import DASH, markdown_table, new_figure, quartiles, save_figure, slug
+from symid.studies.sample_selection._run import _steps, method_key, method_label
 
 
 # ------------------------------------------------------------------ curves
@@ -290,7 +72,7 @@ def plot_selection_curves(curves: pd.DataFrame, out_path, problem: str | None = 
         raise ValueError("plot_selection_curves: no curves to plot")
     cols = min(3, len(variables))
     rows = -(-len(variables) // cols)
-    fig = _figure(4.2 * cols, 3.2 * rows)
+    fig = new_figure(4.2 * cols, 3.2 * rows)
     for k, variable in enumerate(variables):
         ax = fig.add_subplot(rows, cols, k + 1)
         for i, (method, c) in enumerate(curves[curves["variable"] == variable].groupby(
@@ -304,7 +86,7 @@ def plot_selection_curves(curves: pd.DataFrame, out_path, problem: str | None = 
         ax.set_ylabel("test RMSE")
         if k == 0:
             ax.legend(fontsize=7)
-    return _save(fig, out_path)
+    return save_figure(fig, out_path)
 
 
 # ------------------------------------------------------------------ samples needed
@@ -517,40 +299,16 @@ def selection_markdown(records, out_dir=None, at=None) -> str:
                          "reference's median run never gets there.\n")
             parts.append(ratio_table(ratios))
         if out_dir is not None:
-            path = plot_selection_curves(curves, Path(out_dir) / f"curves-{_slug(problem)}.png",
+            path = plot_selection_curves(curves, Path(out_dir) / f"curves-{slug(problem)}.png",
                                          problem)
             parts.append(f"\n![{problem}]({path.name})")
     return "\n".join(parts) + "\n"
 
 
-# ------------------------------------------------------------------ the runner's hooks
-def selection_metrics(run) -> tuple[dict, None]:
-    """``symid reproduce sample-selection``: one run of the experiment runner.
-
-    The run's problem names the study problem (``model["selection"]``) and may change
-    its settings (``options``); the method's params give the selection ``method`` and
-    may change any other field of :class:`SelectionProblem`: ``n_r``, ``n_i`` (the smoke
-    profile does), ``learner`` (``{"method": "permit", "learner": "mggp"}`` learns with
-    MGGP), ``mggp`` (MGGP settings).  The metrics are the final test RMSE per variable
-    and the whole record as JSON text (``record``).
-    """
-    import json
-
-    changes = {**run.problem.options, **{k: v for k, v in run.method.params.items()
-                                         if k != "method"}}
-    problem = get_problem(run.problem.model["selection"], **changes)
-    record = run_selection(problem, run.method.params["method"], run.seed, n_jobs=1)
-    history = SelectionHistory.from_dict(record["history"])
-    metrics = {f"final_rmse:{v}": float(r) for v, r in history.final_rmse().items()}
-    metrics["samples"] = int(history.steps[-1].n_train) if history.steps else problem.n0
-    metrics["record"] = json.dumps(record, allow_nan=False)
-    return metrics, None
 
 
 def sampling_report(store, experiment, out_dir, plots: bool = True, frame=None) -> list[Path]:
     """Write ``sample-selection.md`` (curves and samples-needed tables) and the curve plots."""
-    import json
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     frame = store.frame(experiment.name) if frame is None else frame
@@ -566,55 +324,3 @@ def sampling_report(store, experiment, out_dir, plots: bool = True, frame=None) 
     path = out_dir / "sample-selection.md"
     path.write_text(text)
     return [path, *sorted(out_dir.glob("curves-*.png"))]
-
-
-# ------------------------------------------------------------------ the control check
-def selected_dataset(method: str = "permit", seed: int = 0, n_samples: int = 24,
-                     n_r: int = 20, problem: SelectionProblem | None = None,
-                     learner: str | None = None):
-    """The ``n_samples`` transitions a selection method picks from the mobile-robot buffer.
-
-    The iterative algorithm adds one sample per state variable and iteration, so it
-    starts from ``n0 = n_samples - 3 n_i`` samples with ``n_i = (n_samples - 5) // 3``
-    (24 samples: 6 to start, 6 iterations).  The models that guide the selection come
-    from ``learner`` (a name of :data:`LEARNERS`; default: the problem's, SNGP).
-    Returns a :class:`~symid.data.Dataset` of two-row sequences, like the robot's
-    ``uniform`` protocol.
-    """
-    from symid.systems import make
-
-    problem = problem or mobile_robot_problem()
-    if learner is not None:
-        problem = problem.replace(learner=learner)
-    n_i = (n_samples - problem.n0) // 3
-    bX, bY, tX, tY = problem_data(problem, seed)
-    sel = IterativeSelection(make_method(method), problem.make_regressor(),
-                             n0=n_samples - 3 * n_i, n_s=1, n_i=n_i, n_r=n_r, n_jobs=1,
-                             random_state=seed).fit(bX, bY, tX, tY)
-    rows = sel.training_indices_
-    robot = make("mobile-robot")
-    states, inputs = list(robot.state_names), list(robot.input_names)
-    runs = [(np.vstack([bX[states].to_numpy()[i], bY[states].to_numpy()[i]]),
-             bX[inputs].to_numpy()[i:i + 1]) for i in rows]
-    return robot.to_dataset(runs)
-
-
-def control_check(seeds, method: str = "permit", n_samples: int = 24, n_r: int = 20,
-                  learner: str | None = None, regressor=None,
-                  problem: SelectionProblem | None = None):
-    """Goal reaching with the model learned from ``n_samples`` selected transitions.
-
-    :func:`symid.control.mobile_robot_study` with its data from :func:`selected_dataset`
-    (``learner`` guides the selection, ``problem`` gives the buffer, default
-    :func:`mobile_robot_problem`; e.g. ``mobile_robot_problem(options={"random_fraction":
-    0.2, "noise_std": 0.002})`` selects from measured, noisy poses): per seed, the policy
-    computed on the learned model -- fitted by ``regressor``, default the study's SNGP --
-    and the one computed on the true model both drive the true robot;
-    ``ratio = R_true / R_learned`` (1 at parity).
-    """
-    from symid.control import mobile_robot_study
-
-    return mobile_robot_study(
-        seeds, n_samples=n_samples, regressor=regressor,
-        dataset=lambda s: selected_dataset(method, s, n_samples, n_r, problem=problem,
-                                           learner=learner))

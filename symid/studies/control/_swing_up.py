@@ -17,9 +17,11 @@ import time
 import numpy as np
 from joblib import Parallel, delayed
 
-from symid.control._rollout import Rollout, rollout
-from symid.control._tasks import Task, pendulum_swing_up
-from symid.control._value_iteration import GreedyPolicy, value_iteration
+from symid.control import GreedyPolicy, Rollout, Task, pendulum_swing_up, rollout, value_iteration
+from symid.dynamics import StateSpaceModel
+from symid.prior import pendulum_prior
+from symid.sr import BOSNGPRegressor, MGGPRegressor, SNGPRegressor
+from symid.systems import make
 
 REFINE_EXECUTIONS = 3
 """Executed swing-ups whose data refine the model (one from rest, the others perturbed)."""
@@ -32,15 +34,11 @@ friction was measured and did not help: 14 of 20 first models swung up with it, 
 
 
 def default_regressor(seed: int):
-    from symid.sr import SNGPRegressor
-
     return SNGPRegressor(functions=PENDULUM_FUNCTIONS, random_state=seed)
 
 
 def physics_regressor(seed: int):
     """BOSNGP-2p (20 + 20 generations) for :func:`symid.prior.pendulum_prior`."""
-    from symid.sr import BOSNGPRegressor
-
     return BOSNGPRegressor(functions=PENDULUM_FUNCTIONS, n_generations=20,
                            n_mixing_generations=20, random_state=seed)
 
@@ -52,8 +50,6 @@ def mggp_regressor(seed: int):
     100 samples of ``random-5s``, the one-step test RMSE of the default SNGP's order
     (which takes 0.5-1 s); 6 genes fit omega better than the default 4 (ours, 3 seeds).
     """
-    from symid.sr import MGGPRegressor
-
     return MGGPRegressor(functions=PENDULUM_FUNCTIONS, max_genes=6, random_state=seed)
 
 
@@ -70,8 +66,6 @@ def _learner(learner: str):
     regressor, prior = LEARNERS[learner]
     if prior is None:
         return regressor, None
-    from symid.prior import pendulum_prior
-
     return regressor, pendulum_prior()
 
 
@@ -89,8 +83,6 @@ def execute(system, policy, task: Task, x0=None) -> Rollout:
 
 @functools.lru_cache(maxsize=4)
 def _true_reference(task_key: tuple):
-    from symid.systems import make
-
     system = make("pendulum")
     task = pendulum_swing_up(*task_key)
     result, policy = plan(system.step, task)
@@ -111,8 +103,6 @@ def _runs_of(data):
 
 
 def _fit_and_plan(system, data, task, seed, regressor, prior=None):
-    from symid.dynamics import StateSpaceModel
-
     t0 = time.perf_counter()
     model = StateSpaceModel(regressor(seed), prior=prior).fit(data)
     fit_s = time.perf_counter() - t0
@@ -142,8 +132,6 @@ def swing_up_run(seed: int, reward: str = "abs", n_points=(101, 101), n_actions:
     negative, so 1 is parity and less is worse) and, with ``refine``, those of the
     refined model (key ``refined``).
     """
-    from symid.systems import make
-
     base, prior = _learner(learner)     # an unknown name fails before any work
     system = make("pendulum")
     task = pendulum_swing_up(reward, n_points, n_actions)

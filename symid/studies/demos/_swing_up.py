@@ -14,6 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
+from symid.control import pendulum_swing_up
+from symid.data import wrap_angle
+from symid.dynamics import StateSpaceModel
+from symid.sr import SNGPRegressor
+from symid.studies.control import PENDULUM_FUNCTIONS, execute, plan
+from symid.systems import make
+
 
 @dataclass(frozen=True)
 class SwingUpDemoResult:
@@ -38,8 +45,6 @@ class SwingUpDemoResult:
 
 
 def _first_upright(X, Ts: float, tolerance: float = 0.1) -> float | None:
-    from symid.data import wrap_angle
-
     near = np.abs(np.pi - np.abs(wrap_angle(X[:, 0]))) <= tolerance
     hits = np.flatnonzero(near)
     return float(hits[0] * Ts) if hits.size else None
@@ -48,12 +53,6 @@ def _first_upright(X, Ts: float, tolerance: float = 0.1) -> float | None:
 def run_swing_up_demo(seed: int = 0, quick: bool = False, out_dir="symid-demo",
                       plots: bool = True, n_jobs=None) -> SwingUpDemoResult:
     """Learn, plan and swing up; ``quick`` uses a 51 x 51 grid and 11 actions."""
-    from symid.control import pendulum_swing_up
-    from symid.control._pipelines import PENDULUM_FUNCTIONS, execute, plan
-    from symid.dynamics import StateSpaceModel
-    from symid.sr import SNGPRegressor
-    from symid.systems import make
-
     pendulum = make("pendulum")
     task = (pendulum_swing_up(n_points=(51, 51), n_actions=11) if quick
             else pendulum_swing_up())
@@ -91,8 +90,6 @@ def _plot(learned, reference, Ts: float, out_dir: Path) -> tuple[str, ...]:
         import matplotlib.pyplot as plt
     except ImportError:
         return ()
-    from symid.data import wrap_angle
-
     out_dir.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for ro, label, style in ((learned, "policy on the learned model", "-"),

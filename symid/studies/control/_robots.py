@@ -1,7 +1,7 @@
 """The robot studies: goal reaching and keep-hopping with learned models, over seeds.
 
 Each study learns a model per seed from a small data set (SNGP by default), runs value
-iteration on it for a task of :mod:`symid.control._robot_tasks`, executes the greedy
+iteration on it for a task of :mod:`symid.studies.control._tasks`, executes the greedy
 policy on the *true* simulator and compares it with the policy of a reference model run
 on the same simulator: the return ratio ``R_ref / R_learned`` (returns are negative, so
 1 is parity and less than 1 means the learned model's policy did worse).  Here too are
@@ -16,19 +16,15 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.base import clone
 
-from symid.control._robot_tasks import (
+from symid.control import GreedyPolicy, NARXTask, Task, narx_transition, rollout, value_iteration
+from symid.dynamics import NARXModel, StateSpaceModel
+from symid.sr import SNGPRegressor
+from symid.studies.control._tasks import (
     MOBILE_ROBOT_STARTS,
-    NARXTask,
     hopper_keep_hopping,
     hopper_rollout,
     mobile_robot_goal,
-    narx_transition,
 )
-from symid.control._rollout import rollout
-from symid.control._tasks import Task
-from symid.control._value_iteration import GreedyPolicy, value_iteration
-from symid.dynamics import NARXModel, StateSpaceModel
-from symid.sr import SNGPRegressor
 from symid.systems import Hopper, MobileRobot
 
 

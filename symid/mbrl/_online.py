@@ -20,9 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from joblib.externals.loky import ProcessPoolExecutor
 
-from symid.control._tasks import Task
-from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
+from symid.control import GreedyPolicy, Grid, Task, ValueIterationResult, value_iteration
+from symid.dynamics import StateSpaceModel
 from symid.learners import learner_class
+from symid.systems import make
 
 LEARNERS = ("sngp", "mggp")
 """Regressors the worker can fit: :class:`~symid.sr.SNGPRegressor` (the default) and
@@ -39,8 +40,6 @@ def _regressor_class(learner: str):
 
 def _learn(data, seed: int, task: Task, regressor_params: dict, learner: str = "sngp"):
     """Worker: fit the state-space model and run value iteration; JSON model and V back."""
-    from symid.dynamics import StateSpaceModel
-
     t0 = time.perf_counter()
     regressor = _regressor_class(learner)(random_state=seed, **regressor_params)
     model = StateSpaceModel(regressor).fit(data)
@@ -51,10 +50,6 @@ def _learn(data, seed: int, task: Task, regressor_params: dict, learner: str = "
 
 def _warm_up(task: Task, learner: str = "sngp") -> bool:
     """Load the worker's compiled kernels on a tiny problem while the loop explores."""
-    from symid.control._grid import Grid
-    from symid.dynamics import StateSpaceModel
-    from symid.systems import make
-
     data = make("pendulum").collect("random-5s", seed=0)
     regressor = _regressor_class(learner)(**_WARM_UP[learner], random_state=0)
     model = StateSpaceModel(regressor).fit(data)
@@ -167,8 +162,6 @@ class OnlineLearner:
         self.learner = learner
 
     def _policy_from(self, payload):
-        from symid.dynamics import StateSpaceModel
-
         model_json, V, best, n_sweeps, seconds = payload
         model = StateSpaceModel.from_dict(model_json)
         task = self.task

@@ -4,7 +4,7 @@ Fig. 8, the pools of final models in the (validation RMSE_sim, validation ``C_c`
 plane (:func:`pool_plots`); Figs. 9 and 10, fed-back simulations of the runs closest to
 a median, rebuilt from the stored models and the runs' data (:func:`trace_figures`);
 and box plots of the settle offsets (:func:`offset_plots`).  The tables and the report
-that embeds these figures are in :mod:`symid.experiments._bosngp_study`.
+that embeds these figures are in :mod:`symid.studies.bosngp._report`.
 """
 
 from __future__ import annotations
@@ -14,9 +14,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from symid.experiments._bosngp_pools import ONE_PHASE, TWO_PHASE, pool_frame
-from symid.experiments._plots import _slug, plot_distributions, plot_pool_scatter, plot_trace_grid
-from symid.experiments._report import _done
+from symid.experiments import (
+    done_runs,
+    make_data,
+    model_from_doc,
+    plot_distributions,
+    plot_pool_scatter,
+    plot_trace_grid,
+    slug,
+)
+from symid.integrate import SimulationDiverged
+from symid.studies.bosngp._pools import ONE_PHASE, TWO_PHASE, pool_frame
 
 
 def pool_plots(frame, out_dir, one: str = ONE_PHASE, two: str = TWO_PHASE) -> list[Path]:
@@ -31,7 +39,7 @@ def pool_plots(frame, out_dir, one: str = ONE_PHASE, two: str = TWO_PHASE) -> li
         shown = {k: v for k, v in shown.items() if len(v[0]) and v[0].notna().any()}
         if not shown:
             continue
-        path = Path(out_dir) / "figures" / _slug(f"fig8_{problem}_{variable}.png")
+        path = Path(out_dir) / "figures" / slug(f"fig8_{problem}_{variable}.png")
         paths.append(plot_pool_scatter(shown, path,
                                        title=f"{problem}, {variable}: final models of all runs"))
     return paths
@@ -48,11 +56,7 @@ def _closest(runs, metric: str):
 
 def _fed_back(record, problem, variable: str, set_name: str):
     """``(t, measured, simulated)`` of the first sequence of a run's data set, or None."""
-    from symid.experiments._execute import make_data
-    from symid.experiments._traces import _loaded
-    from symid.integrate import SimulationDiverged
-
-    model = _loaded(record.model)
+    model = model_from_doc(record.model)
     _, tests = make_data(problem, record.seed)
     data = tests[set_name]
     try:
@@ -93,7 +97,7 @@ def _panels(store, problem, group, variable, sets, pick, methods) -> dict:
 def trace_figures(store, experiment, frame, out_dir, methods, tests: dict) -> list[Path]:
     """Fig. 9 per problem (test RMSE_sim medians) and Fig. 10 for the magman."""
     problems = {p.name: p for p in experiment.problems}
-    done = _done(frame)
+    done = done_runs(frame)
     paths = []
     out = Path(out_dir) / "figures"
     for name, group in done.groupby("problem", sort=False):
@@ -107,7 +111,7 @@ def trace_figures(store, experiment, frame, out_dir, methods, tests: dict) -> li
                                   lambda s: f"{s}_rmse_sim", methods))
         if panels:
             paths.append(plot_trace_grid(
-                panels, out / _slug(f"fig9_{name}.png"),
+                panels, out / slug(f"fig9_{name}.png"),
                 title=f"{name}: fed-back simulations, models closest to the median test "
                       "RMSE_sim"))
         settles = [s for s in problem.tests if "offset" in problem.tests[s].get("metrics", ())]
@@ -120,7 +124,7 @@ def trace_figures(store, experiment, frame, out_dir, methods, tests: dict) -> li
                                       lambda s: "validation_rmse_sim", methods))
             if panels:
                 paths.append(plot_trace_grid(
-                    panels, out / _slug(f"fig10_{name}_{label}.png"), last=1.5, hline=0.0,
+                    panels, out / slug(f"fig10_{name}_{label}.png"), last=1.5, hline=0.0,
                     widen=20.0,
                     title=f"{name}: last 1.5 s of the simulations ({label}), models closest "
                           "to the median validation RMSE_sim"))
@@ -129,12 +133,12 @@ def trace_figures(store, experiment, frame, out_dir, methods, tests: dict) -> li
 
 def offset_plots(frame, out_dir, offsets) -> list[Path]:
     """Box plots of the settle offsets per method (one per offset metric and variable)."""
-    done = _done(frame)
+    done = done_runs(frame)
     paths = []
     for (problem, variable), group in done.groupby(["problem", "variable"], sort=False):
         for metric in offsets:
             if metric in group.columns and group[metric].notna().any():
-                path = Path(out_dir) / "figures" / _slug(f"offset_{problem}_{variable}_"
+                path = Path(out_dir) / "figures" / slug(f"offset_{problem}_{variable}_"
                                                          f"{metric}.png")
                 paths.append(plot_distributions(group[group[metric].notna()], metric, path,
                                                 by_value=f"{problem}, {variable}"))

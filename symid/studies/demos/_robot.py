@@ -8,8 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from symid.dynamics import StateSpaceModel
 from symid.sr import SNGPRegressor
-from symid.systems import MobileRobot
+from symid.systems import MobileRobot, make
 
 
 @dataclass(frozen=True)
@@ -122,9 +123,6 @@ def run_pendulum_demo(seed: int = 0, n_jobs: int | None = None, verbose: int = 0
     one-step RMSE and the 5-s RMSE_sim of Eq. (4) on the test log, and the 5-s
     free-run error of the whole state.
     """
-    from symid.dynamics import StateSpaceModel
-    from symid.systems import make
-
     pendulum = make("pendulum")
     train = pendulum.collect("random-5s", seed=seed)
     test = pendulum.collect("random", seed=seed + 1, duration=5.0)

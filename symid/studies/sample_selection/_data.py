@@ -3,7 +3,7 @@
 The mobile robot's repetitive task (laps of :func:`lap_inputs` with random inputs mixed
 in, :func:`repetitive_task`), the drone's simulated teleoperation (:func:`teleoperation`),
 and :func:`problem_data`, which turns a problem of
-:mod:`symid.experiments._sampling_study` into the buffer and test transitions as
+:mod:`symid.studies.sample_selection` into the buffer and test transitions as
 DataFrames (angles' targets unwrapped as in ``Dataset.transitions``).
 """
 
@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from symid.data import wrap_angle
+from symid.systems import TrackingGains, make, track
 
 
 # ------------------------------------------------------------------ the mobile robot
@@ -75,8 +76,6 @@ def teleoperation(system, rng, n_samples: int = 1000, hold=(1.0, 3.0), speed: fl
     X : ndarray of shape (n_samples + 1, 6)
     U : ndarray of shape (n_samples, 4)
     """
-    from symid.systems import TrackingGains, track
-
     gains = TrackingGains(kp=0.0, kd=1.0, kz=0.0, k_yaw=1.5)
     bounds = np.asarray(system.input_bounds, float)
     X = np.zeros((n_samples + 1, system.n_states))
@@ -135,13 +134,11 @@ def problem_data(problem, seed: int = 0):
     Parameters
     ----------
     problem : SelectionProblem
-        A problem of :mod:`symid.experiments._sampling_study` (its ``name``, ``system``,
+        A problem of :mod:`symid.studies.sample_selection` (its ``name``, ``system``,
         ``n_buffer``, ``n_test``, ``data_seed`` and ``options`` are read).
     seed : int, default=0
         Seeds the data when the problem has no ``data_seed``.
     """
-    from symid.systems import make
-
     system = make(problem.system)
     seed = seed if problem.data_seed is None else problem.data_seed
     rng = np.random.default_rng(seed)
