@@ -46,7 +46,7 @@ from scipy.optimize import curve_fit
 
 from symid.expr import LinearModel
 from symid.sr import SNGPRegressor, tune_constants, tune_model
-from symid.sr._constants import stable_lstsq
+from symid.sr.core._constants import stable_lstsq
 
 
 @dataclass(frozen=True)

@@ -91,22 +91,24 @@ def _data(seed=0):
 
 
 def _sngp_seconds_per_generation(margin, seed):
-    from symid.sr._search import SNGPConfig, run_sngp
+    from symid.sr.sngp._config import SNGPConfig
+    from symid.sr.sngp._search import run_sngp
 
     X, y = _data()
     codes = tuple(FUNCTIONS[n].opcode for n in SEARCH_SET)
-    cfg = SNGPConfig(opcodes=codes, n_epochs=8, epoch_length=2000, stall_epochs=100,
+    cfg = SNGPConfig.build(opcodes=codes, n_epochs=8, epoch_length=2000, stall_epochs=100,
                      domain_margin=margin)
     r = run_sngp(X, y, ["a", "b"], cfg, np.random.default_rng(seed))
     return r.seconds / r.n_generations
 
 
 def _mggp_seconds_per_generation(margin, seed):
-    from symid.sr._mggp_search import MGGPConfig, run_mggp
+    from symid.sr.mggp._config import MGGPConfig
+    from symid.sr.mggp._search import run_mggp
 
     X, y = _data()
     codes = tuple(FUNCTIONS[n].opcode for n in SEARCH_SET)
-    cfg = MGGPConfig(opcodes=codes, n_generations=60, stall_generations=1000,
+    cfg = MGGPConfig.build(opcodes=codes, n_generations=60, stall_generations=1000,
                      exact_generations=0, domain_margin=margin)
     r = run_mggp(X, y, ["a", "b"], cfg, np.random.default_rng(seed))
     return r.seconds / r.n_generations
@@ -117,7 +119,7 @@ def _bosngp_seconds(margin, seed):
 
     from symid.prior import ConstraintSamples
     from symid.sr import BOSNGPRegressor
-    from symid.sr._bosngp_search import run_bosngp
+    from symid.sr.bosngp._search import run_bosngp
 
     X, y = _data()
     est = BOSNGPRegressor(functions=SEARCH_SET, n_models=10, n_generations=10,

@@ -34,7 +34,7 @@ class PrivateImport:
 
     file: str          # relative to symid/
     line: int
-    target: str        # "symid.sr._front:build_front"
+    target: str        # "symid.sr.core._front:build_front"
 
     def key(self) -> str:
         """``file -> target`` (no line number: stable while code moves inside a file)."""

@@ -64,13 +64,15 @@ import symid
 from symid.expr import _opcodes as oc
 from symid.expr import resolve_functions
 from symid.expr._kernels import run_program
-from symid.sr import _local_search as ls
-from symid.sr import _mggp_kernels as mk
-from symid.sr._mggp import MGGPRegressor
-from symid.sr._mggp_search import MGGPConfig, _new_cache, _Population
-from symid.sr._population import A0, A1, OP
-from symid.sr._search import SNGPConfig
-from symid.sr._search import _Population as SNGPPopulation
+from symid.sr.core._population import A0, A1, OP
+from symid.sr.mggp import _evaluation as gene_cache
+from symid.sr.mggp import _layout as layout
+from symid.sr.mggp._config import MGGPConfig
+from symid.sr.mggp._estimator import MGGPRegressor
+from symid.sr.mggp._search import _new_cache, _Population
+from symid.sr.sngp import _kernels as ls
+from symid.sr.sngp._config import SNGPConfig
+from symid.sr.sngp._search import _Population as SNGPPopulation
 from symid.systems import make
 
 OPCODES = tuple(f.opcode for f in resolve_functions(("+", "-", "*", "sin", "cos")))
@@ -157,7 +159,7 @@ def hard_problem(n: int, rng: np.random.Generator):
 
 
 def sngp_population(X, y, rng):
-    cfg = SNGPConfig(opcodes=OPCODES, population_size=400, max_depth=7, n_features=10,
+    cfg = SNGPConfig.build(opcodes=OPCODES, population_size=400, max_depth=7, n_features=10,
                      epoch_length=1000, n_epochs=1000)
     pop = SNGPPopulation(X, y, cfg)
     pop.reset(rng)
@@ -167,7 +169,7 @@ def sngp_population(X, y, rng):
 
 def mggp_population(X, y, rng, warm: int = 5):
     d = MGGPRegressor().get_params()
-    cfg = MGGPConfig(opcodes=OPCODES, max_genes=d["max_genes"], max_depth=d["max_depth"],
+    cfg = MGGPConfig.build(opcodes=OPCODES, max_genes=d["max_genes"], max_depth=d["max_depth"],
                      population_size=d["population_size"],
                      tournament_size=d["tournament_size"], elite_fraction=d["elite_fraction"])
     pop = _Population(X, y, cfg)
@@ -191,13 +193,13 @@ def mggp_generation(pop, rng):
     t0 = time.perf_counter()
     pop.breed(rng)
     pop.reserve(nxt)
-    e0 = int(pop.counters[mk.N_EVALS])
+    e0 = int(pop.counters[layout.N_EVALS])
     t1 = time.perf_counter()
     pop.evaluate(nxt)
     t2 = time.perf_counter()
     pop.fit(nxt)
     pop.pops.reverse()
-    return time.perf_counter() - t0, t2 - t1, int(pop.counters[mk.N_EVALS]) - e0
+    return time.perf_counter() - t0, t2 - t1, int(pop.counters[layout.N_EVALS]) - e0
 
 
 def mggp_generations(pop, rng, min_seconds):
@@ -254,7 +256,7 @@ def mggp_sweep_rate(pop, X, genes, min_seconds=0.02) -> float:
     ops, a0, a1 = genes_program(genes)
     n_func = int(np.sum(ops >= oc.FIRST_FUNCTION)) + sum(len(g[0]) == 1 for g in genes)
     Xc = np.array(X, dtype=np.float64, order="C", copy=True)
-    return _sweep(ops, a0, a1, np.asarray(pop.config.constants, dtype=np.float64), Xc,
+    return _sweep(ops, a0, a1, np.asarray(pop.config.space.constants, dtype=np.float64), Xc,
                   n_func, min_seconds)
 
 
@@ -266,22 +268,22 @@ def mggp_kernel_sweep(pop, min_seconds=0.02):
     code, meta, rmse = pop.cur
     G, n_samples = code.shape[1], pop.XT.shape[1]
     template = meta.copy()
-    template[:, mk.IDIRTY] = 1
-    template[:, mk.LEN + G:mk.LEN + 2 * G] = -1
+    template[:, layout.IDIRTY] = 1
+    template[:, layout.LEN + G:layout.LEN + 2 * G] = -1
     empty = (code, np.zeros_like(meta), rmse)
-    cache = _new_cache(int(meta[:, mk.NGEN].sum()) + 1, n_samples, code.shape[3])
+    cache = _new_cache(int(meta[:, layout.NGEN].sum()) + 1, n_samples, code.shape[3])
     evals, seconds, reps = 0, 0.0, 0
     while seconds < min_seconds or reps == 0:
         reps += 1
-        mk.sweep(cache, empty, 0)
-        trial, e0 = (code.copy(), template.copy(), rmse.copy()), int(cache[7][mk.N_EVALS])
+        gene_cache.sweep(cache, empty, 0)
+        trial, e0 = (code.copy(), template.copy(), rmse.copy()), int(cache[7][layout.N_EVALS])
         t0 = time.perf_counter()
-        mk.evaluate_offspring(trial, cache, pop.XT, pop.CT, pop.yc, pop.scratch, pop.isc,
+        gene_cache.evaluate_offspring(trial, cache, pop.XT, pop.CT, pop.yc, pop.scratch, pop.isc,
                               pop.dom)
         seconds += time.perf_counter() - t0
-        evals += int(cache[7][mk.N_EVALS]) - e0
-    rows = np.flatnonzero(cache[3][:, mk.CLEN] > 0)
-    genes = [(cache[2][c, 0, :cache[3][c, mk.CLEN]], cache[2][c, 1, :cache[3][c, mk.CLEN]])
+        evals += int(cache[7][layout.N_EVALS]) - e0
+    rows = np.flatnonzero(cache[3][:, layout.CLEN] > 0)
+    genes = [(cache[2][c, 0, :cache[3][c, layout.CLEN]], cache[2][c, 1, :cache[3][c, layout.CLEN]])
              for c in rows]
     return evals / seconds, genes
 
@@ -303,8 +305,8 @@ def throughput_one(n: int, repeats: int, seed: int) -> dict:
     out = {"n_samples": n, **{k: float(np.median(c)) for k, c in zip(names, cols, strict=True)}}
     for key, (num, den), _ in RATIOS:
         out[key] = float(np.median(cols[names.index(num)] / cols[names.index(den)]))
-    out["cache_hits"] = int(mggp.counters[mk.N_HITS])
-    out["cache_misses"] = int(mggp.counters[mk.N_MISSES])
+    out["cache_hits"] = int(mggp.counters[layout.N_HITS])
+    out["cache_misses"] = int(mggp.counters[layout.N_MISSES])
     return out
 
 

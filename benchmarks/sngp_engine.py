@@ -82,10 +82,11 @@ import symid  # noqa: E402
 from symid import SNGPRegressor  # noqa: E402
 from symid.expr import resolve_functions  # noqa: E402
 from symid.expr._kernels import run_program  # noqa: E402
-from symid.sr import _local_search as ls  # noqa: E402
-from symid.sr._lstsq import solve, update_gram_row  # noqa: E402
-from symid.sr._population import A0, A1, OP, STALE  # noqa: E402
-from symid.sr._search import SNGPConfig, _Population, run_sngp  # noqa: E402
+from symid.sr.core._lstsq import solve, update_gram_row  # noqa: E402
+from symid.sr.core._population import A0, A1, OP, STALE  # noqa: E402
+from symid.sr.sngp import _kernels as ls  # noqa: E402
+from symid.sr.sngp._config import SNGPConfig  # noqa: E402
+from symid.sr.sngp._search import _Population, run_sngp  # noqa: E402
 
 FUNCTIONS = ("+", "-", "*", "sin", "cos")
 OPCODES = tuple(f.opcode for f in resolve_functions(FUNCTIONS))
@@ -160,7 +161,7 @@ def hard_problem(n: int, rng: np.random.Generator):
 
 
 def search_config(population_size=POPULATION, n_epochs=30) -> SNGPConfig:
-    return SNGPConfig(opcodes=OPCODES, population_size=population_size, max_depth=7,
+    return SNGPConfig.build(opcodes=OPCODES, population_size=population_size, max_depth=7,
                       n_features=10, epoch_length=EPOCH_LENGTH, n_epochs=n_epochs)
 
 

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from symid.sr import MGGPRegressor, SNGPRegressor
-from symid.sr import _auto_terms as A
+from symid.sr.core import _auto_terms as A
 from symid.systems import make
 
 ENGINES = [(SNGPRegressor, "n_features"), (MGGPRegressor, "max_genes")]

@@ -16,8 +16,9 @@ from symid.prior import (
     Symmetric,
     data_bounds,
 )
-from symid.sr import BOSNGPRegressor, SNGPRegressor, _nsga
-from symid.sr._bosngp_search import BOConfig
+from symid.sr import BOSNGPRegressor, SNGPRegressor
+from symid.sr.bosngp._config import BOConfig
+from symid.sr.core import _nsga
 
 SMALL = {"population_size": 40, "n_models": 10, "n_iterations": 10, "n_generations": 6,
          "n_mixing_generations": 4, "functions": ("+", "-", "*", "sin", "cos")}

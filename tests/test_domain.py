@@ -136,7 +136,8 @@ def test_the_quadcopter_velocity_model_has_no_tan_pole_in_its_training_box(seed)
 
 def test_the_check_can_be_turned_off_and_then_poles_are_found():
     # the search with the check off: the fit uses a feature with a pole in the box
-    from symid.sr._search import SNGPConfig, run_sngp
+    from symid.sr.sngp._config import SNGPConfig
+    from symid.sr.sngp._search import run_sngp
 
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, (60, 1))
@@ -145,7 +146,7 @@ def test_the_check_can_be_turned_off_and_then_poles_are_found():
     box = training_box(X)
     unsafe = []
     for margin in (None, 0.1):
-        config = SNGPConfig(opcodes=codes, population_size=60, n_epochs=4, epoch_length=400,
+        config = SNGPConfig.build(opcodes=codes, population_size=60, n_epochs=4, epoch_length=400,
                             domain_margin=margin)
         result = run_sngp(X, y, ["a"], config, np.random.default_rng(1))
         unsafe.append(any(not feature_safe(t, ["a"], *box) for t in result.features))

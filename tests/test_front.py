@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from symid import MGGPRegressor, SNGPRegressor
-from symid.sr import _front
+from symid.sr.core import _front as _front
 
 SMALL = dict(population_size=60, n_epochs=4, epoch_length=300)
 SEARCH = dict(population_size=200, n_epochs=10, epoch_length=1000)

@@ -154,14 +154,14 @@ def _violations(unit, source):
 
 @pytest.mark.parametrize(("unit", "source", "bad"), [
     ("expr", "import symid.sr", ["sr"]),
-    ("expr", "from symid.sr._search import run_sngp", ["sr"]),
+    ("expr", "from symid.sr.sngp._search import run_sngp", ["sr"]),
     ("expr", "from symid import sr", ["sr"]),
     ("expr", "def f():\n    from symid import SNGPRegressor", ["data", "dynamics", "sr"]),
     ("expr", "from symid.expr import _tree\nfrom symid._utils import _params", []),
     ("expr", "from symid import __version__", ["data", "dynamics", "sr"]),
     ("expr", "from symid._version import __version__", []),
     ("sr", "from symid.expr import parse", []),
-    ("prior", "import symid.sr._search", ["sr"]),
+    ("prior", "import symid.sr.sngp._search", ["sr"]),
     ("systems", "from symid.integrate import rk4", []),
     ("systems", "from symid.expr import parse", ["expr"]),
     ("experiments", "from symid.sr import SNGPRegressor", []),
@@ -248,3 +248,25 @@ def test_no_import_cycles_between_modules():
 def test_the_cycle_finder_finds_one():
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": set()}) is None
+
+
+# ---------------------------------------------------------- inside symid.sr
+SR_LAYERS = {"core": set(), "sngp": {"core"}, "mggp": {"core"}, "bosngp": {"core", "sngp"}}
+"""What each part of ``symid.sr`` may import of the others: the shared core knows no
+engine; BOSNGP runs SNGP's mutation kernels with its own acceptance."""
+
+
+@pytest.mark.parametrize("part", sorted(SR_LAYERS))
+def test_sr_engines_share_only_the_core(part):
+    bad = []
+    for path in sorted((ROOT / "sr" / part).rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                parts = node.module.split(".")
+                if parts[:2] == ["symid", "sr"]:
+                    other = parts[2] if len(parts) > 2 else None
+                    if other in SR_LAYERS and other != part and other not in SR_LAYERS[part]:
+                        bad.append(f"{path.name}:{node.lineno} imports symid.sr.{other}")
+                    if other is None:
+                        bad.append(f"{path.name}:{node.lineno} imports the symid.sr package")
+    assert not bad, "; ".join(bad)

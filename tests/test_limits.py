@@ -7,8 +7,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from symid.expr import compile_trees
-from symid.sr import BOSNGPRegressor, MGGPRegressor, SNGPRegressor, _budget, _memory, _working_set
-from symid.sr._budget import Cadence, Deadline
+from symid.sr import BOSNGPRegressor, MGGPRegressor, SNGPRegressor
+from symid.sr.core import _budget, _memory, _working_set
+from symid.sr.core._budget import Cadence, Deadline
 
 SMALL = {
     SNGPRegressor: {"population_size": 40, "n_epochs": 3, "epoch_length": 100},

@@ -12,9 +12,10 @@ import symid
 from symid import LinearModel
 from symid.expr import compile_trees, resolve_functions
 from symid.sr import FitInterrupted
-from symid.sr import _mggp_kernels as mk
-from symid.sr._mggp import MGGPRegressor
-from symid.sr._mggp_search import MGGPConfig, _Population, gene_tree, run_mggp
+from symid.sr.mggp import _layout as layout
+from symid.sr.mggp._config import MGGPConfig
+from symid.sr.mggp._estimator import MGGPRegressor
+from symid.sr.mggp._search import _Population, gene_tree, run_mggp
 from symid.systems import make
 from symid.testing import check_sr_estimator
 
@@ -120,7 +121,7 @@ def test_restarts_do_not_depend_on_n_jobs():
 # ------------------------------------------------------------ engine invariants
 def test_cached_columns_equal_the_compiled_trees_and_unchanged_genes_are_reused():
     X, y = _problem(noise=0.1, n=50)
-    config = MGGPConfig(opcodes=OPCODES, population_size=80, max_depth=5)
+    config = MGGPConfig.build(opcodes=OPCODES, population_size=80, max_depth=5)
     pop = _Population(X, y, config)
     rng = np.random.default_rng(1)
     pop.reset(rng)
@@ -129,18 +130,18 @@ def test_cached_columns_equal_the_compiled_trees_and_unchanged_genes_are_reused(
     trees, rows = [], []
     for p in range(config.population_size):
         for ops, args, row in pop.genes(p):
-            trees.append(gene_tree(ops, args, config.constants, ["a", "b", "c"]))
+            trees.append(gene_tree(ops, args, config.space.constants, ["a", "b", "c"]))
             rows.append(row)
-            assert trees[-1].depth <= config.max_depth and trees[-1].size == len(ops)
+            assert trees[-1].depth <= config.space.max_depth and trees[-1].size == len(ops)
     expected = compile_trees(trees, ["a", "b", "c"]).evaluate(X)
     np.testing.assert_array_equal(pop.cache[0][rows], expected)   # bit for bit
-    assert np.all(pop.cache[1][rows, mk.OK] == 1.0)  # no constant or non-finite gene kept
+    assert np.all(pop.cache[1][rows, layout.OK] == 1.0)  # no constant or non-finite gene kept
     assert len(set(trees)) == len(set(rows))         # one cache row per distinct gene
     # a child differs from its parents in one gene at most: only those are evaluated
-    misses, hits = pop.counters[mk.N_MISSES], pop.counters[mk.N_HITS]
+    misses, hits = pop.counters[layout.N_MISSES], pop.counters[layout.N_HITS]
     pop.generation(rng)
-    assert pop.counters[mk.N_MISSES] - misses <= config.population_size - pop.n_elite
-    assert pop.counters[mk.N_HITS] > hits
+    assert pop.counters[layout.N_MISSES] - misses <= config.population_size - pop.n_elite
+    assert pop.counters[layout.N_HITS] > hits
 
 
 @pytest.mark.parametrize("operator, rates", [
@@ -150,28 +151,28 @@ def test_cached_columns_equal_the_compiled_trees_and_unchanged_genes_are_reused(
     ("point mutation", {"p_crossover": 0.0, "p_subtree": 0.0})])
 def test_each_operator_changes_at_most_what_it_should(operator, rates):
     X, y = _problem(noise=0.1)
-    config = MGGPConfig(opcodes=OPCODES, population_size=60, max_genes=3, **rates)
+    config = MGGPConfig.build(opcodes=OPCODES, population_size=60, max_genes=3, **rates)
     pop = _Population(X, y, config)
     rng = np.random.default_rng(2)
     pop.reset(rng)
     pop.generation(rng)
-    before = {gene_tree(o, a, config.constants, "abc") for p in range(60)
+    before = {gene_tree(o, a, config.space.constants, "abc") for p in range(60)
               for o, a, _ in pop.genes(p)}
     pop.breed(rng)
     child = pop.pops[1]
-    changed = child[1][:, mk.LEN + 3:mk.LEN + 6] < 0            # genes waiting for a column
-    changed &= np.arange(3) < child[1][:, [mk.NGEN]]
-    assert child[1][:, mk.NGEN].max() <= 3
+    changed = child[1][:, layout.LEN + 3:layout.LEN + 6] < 0            # genes waiting for a column
+    changed &= np.arange(3) < child[1][:, [layout.NGEN]]
+    assert child[1][:, layout.NGEN].max() <= 3
     if operator == "high-level crossover":                     # whole genes move, none change
         assert not changed.any()
     else:                                                      # one gene per child at most
         assert changed.sum(axis=1).max() == 1 and changed.any()
     pop.settle(child)
     pop.pops.reverse()
-    after = {gene_tree(o, a, config.constants, "abc") for p in range(60)
+    after = {gene_tree(o, a, config.space.constants, "abc") for p in range(60)
              for o, a, _ in pop.genes(p)}
     assert (after <= before) == (operator == "high-level crossover")
-    assert all(t.depth <= config.max_depth for t in after)
+    assert all(t.depth <= config.space.max_depth for t in after)
 
 
 def test_max_depth_and_max_genes_are_respected():
@@ -242,7 +243,7 @@ def test_interrupt_keeps_the_best_model_so_far(monkeypatch):
         if gen == 3:
             raise KeyboardInterrupt
 
-    config = MGGPConfig(opcodes=OPCODES, population_size=60, n_generations=20)
+    config = MGGPConfig.build(opcodes=OPCODES, population_size=60, n_generations=20)
     result = run_mggp(X, y, ["a", "b", "c"], config, np.random.default_rng(0), progress)
     assert result.stopped_by == "interrupted" and len(result.history) == len(calls) == 3
     assert result.rmse <= result.history[-1] * (1 + 1e-9) + 1e-12 < np.std(y)

@@ -11,9 +11,9 @@ from symid.expr import FUNCTIONS, Call, LinearModel, Var, parse
 from symid.expr import _opcodes as oc
 from symid.expr._kernels import apply_op, run_program
 from symid.sr import SNGPConfig, run_sngp
-from symid.sr import _local_search as ls
-from symid.sr._lstsq import solve
-from symid.sr._population import (
+from symid.sr.core._final import finalize, lstsq_fit
+from symid.sr.core._lstsq import solve
+from symid.sr.core._population import (
     A0,
     A1,
     CONE,
@@ -25,7 +25,8 @@ from symid.sr._population import (
     evaluate_all,
     refresh,
 )
-from symid.sr._search import _Population, finalize, lstsq_fit
+from symid.sr.sngp import _kernels as ls
+from symid.sr.sngp._search import _Population
 
 N_SAMPLES, N_VARS = 20, 3
 VARIABLES = ["a", "b", "c"]
@@ -199,7 +200,7 @@ def problems(draw, constant_sets=CONSTANT_SETS):
 
 
 def _build(p):
-    config = SNGPConfig(
+    config = SNGPConfig.build(
         opcodes=tuple(FUNCTIONS[f].opcode for f in p["functions"]),
         **{k: p[k] for k in ("constants", "n_features", "max_depth", "population_size",
                              "epoch_length", "p_feature", "p_cone", "p_terminal")})
@@ -212,14 +213,14 @@ def _build(p):
 def test_population_invariants_hold_after_any_epochs(problem):
     config, X, y, epochs, rng = _build(problem)
     pop = _Population(X, y, config)
-    func_ops = set(config.opcodes)
+    func_ops = set(config.space.opcodes)
     pop.reset(rng)
-    check_invariants(pop, y, func_ops, config.max_depth)
+    check_invariants(pop, y, func_ops, config.space.max_depth)
     terminals = pop.nodes[:, : pop.n_terminals].copy()
     previous = pop.key
     for fresh in epochs:
         pop.epoch(rng, fresh=fresh)
-        check_invariants(pop, y, func_ops, config.max_depth)
+        check_invariants(pop, y, func_ops, config.space.max_depth)
         np.testing.assert_array_equal(pop.nodes[:, : pop.n_terminals], terminals)
         assert pop.key <= previous          # first improvement: never worse
         previous = pop.key
@@ -235,9 +236,9 @@ def test_reset_after_epochs_gives_a_consistent_population(problem):
     for fresh in epochs:
         pop.epoch(rng, fresh=fresh)
     pop.reset(rng)
-    check_invariants(pop, y, set(config.opcodes), config.max_depth)
+    check_invariants(pop, y, set(config.space.opcodes), config.space.max_depth)
     pop.epoch(rng, fresh=True)
-    check_invariants(pop, y, set(config.opcodes), config.max_depth)
+    check_invariants(pop, y, set(config.space.opcodes), config.space.max_depth)
 
 
 @settings(max_examples=25, deadline=None)
@@ -265,7 +266,7 @@ def test_run_history_is_non_increasing_and_result_consistent(problem, n_epochs, 
     # within which finalize may drop features
     assert result.rmse <= history[-1] + 2e-10 * scale + 1e-12 * scale, (result.rmse, history)
     assert result.complexity == sum(f.size for f in result.features)
-    assert all(f.depth <= config.max_depth for f in result.features)
+    assert all(f.depth <= config.space.max_depth for f in result.features)
     assert len(result.features) <= config.n_features
     assert len(set(result.features)) == len(result.features)
     # an exact fit is followed by one polishing epoch, which records no history entry
@@ -275,7 +276,7 @@ def test_run_history_is_non_increasing_and_result_consistent(problem, n_epochs, 
 
 def test_exact_target_is_found_and_stops_early():
     X, y = _data(0, "exact", False)
-    config = SNGPConfig(opcodes=(oc.ADD, oc.MUL), population_size=50, n_epochs=20,
+    config = SNGPConfig.build(opcodes=(oc.ADD, oc.MUL), population_size=50, n_epochs=20,
                         epoch_length=500)
     result = run_sngp(X, y, VARIABLES, config, np.random.default_rng(0))
     assert result.stopped_by == "exact_fit"
@@ -285,7 +286,7 @@ def test_exact_target_is_found_and_stops_early():
 
 def test_max_depth_one_is_respected():
     X, y = _data(1, "smooth", False)
-    config = SNGPConfig(opcodes=(oc.ADD, oc.SIN), max_depth=1, population_size=20,
+    config = SNGPConfig.build(opcodes=(oc.ADD, oc.SIN), max_depth=1, population_size=20,
                         epoch_length=200)
     rng = np.random.default_rng(0)
     pop = _Population(X, y, config)
@@ -320,7 +321,7 @@ def test_final_refit_is_as_good_as_the_equilibrated_fit(case):
 def test_search_rmse_matches_equilibrated_fit_on_badly_scaled_features():
     # the search's own least squares (Cholesky of the equilibrated Gram matrix) is fine
     for _, y, features in _refit_cases():
-        config = SNGPConfig(opcodes=(oc.EXP,), n_features=len(features), population_size=1)
+        config = SNGPConfig.build(opcodes=(oc.EXP,), n_features=len(features), population_size=1)
         X = np.column_stack(list(features.values()))
         pop = _Population(X, y, config)
         pop.reset(np.random.default_rng(0))
@@ -345,7 +346,7 @@ def test_search_rmse_is_accurate_to_the_objective_quantum(case):
         X, y = _data(0, "exact", True)
         _, b, c = X.T
         columns = np.column_stack([np.log(np.abs(710.0 + c)), np.exp(b), b - c - 710.0])
-    config = SNGPConfig(opcodes=(oc.SQRT,), n_features=3, population_size=1)
+    config = SNGPConfig.build(opcodes=(oc.SQRT,), n_features=3, population_size=1)
     pop = _Population(columns, y, config)
     pop.reset(np.random.default_rng(0))
     pop.feat[:] = [0, 1, 2]
@@ -375,7 +376,7 @@ def _offset_columns(case):
 def _fit_columns(columns, y):
     """The search's least squares with the columns themselves as the features."""
     n = columns.shape[1]
-    pop = _Population(columns, y, SNGPConfig(opcodes=(oc.ADD,), n_features=n,
+    pop = _Population(columns, y, SNGPConfig.build(opcodes=(oc.ADD,), n_features=n,
                                              population_size=1))
     pop.reset(np.random.default_rng(0))
     pop.feat[:] = np.arange(n)

@@ -9,7 +9,7 @@ from numba import njit
 from rich.console import Console
 
 import symid.cli._progress as cli_progress
-import symid.sr._progress as sr_progress
+import symid.sr.core._progress as sr_progress
 from symid.cli import main
 from symid.sr import SNGPRegressor
 

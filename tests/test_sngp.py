@@ -219,7 +219,7 @@ def test_interrupt_keeps_the_best_model_so_far():
         if epoch == 2:
             raise KeyboardInterrupt
 
-    config = SNGPConfig(opcodes=tuple(f.opcode for f in resolve_functions("+,-,*,sin,cos")),
+    config = SNGPConfig.build(opcodes=tuple(f.opcode for f in resolve_functions("+,-,*,sin,cos")),
                         population_size=60, n_epochs=10, epoch_length=300)
     result = run_sngp(X, y, ["a", "b"], config, np.random.default_rng(0), progress)
     assert result.stopped_by == "interrupted"

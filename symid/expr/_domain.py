@@ -19,7 +19,7 @@ measures how often the enclosure rejects a safe feature, against dense sampling.
 The box is the training inputs' span plus a margin (:func:`training_box`, default
 10 % of each input's range on each side; an input of one sign keeps it).  The SNGP
 engine carries every population node's enclosure beside its cached values
-(:mod:`symid.sr._population`).
+(:mod:`symid.sr.core._population`).
 """
 
 from __future__ import annotations

@@ -24,14 +24,16 @@ _STAMP = "symid-kernels.sha256"
 
 
 def _sources(root: Path) -> list[Path]:
-    return sorted(p for pkg in _PACKAGES for p in (root / pkg).glob("*.py"))
+    """The compiled packages' modules, subpackages included (an engine's kernels)."""
+    return sorted(p for pkg in _PACKAGES for p in (root / pkg).rglob("*.py")
+                  if "__pycache__" not in p.parts)
 
 
 def source_hash(root: Path) -> str:
     """SHA-256 over the compiled packages' sources (names and bytes)."""
     digest = hashlib.sha256()
     for path in _sources(root):
-        digest.update(path.name.encode())
+        digest.update(path.relative_to(root).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 
@@ -52,7 +54,7 @@ def ensure_fresh_cache(root: Path | None = None) -> bool:
             return False
         removed = False
         for pkg in _PACKAGES:
-            for cached in (root / pkg / "__pycache__").glob("*.nb[ic]"):
+            for cached in (root / pkg).rglob("__pycache__/*.nb[ic]"):
                 cached.unlink(missing_ok=True)
                 removed = True
         stamp.parent.mkdir(exist_ok=True)

@@ -70,7 +70,7 @@ class MultiOutputSR(RegressorMixin, BaseEstimator):
     def _base(self):
         if self.estimator is not None:
             return self.estimator
-        from symid.sr._sngp import SNGPRegressor
+        from symid.sr.sngp._estimator import SNGPRegressor
 
         return SNGPRegressor()
 

@@ -4,7 +4,7 @@ The SNGP and MGGP populations share one fixed set of constant terminals (0.5, 1,
 a tuned constant cannot go back into the population.  Instead a run keeps an archive of
 elites -- the model a restart ends with, before its population is replaced, and the
 run's best -- and when the search ends, each elite is refitted (:func:`finalize`), its
-constants are tuned (:func:`symid.sr._constants.tune_constants`), and the best tuned
+constants are tuned (:func:`symid.sr.core._constants.tune_constants`), and the best tuned
 model (quantised training RMSE, then complexity) is the run's result.  The run's best
 model is tuned with each of its features alone and with its 2- and 3-feature
 backward-stepwise submodels too: a single tuned feature can be an exact model that the
@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from symid.expr import compile_trees
-from symid.sr._constants import stable_lstsq, tune_constants
+from symid.sr.core._constants import stable_lstsq, tune_constants
 
 MAX_ELITES = 2
 """Most restart elites tuned at the end of a run (the best by untuned RMSE)."""
@@ -69,7 +69,7 @@ def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, f
     fixed : set of Expr
         Prior-feature trees ``finalize`` keeps.
     finalize : callable
-        :func:`symid.sr._search.finalize`.
+        :func:`symid.sr.core._final.finalize`.
     time_left : callable or None
         Seconds left in the run's budget for tuning; a candidate is tuned only while
         some are left.

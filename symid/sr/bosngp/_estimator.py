@@ -19,28 +19,29 @@ from symid.expr import (
     LinearModel,
     compile_trees,
     plan_printing,
-    resolve_functions,
     sanitize_names,
     training_box,
 )
 from symid.prior import ConstraintSamples, PriorKnowledge, data_bounds
-from symid.sr import _nsga
-from symid.sr._bosngp_search import BOConfig, BOResult, RawCandidate, run_bosngp
-from symid.sr._budget import Deadline
-from symid.sr._checks import check_constants, check_functions
-from symid.sr._domain_check import safe_candidates
-from symid.sr._front import front_row
-from symid.sr._interrupt import FitInterrupted
-from symid.sr._memory import check_memory
-from symid.sr._prior_features import (
+from symid.sr.bosngp._config import BOConfig, BOResult, RawCandidate
+from symid.sr.bosngp._search import run_bosngp
+from symid.sr.core import _nsga as _nsga
+from symid.sr.core._budget import Deadline
+from symid.sr.core._checks import check_constants, check_functions
+from symid.sr.core._domain_check import safe_candidates
+from symid.sr.core._front import front_row
+from symid.sr.core._interrupt import FitInterrupted
+from symid.sr.core._memory import check_memory
+from symid.sr.core._prior_features import (
     as_prior_features,
     check_prior_features,
     prior_columns,
     substitute,
 )
-from symid.sr._progress import epoch_progress
-from symid.sr._restart_fit import plain as _plain
-from symid.sr._working_set import BO_SEARCH_SAMPLES, check_search_samples, working_rows
+from symid.sr.core._progress import epoch_progress
+from symid.sr.core._restart_fit import plain as _plain
+from symid.sr.core._space import search_space
+from symid.sr.core._working_set import BO_SEARCH_SAMPLES, check_search_samples, working_rows
 
 PAPER_GENERATIONS = {1: (100, 0), 2: (50, 50)}
 """``(G_I, G_II)`` of BOSNGP-1p and -2p (Kubalik, Derner & Babuska 2021, Sec. 5.4)."""
@@ -292,10 +293,10 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         ys = y
         rows = working_rows(Xs.shape[0], self.max_search_samples, run_rng)
         if rows is not None:
-            if config.domain_margin is not None:   # the box of all the rows
-                box = training_box(Xs, config.domain_margin)
-                config = replace(config, domain_box=tuple(tuple(map(float, side))
-                                                          for side in box))
+            if config.space.domain_margin is not None:   # the box of all the rows
+                box = training_box(Xs, config.space.domain_margin)
+                config = config.with_space(domain_box=tuple(tuple(map(float, side))
+                                                     for side in box))
             Xs, ys = Xs[rows], y[rows]
         self._check_memory(config, Xs.shape, stacked.points.shape[0])
         with epoch_progress(self.verbose, config.n_generations + config.n_mixing_generations,
@@ -306,11 +307,11 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         """Raise before allocating when the run would not fit in memory."""
         n_rows, n_vars = shape
         cols = n_rows + n_cons
-        n_nodes = n_vars + len(config.constants) + (config.population_size
-                                                    if config.max_depth > 1 else 0)
+        n_nodes = n_vars + len(config.space.constants) + (config.population_size
+                                                    if config.space.max_depth > 1 else 0)
         n_workers = max(1, min(config.n_jobs, config.n_models))
         per_row = (n_nodes * (2 * config.n_models + 1) + n_workers * (min(n_nodes, 128) + 2)
-                   + config.n_models * (config.n_features + config.n_fixed) + n_vars)
+                   + config.n_models * (config.n_features + config.space.n_fixed) + n_vars)
         check_memory(type(self).__name__, 8.0 * cols * per_row,
                      f"{2 * config.n_models} SNGP populations of {n_nodes} nodes on {n_rows} "
                      f"rows and {n_cons} constraint points",
@@ -333,14 +334,12 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
                 f"use at most {n_features} feature(s)", UserWarning, stacklevel=3)
         g1, g2 = self._generations()
         return BOConfig(
-            opcodes=tuple(f.opcode for f in resolve_functions(self.functions)),
-            constants=tuple(float(c) for c in np.asarray(self.constants, float).reshape(-1)),
-            n_features=n_features, n_fixed=n_prior, max_depth=self.max_depth,
-            population_size=self.population_size, n_models=self.n_models,
+            space=search_space(self.functions, self.constants, self.max_depth, n_prior,
+                               self.domain_margin),
+            n_features=n_features, population_size=self.population_size, n_models=self.n_models,
             ancestor_limit=self.ancestor_limit, n_iterations=self.n_iterations,
             n_generations=g1, n_mixing_generations=g2, time_limit=self.time_limit,
             n_jobs=self.n_jobs,
-            domain_margin=None if self.domain_margin is None else float(self.domain_margin),
         )
 
     def _candidate(self, raw: RawCandidate, mapping, variables, target, X, y) -> Candidate:

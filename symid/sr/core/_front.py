@@ -37,7 +37,7 @@ subsets along its own paths, and the forward path over all of them).  The search
 share the fit's ``time_limit`` evenly.
 
 With ``tune_constants`` the constants inside the features of every model of the front
-are tuned on the fit rows (variable projection, :mod:`symid.sr._constants`, at most
+are tuned on the fit rows (variable projection, :mod:`symid.sr.core._constants`, at most
 ``TUNE_EVALUATIONS`` evaluations each); a tuned model takes its subset's place when its
 held-out RMSE is lower, and the front is taken again.  This is where tuning pays on
 noisy data (``exp(-c*t)`` found in 3 of 3 noisy fits instead of 1).
@@ -60,7 +60,8 @@ import numpy as np
 
 from symid._utils._random import check_random_state
 from symid.expr import feature_safe
-from symid.sr._working_set import REFIT_SECONDS_PER_CELL, evaluate_blocks, refine
+from symid.sr.core._final import snap_coefficients
+from symid.sr.core._working_set import REFIT_SECONDS_PER_CELL, evaluate_blocks, refine
 
 VALIDATION_FRACTION = 0.25
 MIN_ROWS = 8
@@ -96,7 +97,7 @@ class FrontEntry:
 def config_terms(config) -> int:
     """The most terms a run's model has (features or genes, prior ones included)."""
     return int(getattr(config, "n_features", 0) or getattr(config, "max_genes", 0)
-               + getattr(config, "n_fixed", 0))
+               + config.space.n_fixed)
 
 
 def front_seconds(n_samples: int, config, n_searches: int = 1) -> float:
@@ -394,7 +395,7 @@ def _safety(variables, box, fixed_trees):
 def _tuned(s: _Scored, trees, X, y, variables, rows, safe, max_depth) -> _Scored:
     """``s`` with the constants inside its features tuned on the fit rows, when that
     keeps them safe and lowers its held-out RMSE (else ``s``)."""
-    from symid.sr._constants import tune_constants  # which imports the search
+    from symid.sr.core._constants import tune_constants  # which imports the search
 
     features = tuple(trees[j] for j in s.subset)
     if not features:
@@ -416,13 +417,11 @@ def _tuned(s: _Scored, trees, X, y, variables, rows, safe, max_depth) -> _Scored
 
 def _entry(s, trees, columns, y, quantum, held_out: bool, X=None, variables=None) -> FrontEntry:
     """A scored subset refitted on all rows."""
-    from symid.sr._search import _snap  # which imports this module's users
-
     features = s.tuned or tuple(trees[j] for j in s.subset)
     cols = (evaluate_blocks(features, variables, X) if s.tuned
             else columns[:, list(s.subset)])
     coef, b0, rmse = refine(cols, y, s.coef, s.b0)
-    coef, b0, rmse = _snap(cols, y, coef, b0, rmse, quantum)
+    coef, b0, rmse = snap_coefficients(cols, y, coef, b0, rmse, quantum)
     return FrontEntry(features, coef, b0, rmse, s.rmse if held_out else np.nan, s.complexity)
 
 

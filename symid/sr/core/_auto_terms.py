@@ -33,10 +33,10 @@ from sklearn.utils import _safe_indexing
 from symid._utils._random import check_random_state
 from symid.expr import compile_trees, training_box
 from symid.expr._domain import unsafe_trees
-from symid.sr._budget import Deadline
-from symid.sr._prior_features import as_prior_features, prior_columns
-from symid.sr._search import QUANTUM_REL, finalize
-from symid.sr._working_set import evaluate_blocks, refit_all_rows, working_rows
+from symid.sr.core._budget import Deadline
+from symid.sr.core._final import QUANTUM_REL, finalize
+from symid.sr.core._prior_features import as_prior_features, prior_columns
+from symid.sr.core._working_set import evaluate_blocks, refit_all_rows, working_rows
 
 AUTO = "auto"
 AUTO_LADDER = (1, 2, 3, 5, 10)

@@ -9,13 +9,14 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_n_jobs
 from symid.expr import DEFAULT_FUNCTIONS
-from symid.sr._auto_terms import check_terms
-from symid.sr._checks import check_bool, check_constants, check_functions
-from symid.sr._front import VALIDATION_FRACTION, check_fraction
-from symid.sr._mggp_search import MGGPConfig, MGGPResult, run_mggp
-from symid.sr._prior_features import check_prior_features
-from symid.sr._restart_fit import RestartFitMixin
-from symid.sr._working_set import SEARCH_SAMPLES, check_search_samples
+from symid.sr.core._auto_terms import check_terms
+from symid.sr.core._checks import check_bool, check_constants, check_functions
+from symid.sr.core._front import VALIDATION_FRACTION, check_fraction
+from symid.sr.core._prior_features import check_prior_features
+from symid.sr.core._restart_fit import RestartFitMixin
+from symid.sr.core._working_set import SEARCH_SAMPLES, check_search_samples
+from symid.sr.mggp._config import MGGPConfig, MGGPResult
+from symid.sr.mggp._search import run_mggp
 
 MAX_DEPTH = 10
 """Largest ``max_depth``: a gene is stored in ``2**max_depth - 1`` slots."""
@@ -93,7 +94,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         from the accuracy--complexity front: the search runs on the other rows, the
         feature subsets of its model along the stepwise paths are scored on the held-out
         rows, and ``model_`` is the smallest one within the noise of the best
-        (:mod:`symid.sr._front`); it is then refitted on all rows.  ``max_genes`` is thus
+        (:mod:`symid.sr.core._front`); it is then refitted on all rows.  ``max_genes`` is thus
         an upper bound.  ``0`` (or fewer than 8 rows) keeps the papers' rule: the search
         sees every row and the model is its whole model.
     tune_constants : bool, default=True
@@ -232,13 +233,12 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(
-            **self._search_set(),
+            space=self._space(n_prior),
             max_genes=self._capped_terms("max_genes", "gene", n_samples, n_prior),
-            max_depth=self.max_depth,
             population_size=self.population_size, n_generations=self.n_generations,
             tournament_size=self.tournament_size, p_pareto=float(self.p_pareto),
             elite_fraction=float(self.elite_fraction), p_crossover=float(self.p_crossover),
-            p_high_level=float(self.p_high_level), n_fixed=n_prior, time_limit=self.time_limit,
+            p_high_level=float(self.p_high_level), time_limit=self.time_limit,
             tune_constants=bool(self.tune_constants),
         )
 
@@ -251,8 +251,8 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     def _search_bytes(config: MGGPConfig, n_rows: int, n_vars: int) -> tuple[float, str]:
         """Estimated bytes of one run on ``n_rows`` rows (the column cache at its
         largest), and what they are."""
-        genes = config.n_fixed + 2 * config.population_size * config.max_genes
-        slots = 2 ** config.max_depth - 1
-        rows = genes + len(config.constants) + n_vars + slots + 2 * config.max_genes + 8
+        genes = config.space.n_fixed + 2 * config.population_size * config.max_genes
+        slots = 2 ** config.space.max_depth - 1
+        rows = genes + len(config.space.constants) + n_vars + slots + 2 * config.max_genes + 8
         code = 2 * config.population_size * config.max_genes * 2 * slots * 4
         return 8.0 * n_rows * rows + code, f"column cache of up to {genes} genes"

@@ -17,7 +17,7 @@ import numpy as np
 
 from symid.expr import Var, compile_trees, training_box
 from symid.expr._domain import MARGIN, unsafe_trees
-from symid.sr._search import lstsq_fit
+from symid.sr.core._final import lstsq_fit
 
 
 def safe_result(result, X, y, variables, prior=(), margin: float | None = MARGIN):

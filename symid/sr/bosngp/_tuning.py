@@ -1,4 +1,4 @@
-"""Compiled core of bi-objective SNGP: domination-aware coefficients and the child search.
+"""Compiled coefficient tuning of bi-objective SNGP: domination-aware least squares.
 
 A model's features are rows of a value matrix whose first ``n_train`` columns are the
 training samples and whose other columns are the constraint points.  Coefficient
@@ -13,47 +13,14 @@ tuning (Kubalik et al. 2021, Sec. 3.5: "uses the concept of domination") is *our
   returned.  The ladder stops early once ``C_c`` is zero (within the quantum) or the
   sum has turned up.  It minimises a strictly increasing function of both objectives over the
   candidates tried, so no candidate tried -- least squares included -- dominates it.
-
-:func:`iterate_child` is lines 11-18 of Algorithm 1: ``I`` single mutations of the
-child's SNGP population, each kept unless the parent or the current child dominates
-the result (objectives quantised as in SNGP; with equal objectives the simpler model
-wins).  The mutation operators and the exact undo are SNGP's
-(:mod:`symid.sr._local_search`); only the acceptance differs.
 """
+
+from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from symid.sr._local_search import (
-    MAX_DEPTH,
-    N_CONE,
-    N_EVALS,
-    N_FIXED,
-    N_TERMINALS,
-    N_VARS,
-    P_CONE,
-    P_FEATURE,
-    P_TERMINAL,
-    _change_node,
-    _propagate_shape,
-    _reevaluate,
-    _undo_shape,
-    _undo_values,
-    undo_bounds,
-)
-from symid.sr._lstsq import CONSTANT_TOL, _cholesky_drop, _cholesky_solve
-from symid.sr._population import (
-    A0,
-    A1,
-    CONE,
-    MARK,
-    OP,
-    SIZE,
-    STALE,
-    compute_cone,
-    randbelow,
-    refresh,
-)
+from symid.sr.core._lstsq import CONSTANT_TOL, _cholesky_drop, _cholesky_solve
 
 _FAST = {"reassoc", "contract"}
 
@@ -320,135 +287,3 @@ def _ladder(values, feat, n_train, yc, params, tw, positive, n_eq, best_t, best_
         if c_c <= params[QUANTUM]:
             break
     return best_t, best_c
-
-
-@njit(cache=True, nogil=True)
-def dominates(a, b, quantum):
-    """Whether objective vector ``a`` dominates ``b`` (quantised; equal: simpler wins)."""
-    at, ac = np.floor(a[C_T] / quantum), np.floor(a[C_C] / quantum)
-    bt, bc = np.floor(b[C_T] / quantum), np.floor(b[C_C] / quantum)
-    if at > bt or ac > bc:
-        return False
-    if at < bt or ac < bc:
-        return True
-    return a[CX] < b[CX]
-
-
-@njit(cache=True, nogil=True)
-def model_complexity(nodes, feat, theta):
-    total = 0
-    for j in range(feat.shape[0]):
-        if theta[j + 1] != 0.0:
-            total += nodes[SIZE, feat[j]]
-    return total
-
-
-@njit(cache=True, nogil=True)
-def evaluate_model(nodes, values, feat, n_train, yc, cons, params, tw, theta, obj):
-    """Tune the model's coefficients into ``theta`` and its objectives into ``obj``."""
-    c_t, c_c = tune(values, feat, n_train, yc, cons, params, tw, theta)
-    obj[C_T] = c_t if np.isfinite(c_t) else np.inf
-    obj[C_C] = c_c if np.isfinite(c_c) else np.inf
-    obj[CX] = model_complexity(nodes, feat, theta)
-
-
-@njit(cache=True, nogil=True)
-def _accept(parent, trial, child, quantum):
-    return not dominates(parent, trial, quantum) and not dominates(child, trial, quantum)
-
-
-@njit(cache=True, nogil=True)
-def _try_feature(rng, nodes, flags, values, bounds, X, constants, feat, n_train, yc, cons,
-                 params, tw, counters, cone_list, parent, obj, theta, trial_obj, trial_theta):
-    n_vars = counters[N_VARS]
-    n_terminals = counters[N_TERMINALS]
-    n_fixed = counters[N_FIXED]
-    if n_fixed >= feat.shape[0]:
-        return False
-    slot = n_fixed + randbelow(rng, feat.shape[0] - n_fixed)
-    r = randbelow(rng, n_vars + nodes.shape[1] - n_terminals)
-    target = r if r < n_vars else n_terminals + r - n_vars
-    if target == feat[slot]:
-        return False
-    counters[N_EVALS] += refresh(nodes, flags, values, bounds, X, constants,
-                                 target) * X.shape[0]
-    old = feat[slot]
-    feat[slot] = target
-    evaluate_model(nodes, values, feat, n_train, yc, cons, params, tw, trial_theta, trial_obj)
-    if _accept(parent, trial_obj, obj, params[QUANTUM]):
-        obj[:] = trial_obj
-        theta[:] = trial_theta
-        counters[N_CONE] = compute_cone(nodes, flags, feat, n_terminals, cone_list)
-        return True
-    feat[slot] = old
-    return False
-
-
-@njit(cache=True, nogil=True)
-def _try_node(rng, nodes, flags, values, bounds, X, constants, feat, func_ops, n_train, yc,
-              cons, params, tw, state, counters, scratch, parent, obj, theta, trial_obj,
-              trial_theta):
-    """SNGP's node mutation (:func:`symid.sr._local_search.mutate_node`), BO acceptance."""
-    _, changed, old_shape, _, cone_list = scratch
-    n_terminals = counters[N_TERMINALS]
-    max_depth = counters[MAX_DEPTH]
-    n_cone = counters[N_CONE]
-    if n_cone > 0 and rng.random() < state[P_CONE]:
-        i = cone_list[randbelow(rng, n_cone)]
-    else:
-        i = n_terminals + randbelow(rng, nodes.shape[1] - n_terminals)
-    op, a0, a1 = nodes[OP, i], nodes[A0, i], nodes[A1, i]
-    _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, state[P_TERMINAL])
-    n = _propagate_shape(nodes, flags, i, changed, old_shape, max_depth)
-    if n < 0:
-        _undo_shape(nodes, flags, changed, old_shape, -n - 1)
-        nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
-        return False
-    if not flags[CONE, i]:
-        for p in range(n):
-            flags[STALE, changed[p]] = True
-            flags[MARK, changed[p]] = False
-        return True
-    n_in_cone = 0
-    for p in range(n):
-        n_in_cone += flags[CONE, changed[p]]
-    if n_in_cone > scratch[0].shape[0]:
-        _undo_shape(nodes, flags, changed, old_shape, n)
-        nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
-        return False
-    n_staled, evals = _reevaluate(nodes, flags, values, bounds, X, constants, i, n, scratch)
-    counters[N_EVALS] += evals * X.shape[0]
-    evaluate_model(nodes, values, feat, n_train, yc, cons, params, tw, trial_theta, trial_obj)
-    if _accept(parent, trial_obj, obj, params[QUANTUM]):
-        for p in range(n):
-            flags[MARK, changed[p]] = False
-        obj[:] = trial_obj
-        theta[:] = trial_theta
-        counters[N_CONE] = compute_cone(nodes, flags, feat, n_terminals, cone_list)
-        return True
-    _undo_values(flags, values, n, n_staled, scratch)
-    _undo_shape(nodes, flags, changed, old_shape, n)
-    nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
-    undo_bounds(nodes, flags, bounds, constants, n, scratch)
-    return False
-
-
-@njit(cache=True, nogil=True)
-def iterate_child(rng, n_iterations, nodes, flags, values, bounds, X, constants, feat,
-                  func_ops, n_train, yc, cons, params, tw, state, counters, scratch, parent,
-                  obj, theta, trial_obj, trial_theta):
-    """Lines 11-18 of Algorithm 1 on a clone of the parent; returns the mutations kept."""
-    kept = 0
-    cone_list = scratch[4]
-    for _ in range(n_iterations):
-        if rng.random() < state[P_FEATURE]:
-            ok = _try_feature(rng, nodes, flags, values, bounds, X, constants, feat, n_train,
-                              yc, cons, params, tw, counters, cone_list, parent, obj, theta,
-                              trial_obj, trial_theta)
-        else:
-            ok = _try_node(rng, nodes, flags, values, bounds, X, constants, feat, func_ops,
-                           n_train, yc, cons, params, tw, state, counters, scratch, parent,
-                           obj, theta, trial_obj, trial_theta)
-        kept += ok
-    return kept
-

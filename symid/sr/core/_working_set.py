@@ -26,6 +26,7 @@ import dataclasses
 import numpy as np
 
 from symid.expr import compile_trees
+from symid.sr.core._final import QUANTUM_REL, finalize, snap_coefficients
 
 SEARCH_SAMPLES = 20_000
 """Default ``max_search_samples`` of SNGP and MGGP (a cache of about 0.1 GiB for SNGP's
@@ -106,14 +107,12 @@ def refit_seconds(n_rows: int, n_terms: int) -> float:
 def refit_result(result, X: np.ndarray, y: np.ndarray, variables):
     """``result`` (a model finalized on the working rows) with its coefficients refined
     on all the rows and its RMSE measured there; its features stay as they are."""
-    from symid.sr import _search  # which imports this module
-
     y = np.asarray(y, dtype=np.float64)
     columns = evaluate_blocks(result.features, variables, X)
     coef, b0, rmse = refine(columns, y, np.asarray(result.coefficients, dtype=float),
                             float(result.intercept))
-    quantum = _search.QUANTUM_REL * max(float(np.std(y)), 1e-300)
-    coef, b0, rmse = _search._snap(columns, y, coef, b0, rmse, quantum)
+    quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
+    coef, b0, rmse = snap_coefficients(columns, y, coef, b0, rmse, quantum)
     return dataclasses.replace(result, coefficients=coef, intercept=b0, rmse=rmse)
 
 
@@ -137,9 +136,7 @@ def refit_all_rows(trees, work_columns, y_work, X, y, variables, quanta, fixed):
     -------
     (trees, coef, b0, rmse) with ``rmse`` on all the rows.
     """
-    from symid.sr import _search  # which imports this module
-
-    trees, coef, b0, _ = _search.finalize(trees, work_columns, y_work, quanta[0], fixed)
+    trees, coef, b0, _ = finalize(trees, work_columns, y_work, quanta[0], fixed)
     columns = evaluate_blocks(trees, variables, X)
     coef, b0, rmse = refine(columns, y, coef, b0)
-    return (trees, *_search._snap(columns, y, coef, b0, rmse, quanta[1]))
+    return (trees, *snap_coefficients(columns, y, coef, b0, rmse, quanta[1]))

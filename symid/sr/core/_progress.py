@@ -17,9 +17,9 @@ COMPILE_NOTICE = "compiling the engine, once"
 """Shown while numba compiles an engine's kernels for the first time."""
 
 ENGINE_KERNELS = {
-    "SNGP": ("symid.sr._local_search", "run_generations"),
-    "MGGP": ("symid.sr._mggp_search", "breed"),
-    "BOSNGP": ("symid.sr._bo_kernels", "iterate_child"),
+    "SNGP": ("symid.sr.sngp._kernels", "run_generations"),
+    "MGGP": ("symid.sr.mggp._breeding", "breed"),
+    "BOSNGP": ("symid.sr.bosngp._kernels", "iterate_child"),
 }
 """The compiled function at the heart of each engine's search, by progress label."""
 

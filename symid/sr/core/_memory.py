@@ -3,7 +3,7 @@
 The caches of the SR engines hold one row of values per node (SNGP), gene (MGGP) or
 model node (BOSNGP) and per sample the search works on, so they scale with the
 population times the rows.  The rows are bounded by ``max_search_samples`` (see
-:mod:`symid.sr._working_set`); what is left is checked here: each engine estimates its
+:mod:`symid.sr.core._working_set`); what is left is checked here: each engine estimates its
 bytes from its settings, and a fit that would need more than the memory the machine has
 available raises :class:`InsufficientMemoryError`, naming the numbers and the
 parameters that lower them, instead of being killed by the system.

@@ -2,29 +2,33 @@
 
 :func:`run_sngp` owns the Python side of a run -- allocation, the epoch loop,
 the time limit, progress reporting -- and hands every generation to the
-compiled local search (:mod:`symid.sr._local_search`).  At the end it turns
+compiled local search (:mod:`symid.sr.sngp._kernels`).  At the end it turns
 the best model's feature nodes into expression trees, refits the
 coefficients with an SVD-based least-squares solver and drops features that
 do not help.
 
 With a time limit the epochs run in chunks of generations scheduled by a
-:class:`~symid.sr._budget.Cadence`, so the run stops within a slice of its deadline
+:class:`~symid.sr.core._budget.Cadence`, so the run stops within a slice of its deadline
 however many rows it has; given ``rows`` (a working subsample,
-:mod:`symid.sr._working_set`) it works on those rows only.
+:mod:`symid.sr.core._working_set`) it works on those rows only.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from symid.expr import Expr, Var, training_box, tree_from_nodes
-from symid.sr import _local_search as ls
-from symid.sr._budget import Cadence, Deadline
-from symid.sr._library import forward_nodes
-from symid.sr._population import (
+from symid.expr import Expr, Var, tree_from_nodes
+from symid.sr.core._budget import Cadence, Deadline
+from symid.sr.core._final import (
+    QUANTUM_REL,
+    STALL_REL,
+    finalize,
+    lstsq_fit,
+    search_box,
+)
+from symid.sr.core._population import (
     SIZE,
     evaluate_all,
     init_population,
@@ -32,14 +36,11 @@ from symid.sr._population import (
     new_population,
     reinit_unused,
 )
-from symid.sr._tuned_elites import EliteArchive, tune_elites
+from symid.sr.core._tuned_elites import EliteArchive, tune_elites
+from symid.sr.sngp import _kernels as ls
+from symid.sr.sngp._config import SNGPConfig, SNGPResult
+from symid.sr.sngp._library import forward_nodes
 
-QUANTUM_REL = 1e-10
-"""RMSE differences below this fraction of the target's spread count as ties."""
-STALL_REL = 0.05
-"""An epoch that improves the RMSE by less than this fraction counts as stalled."""
-POST_SECONDS = 0.1
-"""Seconds a fit keeps for what it does after its searches (the model's equation)."""
 LIBRARY_ROWS = 5000
 """Most rows (evenly strided) on which the final population's nodes are forward-selected."""
 NODE_SECONDS_PER_ROW = 2.5e-8
@@ -52,89 +53,6 @@ TUNE_RESERVE = 4.0
 """With constant tuning, a run keeps this many times ``finalize``'s estimated time."""
 
 
-@dataclass(frozen=True)
-class SNGPConfig:
-    """Settings of one SNGP run (never mutated by running).
-
-    Parameters mirror :class:`symid.SNGPRegressor`; ``opcodes`` are the
-    compiled codes of the function set.
-    """
-
-    opcodes: tuple[int, ...]
-    constants: tuple[float, ...] = (0.5, 1.0, 2.0)
-    n_features: int = 10
-    #: the last ``n_fixed`` columns of X are prior features, held in every model
-    n_fixed: int = 0
-    max_depth: int = 7
-    population_size: int = 400
-    n_epochs: int = 30
-    epoch_length: int = 1000
-    p_feature: float = 0.25
-    p_cone: float = 0.8
-    p_terminal: float = 0.5
-    stall_epochs: int = 3
-    time_limit: float | None = None
-    #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
-    deadline: Deadline | None = None
-    #: most nodes of the final population returned as further candidate features
-    n_library: int = 0
-    #: tune the constants inside the features of the run's elites when it ends
-    tune_constants: bool = False
-    #: features must be safe on the training box plus this margin (None: no check)
-    domain_margin: float | None = 0.1
-    #: that box, ``(lower, upper)``, when the run sees only some of the training rows
-    domain_box: tuple | None = None
-
-
-@dataclass(frozen=True)
-class SNGPResult:
-    """What one run found.
-
-    Attributes
-    ----------
-    features : tuple of Expr
-        The kept feature trees.
-    coefficients : ndarray of shape (n_kept,)
-    intercept : float
-    rmse : float
-        Training RMSE of the refitted model.
-    complexity : int
-        Total size of the feature trees.
-    history : tuple of float
-        Best training RMSE (as the search measured it) after each epoch.
-    n_generations, n_evaluations : int
-        Generations run and node-sample evaluations performed.
-    seconds : float
-        Wall-clock time of the run.
-    stopped_by : str
-        ``"epochs"``, ``"exact_fit"``, ``"time_limit"`` or ``"interrupted"``.
-    n_search_rows : int
-        Rows the search worked on (fewer than the training rows above
-        ``max_search_samples``).
-    n_clock_checks : int
-        Times the run read the clock within its epochs (0 without a time limit).
-    tuning : dict or None
-        What tuning the elites' constants did (:func:`symid.sr._tuned_elites.tune_elites`),
-        or None when the run did not tune.
-    """
-
-    features: tuple[Expr, ...]
-    coefficients: np.ndarray
-    intercept: float
-    rmse: float
-    complexity: int
-    history: tuple[float, ...]
-    n_generations: int
-    n_evaluations: int
-    seconds: float
-    stopped_by: str = field(default="epochs")
-    n_search_rows: int = 0
-    n_clock_checks: int = 0
-    #: further candidate features from the final population (:mod:`symid.sr._library`)
-    library: tuple[Expr, ...] = ()
-    tuning: dict | None = None
-
-
 class _Population:
     """The arrays of one SNGP population and the model it carries."""
 
@@ -144,12 +62,12 @@ class _Population:
         self.X = np.array(X, dtype=np.float64, order="C", copy=True)
         self.config = config
         n_samples, self.n_vars = self.X.shape
-        self.constants = np.asarray(config.constants, dtype=np.float64)
+        self.constants = np.asarray(config.space.constants, dtype=np.float64)
         self.n_terminals = self.n_vars + self.constants.shape[0]
         # depth 1 admits variables only: no function nodes, only feature re-pointing
-        n_functions = max(config.population_size, 1) if config.max_depth > 1 else 0
+        n_functions = max(config.population_size, 1) if config.space.max_depth > 1 else 0
         self.n_nodes = self.n_terminals + n_functions
-        self.func_ops = np.asarray(config.opcodes, dtype=np.int64)
+        self.func_ops = np.asarray(config.space.opcodes, dtype=np.int64)
         self.nodes, self.flags, self.values = new_population(self.n_nodes, n_samples)
         self.bounds = new_bounds(self.n_nodes, box)
         self.yc = np.ascontiguousarray(y, dtype=np.float64) - float(np.mean(y))
@@ -163,7 +81,7 @@ class _Population:
             config.p_cone, config.p_terminal)
         self.counters = np.zeros(ls.N_COUNTERS, dtype=np.int64)
         self.counters[[ls.N_VARS, ls.N_TERMINALS, ls.MAX_DEPTH, ls.N_FIXED]] = (
-            self.n_vars, self.n_terminals, config.max_depth, config.n_fixed)
+            self.n_vars, self.n_terminals, config.space.max_depth, config.space.n_fixed)
         self.feat = np.zeros(self.n_feat, dtype=np.int64)
 
     @property
@@ -184,7 +102,7 @@ class _Population:
         """A new random population and a random model."""
         cfg = self.config
         init_population(rng, self.nodes, self.n_vars, self.constants.shape[0], self.func_ops,
-                        cfg.max_depth, cfg.p_terminal, self.bounds, self.constants)
+                        cfg.space.max_depth, cfg.p_terminal, self.bounds, self.constants)
         n = evaluate_all(self.nodes, self.flags, self.values, self.bounds, self.X,
                          self.constants)
         self.counters[ls.N_EVALS] += n * self.X.shape[0]
@@ -192,7 +110,7 @@ class _Population:
                                   np.arange(self.n_terminals, self.n_nodes)])
         self.feat[:] = rng.choice(targets, size=self.n_feat)
         # prior features: the last n_fixed variables, in the first slots, for good
-        fixed = self.config.n_fixed
+        fixed = self.config.space.n_fixed
         self.feat[:fixed] = np.arange(self.n_vars - fixed, self.n_vars)
         self.state[ls.RMSE] = ls.fit_all_rows(self.values, self.feat, self.yc, self.lsq,
                                               self.state)
@@ -210,7 +128,8 @@ class _Population:
         if not fresh:
             self.counters[ls.N_CONE] = reinit_unused(
                 rng, self.nodes, self.flags, self.feat, self.func_ops, self.n_terminals,
-                cfg.max_depth, cfg.p_terminal, self.work.cone_list, self.bounds, self.constants)
+                cfg.space.max_depth, cfg.p_terminal, self.work.cone_list, self.bounds,
+                self.constants)
         if cadence is None:
             self.generations(rng, cfg.epoch_length)
             return True
@@ -234,7 +153,7 @@ class _Population:
         """Up to ``k`` nodes of the population chosen by forward selection, as trees."""
         self.counters[ls.N_EVALS] += self.X.shape[0] * evaluate_all(
             self.nodes, self.flags, self.values, self.bounds, self.X, self.constants)
-        fixed = self.config.n_fixed
+        fixed = self.config.space.n_fixed
         free = np.concatenate([np.arange(self.n_vars - fixed),
                                np.arange(self.n_terminals, self.n_nodes)])
         step = -(-self.X.shape[0] // LIBRARY_ROWS)       # a strided view over the rows
@@ -308,16 +227,6 @@ def _cadence(config: SNGPConfig, start: float, reserve) -> Cadence | None:
     return Cadence(deadline, reserve())
 
 
-def search_box(X, config):
-    """The box a run's features must be safe on: ``config.domain_box``, else the box of
-    ``X`` with ``config.domain_margin`` (None: no check)."""
-    if config.domain_margin is None:
-        return None
-    if config.domain_box is not None:
-        return config.domain_box
-    return training_box(X, config.domain_margin)
-
-
 def final_reserve(columns: np.ndarray, y: np.ndarray, n_features: int) -> float:
     """Seconds to keep for ``finalize`` after a search (*ours*): about ``n_features + 3``
     least-squares fits on the search's rows, one of them timed here on ``columns``."""
@@ -372,7 +281,7 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
         best_model, history, stopped_by = stop.best_model, stop.history, "interrupted"
     trees, columns = best_model
     library = pop.library(variables, config.n_library) if config.n_library else ()
-    names = list(variables)[len(variables) - config.n_fixed:] if config.n_fixed else []
+    names = list(variables)[len(variables) - config.space.n_fixed:] if config.space.n_fixed else []
     fixed = {Var(v) for v in names}
     quantum = pop.state[ls.QUANTUM]
     final = finalize(trees, columns, y, quantum, fixed)
@@ -380,7 +289,7 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
         final, archive, pop.X, y, variables, quantum, fixed, finalize,
         None if cadence is None
         else lambda: cadence.deadline.remaining() - cadence.reserve / tune_share,
-        config.max_depth)
+        config.space.max_depth)
     return SNGPResult(
         features=tuple(trees), coefficients=coef, intercept=intercept, rmse=rmse,
         complexity=int(sum(t.size for t in trees)), history=tuple(history),
@@ -392,70 +301,3 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
         library=tuple(t for t in library if t not in set(trees)),
         tuning=tuning if config.tune_constants else None,
     )
-
-
-def lstsq_fit(columns: np.ndarray, y: np.ndarray):
-    """Least squares with intercept on centred, equilibrated columns (SVD).
-
-    Returns ``(coef, b0, rmse)``.
-    """
-    if columns.shape[1] == 0:
-        b0 = float(np.mean(y))
-        return np.zeros(0), b0, float(np.sqrt(np.mean((y - b0) ** 2)))
-    means = columns.mean(axis=0)
-    centred = columns - means
-    # equilibrate, so that the SVD cut-off judges directions, not column scales
-    scale = np.sqrt(np.mean(centred**2, axis=0))
-    scale[~(scale > 0)] = 1.0
-    coef, *_ = np.linalg.lstsq(centred / scale, y - y.mean(), rcond=None)
-    coef = coef / scale
-    b0 = float(y.mean() - means @ coef)
-    rmse = float(np.sqrt(np.mean((y - b0 - columns @ coef) ** 2)))
-    return coef, b0, rmse
-
-
-def finalize(trees, columns, y, quantum, fixed=frozenset()):
-    """Merge identical features, refit, and drop features whose removal does not hurt.
-
-    Features are tried for removal from the most complex down; one is dropped
-    when the refitted RMSE stays in the same quantum of the objective.  Trees in
-    ``fixed`` (prior features) are never dropped.
-    """
-    unique: dict[Expr, int] = {}
-    for j, t in enumerate(trees):
-        unique.setdefault(t, j)
-    order = sorted(unique.values(), key=lambda j: -trees[j].size)
-    keep = list(order)
-    _, _, best = lstsq_fit(columns[:, keep], y)
-    for j in order:
-        if trees[j] in fixed:
-            continue
-        trial = [k for k in keep if k != j]
-        _, _, rmse = lstsq_fit(columns[:, trial], y)
-        if np.floor(rmse / quantum) <= np.floor(best / quantum):
-            keep, best = trial, min(best, rmse)
-    keep.sort()
-    coef, b0, rmse = lstsq_fit(columns[:, keep], y)
-    coef, b0, rmse = _snap(columns[:, keep], y, coef, b0, rmse, quantum)
-    return [trees[k] for k in keep], coef, b0, rmse
-
-
-def _snap(columns, y, coef, b0, rmse, quantum):
-    """Round an intercept to 0 and coefficients to +-1 where that costs no accuracy.
-
-    A noise-free fit then reads ``x + 0.05*vf*cos(phi)`` rather than
-    ``1.0*x + 0.05*vf*cos(phi) + 2.8e-17``.
-    """
-    key = np.floor(rmse / quantum)
-    candidates = [("b0", 0.0)] + [(j, float(np.sign(c))) for j, c in enumerate(coef)
-                                  if abs(abs(c) - 1.0) < 1e-9]
-    for which, value in candidates:
-        trial_coef, trial_b0 = coef.copy(), b0
-        if which == "b0":
-            trial_b0 = value
-        else:
-            trial_coef[which] = value
-        trial = float(np.sqrt(np.mean((y - trial_b0 - columns @ trial_coef) ** 2)))
-        if np.floor(trial / quantum) <= key:
-            coef, b0, rmse = trial_coef, trial_b0, trial
-    return coef, b0, rmse

@@ -16,8 +16,8 @@ The whole epoch runs in compiled code; Python only sees epoch boundaries.
 import numpy as np
 from numba import njit
 
-from symid.sr._lstsq import solve, update_gram_row
-from symid.sr._population import (
+from symid.sr.core._lstsq import solve, update_gram_row
+from symid.sr.core._population import (
     A0,
     A1,
     CONE,

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from symid.expr import Expr, LinearModel, compile_trees
-from symid.sr._parametrised import Parametrised
+from symid.sr.core._parametrised import Parametrised
 
 MAX_CONSTANTS = 40
 """Most constants tuned at once (a model with more is returned as it is)."""
@@ -137,7 +137,8 @@ def tune_constants(features, X, y, variables, *, max_evaluations: int = MAX_EVAL
         Relative RMSE decrease below which the tuning is not kept.
     scale_arguments : bool, default=True
         Also tune a scale inserted in the argument of every ``exp``, ``sin``, ``cos``,
-        ``tan`` and ``tanh`` that depends on a variable (see :data:`symid.sr._parametrised.SCALED`).
+        ``tan`` and ``tanh`` that depends on a variable (see
+        :data:`symid.sr.core._parametrised.SCALED`).
     max_depth : int or None, default=None
         Deepest feature tree an inserted scale may make (a search's ``max_depth``).
 

@@ -9,13 +9,14 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid._utils._params import Interval, check_n_jobs
 from symid.expr import DEFAULT_FUNCTIONS
-from symid.sr._auto_terms import check_terms
-from symid.sr._checks import check_bool, check_constants, check_functions
-from symid.sr._front import VALIDATION_FRACTION, check_fraction
-from symid.sr._prior_features import check_prior_features
-from symid.sr._restart_fit import RestartFitMixin
-from symid.sr._search import SNGPConfig, SNGPResult, run_sngp
-from symid.sr._working_set import SEARCH_SAMPLES, check_search_samples
+from symid.sr.core._auto_terms import check_terms
+from symid.sr.core._checks import check_bool, check_constants, check_functions
+from symid.sr.core._front import VALIDATION_FRACTION, check_fraction
+from symid.sr.core._prior_features import check_prior_features
+from symid.sr.core._restart_fit import RestartFitMixin
+from symid.sr.core._working_set import SEARCH_SAMPLES, check_search_samples
+from symid.sr.sngp._config import SNGPConfig, SNGPResult
+from symid.sr.sngp._search import run_sngp
 
 
 class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
@@ -34,7 +35,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Maximum number of features ``n_f``.  ``"auto"`` chooses it on held-out data
         (sizes 1, 2, 3, 5, 10; the smallest within 10 % of the best held-out RMSE),
         which keeps noisy small data sets from being fitted with extra features; it
-        costs six searches (see :mod:`symid.sr._auto_terms`).
+        costs six searches (see :mod:`symid.sr.core._auto_terms`).
     max_depth : int, default=7
         Maximum depth ``delta`` of a feature tree (a variable has depth 1).
     population_size : int, default=400
@@ -56,12 +57,12 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Wall-time budget in seconds of the whole ``fit`` (all restarts, all sizes of
         ``n_features="auto"``, the final refit).  The search reads the clock at a
         cadence adapted to the measured cost of a generation and stops within a small
-        slice of the budget (see :mod:`symid.sr._budget`); the model is the best one
+        slice of the budget (see :mod:`symid.sr.core._budget`); the model is the best one
         found by then.
     max_search_samples : int or None, default=20000
         Most rows the search works on.  A larger data set is searched on that many
         rows drawn at random (with ``random_state``), and the final model is refitted
-        on all the rows (:mod:`symid.sr._working_set`); this bounds the memory of the
+        on all the rows (:mod:`symid.sr.core._working_set`); this bounds the memory of the
         search (about ``8 * (population_size + 140) * max_search_samples`` bytes) and
         the time of a generation.  ``None``: always search all the rows.  Before it
         allocates, the fit checks that its estimated memory is available and raises
@@ -79,7 +80,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         from the accuracy--complexity front: the search runs on the other rows, the
         feature subsets of its model along the stepwise paths are scored on the held-out
         rows, and ``model_`` is the smallest one within the noise of the best
-        (:mod:`symid.sr._front`); it is then refitted on all rows.  ``n_features`` is thus
+        (:mod:`symid.sr.core._front`); it is then refitted on all rows.  ``n_features`` is thus
         an upper bound.  ``0`` (or fewer than 8 rows) keeps the papers' rule: the search
         sees every row and the model is its whole model.
     tune_constants : bool, default=True
@@ -199,8 +200,8 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
         n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
         return SNGPConfig(
-            **self._search_set(), n_features=n_features + n_prior, n_fixed=n_prior,
-            max_depth=self.max_depth, population_size=self.population_size,
+            space=self._space(n_prior), n_features=n_features + n_prior,
+            population_size=self.population_size,
             n_epochs=self.n_epochs, epoch_length=self.epoch_length, time_limit=self.time_limit,
             tune_constants=bool(self.tune_constants),
         )
@@ -209,13 +210,13 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     def _sized(config: SNGPConfig, k: int | None) -> SNGPConfig:
         """``config`` for a search of ``k`` evolved features (None: as it is) that also
         returns as many forward-selected nodes of its population (for the front)."""
-        k = config.n_features - config.n_fixed if k is None else k
-        return replace(config, n_features=k + config.n_fixed, n_library=k)
+        k = config.n_features - config.space.n_fixed if k is None else k
+        return replace(config, n_features=k + config.space.n_fixed, n_library=k)
 
     @staticmethod
     def _search_bytes(config: SNGPConfig, n_rows: int, n_vars: int) -> tuple[float, str]:
         """Estimated bytes of one run on ``n_rows`` rows, and what they are."""
-        n_nodes = n_vars + len(config.constants) + (config.population_size
-                                                    if config.max_depth > 1 else 0)
+        n_nodes = n_vars + len(config.space.constants) + (config.population_size
+                                                    if config.space.max_depth > 1 else 0)
         rows = n_nodes + min(n_nodes, 128) + n_vars + 2 * config.n_features + 3
         return 8.0 * n_rows * rows, f"value cache of {n_nodes} nodes"

@@ -11,8 +11,8 @@ import pandas as pd
 from sklearn.utils.validation import check_is_fitted
 
 from symid.expr import LinearModel, Var, plan_printing, training_box
-from symid.sr._front import build_front, front_row, split_rows
-from symid.sr._search import QUANTUM_REL
+from symid.sr.core._final import QUANTUM_REL
+from symid.sr.core._front import build_front, front_row, split_rows
 
 LINEAR_GROUP_MAX = 64
 """Most input variables for which the linear models on the raw variables (their
@@ -20,7 +20,7 @@ stepwise paths) join the front's candidates."""
 
 
 class FrontMixin:
-    """The front of a fit whose ``model_`` is one of its models (see :mod:`symid.sr._front`).
+    """The front of a fit whose ``model_`` is one of its models (see :mod:`symid.sr.core._front`).
 
     The estimator provides ``validation_fraction``, ``random_state`` and
     ``_set_model(result, variables, target, X, y)``.

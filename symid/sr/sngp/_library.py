@@ -8,7 +8,7 @@ every node of the population is brought up to date and the nodes are chosen gree
 as orthogonal forward regression does: at each step the node whose column, made
 orthogonal to those chosen, explains most of what is left of the target (ties going to
 the smaller tree).  Those nodes become candidate features of the accuracy--complexity
-front (:mod:`symid.sr._front`) beside the model's own.  The work is a few passes over
+front (:mod:`symid.sr.core._front`) beside the model's own.  The work is a few passes over
 the node-by-row value cache, vectorised with NumPy.
 """
 

@@ -5,7 +5,7 @@ An estimator using :class:`RestartFitMixin` provides ``_config(n_samples, n_prio
 ``_progress`` (label, unit and config field of the progress bar), ``_result_type``
 (its result class, with the fields of :class:`symid.sr.SNGPResult`) and
 ``_terms_param`` (the parameter that bounds the model's terms, which may be
-``"auto"``: :mod:`symid.sr._auto_terms`); the mixin
+``"auto"``: :mod:`symid.sr.core._auto_terms`); the mixin
 validates the data, adds the
 prior-feature columns, runs the restarts (or takes a constant target as is), warns
 :class:`~symid.sr.FitInterrupted` when Ctrl-C shortened a run, and keeps the best model
@@ -27,22 +27,22 @@ from symid._utils._threads import single_blas
 from symid.expr import (
     LinearModel,
     plan_printing,
-    resolve_functions,
     sanitize_names,
     training_box,
 )
 from symid.expr._domain import MARGIN
-from symid.sr._auto_terms import AUTO, fit_auto
-from symid.sr._budget import Deadline
-from symid.sr._domain_check import safe_result
-from symid.sr._front import config_terms, front_seconds, ladder_sizes
-from symid.sr._front_estimator import FrontMixin
-from symid.sr._interrupt import FitInterrupted
-from symid.sr._memory import check_memory, gib
-from symid.sr._prior_features import as_prior_features, prior_columns, restore
-from symid.sr._progress import epoch_progress
-from symid.sr._search import POST_SECONDS, QUANTUM_REL
-from symid.sr._working_set import refit_result, refit_seconds, working_rows
+from symid.sr.core._auto_terms import AUTO, fit_auto
+from symid.sr.core._budget import Deadline
+from symid.sr.core._domain_check import safe_result
+from symid.sr.core._final import POST_SECONDS, QUANTUM_REL
+from symid.sr.core._front import config_terms, front_seconds, ladder_sizes
+from symid.sr.core._front_estimator import FrontMixin
+from symid.sr.core._interrupt import FitInterrupted
+from symid.sr.core._memory import check_memory, gib
+from symid.sr.core._prior_features import as_prior_features, prior_columns, restore
+from symid.sr.core._progress import epoch_progress
+from symid.sr.core._space import SearchSpace, search_space
+from symid.sr.core._working_set import refit_result, refit_seconds, working_rows
 
 
 class RestartFitMixin(FrontMixin):
@@ -83,9 +83,9 @@ class RestartFitMixin(FrontMixin):
         split = self._split(X.shape[0])
         rows = slice(None) if split is None else split[0]
         config = self._config(len(y[rows]), len(p_names))
-        if split is not None and config.domain_margin is not None:  # the box of all rows
-            box = training_box(np.hstack([X, p_cols]), config.domain_margin)
-            config = replace(config, domain_box=tuple(tuple(map(float, side)) for side in box))
+        if split is not None and config.space.domain_margin is not None:  # the box of all rows
+            box = training_box(np.hstack([X, p_cols]), config.space.domain_margin)
+            config = config.with_space(domain_box=tuple(tuple(map(float, side)) for side in box))
         rng = check_random_state(self.random_state)
         if np.ptp(y) == 0:
             results, best, extra = [self._constant_result(y)], 0, []
@@ -97,7 +97,7 @@ class RestartFitMixin(FrontMixin):
             extra = [restore(r, p_names, p_trees) for r in extra]
             # the final domain check (the search already rejects unsafe features)
             results[best] = safe_result(results[best], X, y, variables, set(p_trees),
-                                        config.domain_margin)
+                                        config.space.domain_margin)
         if any(r.stopped_by == "interrupted" for r in results + extra):
             warnings.warn("the fit was interrupted: the model is the best one found so far",
                           FitInterrupted, stacklevel=2)
@@ -109,11 +109,11 @@ class RestartFitMixin(FrontMixin):
     def _searches(self, X, y, variables, config, split, rng, deadline, n_all: int):
         """The restarts' results at the size the parameters give, and (with held-out
         rows, on at most ``LADDER_ROWS`` rows, when that search is not exact) the best
-        result at each smaller size of ``LADDER`` (:mod:`symid.sr._front`)."""
+        result at each smaller size of ``LADDER`` (:mod:`symid.sr.core._front`)."""
         if split is None:
             return (*self._search_all(X, y, variables, config, rng,
                                       deadline.minus(front_seconds(n_all, config))), [])
-        sizes = ladder_sizes(config_terms(config) - getattr(config, "n_fixed", 0), len(y))
+        sizes = ladder_sizes(config_terms(config) - config.space.n_fixed, len(y))
         main = self._sized(config, None)
         deadline = deadline.minus(front_seconds(n_all, main, len(sizes) + 1))
         results, best = self._search_all(X, y, variables, main, rng,
@@ -193,13 +193,11 @@ class RestartFitMixin(FrontMixin):
                       f"{capped} {unit}(s)", UserWarning, stacklevel=4)
         return capped
 
-    def _search_set(self) -> dict:
-        """The ``opcodes``, ``constants`` and ``domain_margin`` of the run config."""
-        margin = getattr(self, "domain_margin", MARGIN)
-        return {"opcodes": tuple(f.opcode for f in resolve_functions(self.functions)),
-                "constants": tuple(float(c) for c in
-                                   np.asarray(self.constants, float).reshape(-1)),
-                "domain_margin": None if margin is None else float(margin)}
+    def _space(self, n_prior: int = 0) -> SearchSpace:
+        """The run config's search space: the estimator's function set, constants, depth
+        and domain margin, and ``n_prior`` prior-feature columns."""
+        return search_space(self.functions, self.constants, self.max_depth, n_prior,
+                            getattr(self, "domain_margin", MARGIN))
 
     def _constant_result(self, y):
         return self._result_type(features=(), coefficients=np.zeros(0), intercept=float(y[0]),
