@@ -33,7 +33,7 @@ from rich.table import Table
 
 from symid.estimation import ExtendedKalmanFilter, RigidBodyDynamics, predict_trajectory
 from symid.estimation._compiled import CompiledDynamics
-from symid.expr._kernels import run_program_point
+from symid.expr.kernels import run_program_point
 from symid.studies.free_flight import ESN_HISTORY, fit_method, folds, make_method, object_data
 from symid.studies.free_flight._measures import _esn_paths
 

@@ -23,7 +23,7 @@ Sections
 
    Evaluators at their limit:
 
-   * SNGP sweep: :func:`symid.expr._kernels.run_program` over SNGP's node array;
+   * SNGP sweep: :func:`symid.expr.kernels.run_program` over SNGP's node array;
    * MGGP kernel sweep: MGGP's whole current population evaluated from an empty
      column cache by its kernel (``evaluate_offspring``: structure hashing, cache
      look-ups, evaluation, column statistics, pruning), node-samples of the
@@ -61,9 +61,9 @@ from rich.table import Table
 from threadpoolctl import threadpool_limits
 
 import symid
-from symid.expr import _opcodes as oc
+from symid.expr import opcodes as oc
 from symid.expr import resolve_functions
-from symid.expr._kernels import run_program
+from symid.expr.kernels import run_program
 from symid.sr.core._population import A0, A1, OP
 from symid.sr.mggp import _evaluation as gene_cache
 from symid.sr.mggp import _layout as layout

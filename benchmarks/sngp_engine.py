@@ -14,7 +14,7 @@ Sections
 1. Evaluation throughput during search: node-sample evaluations per second of
    the local search (``_Population.epoch``, read from ``counters[N_EVALS]``),
    next to the practical limit measured in the same process, interleaved: a
-   straight feed-forward sweep of :func:`symid.expr._kernels.run_program` over
+   straight feed-forward sweep of :func:`symid.expr.kernels.run_program` over
    the same population's nodes.  Also an estimate of the share of search time
    spent evaluating nodes, and unit costs of the least-squares kernels.
 2. Recovery of the three discrete-time unicycle models with default
@@ -81,7 +81,7 @@ from threadpoolctl import threadpool_limits  # noqa: E402
 import symid  # noqa: E402
 from symid import SNGPRegressor  # noqa: E402
 from symid.expr import resolve_functions  # noqa: E402
-from symid.expr._kernels import run_program  # noqa: E402
+from symid.expr.kernels import run_program  # noqa: E402
 from symid.sr.core._lstsq import solve, update_gram_row  # noqa: E402
 from symid.sr.core._population import A0, A1, OP, STALE  # noqa: E402
 from symid.sr.sngp import _kernels as ls  # noqa: E402

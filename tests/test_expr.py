@@ -20,7 +20,7 @@ from symid.expr import (
     parse,
     tree_from_nodes,
 )
-from symid.expr._kernels import apply_op, run_program_point
+from symid.expr.kernels import apply_op, run_program_point
 
 VARIABLES = ["x", "y", "phi", "vf", "va"]
 BINARY = sorted(n for n, f in FUNCTIONS.items() if f.arity == 2)

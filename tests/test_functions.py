@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from symid.expr import DEFAULT_FUNCTIONS, FUNCTIONS, get_function, resolve_functions
-from symid.expr import _opcodes as oc
+from symid.expr import opcodes as oc
 from symid.expr._functions import _ALIASES, BY_OPCODE, DIV_EPS
-from symid.expr._kernels import apply_op
+from symid.expr.kernels import apply_op
 
 NAMES = list(FUNCTIONS)
 UNARY = [n for n in NAMES if FUNCTIONS[n].arity == 1]

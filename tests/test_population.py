@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from symid.expr import FUNCTIONS, Call, LinearModel, Var, parse
-from symid.expr import _opcodes as oc
-from symid.expr._kernels import apply_op, run_program
+from symid.expr import opcodes as oc
+from symid.expr.kernels import apply_op, run_program
 from symid.sr import SNGPConfig, run_sngp
 from symid.sr.core._final import finalize, lstsq_fit
 from symid.sr.core._lstsq import solve

@@ -12,12 +12,11 @@ from symid.dynamics._predictor import Predictor
 from symid.dynamics._settings import check_meta
 from symid.expr import check_keys, get_mapping, write_json
 from symid.prior import PriorKnowledge
+from symid.sr import SNGPRegressor
 
 
 def default_regressor():
     """symid's default learner: an :class:`symid.SNGPRegressor` with default settings."""
-    from symid.sr import SNGPRegressor
-
     return SNGPRegressor()
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from symid._utils._optional import require
+from symid.dynamics._narx import NARXModel
 
 
 def _gymnasium():
@@ -42,8 +43,6 @@ def model_env(model, reward=None, *, action_bounds, initial_state=None, observat
     gymnasium.Env
     """
     gym = _gymnasium()
-    from symid.dynamics._narx import NARXModel
-
     model._check_fitted()
     narx = isinstance(model, NARXModel)
     n_in = len(model.inputs_)

@@ -22,12 +22,15 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from symid._version import __version__
+from symid.dynamics import NARXModel, StateSpaceModel, offers_candidates, takes_prior
 from symid.experiments._registry import STANDARD_KINDS, run_kind
 from symid.experiments._spec import RunSpec
 from symid.experiments._store import RunRecord
+from symid.integrate import SimulationDiverged
 from symid.learners import learner_class, learner_names
-from symid.prior import paper_prior
+from symid.prior import data_bounds, paper_prior
 from symid.sr import FitInterrupted, pareto_indices
+from symid.systems import make
 
 TEST_SEED_STRIDE = 1000
 
@@ -143,8 +146,6 @@ _DATA_CACHE: dict = {}
 
 
 def _make_data(problem, seed: int):
-    from symid.systems import make
-
     system = make(problem.system)
     data = system.collect(problem.protocol, seed=seed, **problem.options)
     if problem.split:
@@ -164,8 +165,6 @@ def _make_data(problem, seed: int):
 def make_model(problem, variable: str, estimator):
     """The dynamic model of one variable; a state-space model gets the problem's prior
     when its regressor can use it (takes a prior, or keeps candidates to select from)."""
-    from symid.dynamics import NARXModel, StateSpaceModel, offers_candidates, takes_prior
-
     opts = dict(problem.model)
     opts.setdefault("refine", None)   # the papers fit on one-step error (PAPERS_RULE)
     opts.setdefault("selection_tolerance", 0.0)   # and select by Algorithm 2 as published
@@ -186,8 +185,6 @@ def make_model(problem, variable: str, estimator):
 
 
 def _sim(model, data, variable: str, horizon) -> float:
-    from symid.integrate import SimulationDiverged
-
     kw = {"horizon": horizon} if horizon is not None else {}
     try:
         with np.errstate(all="ignore"):
@@ -216,8 +213,6 @@ def set_metrics(problem, name: str) -> tuple[str, ...]:
 
 def c_c_on(model, variable: str, prior, data, seed: int = C_C_SEED) -> float:
     """``C_c`` of ``variable``'s model on constraint samples drawn in ``data``'s bounds."""
-    from symid.prior import data_bounds
-
     predictor = model.predictors_[variable]
     cols = list(predictor.columns)
     samples = prior.samples(cols, data_bounds(data.frame[cols].to_numpy(), cols), seed=seed)
@@ -227,8 +222,6 @@ def c_c_on(model, variable: str, prior, data, seed: int = C_C_SEED) -> float:
 
 def _feedback(model, data, variable: str):
     """The fed-back runs of Eq. (4), or None when the simulation diverges."""
-    from symid.integrate import SimulationDiverged
-
     try:
         with np.errstate(all="ignore"):
             preds, truths = model.feedback_runs(data, variable)
@@ -383,8 +376,6 @@ def execute(run: RunSpec) -> RunRecord:
 
 
 def _fit_and_measure(run: RunSpec, wall: float):
-    from symid.dynamics import offers_candidates
-
     problem = run.problem
     kind = problem.model.get("kind", "state-space")
     if kind not in STANDARD_KINDS:     # a study measures its own runs

@@ -17,6 +17,9 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from symid.expr import parse_sympy
+from symid.systems import system_class
+
 
 def _hash(obj) -> str:
     text = json.dumps(obj, sort_keys=True, default=str)
@@ -244,8 +247,6 @@ class Experiment:
 
 
 def _states_of(system: str) -> tuple[str, ...]:
-    from symid.systems import system_class
-
     cls = system_class(system)
     return tuple(cls.output_names or cls.state_names)
 
@@ -290,8 +291,6 @@ def _expression_line(text: str | None, expression: str) -> str:
 def _check_prior_features(methods, source: str, text: str | None = None) -> None:
     """Parse every text prior feature of the methods now (the expression parser never
     evaluates text), so that a bad one is named with the file, line and method."""
-    from symid.expr import parse_sympy
-
     for method in methods:
         for settings in (method.params, *method.per_variable.values()):
             if not isinstance(settings, dict):

@@ -49,6 +49,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from symid.experiments._export import write_runs
 from symid.experiments._record import (
     _COLUMNS,
     _FIXED,
@@ -390,8 +391,6 @@ class RunStore:
         Columns that mix strings, booleans and numbers, or hold lists and dicts, are
         written as text: JSON for the values that are not strings.
         """
-        from symid.experiments._export import write_runs
-
         write_runs(self.frame(model=True), path)
 
     # -------------------------------------------------------------- lifetime

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from symid.dynamics import NARXModel, StateSpaceModel
 from symid.experiments._execute import make_data
 from symid.experiments._plots import plot_traces, slug
 
@@ -45,8 +46,6 @@ def _trace(record, problem, metric: str):
 
 
 def model_from_doc(doc: dict):
-    from symid.dynamics import NARXModel, StateSpaceModel
-
     cls = NARXModel if "ny" in doc.get("params", {}) else StateSpaceModel
     return cls.from_dict(doc)
 

@@ -1,4 +1,10 @@
-"""Expressions: the function set, expression trees and linear-in-parameters models."""
+"""Expressions: the function set, expression trees and linear-in-parameters models.
+
+The engines' compiled building blocks are public submodules: :mod:`symid.expr.opcodes`
+(the opcode of every function and terminal) and :mod:`symid.expr.kernels` (the one numeric
+definition of every opcode, node programs); ``interval_op`` and ``unsafe_trees`` are the
+interval arithmetic of the domain checks.
+"""
 
 from symid.expr._jit_cache import ensure_fresh_cache
 
@@ -7,8 +13,19 @@ ensure_fresh_cache()
 # ruff: noqa: E402 -- the cache check must run before any kernel module is imported
 
 from symid.expr._diff import derivative
-from symid.expr._domain import feature_safe, model_safe, training_box, unsafe_features
+from symid.expr._domain import (
+    MARGIN as DOMAIN_MARGIN,
+)
+from symid.expr._domain import (
+    feature_safe,
+    interval_op,
+    model_safe,
+    training_box,
+    unsafe_features,
+    unsafe_trees,
+)
 from symid.expr._functions import (
+    BY_OPCODE,
     DEFAULT_FUNCTIONS,
     DIV_EPS,
     EXP_MAX,
@@ -35,6 +52,10 @@ from symid.expr._tree import (
 )
 
 __all__ = [
+    "BY_OPCODE",
+    "DOMAIN_MARGIN",
+    "interval_op",
+    "unsafe_trees",
     "check_keys",
     "derivative",
     "get_mapping",

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from symid.expr import _opcodes as oc
+from symid.expr import opcodes as oc
 from symid.expr._functions import DIV_EPS, EXP_MAX
 from symid.expr._tree import compile_trees
 
@@ -155,7 +155,7 @@ def interval_op(op, alo, ahi, blo, bhi):
     Parameters
     ----------
     op : int
-        A function opcode (see :mod:`symid.expr._opcodes`).
+        A function opcode (see :mod:`symid.expr.opcodes`).
     alo, ahi, blo, bhi : float
         Operand enclosures; ``blo, bhi`` are ignored by unary functions.
     """
@@ -174,7 +174,7 @@ def interval_op(op, alo, ahi, blo, bhi):
 
 @njit(cache=True, nogil=True)
 def run_program_interval(ops, arg0, arg1, constants, lower, upper, bounds):
-    """Enclosures of every node of a node program (:func:`symid.expr._kernels.run_program`)
+    """Enclosures of every node of a node program (:func:`symid.expr.kernels.run_program`)
     over the box ``lower <= x <= upper``; ``bounds`` of shape ``(2, n_nodes)`` receives
     them (``nan`` marks an unsafe node)."""
     for k in range(ops.shape[0]):

@@ -1,7 +1,7 @@
 """The function set: elementary functions with protected numeric versions.
 
 Every function has a name, an arity, an opcode understood by the compiled
-evaluator (:func:`symid.expr._kernels.apply_op`), a vectorised protected numpy
+evaluator (:func:`symid.expr.kernels.apply_op`), a vectorised protected numpy
 implementation, a SymPy mapping that agrees with the numeric version wherever
 the protection is not triggered, and symbolic partial derivatives.
 
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from symid.expr import _opcodes as oc
+from symid.expr import opcodes as oc
 
 DIV_EPS = 1e-12
 EXP_MAX = 709.0

@@ -23,6 +23,7 @@ import numpy as np
 import sympy
 
 from symid.expr._io import get_number
+from symid.expr._parse import parse_sympy
 
 TOLERANCE = 1e-5
 """Largest printing error allowed, as a fraction of the target's range on the training rows."""
@@ -154,8 +155,6 @@ def printing_error(model, X: np.ndarray, pred: np.ndarray | None = None,
     (parsed, never evaluated as code) and computed numerically; ``inf`` when it is
     not finite where ``predict`` is.
     """
-    from symid.expr._parse import parse_sympy
-
     X = model._as_matrix(X)
     pred = model.predict(X) if pred is None else pred
     expr = parse_sympy(model.to_string(precision=precision, lhs=False), model.variables)

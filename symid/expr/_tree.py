@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from symid.expr import _opcodes as oc
+from symid.expr import opcodes as oc
 from symid.expr._functions import BY_OPCODE, FUNCTIONS, get_function
-from symid.expr._kernels import run_program
+from symid.expr.kernels import run_program
 
 _PRECEDENCE = {"+": 1, "-": 1, "*": 2, "/": 2}
 

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from symid.prior._features import evaluate_expression, expression_variables, parse_expression
+
 Domain = dict[str, tuple[float, float]]
 
 
@@ -171,8 +173,6 @@ def _bound_expression(bound):
     if not isinstance(bound, str):
         raise ValueError(f"Inequality: bound must be a number or an expression of the inputs "
                          f"(text), got {type(bound).__name__} {bound!r}"[:200])
-    from symid.prior._features import parse_expression
-
     return parse_expression(bound, "Inequality bound")
 
 
@@ -200,15 +200,11 @@ class Inequality(Constraint):
     def _bound_values(self, X, variables) -> np.ndarray:
         if self._bound_expr is None:
             return np.full(len(X), float(self.bound))
-        from symid.prior._features import evaluate_expression
-
         return evaluate_expression(self._bound_expr, X, variables, what=self.label)
 
     def check(self, variables) -> None:
         super().check(variables)
         if self._bound_expr is not None:
-            from symid.prior._features import expression_variables
-
             _check_known(expression_variables(self._bound_expr), variables, self.label)
 
     def violations(self, predict, samples, variables) -> np.ndarray:

@@ -36,6 +36,7 @@ from symid.sampling._history import SelectionHistory, SelectionStep
 from symid.sampling._methods import PERMIT, MaxVariance, OutputCoverage, Random, Sequential
 from symid.sampling._parallel import FIT_STREAM, SELECT_STREAM, fit_model_set, seed_of
 from symid.sampling._robust import RobustPERMIT
+from symid.sr import SNGPRegressor
 
 METHODS = {"sequential": Sequential, "random": Random, "variance": MaxVariance,
            "coverage": OutputCoverage, "permit": PERMIT, "robust-permit": RobustPERMIT}
@@ -213,8 +214,6 @@ class IterativeSelection(BaseEstimator):
     def _regressor(self):
         if self.regressor is not None:
             return self.regressor
-        from symid.sr import SNGPRegressor
-
         return SNGPRegressor(**DEFAULT_SR)
 
 

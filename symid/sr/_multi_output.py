@@ -16,6 +16,7 @@ from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from symid.expr import LinearModel
+from symid.sr.sngp._estimator import SNGPRegressor
 
 
 class MultiOutputSR(RegressorMixin, BaseEstimator):
@@ -70,8 +71,6 @@ class MultiOutputSR(RegressorMixin, BaseEstimator):
     def _base(self):
         if self.estimator is not None:
             return self.estimator
-        from symid.sr.sngp._estimator import SNGPRegressor
-
         return SNGPRegressor()
 
     def _priors_of(self, j: int, name: str):

@@ -44,6 +44,7 @@ import numpy as np
 
 from symid import integrate
 from symid._utils._params import Interval, check_params
+from symid.data import Dataset
 from symid.systems import _free_flying_kinematics as kin
 from symid.systems import _free_flying_physics as physics
 from symid.systems._base import System
@@ -224,8 +225,6 @@ class FreeFlyingObject(System):
         warning, throws split at the gaps); :meth:`record_throws` keeps the NaN frames.
         """
         import pandas as pd
-
-        from symid.data import Dataset
 
         _, recorded = self.record_throws(rng, n_throws, duration, noise_std, dropout)
         n, T, k = recorded.shape

@@ -20,6 +20,7 @@ import numpy as np
 from symid._utils._optional import require
 from symid._utils._random import check_random_state
 from symid.data import Dataset
+from symid.integrate import SimulationDiverged
 from symid.systems._base import System
 from symid.systems._registry import make
 
@@ -217,8 +218,6 @@ class SystemEnv(gymnasium.Env):
         x = self._x
         x_next = np.asarray(self.system.step(x, u), dtype=float).reshape(x.shape)
         if not np.all(np.isfinite(x_next)):
-            from symid.integrate import SimulationDiverged
-
             j = int(np.flatnonzero(~np.isfinite(x_next))[0])
             raise SimulationDiverged(self._steps + 1, self.system.state_names[j],
                                      "end the episode earlier with terminate=")

@@ -31,8 +31,7 @@ from sklearn.base import clone
 from sklearn.utils import _safe_indexing
 
 from symid._utils._random import check_random_state
-from symid.expr import compile_trees, training_box
-from symid.expr._domain import unsafe_trees
+from symid.expr import compile_trees, training_box, unsafe_trees
 from symid.sr.core._budget import Deadline
 from symid.sr.core._final import QUANTUM_REL, finalize
 from symid.sr.core._prior_features import as_prior_features, prior_columns

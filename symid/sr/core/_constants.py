@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from symid.expr import Expr, LinearModel, compile_trees
+from symid.expr import Expr, LinearModel, compile_trees, parse, plan_printing
 from symid.sr.core._parametrised import Parametrised
 
 MAX_CONSTANTS = 40
@@ -353,8 +353,6 @@ def _columns(features, X, variables) -> np.ndarray:
 
 def _check_inputs(features, X, y, variables, max_evaluations):
     """Parsed features and checked arrays; a ``ValueError`` names what is wrong."""
-    from symid.expr import parse
-
     if isinstance(variables, str) or not all(isinstance(v, str) for v in variables):
         raise ValueError("variables must be a sequence of names (str)")
     variables = list(variables)
@@ -397,8 +395,6 @@ def tune_model(model: LinearModel, X, y, **options) -> LinearModel:
     **options
         Passed to :func:`tune_constants`.
     """
-    from symid.expr import plan_printing
-
     if not isinstance(model, LinearModel):
         raise ValueError(f"model must be a LinearModel, got {type(model).__name__}")
     X = model._as_matrix(X)

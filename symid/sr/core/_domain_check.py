@@ -15,8 +15,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from symid.expr import Var, compile_trees, training_box
-from symid.expr._domain import MARGIN, unsafe_trees
+from symid.expr import DOMAIN_MARGIN as MARGIN
+from symid.expr import Var, compile_trees, training_box, unsafe_trees
 from symid.sr.core._final import lstsq_fit
 
 

@@ -60,6 +60,7 @@ import numpy as np
 
 from symid._utils._random import check_random_state
 from symid.expr import feature_safe
+from symid.sr.core._constants import tune_constants  # which imports the search
 from symid.sr.core._final import snap_coefficients
 from symid.sr.core._working_set import REFIT_SECONDS_PER_CELL, evaluate_blocks, refine
 
@@ -395,8 +396,6 @@ def _safety(variables, box, fixed_trees):
 def _tuned(s: _Scored, trees, X, y, variables, rows, safe, max_depth) -> _Scored:
     """``s`` with the constants inside its features tuned on the fit rows, when that
     keeps them safe and lowers its held-out RMSE (else ``s``)."""
-    from symid.sr.core._constants import tune_constants  # which imports the search
-
     features = tuple(trees[j] for j in s.subset)
     if not features:
         return s

@@ -27,9 +27,9 @@ starts to use it (:func:`refresh`).  Invariant: no node in the cone is stale.
 import numpy as np
 from numba import njit
 
-from symid.expr import _opcodes as oc
-from symid.expr._domain import interval_op
-from symid.expr._kernels import apply_op
+from symid.expr import interval_op
+from symid.expr import opcodes as oc
+from symid.expr.kernels import apply_op
 
 OP, A0, A1, DEPTH, SIZE = 0, 1, 2, 3, 4
 STALE, CONE, MARK = 0, 1, 2

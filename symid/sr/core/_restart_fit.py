@@ -24,13 +24,13 @@ from joblib import Parallel, delayed
 from symid._utils._params import check_params
 from symid._utils._random import check_random_state, spawn
 from symid._utils._threads import single_blas
+from symid.expr import DOMAIN_MARGIN as MARGIN
 from symid.expr import (
     LinearModel,
     plan_printing,
     sanitize_names,
     training_box,
 )
-from symid.expr._domain import MARGIN
 from symid.sr.core._auto_terms import AUTO, fit_auto
 from symid.sr.core._budget import Deadline
 from symid.sr.core._domain_check import safe_result

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from symid.expr import _opcodes as oc
-from symid.expr._domain import interval_op
-from symid.expr._kernels import apply_op
+from symid.expr import interval_op
+from symid.expr import opcodes as oc
+from symid.expr.kernels import apply_op
 from symid.sr.core._lstsq import _FAST, CONSTANT_TOL
 from symid.sr.mggp._layout import (
     _MIX1,

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from symid.expr import _opcodes as oc
+from symid.expr import opcodes as oc
 from symid.sr.core._population import randbelow
 from symid.sr.mggp._layout import (
     HEIGHT_A,

@@ -7,7 +7,7 @@ A population is the tuple ``pop = (code, meta, rmse)``:
 
 ``code[p, g, 0, :]`` / ``code[p, g, 1, :]``  int32, shape (P, G, 2, M)
     gene ``g`` of individual ``p`` in prefix order: the opcode of each node (see
-    :mod:`symid.expr._opcodes`) and its operand -- the column of a ``VAR``, the
+    :mod:`symid.expr.opcodes`) and its operand -- the column of a ``VAR``, the
     index of a ``CONST`` in the constant table, 0 for a function.
     ``M = 2**max_depth - 1`` slots hold any tree of the maximum depth; the subtree
     rooted at node ``i`` is ``code[p, g, :, i:subtree_end(...)]``, so subtree
@@ -38,7 +38,7 @@ unusable and pruned like a gene with invalid values.
 
 A gene that an operator did not touch keeps its parent's cache row; a changed
 gene is looked up by its structure hash and evaluated only when it is new.
-Evaluation calls :func:`symid.expr._kernels.apply_op`, the one definition of
+Evaluation calls :func:`symid.expr.kernels.apply_op`, the one definition of
 every opcode's numeric meaning, so a gene computes exactly what the compiled
 :class:`symid.expr.Program` of its tree computes.  Arrays are addressed by index
 in the hot loops rather than sliced into views: numba reference-counts every

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from symid.expr import Call, Const, Expr, Var
-from symid.expr import _opcodes as oc
-from symid.expr._functions import BY_OPCODE
+from symid.expr import BY_OPCODE, Call, Const, Expr, Var
+from symid.expr import opcodes as oc
 from symid.sr.core._final import QUANTUM_REL
 from symid.sr.mggp._breeding import breed, init_population
 from symid.sr.mggp._config import MGGPConfig

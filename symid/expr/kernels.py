@@ -11,7 +11,7 @@ integration, filtering), where the per-sample loops would only cost overhead.
 import numpy as np
 from numba import njit
 
-from symid.expr import _opcodes as oc
+from symid.expr import opcodes as oc
 from symid.expr._functions import DIV_EPS, EXP_MAX
 from symid.expr._trig import FAST_LIMIT, _sin_or_cos, cos_into, sin_into
 
@@ -36,7 +36,7 @@ def apply_op(op, a, b, out):  # noqa: C901 - one flat dispatch keeps each loop t
     Parameters
     ----------
     op : int
-        A function opcode (see :mod:`symid.expr._opcodes`).
+        A function opcode (see :mod:`symid.expr.opcodes`).
     a, b : ndarray of shape (n_samples,)
         Operand values; ``b`` is ignored by unary functions.
     out : ndarray of shape (n_samples,)
