@@ -278,8 +278,8 @@ def mggp_kernel_sweep(pop, min_seconds=0.02):
         gene_cache.sweep(cache, empty, 0)
         trial, e0 = (code.copy(), template.copy(), rmse.copy()), int(cache[7][layout.N_EVALS])
         t0 = time.perf_counter()
-        gene_cache.evaluate_offspring(trial, cache, pop.XT, pop.CT, pop.yc, pop.scratch, pop.isc,
-                              pop.dom)
+        gene_cache.evaluate_offspring(trial, cache, pop.XT, pop.CT, pop.yc, pop.scratch,
+                                      pop.int_scratch, pop.dom)
         seconds += time.perf_counter() - t0
         evals += int(cache[7][layout.N_EVALS]) - e0
     rows = np.flatnonzero(cache[3][:, layout.CLEN] > 0)

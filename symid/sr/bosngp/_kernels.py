@@ -14,33 +14,23 @@ from numba import njit
 
 from symid.sr.bosngp._tuning import C_C, C_T, CX, QUANTUM, tune
 from symid.sr.core._population import (
-    A0,
-    A1,
-    CONE,
-    MARK,
-    OP,
     SIZE,
-    STALE,
     compute_cone,
     randbelow,
     refresh,
 )
 from symid.sr.sngp._kernels import (
-    MAX_DEPTH,
     N_CONE,
     N_EVALS,
     N_FIXED,
     N_TERMINALS,
     N_VARS,
-    P_CONE,
+    OUTSIDE_CONE,
     P_FEATURE,
-    P_TERMINAL,
-    _change_node,
-    _propagate_shape,
-    _reevaluate,
-    _undo_shape,
-    _undo_values,
-    undo_bounds,
+    REEVALUATED,
+    keep_node_change,
+    propose_node_change,
+    undo_node_change,
 )
 
 
@@ -110,48 +100,22 @@ def _try_feature(rng, nodes, flags, values, bounds, X, constants, feat, n_train,
 def _try_node(rng, nodes, flags, values, bounds, X, constants, feat, func_ops, n_train, yc,
               cons, params, tw, state, counters, scratch, parent, obj, theta, trial_obj,
               trial_theta):
-    """SNGP's node mutation (:func:`symid.sr.sngp._kernels.mutate_node`), BO acceptance."""
-    _, changed, old_shape, _, cone_list = scratch
-    n_terminals = counters[N_TERMINALS]
-    max_depth = counters[MAX_DEPTH]
-    n_cone = counters[N_CONE]
-    if n_cone > 0 and rng.random() < state[P_CONE]:
-        i = cone_list[randbelow(rng, n_cone)]
-    else:
-        i = n_terminals + randbelow(rng, nodes.shape[1] - n_terminals)
-    op, a0, a1 = nodes[OP, i], nodes[A0, i], nodes[A1, i]
-    _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, state[P_TERMINAL])
-    n = _propagate_shape(nodes, flags, i, changed, old_shape, max_depth)
-    if n < 0:
-        _undo_shape(nodes, flags, changed, old_shape, -n - 1)
-        nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
-        return False
-    if not flags[CONE, i]:
-        for p in range(n):
-            flags[STALE, changed[p]] = True
-            flags[MARK, changed[p]] = False
-        return True
-    n_in_cone = 0
-    for p in range(n):
-        n_in_cone += flags[CONE, changed[p]]
-    if n_in_cone > scratch[0].shape[0]:
-        _undo_shape(nodes, flags, changed, old_shape, n)
-        nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
-        return False
-    n_staled, evals = _reevaluate(nodes, flags, values, bounds, X, constants, i, n, scratch)
+    """SNGP's node mutation (:func:`symid.sr.sngp._kernels.propose_node_change`), BO
+    acceptance."""
+    outcome, i, op, a0, a1, n, n_staled, evals = propose_node_change(
+        rng, nodes, flags, values, bounds, X, constants, func_ops, state, counters, scratch)
+    if outcome != REEVALUATED:
+        return outcome == OUTSIDE_CONE
     counters[N_EVALS] += evals * X.shape[0]
     evaluate_model(nodes, values, feat, n_train, yc, cons, params, tw, trial_theta, trial_obj)
     if _accept(parent, trial_obj, obj, params[QUANTUM]):
-        for p in range(n):
-            flags[MARK, changed[p]] = False
+        keep_node_change(flags, n, scratch)
         obj[:] = trial_obj
         theta[:] = trial_theta
-        counters[N_CONE] = compute_cone(nodes, flags, feat, n_terminals, cone_list)
+        counters[N_CONE] = compute_cone(nodes, flags, feat, counters[N_TERMINALS], scratch[4])
         return True
-    _undo_values(flags, values, n, n_staled, scratch)
-    _undo_shape(nodes, flags, changed, old_shape, n)
-    nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
-    undo_bounds(nodes, flags, bounds, constants, n, scratch)
+    undo_node_change(nodes, flags, values, bounds, constants, i, op, a0, a1, n, n_staled,
+                     scratch)
     return False
 
 

@@ -29,6 +29,15 @@ def search_box(X, config):
     return training_box(X, config.space.domain_margin)
 
 
+def search_data(X, y, config, rows=None):
+    """``(box, X, y)`` of a run: the box its features must be safe on (:func:`search_box`,
+    of all the rows) and the rows it works on (``rows``, else all)."""
+    box = search_box(X, config)
+    if rows is not None:
+        X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
+    return box, X, y
+
+
 def lstsq_fit(columns: np.ndarray, y: np.ndarray):
     """Least squares with intercept on centred, equilibrated columns (SVD).
 

@@ -21,7 +21,7 @@ from dataclasses import replace
 import numpy as np
 from joblib import Parallel, delayed
 
-from symid._utils._params import check_params
+from symid._utils._params import Interval, check_n_jobs, check_params
 from symid._utils._random import check_random_state, spawn
 from symid._utils._threads import single_blas
 from symid.expr import DOMAIN_MARGIN as MARGIN
@@ -33,16 +33,43 @@ from symid.expr import (
 )
 from symid.sr.core._auto_terms import AUTO, fit_auto
 from symid.sr.core._budget import Deadline
+from symid.sr.core._checks import check_bool, check_constants
 from symid.sr.core._domain_check import safe_result
 from symid.sr.core._final import POST_SECONDS, QUANTUM_REL
-from symid.sr.core._front import config_terms, front_seconds, ladder_sizes
+from symid.sr.core._front import check_fraction, config_terms, front_seconds, ladder_sizes
 from symid.sr.core._front_estimator import FrontMixin
 from symid.sr.core._interrupt import FitInterrupted
 from symid.sr.core._memory import check_memory, gib
-from symid.sr.core._prior_features import as_prior_features, prior_columns, restore
+from symid.sr.core._prior_features import (
+    as_prior_features,
+    check_prior_features,
+    prior_columns,
+    restore,
+)
 from symid.sr.core._progress import epoch_progress
 from symid.sr.core._space import SearchSpace, search_space
-from symid.sr.core._working_set import refit_result, refit_seconds, working_rows
+from symid.sr.core._working_set import (
+    check_search_samples,
+    refit_result,
+    refit_seconds,
+    working_rows,
+)
+
+RESTART_CONSTRAINTS = {
+    "constants": check_constants,
+    "n_restarts": Interval(int, 1, None),
+    "n_jobs": check_n_jobs,
+    "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
+    "max_search_samples": check_search_samples,
+    "verbose": Interval(int, 0, None),
+    "prior_features": check_prior_features,
+    "validation_fraction": check_fraction,
+    "tune_constants": check_bool,
+    "domain_margin": Interval(float, 0, None, allow_none=True),
+}
+"""Checks of the parameters every estimator on :class:`RestartFitMixin` (SNGP, MGGP) has;
+each adds its own engine's to these in its ``_parameter_constraints``."""
+
 
 
 class RestartFitMixin(FrontMixin):

@@ -37,28 +37,28 @@ from symid.sr.mggp._layout import (
 
 # --------------------------------------------------------------------- breeding
 @njit(cache=True, nogil=True, inline="always")
-def random_gene(rng, code, p, g, func_ops, icfg, fcfg, isc):
+def random_gene(rng, code, p, g, func_ops, int_cfg, float_cfg, int_scratch):
     """Ramped half-and-half: a depth in ``1..max_depth``, full or grow alike."""
-    depth = 1 + randbelow(rng, icfg[MAX_DEPTH])
-    return random_tree(rng, code, p, g, 0, depth, rng.random() < 0.5, func_ops, icfg, fcfg,
-                          isc)
+    depth = 1 + randbelow(rng, int_cfg[MAX_DEPTH])
+    return random_tree(rng, code, p, g, 0, depth, rng.random() < 0.5, func_ops, int_cfg, float_cfg,
+                          int_scratch)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def new_gene(rng, pop, p, g, func_ops, icfg, fcfg, isc):
+def new_gene(rng, pop, p, g, func_ops, int_cfg, float_cfg, int_scratch):
     code, meta = pop[0], pop[1]
-    meta[p, LEN + g] = random_gene(rng, code, p, g, func_ops, icfg, fcfg, isc)
+    meta[p, LEN + g] = random_gene(rng, code, p, g, func_ops, int_cfg, float_cfg, int_scratch)
     meta[p, LEN + code.shape[1] + g] = -1
 
 
 @njit(cache=True, nogil=True)
-def init_population(rng, pop, func_ops, icfg, fcfg, isc):
+def init_population(rng, pop, func_ops, int_cfg, float_cfg, int_scratch):
     """Every individual: 1 to ``max_genes`` random genes, all to be evaluated."""
     meta = pop[1]
     for p in range(meta.shape[0]):
-        n = 1 + randbelow(rng, icfg[MAX_GENES])
+        n = 1 + randbelow(rng, int_cfg[MAX_GENES])
         for g in range(n):
-            new_gene(rng, pop, p, g, func_ops, icfg, fcfg, isc)
+            new_gene(rng, pop, p, g, func_ops, int_cfg, float_cfg, int_scratch)
         meta[p, NGEN] = n
         meta[p, IDIRTY] = 1
 
@@ -109,11 +109,11 @@ def _pareto_pick(rng, key1, meta, size, cand):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def select(rng, key1, meta, icfg, fcfg, cand):
+def select(rng, key1, meta, int_cfg, float_cfg, cand):
     """Tournament selection: Pareto tournament with probability ``p_pareto``, else the
     best of ``tournament_size`` by quantised RMSE, ties to the smaller model."""
-    size = icfg[TOURNAMENT]
-    if fcfg[P_PARETO] > 0.0 and rng.random() < fcfg[P_PARETO]:
+    size = int_cfg[TOURNAMENT]
+    if float_cfg[P_PARETO] > 0.0 and rng.random() < float_cfg[P_PARETO]:
         return _pareto_pick(rng, key1, meta, size, cand)
     n = key1.shape[0]
     best = randbelow(rng, n)
@@ -125,22 +125,22 @@ def select(rng, key1, meta, icfg, fcfg, cand):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def mutate(rng, pop, i, func_ops, icfg, fcfg, tmp, isc):
+def mutate(rng, pop, i, func_ops, int_cfg, float_cfg, tmp, int_scratch):
     """Mutate one gene of individual ``i`` in place (a gene-less individual gets one)."""
     code, meta = pop[0], pop[1]
     meta[i, IDIRTY] = 1
     if meta[i, NGEN] == 0:
-        new_gene(rng, pop, i, 0, func_ops, icfg, fcfg, isc)
+        new_gene(rng, pop, i, 0, func_ops, int_cfg, float_cfg, int_scratch)
         meta[i, NGEN] = 1
         return
     g = randbelow(rng, meta[i, NGEN])
     meta[i, LEN + code.shape[1] + g] = -1
     length = meta[i, LEN + g]
-    if rng.random() >= fcfg[P_SUBTREE] and point_mutation(rng, code, i, g, length,
-                                                                 func_ops, icfg, fcfg):
+    if rng.random() >= float_cfg[P_SUBTREE] and point_mutation(rng, code, i, g, length,
+                                                                 func_ops, int_cfg, float_cfg):
         return
-    meta[i, LEN + g] = subtree_mutation(rng, code, i, g, length, tmp, func_ops, icfg,
-                                              fcfg, isc)
+    meta[i, LEN + g] = subtree_mutation(rng, code, i, g, length, tmp, func_ops, int_cfg,
+                                              float_cfg, int_scratch)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -180,17 +180,17 @@ def _assemble(rng, cur, p, q, flip, nxt, i, max_genes, sel):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def high_level_crossover(rng, cur, a, b, nxt, i, second, icfg, sel):
+def high_level_crossover(rng, cur, a, b, nxt, i, second, int_cfg, sel):
     """Exchange randomly chosen whole genes between parents ``a`` and ``b``."""
     _choose_genes(rng, sel, 0, cur[1][a, NGEN])
     _choose_genes(rng, sel, 1, cur[1][b, NGEN])
-    _assemble(rng, cur, a, b, 0, nxt, i, icfg[MAX_GENES], sel)
+    _assemble(rng, cur, a, b, 0, nxt, i, int_cfg[MAX_GENES], sel)
     if second:
-        _assemble(rng, cur, b, a, 1, nxt, i + 1, icfg[MAX_GENES], sel)
+        _assemble(rng, cur, b, a, 1, nxt, i + 1, int_cfg[MAX_GENES], sel)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def low_level_crossover(rng, cur, a, b, nxt, i, second, icfg, fcfg, tmp, isc):
+def low_level_crossover(rng, cur, a, b, nxt, i, second, int_cfg, float_cfg, tmp, int_scratch):
     """Swap subtrees of one random gene of each parent (both parents need a gene)."""
     c_code, c_meta = cur[0], cur[1]
     n_code, n_meta = nxt[0], nxt[1]
@@ -201,8 +201,8 @@ def low_level_crossover(rng, cur, a, b, nxt, i, second, icfg, fcfg, tmp, isc):
         copy_individual(cur, b, nxt, i + 1)
     len1, len2 = subtree_crossover(
         rng, c_code, a, ga, c_meta[a, LEN + ga], b, gb, c_meta[b, LEN + gb], n_code, i,
-        ga, n_code if second else tmp, i + 1 if second else 0, gb if second else 0, icfg,
-        fcfg, isc)
+        ga, n_code if second else tmp, i + 1 if second else 0, gb if second else 0, int_cfg,
+        float_cfg, int_scratch)
     if len1 > 0:
         n_meta[i, LEN + ga], n_meta[i, col0 + ga], n_meta[i, IDIRTY] = len1, -1, 1
     if second and len2 > 0:
@@ -211,26 +211,27 @@ def low_level_crossover(rng, cur, a, b, nxt, i, second, icfg, fcfg, tmp, isc):
 
 
 @njit(cache=True, nogil=True)
-def breed(rng, cur, nxt, key1, elites, func_ops, icfg, fcfg, tmp, isc, sel):
+def breed(rng, cur, nxt, key1, elites, func_ops, int_cfg, float_cfg, tmp, int_scratch, sel):
     """Fill ``nxt``: the elites unchanged, then children of tournament-selected parents."""
     meta = cur[1]
     n = key1.shape[0]
-    cand = np.empty(2 * icfg[TOURNAMENT], dtype=np.int64)
+    cand = np.empty(2 * int_cfg[TOURNAMENT], dtype=np.int64)
     for e in range(elites.shape[0]):
         copy_individual(cur, elites[e], nxt, e)
     i = elites.shape[0]
     while i < n:
         second = i + 1 < n
-        if rng.random() < fcfg[P_CROSSOVER]:
-            a = select(rng, key1, meta, icfg, fcfg, cand)
-            b = select(rng, key1, meta, icfg, fcfg, cand)
-            if rng.random() < fcfg[P_HIGH_LEVEL] or meta[a, NGEN] == 0 or (
+        if rng.random() < float_cfg[P_CROSSOVER]:
+            a = select(rng, key1, meta, int_cfg, float_cfg, cand)
+            b = select(rng, key1, meta, int_cfg, float_cfg, cand)
+            if rng.random() < float_cfg[P_HIGH_LEVEL] or meta[a, NGEN] == 0 or (
                     meta[b, NGEN] == 0):
-                high_level_crossover(rng, cur, a, b, nxt, i, second, icfg, sel)
+                high_level_crossover(rng, cur, a, b, nxt, i, second, int_cfg, sel)
             else:
-                low_level_crossover(rng, cur, a, b, nxt, i, second, icfg, fcfg, tmp, isc)
+                low_level_crossover(rng, cur, a, b, nxt, i, second, int_cfg, float_cfg, tmp,
+                                    int_scratch)
             i += 2 if second else 1
         else:
-            copy_individual(cur, select(rng, key1, meta, icfg, fcfg, cand), nxt, i)
-            mutate(rng, nxt, i, func_ops, icfg, fcfg, tmp, isc)
+            copy_individual(cur, select(rng, key1, meta, int_cfg, float_cfg, cand), nxt, i)
+            mutate(rng, nxt, i, func_ops, int_cfg, float_cfg, tmp, int_scratch)
             i += 1

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import ClassVar
 
-import numpy as np
-
-from symid.expr import Expr
 from symid.sr.core._budget import Deadline
+from symid.sr.core._result import RunResult
 from symid.sr.core._space import SearchSpace, SpaceConfig
 
 
@@ -54,30 +52,14 @@ class MGGPConfig(SpaceConfig):
 
 
 @dataclass(frozen=True)
-class MGGPResult:
-    """What one run found (the fields of :class:`symid.sr.SNGPResult`, plus cache counts).
+class MGGPResult(RunResult):
+    """What one MGGP run found (:class:`~symid.sr.core._result.RunResult`), and the column
+    cache's hits and misses.
 
     ``n_evaluations`` counts node-sample evaluations: function nodes computed
     (a single-terminal gene counts one copied node) times the number of samples.
     """
 
-    features: tuple[Expr, ...]
-    coefficients: np.ndarray
-    intercept: float
-    rmse: float
-    complexity: int
-    history: tuple[float, ...]
-    n_generations: int
-    n_evaluations: int
-    seconds: float
-    stopped_by: str = field(default="generations")
+    stopped_by: str = "generations"
     n_cache_hits: int = 0
     n_cache_misses: int = 0
-    n_search_rows: int = 0
-    n_clock_checks: int = 0
-    tuning: dict | None = None
-
-
-
-
-# ------------------------------------------------------------------------ a run

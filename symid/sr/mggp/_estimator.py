@@ -7,14 +7,14 @@ from dataclasses import replace
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
-from symid._utils._params import Interval, check_n_jobs
+from symid._utils._params import Interval
 from symid.expr import DEFAULT_FUNCTIONS
 from symid.sr.core._auto_terms import check_terms
-from symid.sr.core._checks import check_bool, check_constants, check_functions
-from symid.sr.core._front import VALIDATION_FRACTION, check_fraction
-from symid.sr.core._prior_features import check_prior_features
-from symid.sr.core._restart_fit import RestartFitMixin
-from symid.sr.core._working_set import SEARCH_SAMPLES, check_search_samples
+from symid.sr.core._checks import check_functions
+from symid.sr.core._docs import shared_docs
+from symid.sr.core._front import VALIDATION_FRACTION
+from symid.sr.core._restart_fit import RESTART_CONSTRAINTS, RestartFitMixin
+from symid.sr.core._working_set import SEARCH_SAMPLES
 from symid.sr.mggp._config import MGGPConfig, MGGPResult
 from symid.sr.mggp._search import run_mggp
 
@@ -22,6 +22,7 @@ MAX_DEPTH = 10
 """Largest ``max_depth``: a gene is stored in ``2**max_depth - 1`` slots."""
 
 
+@shared_docs
 class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                     BaseEstimator):
     """Symbolic regression by Multi-Gene Genetic Programming (MGGP).
@@ -40,8 +41,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
 
     Parameters
     ----------
-    functions : sequence of str or str, default=("+", "-", "*", "/", "sin", "cos", "sign")
-        The function set (see :data:`symid.expr.FUNCTIONS`).
+    .. shared:: functions
     max_genes : int or "auto", default=4
         Most genes of an individual.  ``"auto"`` chooses it on held-out data, as
         ``n_features="auto"`` of :class:`SNGPRegressor` does.
@@ -67,11 +67,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     constants : sequence of float, default=(0.5, 1.0, 2.0)
         Constant terminals available inside genes; scale and offset come from
         least squares.
-    n_restarts : int, default=1
-        Independent runs; the best model (training RMSE, then complexity) wins.
-    n_jobs : int or None, default=None
-        Threads running restarts in parallel (``-1``: all cores).  The result
-        does not depend on it.
+    .. shared:: n_restarts, n_jobs
     time_limit : float or None, default=None
         Wall-time budget in seconds of the whole ``fit`` (all restarts, all sizes of
         ``max_genes="auto"``, the final refit); a generation starts only when its
@@ -81,10 +77,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         rows drawn at random and the final model refitted on all rows, as for
         :class:`SNGPRegressor` (the column cache holds at most
         ``2 * population_size * max_genes`` rows of that length).  ``None``: all rows.
-    random_state : int, Generator or None, default=None
-        Seed; the same seed gives the same model whatever ``n_jobs`` is.
-    verbose : int, default=0
-        If positive, show a progress bar.
+    .. shared:: random_state, verbose
     prior_features : sequence of PriorFeature or str, optional
         Expressions placed in every model besides the evolved genes (a decomposed
         feature adds one per term); least squares still tunes their coefficients,
@@ -101,40 +94,19 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         When a run ends, tune the constants inside the genes of its best individual, of
         its small submodels and of two restarts' best individuals, and keep the best tuned
         model, as :class:`SNGPRegressor` does (:func:`symid.sr.tune_constants`).
-    domain_margin : float or None, default=0.1
-        Every feature of the model is safe on the box spanned by the training inputs
-        plus this fraction of each input's range on each side (an input of one sign
-        keeps it): no pole, overflow or protected-operator switch there.  The search
-        treats an unsafe candidate feature as invalid, by interval arithmetic
-        (:mod:`symid.expr._domain`).  ``None``: no check.
+    .. shared:: domain_margin
 
     Attributes
     ----------
     model_ : LinearModel
         The selected model (its features are the genes that help).
-    front_ : DataFrame
-        The accuracy--complexity front: ``n_terms``, ``complexity``, ``train_rmse``,
-        ``val_rmse``, ``equation`` and ``selected``, one row per model by complexity;
-        :meth:`select` switches ``model_`` to another row.
-    front_models_ : list of LinearModel
-        Its models (refitted on all rows), in the same order.
-    selected_ : int or None
-        Row of ``front_`` that ``model_`` is (None under the papers' rule).
-    equation_ : str
-        The readable equation of ``model_``.
-    complexity_ : int
-        Total number of nodes of its feature trees.
-    rmse_ : float
-        Its training RMSE.
+    .. shared:: front_, front_models_, selected_, equation_, complexity_, rmse_
     history_ : ndarray of shape (n_generations_run,)
         Best training RMSE after each generation of the winning run.
     auto_selection_ : dict or None
         With ``max_genes="auto"``: the sizes tried, their held-out RMSEs, the size chosen
         and the number of held-out rows; None otherwise.
-    n_features_in_ : int
-        Number of input variables.
-    feature_names_in_ : ndarray of str
-        Input column names (only when ``X`` was a DataFrame with string names).
+    .. shared:: n_features_in_, feature_names_in_
     results_ : list of MGGPResult
         What every restart found.
 
@@ -189,16 +161,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "elite_fraction": Interval(float, 0, 1),
         "p_crossover": Interval(float, 0, 1),
         "p_high_level": Interval(float, 0, 1),
-        "constants": check_constants,
-        "n_restarts": Interval(int, 1, None),
-        "n_jobs": check_n_jobs,
-        "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
-        "max_search_samples": check_search_samples,
-        "verbose": Interval(int, 0, None),
-        "prior_features": check_prior_features,
-        "validation_fraction": check_fraction,
-        "tune_constants": check_bool,
-        "domain_margin": Interval(float, 0, None, allow_none=True),
+        **RESTART_CONSTRAINTS,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, max_genes=4, max_depth=4,

@@ -49,7 +49,7 @@ def _row(code, p, g, k, XT, CT, scratch):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def eval_gene(code, p, g, length, XT, CT, scratch, out, isc):
+def eval_gene(code, p, g, length, XT, CT, scratch, out, int_scratch):
     """Evaluate gene ``(p, g)`` on every sample into ``out``; returns the nodes computed.
 
     ``XT`` holds the inputs as rows, ``CT`` one row per constant, ``scratch`` a
@@ -68,20 +68,20 @@ def eval_gene(code, p, g, length, XT, CT, scratch, out, isc):
         if op >= oc.FIRST_FUNCTION:
             n_func += 1
             sp -= 1
-            a = isc[STACK, sp]
+            a = int_scratch[STACK, sp]
             b = a
             if op < oc.FIRST_UNARY:
                 sp -= 1
-                b = isc[STACK, sp]
+                b = int_scratch[STACK, sp]
             apply_op(op, _row(code, p, g, a, XT, CT, scratch),
                      _row(code, p, g, b, XT, CT, scratch), out if i == 0 else scratch[i])
-        isc[STACK, sp] = i
+        int_scratch[STACK, sp] = i
         sp += 1
     return n_func
 
 
 @njit(cache=True, nogil=True)
-def gene_safe(code, p, g, length, CT, dom, isc):
+def gene_safe(code, p, g, length, CT, dom, int_scratch):
     """Whether gene ``(p, g)`` is safe on the box, by interval arithmetic in O(length).
 
     ``dom[:, :n_vars]`` holds the box of the variables, ``dom[:, n_vars + i]`` receives
@@ -99,16 +99,16 @@ def gene_safe(code, p, g, length, CT, dom, isc):
             dom[0, at] = dom[1, at] = CT[arg, 0]
         else:
             sp -= 1
-            a = n_vars + isc[STACK, sp]
+            a = n_vars + int_scratch[STACK, sp]
             b = a
             if op < oc.FIRST_UNARY:
                 sp -= 1
-                b = n_vars + isc[STACK, sp]
+                b = n_vars + int_scratch[STACK, sp]
             lo, hi = interval_op(op, dom[0, a], dom[1, a], dom[0, b], dom[1, b])
             if not lo == lo:
                 return False
             dom[0, at], dom[1, at] = lo, hi
-        isc[STACK, sp] = i
+        int_scratch[STACK, sp] = i
         sp += 1
     return True
 
@@ -201,7 +201,7 @@ def prune(code, meta, p, cstats):
 
 
 @njit(cache=True, nogil=True)
-def evaluate_offspring(pop, cache, XT, CT, yc, scratch, isc, dom):
+def evaluate_offspring(pop, cache, XT, CT, yc, scratch, int_scratch, dom):
     """Give every gene waiting for a column its cache row -- found by its structure,
     or evaluated into a free row -- then prune the changed individuals."""
     code, meta = pop[0], pop[1]
@@ -221,8 +221,8 @@ def evaluate_offspring(pop, cache, XT, CT, yc, scratch, isc, dom):
             else:
                 counters[N_FREE] -= 1
                 c = free[counters[N_FREE]]
-                n_eval = eval_gene(code, p, g, length, XT, CT, scratch, cols[c], isc)
-                if not gene_safe(code, p, g, length, CT, dom, isc):
+                n_eval = eval_gene(code, p, g, length, XT, CT, scratch, cols[c], int_scratch)
+                if not gene_safe(code, p, g, length, CT, dom, int_scratch):
                     cols[c, :] = np.nan
                 counters[N_EVALS] += n_eval * cols.shape[1]
                 counters[N_MISSES] += 1

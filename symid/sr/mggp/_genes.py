@@ -42,58 +42,58 @@ def subtree_end(code, p, g, i):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def node_levels(code, p, g, length, isc, row):
-    """``isc[row, i]``: depth of node ``i`` in its tree (the root has level 1)."""
-    isc[STACK, 0] = 1
+def node_levels(code, p, g, length, int_scratch, row):
+    """``int_scratch[row, i]``: depth of node ``i`` in its tree (the root has level 1)."""
+    int_scratch[STACK, 0] = 1
     sp = 1
     for i in range(length):
         sp -= 1
-        lev = isc[STACK, sp]
-        isc[row, i] = lev
+        lev = int_scratch[STACK, sp]
+        int_scratch[row, i] = lev
         for _ in range(arity(code[p, g, 0, i])):
-            isc[STACK, sp] = lev + 1
+            int_scratch[STACK, sp] = lev + 1
             sp += 1
 
 
 @njit(cache=True, nogil=True, inline="always")
-def node_heights(code, p, g, length, isc, row):
-    """``isc[row, i]``: depth of the subtree rooted at node ``i`` (a terminal: 1)."""
+def node_heights(code, p, g, length, int_scratch, row):
+    """``int_scratch[row, i]``: depth of the subtree rooted at node ``i`` (a terminal: 1)."""
     sp = 0
     for i in range(length - 1, -1, -1):
         h = 1
         for _ in range(arity(code[p, g, 0, i])):
             sp -= 1
-            h = max(h, isc[STACK, sp] + 1)
-        isc[row, i] = h
-        isc[STACK, sp] = h
+            h = max(h, int_scratch[STACK, sp] + 1)
+        int_scratch[row, i] = h
+        int_scratch[STACK, sp] = h
         sp += 1
 
 
 @njit(cache=True, nogil=True, inline="always")
-def random_terminal(rng, icfg, fcfg):
+def random_terminal(rng, int_cfg, float_cfg):
     """``(op, arg)`` of a random variable, or a constant with probability ``P_CONSTANT``."""
-    if icfg[N_CONSTS] > 0 and rng.random() < fcfg[P_CONSTANT]:
-        return oc.CONST, randbelow(rng, icfg[N_CONSTS])
-    return oc.VAR, randbelow(rng, icfg[N_VARS])
+    if int_cfg[N_CONSTS] > 0 and rng.random() < float_cfg[P_CONSTANT]:
+        return oc.CONST, randbelow(rng, int_cfg[N_CONSTS])
+    return oc.VAR, randbelow(rng, int_cfg[N_VARS])
 
 
 @njit(cache=True, nogil=True, inline="always")
-def random_tree(rng, code, p, g, start, depth, full, func_ops, icfg, fcfg, isc):
+def random_tree(rng, code, p, g, start, depth, full, func_ops, int_cfg, float_cfg, int_scratch):
     """Write a random tree of depth <= ``depth`` at node ``start`` of gene ``(p, g)``;
     return one past its end.  ``full``: every branch reaches ``depth``; otherwise
     (grow) a node below the root is a terminal with probability ``P_LEAF``."""
-    isc[STACK, 0] = depth
+    int_scratch[STACK, 0] = depth
     sp = 1
     k = start
     while sp > 0:
         sp -= 1
-        d = isc[STACK, sp]
-        if d <= 1 or (not full and k > start and rng.random() < fcfg[P_LEAF]):
-            op, arg = random_terminal(rng, icfg, fcfg)
+        d = int_scratch[STACK, sp]
+        if d <= 1 or (not full and k > start and rng.random() < float_cfg[P_LEAF]):
+            op, arg = random_terminal(rng, int_cfg, float_cfg)
         else:
             op, arg = func_ops[randbelow(rng, func_ops.shape[0])], 0
             for _ in range(arity(op)):
-                isc[STACK, sp] = d - 1
+                int_scratch[STACK, sp] = d - 1
                 sp += 1
         code[p, g, 0, k] = op
         code[p, g, 1, k] = arg
@@ -137,14 +137,14 @@ def pick_node(rng, code, p, g, length, p_internal):
 
 # ------------------------------------------------------------------- variation
 @njit(cache=True, nogil=True, inline="always")
-def subtree_mutation(rng, code, p, g, length, tmp, func_ops, icfg, fcfg, isc):
+def subtree_mutation(rng, code, p, g, length, tmp, func_ops, int_cfg, float_cfg, int_scratch):
     """Replace a random subtree of gene ``(p, g)`` by a new grown tree that keeps the
     depth limit (in place, through ``tmp``); returns the new length."""
-    node_levels(code, p, g, length, isc, LEVEL_A)
+    node_levels(code, p, g, length, int_scratch, LEVEL_A)
     i = randbelow(rng, length)
-    room = icfg[MAX_DEPTH] - isc[LEVEL_A, i] + 1
-    end = random_tree(rng, tmp, 0, 0, 0, 1 + randbelow(rng, room), False, func_ops, icfg,
-                      fcfg, isc)
+    room = int_cfg[MAX_DEPTH] - int_scratch[LEVEL_A, i] + 1
+    end = random_tree(rng, tmp, 0, 0, 0, 1 + randbelow(rng, room), False, func_ops, int_cfg,
+                      float_cfg, int_scratch)
     n = splice(code, p, g, length, i, subtree_end(code, p, g, i), tmp, 0, 0, 0, end, tmp, 1,
                0)
     for t in range(n):
@@ -153,7 +153,7 @@ def subtree_mutation(rng, code, p, g, length, tmp, func_ops, icfg, fcfg, isc):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def point_mutation(rng, code, p, g, length, func_ops, icfg, fcfg):
+def point_mutation(rng, code, p, g, length, func_ops, int_cfg, float_cfg):
     """Change one node of gene ``(p, g)`` in place: a function for another of its arity,
     a terminal for another terminal.  False when the node has no alternative."""
     i = randbelow(rng, length)
@@ -174,7 +174,7 @@ def point_mutation(rng, code, p, g, length, func_ops, icfg, fcfg):
                 k -= 1
         return False
     for _ in range(8):
-        new_op, new_arg = random_terminal(rng, icfg, fcfg)
+        new_op, new_arg = random_terminal(rng, int_cfg, float_cfg)
         if new_op != op or new_arg != code[p, g, 1, i]:
             code[p, g, 0, i], code[p, g, 1, i] = new_op, new_arg
             return True
@@ -182,26 +182,26 @@ def point_mutation(rng, code, p, g, length, func_ops, icfg, fcfg):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def subtree_crossover(rng, src, a, ga, la, b, gb, lb, out1, i1, g1, out2, i2, g2, icfg, fcfg,
-                      isc):
+def subtree_crossover(rng, src, a, ga, la, b, gb, lb, out1, i1, g1, out2, i2, g2, int_cfg,
+                      float_cfg, int_scratch):
     """Swap random subtrees of genes ``src[a, ga]`` and ``src[b, gb]`` (Koza's 90/10 node
     choice) into ``out1[i1, g1]`` and ``out2[i2, g2]``; returns their lengths.
 
     A length of 0 means that child would break the depth limit after four tries,
     and the caller keeps the parent's gene.
     """
-    node_levels(src, a, ga, la, isc, LEVEL_A)
-    node_heights(src, a, ga, la, isc, HEIGHT_A)
-    node_levels(src, b, gb, lb, isc, LEVEL_B)
-    node_heights(src, b, gb, lb, isc, HEIGHT_B)
-    depth = icfg[MAX_DEPTH]
+    node_levels(src, a, ga, la, int_scratch, LEVEL_A)
+    node_heights(src, a, ga, la, int_scratch, HEIGHT_A)
+    node_levels(src, b, gb, lb, int_scratch, LEVEL_B)
+    node_heights(src, b, gb, lb, int_scratch, HEIGHT_B)
+    depth = int_cfg[MAX_DEPTH]
     ok1 = ok2 = False
     i = j = 0
     for _ in range(4):
-        i = pick_node(rng, src, a, ga, la, fcfg[P_INTERNAL])
-        j = pick_node(rng, src, b, gb, lb, fcfg[P_INTERNAL])
-        ok1 = isc[LEVEL_A, i] - 1 + isc[HEIGHT_B, j] <= depth
-        ok2 = isc[LEVEL_B, j] - 1 + isc[HEIGHT_A, i] <= depth
+        i = pick_node(rng, src, a, ga, la, float_cfg[P_INTERNAL])
+        j = pick_node(rng, src, b, gb, lb, float_cfg[P_INTERNAL])
+        ok1 = int_scratch[LEVEL_A, i] - 1 + int_scratch[HEIGHT_B, j] <= depth
+        ok2 = int_scratch[LEVEL_B, j] - 1 + int_scratch[HEIGHT_A, i] <= depth
         if ok1 or ok2:
             break
     i_end, j_end = subtree_end(src, a, ga, i), subtree_end(src, b, gb, j)

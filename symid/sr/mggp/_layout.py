@@ -54,18 +54,18 @@ NGEN, IDIRTY, CX, LEN = 0, 1, 2, 3
 # columns of the cache's ``cstats`` and ``cint``
 MEAN, NORM, FY, OK = 0, 1, 2, 3
 CLEN, USED, VERSION = 0, 1, 2
-# indices into the int64 ``icfg`` vector
+# the kernels' integer settings: indices into the int64 ``int_cfg`` vector (one per run)
 N_VARS, N_CONSTS, MAX_DEPTH, MAX_GENES, TOURNAMENT, N_FIXED = range(6)
-N_ICFG = 6
-# indices into the float64 ``fcfg`` vector
+N_INT_CFG = 6
+# the kernels' real settings: indices into the float64 ``float_cfg`` vector
 P_PARETO, P_CROSSOVER, P_HIGH_LEVEL, P_SUBTREE, P_CONSTANT, P_LEAF, P_INTERNAL = range(7)
 QUANTUM, Y_SCALE = 7, 8
-N_FCFG = 9
+N_FLOAT_CFG = 9
 # the cache's int64 ``counters``: node-sample evaluations, look-ups of changed genes
 # that found / did not find their column, free rows, Gram dot products computed / reused
 N_EVALS, N_HITS, N_MISSES, N_FREE, N_DOTS, N_DOT_HITS = range(6)
 N_COUNTERS = 6
-# rows of the int64 scratch ``isc``: node levels and heights of two genes, a stack
+# rows of the int64 work array ``int_scratch``: node levels and heights of two genes, a stack
 LEVEL_A, HEIGHT_A, LEVEL_B, HEIGHT_B, STACK = range(5)
 
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)

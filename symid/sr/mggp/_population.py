@@ -18,10 +18,10 @@ from symid.sr.mggp._layout import (
     MAX_GENES,
     N_CONSTS,
     N_COUNTERS,
-    N_FCFG,
     N_FIXED,
+    N_FLOAT_CFG,
     N_FREE,
-    N_ICFG,
+    N_INT_CFG,
     N_VARS,
     NGEN,
     P_CONSTANT,
@@ -70,12 +70,12 @@ class _Population:
         self.yc = np.ascontiguousarray(y, dtype=np.float64) - float(np.mean(y))
         y_scale = max(float(np.std(y)), 1e-300)
         self.quantum = QUANTUM_REL * y_scale
-        self.icfg = np.zeros(N_ICFG, dtype=np.int64)
-        self.icfg[[N_VARS, N_CONSTS, MAX_DEPTH, MAX_GENES, TOURNAMENT,
+        self.int_cfg = np.zeros(N_INT_CFG, dtype=np.int64)
+        self.int_cfg[[N_VARS, N_CONSTS, MAX_DEPTH, MAX_GENES, TOURNAMENT,
                    N_FIXED]] = (n_vars, consts.shape[0], config.space.max_depth, G,
                                    config.tournament_size, fixed)
-        self.fcfg = np.zeros(N_FCFG)
-        self.fcfg[[P_PARETO, P_CROSSOVER, P_HIGH_LEVEL, P_SUBTREE, P_CONSTANT,
+        self.float_cfg = np.zeros(N_FLOAT_CFG)
+        self.float_cfg[[P_PARETO, P_CROSSOVER, P_HIGH_LEVEL, P_SUBTREE, P_CONSTANT,
                    P_LEAF, P_INTERNAL, QUANTUM, Y_SCALE]] = (
             config.p_pareto, config.p_crossover, config.p_high_level, config.p_subtree,
             config.p_constant, config.p_leaf, config.p_internal, self.quantum, y_scale)
@@ -89,7 +89,7 @@ class _Population:
         n_pairs = 1 << int(np.ceil(np.log2(8 * P * G)))
         self.pairs = (np.full((n_pairs, 4), -1, np.int64), np.zeros(n_pairs))
         self.scratch = np.zeros((M, n_samples))
-        self.isc = np.zeros((5, M + 1), np.int64)
+        self.int_scratch = np.zeros((5, M + 1), np.int64)
         # the variables' box, then one enclosure per node position (gene_safe)
         self.dom = np.zeros((2, 0))
         if box is not None:
@@ -112,7 +112,8 @@ class _Population:
 
     def reset(self, rng) -> None:
         """A new random population, evaluated and fitted."""
-        init_population(rng, self.cur, self.func_ops, self.icfg, self.fcfg, self.isc)
+        init_population(rng, self.cur, self.func_ops, self.int_cfg, self.float_cfg,
+                        self.int_scratch)
         self.settle(self.cur)
 
     def generation(self, rng) -> None:
@@ -124,7 +125,7 @@ class _Population:
     def breed(self, rng) -> None:
         """Elites and children of the current population into the spare buffer."""
         breed(rng, self.cur, self.pops[1], self.key1, self.order[:self.n_elite], self.func_ops,
-              self.icfg, self.fcfg, self.tmp, self.isc, self.sel)
+              self.int_cfg, self.float_cfg, self.tmp, self.int_scratch, self.sel)
 
     def settle(self, pop) -> None:
         """Columns for the changed genes of ``pop``, fits for its changed individuals."""
@@ -151,10 +152,10 @@ class _Population:
 
     def evaluate(self, pop) -> None:
         evaluate_offspring(pop, self.cache, self.XT, self.CT, self.yc, self.scratch,
-                              self.isc, self.dom)
+                              self.int_scratch, self.dom)
 
     def fit(self, pop) -> None:
-        fit_population(pop, self.cache, self.pairs, self.yc, self.fcfg[Y_SCALE],
+        fit_population(pop, self.cache, self.pairs, self.yc, self.float_cfg[Y_SCALE],
                           self.config.space.n_fixed, self.ws)
         self.order = rank(pop, self.quantum, self.key1)
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from symid.expr import Expr, Var, compile_trees
 from symid.sr.core._budget import Cadence, Deadline
-from symid.sr.core._final import STALL_REL, finalize, search_box
+from symid.sr.core._final import STALL_REL, finalize, search_data
 from symid.sr.core._tuned_elites import EliteArchive, tune_elites
 from symid.sr.mggp import _layout as layout
 from symid.sr.mggp._config import MGGPConfig, MGGPResult
@@ -114,9 +114,7 @@ def run_mggp(X, y, variables, config: MGGPConfig, rng: np.random.Generator,
     only when its measured cost fits in the time left.
     """
     start = time.perf_counter()
-    box = search_box(X, config)
-    if rows is not None:
-        X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
+    box, X, y = search_data(X, y, config, rows)
     pop = _Population(X, y, config, box)
     pop.reset(rng)
     cadence = _cadence(config, start, 0.0)

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import ClassVar
-
-import numpy as np
 
 from symid.expr import Expr
 from symid.sr.core._budget import Deadline
+from symid.sr.core._result import RunResult
 from symid.sr.core._space import SearchSpace, SpaceConfig
 
 
@@ -42,49 +41,9 @@ class SNGPConfig(SpaceConfig):
 
 
 @dataclass(frozen=True)
-class SNGPResult:
-    """What one run found.
+class SNGPResult(RunResult):
+    """What one SNGP run found (:class:`~symid.sr.core._result.RunResult`), and ``library``:
+    further candidate features from the final population (:mod:`symid.sr.sngp._library`)."""
 
-    Attributes
-    ----------
-    features : tuple of Expr
-        The kept feature trees.
-    coefficients : ndarray of shape (n_kept,)
-    intercept : float
-    rmse : float
-        Training RMSE of the refitted model.
-    complexity : int
-        Total size of the feature trees.
-    history : tuple of float
-        Best training RMSE (as the search measured it) after each epoch.
-    n_generations, n_evaluations : int
-        Generations run and node-sample evaluations performed.
-    seconds : float
-        Wall-clock time of the run.
-    stopped_by : str
-        ``"epochs"``, ``"exact_fit"``, ``"time_limit"`` or ``"interrupted"``.
-    n_search_rows : int
-        Rows the search worked on (fewer than the training rows above
-        ``max_search_samples``).
-    n_clock_checks : int
-        Times the run read the clock within its epochs (0 without a time limit).
-    tuning : dict or None
-        What tuning the elites' constants did (:func:`symid.sr.core._tuned_elites.tune_elites`),
-        or None when the run did not tune.
-    """
-
-    features: tuple[Expr, ...]
-    coefficients: np.ndarray
-    intercept: float
-    rmse: float
-    complexity: int
-    history: tuple[float, ...]
-    n_generations: int
-    n_evaluations: int
-    seconds: float
-    stopped_by: str = field(default="epochs")
-    n_search_rows: int = 0
-    n_clock_checks: int = 0
-    #: further candidate features from the final population (:mod:`symid.sr.sngp._library`)
+    stopped_by: str = "epochs"
     library: tuple[Expr, ...] = ()
-    tuning: dict | None = None

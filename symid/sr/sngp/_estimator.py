@@ -7,18 +7,19 @@ from dataclasses import replace
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
-from symid._utils._params import Interval, check_n_jobs
+from symid._utils._params import Interval
 from symid.expr import DEFAULT_FUNCTIONS
 from symid.sr.core._auto_terms import check_terms
-from symid.sr.core._checks import check_bool, check_constants, check_functions
-from symid.sr.core._front import VALIDATION_FRACTION, check_fraction
-from symid.sr.core._prior_features import check_prior_features
-from symid.sr.core._restart_fit import RestartFitMixin
-from symid.sr.core._working_set import SEARCH_SAMPLES, check_search_samples
+from symid.sr.core._checks import check_functions
+from symid.sr.core._docs import shared_docs
+from symid.sr.core._front import VALIDATION_FRACTION
+from symid.sr.core._restart_fit import RESTART_CONSTRAINTS, RestartFitMixin
+from symid.sr.core._working_set import SEARCH_SAMPLES
 from symid.sr.sngp._config import SNGPConfig, SNGPResult
 from symid.sr.sngp._search import run_sngp
 
 
+@shared_docs
 class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                     BaseEstimator):
     """Symbolic regression by Single Node Genetic Programming.
@@ -29,8 +30,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
 
     Parameters
     ----------
-    functions : sequence of str or str, default=("+", "-", "*", "/", "sin", "cos", "sign")
-        The function set (see :data:`symid.expr.FUNCTIONS`).
+    .. shared:: functions
     n_features : int or "auto", default=10
         Maximum number of features ``n_f``.  ``"auto"`` chooses it on held-out data
         (sizes 1, 2, 3, 5, 10; the smallest within 10 % of the best held-out RMSE),
@@ -48,11 +48,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     constants : sequence of float, default=(0.5, 1.0, 2.0)
         Constant terminals available inside nonlinear functions.  Scale and
         offset constants are not needed: least squares supplies them.
-    n_restarts : int, default=1
-        Independent runs; the best model (training RMSE, then complexity) wins.
-    n_jobs : int or None, default=None
-        Threads running restarts in parallel (``-1``: all cores).  The result
-        does not depend on it.
+    .. shared:: n_restarts, n_jobs
     time_limit : float or None, default=None
         Wall-time budget in seconds of the whole ``fit`` (all restarts, all sizes of
         ``n_features="auto"``, the final refit).  The search reads the clock at a
@@ -67,10 +63,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         the time of a generation.  ``None``: always search all the rows.  Before it
         allocates, the fit checks that its estimated memory is available and raises
         ``MemoryError`` naming the numbers otherwise.
-    random_state : int, Generator or None, default=None
-        Seed; the same seed gives the same model whatever ``n_jobs`` is.
-    verbose : int, default=0
-        If positive, show a progress bar.
+    .. shared:: random_state, verbose
     prior_features : sequence of PriorFeature or str, optional
         Expressions placed in every model besides the ``n_features`` evolved ones
         (a decomposed feature adds one per term); least squares still tunes their
@@ -94,40 +87,19 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         branch on the training rows and never makes terms that cancel.  An exact fit is not
         tuned (no cost); otherwise it costs about 0.5-1.5 s a fit on 200 rows on a loaded
         machine (``benchmarks/constants.py``), within ``time_limit``.
-    domain_margin : float or None, default=0.1
-        Every feature of the model is safe on the box spanned by the training inputs
-        plus this fraction of each input's range on each side (an input of one sign
-        keeps it): no pole, overflow or protected-operator switch there.  The search
-        treats an unsafe candidate feature as invalid, by interval arithmetic
-        (:mod:`symid.expr._domain`).  ``None``: no check.
+    .. shared:: domain_margin
 
     Attributes
     ----------
     model_ : LinearModel
         The selected model.
-    front_ : DataFrame
-        The accuracy--complexity front: ``n_terms``, ``complexity``, ``train_rmse``,
-        ``val_rmse``, ``equation`` and ``selected``, one row per model by complexity;
-        :meth:`select` switches ``model_`` to another row.
-    front_models_ : list of LinearModel
-        Its models (refitted on all rows), in the same order.
-    selected_ : int or None
-        Row of ``front_`` that ``model_`` is (None under the papers' rule).
-    equation_ : str
-        The readable equation of ``model_``.
-    complexity_ : int
-        Total number of nodes of its feature trees.
-    rmse_ : float
-        Its training RMSE.
+    .. shared:: front_, front_models_, selected_, equation_, complexity_, rmse_
     history_ : ndarray of shape (n_epochs_run,)
         Best training RMSE after each epoch of the winning run.
     auto_selection_ : dict or None
         With ``n_features="auto"``: the sizes tried, their held-out RMSEs, the size chosen
         and the number of held-out rows; None otherwise.
-    n_features_in_ : int
-        Number of input variables.
-    feature_names_in_ : ndarray of str
-        Input column names (only when ``X`` was a DataFrame with string names).
+    .. shared:: n_features_in_, feature_names_in_
     results_ : list of SNGPResult
         What every restart found.
 
@@ -160,16 +132,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "population_size": Interval(int, 1, None),
         "n_epochs": Interval(int, 1, None),
         "epoch_length": Interval(int, 0, None),
-        "constants": check_constants,
-        "n_restarts": Interval(int, 1, None),
-        "n_jobs": check_n_jobs,
-        "time_limit": Interval(float, 0, None, closed="neither", allow_none=True),
-        "max_search_samples": check_search_samples,
-        "verbose": Interval(int, 0, None),
-        "prior_features": check_prior_features,
-        "validation_fraction": check_fraction,
-        "tune_constants": check_bool,
-        "domain_margin": Interval(float, 0, None, allow_none=True),
+        **RESTART_CONSTRAINTS,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, n_features=10, max_depth=7,

@@ -277,10 +277,21 @@ def undo_bounds(nodes, flags, bounds, constants, n, scratch):
             node_bounds(nodes, bounds, constants, changed[p])
 
 
-@njit(cache=True, nogil=True)
-def mutate_node(rng, nodes, flags, values, bounds, X, constants, feat, yc, func_ops, lsq,
-                state, counters, scratch):
-    """Change an operand or the function of one function node."""
+# what propose_node_change did: undone (no change), kept outside the cone (no model
+# change), or changed inside the cone (re-evaluated: the caller accepts or undoes it)
+REJECTED, OUTSIDE_CONE, REEVALUATED = 0, 1, 2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def propose_node_change(rng, nodes, flags, values, bounds, X, constants, func_ops, state,
+                        counters, scratch):
+    """Change an operand or the function of one function node and re-evaluate its cone.
+
+    Returns ``(outcome, i, op, a0, a1, n, n_staled, evals)``: the node and its old
+    contents, the changed shape entries, the staled values and the node evaluations, for
+    :func:`undo_node_change` (SNGP's and BOSNGP's node mutations share it; only the
+    acceptance differs).
+    """
     _, changed, old_shape, _, cone_list = scratch
     n_terminals = counters[N_TERMINALS]
     max_depth = counters[MAX_DEPTH]
@@ -289,42 +300,68 @@ def mutate_node(rng, nodes, flags, values, bounds, X, constants, feat, yc, func_
         i = cone_list[randbelow(rng, n_cone)]
     else:
         i = n_terminals + randbelow(rng, nodes.shape[1] - n_terminals)
-    saved = (nodes[OP, i], nodes[A0, i], nodes[A1, i])
+    op, a0, a1 = nodes[OP, i], nodes[A0, i], nodes[A1, i]
     _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, state[P_TERMINAL])
     n = _propagate_shape(nodes, flags, i, changed, old_shape, max_depth)
     if n < 0:
         _undo_shape(nodes, flags, changed, old_shape, -n - 1)
-        nodes[OP, i], nodes[A0, i], nodes[A1, i] = saved
-        return False
+        nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
+        return REJECTED, i, op, a0, a1, 0, 0, 0
     if not flags[CONE, i]:
         for p in range(n):
             flags[STALE, changed[p]] = True
             flags[MARK, changed[p]] = False
-        return True
+        return OUTSIDE_CONE, i, op, a0, a1, n, 0, 0
     n_in_cone = 0
     for p in range(n):
         n_in_cone += flags[CONE, changed[p]]
     if n_in_cone > scratch[0].shape[0]:
         _undo_shape(nodes, flags, changed, old_shape, n)
-        nodes[OP, i], nodes[A0, i], nodes[A1, i] = saved
-        return False
+        nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
+        return REJECTED, i, op, a0, a1, 0, 0, 0
     n_staled, evals = _reevaluate(nodes, flags, values, bounds, X, constants, i, n, scratch)
+    return REEVALUATED, i, op, a0, a1, n, n_staled, evals
+
+
+@njit(cache=True, nogil=True, inline="always")
+def keep_node_change(flags, n, scratch):
+    """The changed nodes' marks cleared once a re-evaluated change is accepted."""
+    changed = scratch[1]
+    for p in range(n):
+        flags[MARK, changed[p]] = False
+
+
+@njit(cache=True, nogil=True, inline="always")
+def undo_node_change(nodes, flags, values, bounds, constants, i, op, a0, a1, n, n_staled,
+                     scratch):
+    """Undo a re-evaluated change of :func:`propose_node_change` exactly."""
+    changed, old_shape = scratch[1], scratch[2]
+    _undo_values(flags, values, n, n_staled, scratch)
+    _undo_shape(nodes, flags, changed, old_shape, n)
+    nodes[OP, i], nodes[A0, i], nodes[A1, i] = op, a0, a1
+    undo_bounds(nodes, flags, bounds, constants, n, scratch)
+
+
+@njit(cache=True, nogil=True)
+def mutate_node(rng, nodes, flags, values, bounds, X, constants, feat, yc, func_ops, lsq,
+                state, counters, scratch):
+    """Change an operand or the function of one function node (kept unless worse)."""
+    outcome, i, op, a0, a1, n, n_staled, evals = propose_node_change(
+        rng, nodes, flags, values, bounds, X, constants, func_ops, state, counters, scratch)
+    if outcome != REEVALUATED:
+        return outcome == OUTSIDE_CONE
     counters[N_EVALS] += evals * yc.shape[0]
     _save_lsq(lsq)
     G, Fy, means, colok = lsq[:4]
     for j in range(feat.shape[0]):
         if flags[MARK, feat[j]]:
             update_gram_row(values, feat, j, yc, G, Fy, means, colok)
-    accepted = _try_model(values, nodes, feat, yc, lsq, state)
-    if accepted:
-        for p in range(n):
-            flags[MARK, changed[p]] = False
-        counters[N_CONE] = compute_cone(nodes, flags, feat, n_terminals, cone_list)
+    if _try_model(values, nodes, feat, yc, lsq, state):
+        keep_node_change(flags, n, scratch)
+        counters[N_CONE] = compute_cone(nodes, flags, feat, counters[N_TERMINALS], scratch[4])
         return True
-    _undo_values(flags, values, n, n_staled, scratch)
-    _undo_shape(nodes, flags, changed, old_shape, n)
-    nodes[OP, i], nodes[A0, i], nodes[A1, i] = saved
-    undo_bounds(nodes, flags, bounds, constants, n, scratch)
+    undo_node_change(nodes, flags, values, bounds, constants, i, op, a0, a1, n, n_staled,
+                     scratch)
     _restore_lsq(lsq)
     return False
 

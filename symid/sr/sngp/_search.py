@@ -26,7 +26,7 @@ from symid.sr.core._final import (
     STALL_REL,
     finalize,
     lstsq_fit,
-    search_box,
+    search_data,
 )
 from symid.sr.core._population import (
     SIZE,
@@ -264,9 +264,7 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
     check slice of it, keeping time for ``finalize``.
     """
     start = time.perf_counter()
-    box = search_box(X, config)
-    if rows is not None:
-        X, y = np.asarray(X)[rows], np.asarray(y, dtype=np.float64)[rows]
+    box, X, y = search_data(X, y, config, rows)
     pop = _Population(X, y, config, box)
     pop.reset(rng)
     tune_share = TUNE_RESERVE if config.tune_constants else 1.0
