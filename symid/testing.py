@@ -15,8 +15,12 @@ import numpy as np
 import sympy
 
 import symid
+from symid import integrate
+from symid.data import Dataset
+from symid.dynamics import NARXModel, StateSpaceModel
 from symid.expr import DIV_EPS, EXP_MAX, Call, compile_trees
 from symid.sr import ESTIMATORS
+from symid.systems import list_systems, system_class
 
 
 def all_estimators() -> dict[str, type]:
@@ -114,8 +118,6 @@ def check_system(system, rng: np.random.Generator | None = None) -> None:
     """
     import dataclasses
 
-    from symid import integrate
-
     rng = rng if rng is not None else np.random.default_rng(0)
     name = type(system).__name__
     _check_declarations(system, name, dataclasses)
@@ -143,8 +145,6 @@ def check_system(system, rng: np.random.Generator | None = None) -> None:
 
 
 def _check_declarations(system, name, dataclasses) -> None:
-    from symid.systems import list_systems, system_class
-
     assert system.name in list_systems() and system_class(system.name) is type(system), (
         f"{name} is not registered as {system.name!r}")
     assert len(system.state_bounds) == len(system.state_names), f"{name}: state bounds"
@@ -191,8 +191,6 @@ def dynamic_models() -> dict[str, object]:
     """A fast instance of every kind of dynamic model, with a linear regressor."""
     from sklearn.linear_model import LinearRegression
 
-    from symid.dynamics import NARXModel, StateSpaceModel
-
     lin = LinearRegression()
     return {
         "state-space-next": StateSpaceModel(lin),
@@ -209,8 +207,6 @@ def dynamic_models() -> dict[str, object]:
 def _linear_system_data(rng, n_sequences=3, n_steps=30, lengths=None):
     """A stable two-state linear system with a heading-like angle, as a Dataset."""
     import pandas as pd
-
-    from symid.data import Dataset
 
     frames = []
     for s in range(n_sequences):
@@ -240,8 +236,6 @@ def check_dynamic_model(model, rng: np.random.Generator | None = None) -> None:
         Naming the broken part of the contract.
     """
     from sklearn.base import clone
-
-    from symid.dynamics import NARXModel
 
     rng = rng if rng is not None else np.random.default_rng(0)
     name = type(model).__name__
@@ -303,8 +297,6 @@ def _check_narx(model, data, rng, name) -> None:
 
 
 def _check_same_predictions(a, b, data, name, what) -> None:
-    from symid.dynamics import NARXModel
-
     if isinstance(a, NARXModel):
         Z = data.lagged(a.ny, a.nu, a.outputs_)[0].to_numpy()
         same = np.array_equal(a.predict_step(Z), b.predict_step(Z))

@@ -149,8 +149,28 @@ def _study_runs(name: str) -> dict:
     return out
 
 
+def _demo_robot() -> dict:
+    """``symid demo``'s first part: the mobile robot's three models."""
+    from symid.studies.demos import run_demo
+
+    result = run_demo(n_jobs=1)
+    return {"rows": [dict(vars(r)) for r in result.rows], "recovered": result.recovered}
+
+
+def _demo_swing_up() -> dict:
+    """``symid demo --quick``'s swing-up: the learned equations, the policy's outcome."""
+    from symid.studies.demos import run_swing_up_demo
+
+    r = run_swing_up_demo(quick=True, plots=False, n_jobs=1)
+    return {"equations": r.equations, "sweeps": r.sweeps, "success": r.success,
+            "learned_return": r.learned_return, "true_return": r.true_return,
+            "swing_up_time": r.swing_up_time}
+
+
 RUNS = {
     **{f"study-{name}": (lambda name=name: _study_runs(name)) for name in STUDY_RUNS},
+    "demo-robot": _demo_robot,
+    "demo-swing-up": _demo_swing_up,
     "sngp-robot-x": lambda: _summary_of_estimator(_sngp()),
     "mggp-robot-phi": lambda: _summary_of_estimator(_mggp()),
     "bosngp-robot-y": lambda: _summary_of_estimator(_bosngp()),

@@ -5,6 +5,10 @@
 exception, i.e. a bug in symid (one line saying so and naming the log file that holds
 the traceback; ``symid --debug`` or ``SYMID_DEBUG=1`` prints the traceback instead),
 130 an interrupted ``symid reproduce``.
+
+The commands import the layers only they use (the experiments and studies, the MBRL
+loops, gymnasium, matplotlib) inside the command: importing them all costs about 0.3 s
+more of the 2.3 s that ``symid --help`` takes to start (measured, 2 cores).
 """
 
 from __future__ import annotations
