@@ -69,7 +69,7 @@ from symid.sr.mggp import _evaluation as gene_cache
 from symid.sr.mggp import _layout as layout
 from symid.sr.mggp._config import MGGPConfig
 from symid.sr.mggp._estimator import MGGPRegressor
-from symid.sr.mggp._search import _new_cache, _Population
+from symid.sr.mggp._population import _new_cache, _Population
 from symid.sr.sngp import _kernels as ls
 from symid.sr.sngp._config import SNGPConfig
 from symid.sr.sngp._search import _Population as SNGPPopulation
