@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from symid import MGGPRegressor, SNGPRegressor
 from symid.expr import (
     DEFAULT_FUNCTIONS,
+    FUNCTIONS,
     Call,
     Const,
     Var,
@@ -17,7 +18,6 @@ from symid.expr import (
     parse,
     training_box,
 )
-from symid.expr._functions import FUNCTIONS
 from symid.sr import BOSNGPRegressor
 from symid.studies.bosngp import DRONE_FUNCTIONS
 from symid.testing import box_grid, sampled_violation
@@ -136,8 +136,7 @@ def test_the_quadcopter_velocity_model_has_no_tan_pole_in_its_training_box(seed)
 
 def test_the_check_can_be_turned_off_and_then_poles_are_found():
     # the search with the check off: the fit uses a feature with a pole in the box
-    from symid.sr.sngp._config import SNGPConfig
-    from symid.sr.sngp._search import run_sngp
+    from symid.sr import SNGPConfig, run_sngp
 
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, (60, 1))

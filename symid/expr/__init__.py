@@ -48,6 +48,7 @@ from symid.expr._tree import (
     Var,
     check_depth,
     compile_trees,
+    distinct_nodes,
     tree_from_nodes,
 )
 
@@ -58,6 +59,7 @@ __all__ = [
     "unsafe_trees",
     "check_keys",
     "derivative",
+    "distinct_nodes",
     "get_mapping",
     "get_strings",
     "feature_safe",

@@ -20,7 +20,7 @@ from symid.expr._io import (
 )
 from symid.expr._names import sanitize_names
 from symid.expr._parse import parse
-from symid.expr._tree import Const, Expr, _nodes, check_depth, compile_trees
+from symid.expr._tree import Const, Expr, check_depth, compile_trees, distinct_nodes
 
 DEBRIS_MAX = 1e-12
 
@@ -254,7 +254,7 @@ class LinearModel:
         """Magnitudes of the coefficients and of the feature trees' constants."""
         own = {abs(float(b)) for b in self.coefficients}
         for f in self.features:
-            own.update(abs(c.value) for c in _nodes(f) if isinstance(c, Const))
+            own.update(abs(c.value) for c in distinct_nodes(f) if isinstance(c, Const))
         return own
 
     def latex(self, precision: int | None = 6) -> str:

@@ -57,7 +57,7 @@ class Expr:
 
     def variables(self) -> set[str]:
         """Names of the variables that occur in the tree."""
-        return {e.name for e in _nodes(self) if isinstance(e, Var)}
+        return {e.name for e in distinct_nodes(self) if isinstance(e, Var)}
 
 
 def _depth(e: Expr) -> int:
@@ -68,7 +68,7 @@ def _size(e: Expr) -> int:
     return 1 + sum(_size(a) for a in e.args) if isinstance(e, Call) else 1
 
 
-def _nodes(tree: Expr) -> list[Expr]:
+def distinct_nodes(tree: Expr) -> list[Expr]:
     """The distinct nodes of a tree, children before parents (iterative: any depth)."""
     order: list[Expr] = []
     seen: set[int] = set()
@@ -90,7 +90,7 @@ def _nodes(tree: Expr) -> list[Expr]:
 def _measure(tree: Expr) -> tuple[int, int]:
     """``(depth, size)`` of a tree without recursion (shared subtrees counted each time)."""
     of: dict[int, tuple[int, int]] = {}
-    for e in _nodes(tree):
+    for e in distinct_nodes(tree):
         if isinstance(e, Call):
             kids = [of[id(a)] for a in e.args]
             of[id(e)] = (1 + max(d for d, _ in kids), 1 + sum(n for _, n in kids))

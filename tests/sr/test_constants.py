@@ -5,13 +5,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from symid.expr import Const, LinearModel, load, parse
-from symid.expr._tree import _nodes
+from symid.expr import Const, LinearModel, distinct_nodes, load, parse
 from symid.sr import MGGPRegressor, SNGPRegressor, tune_constants, tune_model
 
 
 def _constants(tree):
-    return sorted(c.value for c in _nodes(tree) if isinstance(c, Const))
+    return sorted(c.value for c in distinct_nodes(tree) if isinstance(c, Const))
 
 
 def _decay(noise=0.0, seed=0, n=80):

@@ -8,9 +8,18 @@ import pytest
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from symid.cli import main
-from symid.experiments import DAGGER, Method, Problem, make_data, make_estimator
-from symid.experiments._execute import estimator_params, make_model, metrics_of, settle_offset
-from symid.experiments._spec import experiment_from_dict
+from symid.experiments import (
+    DAGGER,
+    Method,
+    Problem,
+    estimator_params,
+    experiment_from_dict,
+    make_data,
+    make_estimator,
+    make_model,
+    metrics_of,
+    settle_offset,
+)
 from symid.studies.bosngp import (
     DOUBLE_DAGGER,
     bosngp,
@@ -21,8 +30,7 @@ from symid.studies.bosngp import (
     results_summary,
 )
 from symid.studies.feature_size import feature_size
-from symid.systems import make
-from symid.systems._drone import gray_box_features
+from symid.systems import gray_box_features, make
 
 PROBLEMS = ("turtlebot", "drone", "magman")
 

@@ -29,7 +29,7 @@ def test_every_extra_is_declared_in_the_project():
     import tomllib
     from pathlib import Path
 
-    meta = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    meta = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())
     declared = meta["project"]["optional-dependencies"]
     assert set(EXTRAS.values()) <= set(declared)
 
@@ -37,7 +37,7 @@ def test_every_extra_is_declared_in_the_project():
 def test_no_module_hand_rolls_its_install_hint():
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1] / "symid"
+    root = Path(__file__).resolve().parents[2] / "symid"
     hand_rolled = [str(p.relative_to(root)) for p in root.rglob("*.py")
                    if p.name != "_optional.py" and "raise ImportError(" in p.read_text()]
     assert hand_rolled == []

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from symid.data._normalizer import Normalizer
+from symid.data import Normalizer
 from symid.systems import FreeFlyingObject
 from symid.systems._free_flying_data import INPUTS, TARGETS, euler_angles, second_order_data
 

@@ -20,7 +20,7 @@ from symid.experiments import RunStore, StoreError, run_experiment
 from symid.experiments._claims import Claims
 from symid.experiments._spec import experiment_from_dict
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BUSY = {
     "name": "busy", "runs": 5,
     "problems": [{"name": "p", "system": "mobile-robot", "protocol": "uniform",
