@@ -73,7 +73,7 @@ def test_a_live_claim_holds_and_a_lapsed_one_is_retaken(tmp_path):
 
 
 def test_claims_exclude_each_other_and_finishing_drops_the_claim(tmp_path):
-    from tests.test_store import _rec
+    from tests.experiments.test_store import _rec
 
     with RunStore(tmp_path / "c.db") as store, Claims(store) as a, Claims(store) as b:
         assert a.take("k0") and not b.take("k0")
@@ -122,7 +122,7 @@ def test_a_runner_waits_for_a_live_claim_and_then_takes_it_when_it_lapses(tmp_pa
 
 
 def test_a_runner_counts_a_run_finished_by_another_and_does_not_redo_it(tmp_path):
-    from tests.test_store import _rec
+    from tests.experiments.test_store import _rec
 
     exp = experiment_from_dict(BUSY)
     run = exp.run_specs()[0]
