@@ -1,0 +1,161 @@
+"""Sampling model-predictive control (MPPI) on any vectorised transition and reward.
+
+Model predictive path integral control (Williams et al., "Information theoretic MPC for
+model-based reinforcement learning", ICRA 2017): at every control step, ``n_samples``
+action sequences of ``horizon`` steps are drawn around the current plan, rolled out on the
+model all at once (one batched ``transition`` call per step of the horizon), and the plan
+becomes their average weighted by ``exp((R - max R) / (temperature * spread(R)))`` of the
+returns ``R``; the first action is applied and the plan is shifted by one step for the next
+call (warm start).
+
+*Ours*: the temperature is relative to the spread of the sampled returns (their standard
+deviation), so one setting works whatever the reward's scale; the current plan itself is
+always one of the candidates (sample 0, no noise), so the update can never lose it; actions
+are clipped to the box before they are rolled out, and the plan is kept inside it.
+The rollouts run through the model's own batched ``predict_step``; any callable
+``transition(X, U) -> X_next`` and ``reward(X, U, X_next) -> r`` vectorised over rows works.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from symid._utils._random import check_random_state
+
+SPREAD_FLOOR = 1e-12
+"""Below this spread of the sampled returns every candidate weighs the same."""
+
+
+def _bounds(action_bounds) -> tuple[np.ndarray, np.ndarray]:
+    box = np.asarray(action_bounds, dtype=float)
+    if box.ndim != 2 or box.shape[1] != 2 or not np.all(np.isfinite(box)):
+        raise ValueError("action_bounds must be finite (low, high) pairs, one per action, "
+                         f"e.g. [(-2.0, 2.0)]; got {action_bounds!r}")
+    if np.any(box[:, 1] <= box[:, 0]):
+        raise ValueError(f"action_bounds: every high must exceed its low; got {box.tolist()}")
+    return box[:, 0], box[:, 1]
+
+
+def _positive(name: str, value, integer: bool = False):
+    ok = (isinstance(value, int | np.integer) if integer
+          else isinstance(value, int | float | np.number)) and value > 0
+    if not ok or not np.isfinite(value):
+        kind = "an integer" if integer else "a number"
+        raise ValueError(f"{name} must be {kind} > 0, got {value!r}")
+    return value
+
+
+class MPPI:
+    """Model predictive path integral control: a policy that plans at every call.
+
+    Parameters
+    ----------
+    transition : callable
+        ``transition(X, U) -> X_next`` on rows (e.g. a fitted
+        :class:`~symid.dynamics.StateSpaceModel`'s ``predict_step``).
+    reward : callable
+        ``reward(X, U, X_next) -> r`` on rows (a :class:`~symid.control.Task`'s).
+    action_bounds : sequence of (low, high)
+        The action box, one pair per input.
+    horizon : int, default=30
+        Steps each candidate sequence looks ahead.
+    n_samples : int, default=256
+        Candidate sequences per control step.
+    noise_std : float, default=0.3
+        Standard deviation of the sampled perturbations, as a fraction of each input's range.
+    temperature : float, default=0.1
+        Softness of the weighting, relative to the spread of the sampled returns (small:
+        nearly the best candidate; large: nearly the plain average).
+    gamma : float, default=1.0
+        Discount of the rewards along the horizon.
+    random_state : int, Generator or None, default=None
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> step = lambda X, U: X + 0.1 * U                         # an integrator
+    >>> reward = lambda X, U, Xn: -(Xn[:, 0] ** 2) - 0.01 * U[:, 0] ** 2
+    >>> mpc = MPPI(step, reward, [(-1.0, 1.0)], horizon=10, random_state=0)
+    >>> x = np.array([[1.0]])
+    >>> for _ in range(30):
+    ...     x = step(x, mpc(x))
+    >>> bool(abs(x[0, 0]) < 0.05)
+    True
+    """
+
+    def __init__(self, transition, reward, action_bounds, horizon: int = 30,
+                 n_samples: int = 256, noise_std: float = 0.3, temperature: float = 0.1,
+                 gamma: float = 1.0, random_state=None):
+        if not callable(transition) or not callable(reward):
+            raise TypeError("MPPI needs callables transition(X, U) and reward(X, U, X_next)")
+        self.transition = transition
+        self.reward = reward
+        self.low, self.high = _bounds(action_bounds)
+        self.horizon = int(_positive("horizon", horizon, integer=True))
+        self.n_samples = int(_positive("n_samples", n_samples, integer=True))
+        self.noise_std = float(_positive("noise_std", noise_std))
+        self.temperature = float(_positive("temperature", temperature))
+        if not 0 < gamma <= 1:
+            raise ValueError(f"gamma must be in (0, 1], got {gamma!r}")
+        self.gamma = float(gamma)
+        self.rng = check_random_state(random_state)
+        self.reset()
+
+    @property
+    def n_inputs(self) -> int:
+        return self.low.size
+
+    def reset(self) -> None:
+        """Forget the plan (the next call starts from the middle of the action box)."""
+        self.plan = np.tile((self.low + self.high) / 2.0, (self.horizon, 1))
+
+    def returns(self, x, sequences) -> np.ndarray:
+        """Discounted returns of ``sequences`` ``(N, horizon, m)`` from state ``x``; a
+        candidate whose rollout leaves the finite numbers scores ``-inf``."""
+        n = len(sequences)
+        X = np.repeat(np.asarray(x, dtype=float).reshape(1, -1), n, axis=0)
+        total = np.zeros(n)
+        with np.errstate(all="ignore"):
+            for k in range(self.horizon):
+                U = sequences[:, k, :]
+                Xn = np.asarray(self.transition(X, U), dtype=float).reshape(n, -1)
+                r = np.asarray(self.reward(X, U, Xn), dtype=float).reshape(n)
+                total += self.gamma ** k * r
+                X = Xn
+        total[~np.isfinite(total)] = -np.inf
+        return total
+
+    def _candidates(self) -> np.ndarray:
+        scale = self.noise_std * (self.high - self.low)
+        noise = self.rng.standard_normal((self.n_samples, self.horizon, self.n_inputs))
+        noise[0] = 0.0                          # the current plan is always a candidate
+        return np.clip(self.plan[None] + noise * scale, self.low, self.high)
+
+    def _weights(self, R: np.ndarray) -> np.ndarray:
+        """Softmax weights of the returns; by rank when their spread overflows (a model
+        that blows up along some candidates gives finite but astronomical returns)."""
+        finite = np.isfinite(R)
+        if not finite.any():
+            return np.full(R.shape, 1.0 / R.size)
+        with np.errstate(over="ignore", invalid="ignore"):
+            spread = float(np.std(R[finite]))
+        if not np.isfinite(spread):
+            rank = np.empty(R.size)
+            rank[np.argsort(-np.where(finite, R, -np.inf), kind="stable")] = np.arange(R.size)
+            w = np.where(finite, np.exp(-rank / (self.temperature * R.size)), 0.0)
+        elif spread < SPREAD_FLOOR:
+            w = finite.astype(float)
+        else:
+            gap = np.where(finite, R - R[finite].max(), -np.inf)
+            w = np.exp(gap / (self.temperature * spread))
+        return w / w.sum()
+
+    def __call__(self, state) -> np.ndarray:
+        """The action for ``state`` (shape ``(n,)`` or ``(1, n)``), shape ``(1, m)``."""
+        x = np.asarray(state, dtype=float).reshape(-1)
+        V = self._candidates()
+        w = self._weights(self.returns(x, V))
+        self.plan = np.clip(np.tensordot(w, V, axes=1), self.low, self.high)
+        action = self.plan[0].copy()
+        self.plan = np.vstack([self.plan[1:], self.plan[-1:]])   # warm start, shifted
+        return action.reshape(1, -1)
