@@ -10,6 +10,7 @@ them (:func:`load_studies`) before it gives up.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
@@ -49,7 +50,6 @@ class Study:
 
 _STUDIES: dict[str, Study] = {}
 _RUN_KINDS: dict[str, Callable] = {}
-_LOADED: list[bool] = []
 
 
 def register_study(study: Study) -> Study:
@@ -62,11 +62,9 @@ def register_study(study: Study) -> Study:
     return study
 
 
+@functools.cache
 def load_studies() -> None:
     """Import every module of the entry-point group once (they register their studies)."""
-    if _LOADED:
-        return
-    _LOADED.append(True)
     for point in entry_points(group=ENTRY_POINT_GROUP):
         point.load()
 
