@@ -4,7 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from symid.expr import FUNCTIONS, Call, LinearModel, Var, parse
@@ -171,8 +171,14 @@ def check_invariants(pop, y, func_ops, max_depth):  # noqa: C901 - one list of i
     normal_eq = (10 * N_SAMPLES * np.finfo(float).eps
                  * min(_scaled_condition(informative), 1e7) ** 2 * offset**2)
     assert abs(explicit - ref) <= 1e-9 * ref + (1e-12 + normal_eq) * scale, (explicit, ref)
-    # (b) the RMSE the search records is the RMSE of its coefficients
-    assert abs(pop.rmse - explicit) <= 1e-9 * explicit + 1e-12 * scale, (pop.rmse, explicit)
+    # (b) the RMSE the search records is the RMSE of its coefficients, up to the rounding
+    # of the residual itself: the engine centres the raw columns (means rounded to eps *
+    # |column|) and sums in another order, so with large, nearly constant columns
+    # (cube(710) ~ 3.6e8, the offset case of (a)) a residual carries eps * sum |c_j b_j|
+    rounding = 10 * np.finfo(float).eps * float(np.max(np.abs(columns) @ np.abs(coef),
+                                                       initial=0.0))
+    assert abs(pop.rmse - explicit) <= 1e-9 * explicit + 1e-12 * scale + rounding, \
+        (pop.rmse, explicit)
     assert pop.state[ls.COMPLEXITY] == nodes[SIZE, feat[kept]].sum()
     assert not np.any(pop.work.coef[~kept])
 
@@ -210,6 +216,10 @@ def _build(p):
 
 @settings(max_examples=40, deadline=None)
 @given(problem=problems())
+@example(problem={"functions": ("+", "cube", "-"), "constants": (710.0, -1.0, 0.0),
+                  "n_features": 3, "max_depth": 4, "population_size": 150, "epoch_length": 1,
+                  "p_feature": 0.0, "p_cone": 0.0, "p_terminal": 0.0, "target": "exact",
+                  "duplicate": False, "data_seed": 0, "epochs": [False], "seed": 128})
 def test_population_invariants_hold_after_any_epochs(problem):
     config, X, y, epochs, rng = _build(problem)
     pop = _Population(X, y, config)
