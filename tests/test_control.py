@@ -251,3 +251,19 @@ def test_swing_up_with_the_physics_aware_learner_runs_and_reports_it():
     assert record["learner"] == "bosngp-equilibria" and record["discounted"] < 0
     with pytest.raises(ValueError, match="unknown learner"):
         swing_up_run(1, learner="gp")
+
+
+def test_value_iteration_stops_at_terminal_states():
+    """On a line with a goal at the right end (reward 10 on reaching it, -1 per step), V
+    counts the steps to the goal; without the terminal test it would keep collecting."""
+    grid = Grid([(0.0, 1.0)], 11)
+    step = lambda X, U: np.clip(X + 0.1 * U, 0.0, 1.0)                   # noqa: E731
+    goal = lambda Xn: Xn[:, 0] >= 1.0 - 1e-9                               # noqa: E731
+    reward = lambda X, U, Xn: np.where(goal(Xn), 10.0, -1.0)               # noqa: E731
+    result = value_iteration(step, reward, grid, [-1.0, 1.0], gamma=0.9, terminal=goal)
+    k = np.round((1.0 - grid.points[:, 0]) / 0.1).astype(int)             # steps to the goal
+    expected = np.where(k == 0, 10.0,
+                        -(1 - 0.9 ** (k - 1)) / (1 - 0.9) + 0.9 ** (k - 1) * 10.0)
+    np.testing.assert_allclose(result.V, expected, atol=1e-5)
+    policy = GreedyPolicy(result, step, reward, terminal=goal)
+    assert np.all(policy(grid.points[:-1]) == 1.0)

@@ -1,4 +1,4 @@
-"""symid.control on gymnasium envs: adapters, Box checks, learned policies, ``symid control``."""
+"""symid.control on gymnasium envs: adapters, space checks, learned policies, ``symid control``."""
 
 import numpy as np
 import pytest
@@ -46,10 +46,14 @@ class FiveDimensionalEnv(gymnasium.Env):
         return self._x.copy(), -float(self._x @ self._x), False, False, {}
 
 
+class MultiDiscreteEnv(FiveDimensionalEnv):
+    action_space = gymnasium.spaces.MultiDiscrete([2, 3])
+
+
 # ------------------------------------------------------------------ spaces and adapters
-def test_discrete_action_space_is_refused_naming_the_space():
-    with pytest.raises(ValueError, match=r"CartPole-v1.*action space is Discrete\(2\).*Box"):
-        learn_env_policy("CartPole-v1", n_samples=20)
+def test_multi_discrete_action_space_is_refused_naming_the_space():
+    with pytest.raises(ValueError, match=r"action space is MultiDiscrete.*Box or Discrete"):
+        learn_env_policy(MultiDiscreteEnv(), n_samples=20)
 
 
 def test_discrete_observation_space_is_refused():
@@ -63,8 +67,16 @@ def test_unknown_env_is_a_value_error():
 
 
 def test_too_many_state_dimensions_for_a_grid():
-    with pytest.raises(ValueError, match="5 state dimensions.*fewer grid points"):
-        learn_env_policy(FiveDimensionalEnv(), n_samples=20, regressor=tiny_regressor(0))
+    with pytest.raises(ValueError, match="5 state dimensions.*fewer grid points.*'mppi'"):
+        learn_env_policy(FiveDimensionalEnv(), n_samples=20, regressor=tiny_regressor(0),
+                         planner="value-iteration")
+
+
+def test_auto_planner_takes_mppi_beyond_two_states():
+    result = learn_env_policy(FiveDimensionalEnv(), n_samples=20, regressor=tiny_regressor(0))
+    assert result.planner == "mppi" and result.value_iteration is None
+    action = result.policy(np.zeros(5))
+    assert action.shape == (1,) and -1.0 <= action[0] <= 1.0
 
 
 @settings(max_examples=50, deadline=None)
@@ -92,7 +104,11 @@ def test_pendulum_adapter_gives_the_env_state():
 
 def test_raw_adapter_spans_the_observation_space():
     env = gymnasium.make("MountainCarContinuous-v0")
-    adapter = observation_adapter(env)
+    env.spec.id, registered = "SymidUnregistered-v0", env.spec.id
+    try:
+        adapter = observation_adapter(env)
+    finally:
+        env.spec.id = registered
     assert adapter.state_names == ("o0", "o1") and adapter.periodic == (False, False)
     np.testing.assert_allclose(adapter.bounds, [(-1.2, 0.6), (-0.07, 0.07)], rtol=1e-6)
     cartpole_like = observation_adapter(FiveDimensionalEnv())
@@ -118,8 +134,8 @@ def test_policy_returns_finite_and_actions_in_the_box(learned):
     assert learned.policy(obs[0]).shape == (1,)
     ev = evaluate_env_policy("Pendulum-v1", learned.policy, episodes=2, seed=0, max_steps=50)
     assert np.all(np.isfinite(ev.returns)) and np.all(np.isfinite(ev.random_returns))
-    assert set(learned.equations()) == {"theta", "theta_dot", "reward"}
-    assert np.isfinite(learned.reward_rmse())
+    assert set(learned.equations()) == {"theta", "theta_dot"}     # the reward is known
+    assert learned.reward.source == "registered" and learned.reward_rmse() < 1e-5
 
 
 def test_same_seed_same_policy(learned):
@@ -152,9 +168,9 @@ def test_cli_needs_the_gym_prefix(capsys):
 def test_cli_unknown_env_and_non_box_space(capsys):
     assert main(["control", "gym:Nope-v9"]) == 2
     assert "Nope-v9" in capsys.readouterr().err
-    assert main(["control", "gym:CartPole-v1", "--quick"]) == 2
+    assert main(["control", "gym:FrozenLake-v1", "--quick"]) == 2
     err = capsys.readouterr().err
-    assert "Discrete(2)" in err and "Box" in err and "Traceback" not in err
+    assert "Discrete(16)" in err and "Box" in err and "Traceback" not in err
 
 
 def test_cli_bad_sample_count(capsys):
@@ -162,6 +178,12 @@ def test_cli_bad_sample_count(capsys):
     assert "--samples" in capsys.readouterr().err
     assert main(["control", "gym:Pendulum-v1", "--method", "gplearn"]) == 2
     assert "['sngp', 'mggp']" in capsys.readouterr().err
+    assert main(["control", "gym:Pendulum-v1", "--planner", "ilqr"]) == 2
+    assert "--planner must be one of" in capsys.readouterr().err
+    assert main(["control", "gym:Pendulum-v1", "--steps", "50"]) == 2
+    assert "--steps (50) must be at least --samples (200)" in capsys.readouterr().err
+    assert main(["control", "gym:Pendulum-v1", "--bound", "theta"]) == 2
+    assert "--bound must be STATE=LOW:HIGH" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("method", ["sngp", "mggp"])
@@ -171,5 +193,6 @@ def test_cli_quick_run_reports_models_and_returns(method, capsys):
     text = capsys.readouterr().out
     assert code == 0
     assert f"Learned models ({method.upper()})" in text
-    assert "theta_next =" in text and "reward =" in text
+    assert "theta_next =" in text and "reward: registered" in text
     assert "sweeps" in text and "random actions" in text and "mean return" in text
+    assert "solved score (reference)" in text

@@ -103,7 +103,9 @@ def test_parse_examples(text, tree):
     ("", "cannot parse"),
     ("foo(x)", "unknown function 'foo'"),
     ("sin(x, y)", "takes 1 operand"),
-    ("x ** 2", "unsupported"),
+    ("x ** 4", "unsupported.*other than \\*\\* 2 and \\*\\* 3"),
+    ("x ** 0.5", "unsupported"),
+    ("x ** y", "unsupported"),
     ("x.y", "unsupported"),
     ("sin(x=1)", "unsupported"),
     ("1j", "unsupported"),
@@ -112,6 +114,11 @@ def test_parse_examples(text, tree):
 def test_parse_errors(text, match):
     with pytest.raises(ValueError, match=match):
         parse(text, variables=VARIABLES)
+
+
+def test_squares_and_cubes_are_their_functions():
+    assert parse("x ** 2") == Call("square", (Var("x"),))
+    assert parse("(x + y) ** 3") == Call("cube", (Call("+", (Var("x"), Var("y"))),))
 
 
 def test_call_checks_arity_and_normalises_aliases():

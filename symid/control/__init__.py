@@ -11,33 +11,37 @@ evaluation.  Nothing here learns a model: the loops that learn and control are i
 from symid.control._diagnostics import (
     ControlWarning,
     warn_constant_reward,
-    warn_termination,
+    warn_few_terminations,
     warn_worse_than_random,
     worse_than_random,
 )
 from symid.control._grid import Grid, Interpolation
+from symid.control._gym_actions import EnvActions, env_actions
 from symid.control._gym_adapters import (
     ADAPTERS,
     SEED_HIGH,
     ObservationAdapter,
     action_sampler,
-    check_box_spaces,
+    check_spaces,
     env_name,
     make_env,
     observation_adapter,
 )
+from symid.control._gym_angles import angle_adapter, recognised_angles
 from symid.control._gym_evaluation import EnvEvaluation, evaluate_env_policy
-from symid.control._mppi import MPPI
+from symid.control._gym_tasks import ENV_TASKS, EnvTask, env_task
+from symid.control._mppi import MPPI, DiscreteMPPI
 from symid.control._narx import NARXLags, NARXTask, narx_transition
 from symid.control._rollout import Rollout, env_rollout, rollout
 from symid.control._tasks import Task, pendulum_swing_up, upright_for
 from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
 
 __all__ = [
-    "ADAPTERS", "SEED_HIGH", "ControlWarning", "EnvEvaluation", "GreedyPolicy", "Grid",
-    "Interpolation", "MPPI", "NARXLags", "NARXTask", "ObservationAdapter", "Rollout", "Task",
-    "ValueIterationResult", "action_sampler", "check_box_spaces", "env_name", "env_rollout",
+    "ADAPTERS", "ENV_TASKS", "MPPI", "SEED_HIGH", "ControlWarning", "DiscreteMPPI", "EnvActions",
+    "EnvEvaluation", "EnvTask", "GreedyPolicy", "Grid", "Interpolation", "NARXLags", "NARXTask",
+    "ObservationAdapter", "Rollout", "Task", "ValueIterationResult", "action_sampler",
+    "angle_adapter", "check_spaces", "env_actions", "env_name", "env_rollout", "env_task",
     "evaluate_env_policy", "make_env", "narx_transition", "observation_adapter",
-    "pendulum_swing_up", "rollout", "upright_for", "value_iteration", "warn_constant_reward",
-    "warn_termination", "warn_worse_than_random", "worse_than_random",
+    "pendulum_swing_up", "recognised_angles", "rollout", "upright_for", "value_iteration",
+    "warn_constant_reward", "warn_few_terminations", "warn_worse_than_random", "worse_than_random",
 ]

@@ -7,8 +7,8 @@ nothing.  The checks here turn the known causes into warnings that say what to d
 * the learned reward does not depend on the state over the visited states (the random
   actions never reached a rewarding state, e.g. the goal of ``MountainCarContinuous``):
   :func:`reward_state_spread`, :func:`warn_constant_reward`;
-* the environment ended episodes by termination, which the value iteration does not
-  model: :func:`warn_termination`;
+* the termination of an episode was learned from too few terminal transitions:
+  :func:`warn_few_terminations`;
 * the value function is flat over the grid: :func:`is_flat`, :func:`warn_flat_value`;
 * the policy scored worse than uniformly random actions from the same initial states:
   :func:`worse_than_random`, :func:`warn_worse_than_random`.
@@ -109,20 +109,21 @@ def warn_constant_reward(env_id: str, reward_model, states, actions, rewards,
 
 
 # ---------------------------------------------------------------------- termination
-def warn_termination(env_id: str, terminated: np.ndarray, n_episodes: int,
-                     stacklevel: int = 2) -> bool:
-    """Warn when the environment terminated episodes in the data; True if it did."""
-    ended = int(np.sum(terminated))
-    if ended == 0:
+MIN_TERMINATIONS = 5
+"""A termination classifier learned from fewer terminal transitions than this is reported:
+a box of the state space needs a few examples on its sides."""
+
+
+def warn_few_terminations(env_id: str, n_terminated: int, n_steps: int,
+                          stacklevel: int = 2) -> bool:
+    """Warn when the termination was learned from fewer than :data:`MIN_TERMINATIONS`
+    terminal transitions; True if it was."""
+    if n_terminated >= MIN_TERMINATIONS:
         return False
-    steps = len(terminated) / max(n_episodes, 1)
-    _warn(f"{env_id}: the environment terminated {ended} of the {n_episodes} episodes of "
-          f"random actions (about {steps:.0f} steps each): episode termination is not "
-          "modelled -- the value iteration treats a terminal state (a fall, a goal) as an "
-          "ordinary one, so the policy may ignore what ends an episode. Compare its return "
-          "with random actions; environments that end episodes on failure or success are "
-          "not supported yet, ones that only truncate (e.g. Pendulum-v1) are",
-          stacklevel + 1)
+    _warn(f"{env_id}: the termination of an episode was learned from only {n_terminated} "
+          f"terminal transition(s) among {n_steps}: the learned bounds may be far from the "
+          "env's. Give them (terminal={'state': (low, high)}, --bound STATE=LOW:HIGH) or "
+          "collect more transitions", stacklevel + 1)
     return True
 
 

@@ -6,15 +6,23 @@ observed as ``(cos, sin)`` spends two grid dimensions on a circle (most of their
 points are off it): :data:`ADAPTERS` holds compact states for the classic-control envs
 where it matters.
 
-=========================  ===================================================
-environment                state used by ``symid control``
-=========================  ===================================================
-``Pendulum-v1``            ``theta = atan2(sin, cos)`` (periodic), ``theta_dot``
-``MountainCarContinuous``  raw observation ``(position, velocity)`` (compact)
-``CartPole-v1``,           refused: Discrete action space
-``Acrobot-v1``,
-``MountainCar-v0``
-=========================  ===================================================
+=============================  ===================================================
+environment                    state used by ``symid control``
+=============================  ===================================================
+``Pendulum-v1``                ``theta = atan2(sin, cos)`` (periodic), ``theta_dot``
+``MountainCarContinuous-v0``   ``position, velocity`` (the observation)
+``CartPole-v1``                ``x, x_dot, theta, theta_dot`` (the observation)
+``Acrobot-v1``                 ``theta1, theta2`` from their (cos, sin) pairs
+                               (periodic), ``theta1_dot, theta2_dot``
+``InvertedPendulum-v5``        ``x, theta, x_dot, theta_dot`` (the observation)
+``InvertedDoublePendulum-v5``  ``x, theta1, theta2`` (angles from their sin and cos),
+                               ``x_dot, theta1_dot, theta2_dot``; the constraint
+                               force is dropped
+=============================  ===================================================
+
+Any other env's observation is used as it is, except that pairs of components that are
+the cosine and sine of one angle in every logged observation become that angle
+(:func:`recognised_angles`, :func:`angle_adapter`).
 
 gymnasium is an optional dependency (``pip install "symid[gym]"``), needed when an
 environment is made from its id or its spaces are checked.
@@ -92,12 +100,50 @@ def _pendulum_state(obs: np.ndarray) -> np.ndarray:
     return np.stack([np.arctan2(obs[..., 1], obs[..., 0]), obs[..., 2]], axis=-1)
 
 
+def _acrobot_state(obs: np.ndarray) -> np.ndarray:
+    """``(cos t1, sin t1, cos t2, sin t2, t1_dot, t2_dot)`` -> ``(t1, t2, t1_dot, t2_dot)``."""
+    return np.stack([np.arctan2(obs[..., 1], obs[..., 0]), np.arctan2(obs[..., 3], obs[..., 2]),
+                     obs[..., 4], obs[..., 5]], axis=-1)
+
+
+def _double_pendulum_state(obs: np.ndarray) -> np.ndarray:
+    """``(x, sin q1, sin q2, cos q1, cos q2, x_dot, q1_dot, q2_dot, force)`` ->
+    ``(x, q1, q2, x_dot, q1_dot, q2_dot)``."""
+    return np.stack([obs[..., 0], np.arctan2(obs[..., 1], obs[..., 3]),
+                     np.arctan2(obs[..., 2], obs[..., 4]), obs[..., 5], obs[..., 6],
+                     obs[..., 7]], axis=-1)
+
+
+_RAW = None
+"""``to_state`` of an adapter that keeps the observation as it is."""
+
 ADAPTERS: dict[str, ObservationAdapter] = {
     # Pendulum-v1 clips theta_dot to [-8, 8] rad/s (gymnasium.envs.classic_control.pendulum)
     "Pendulum-v1": ObservationAdapter(
         ("theta", "theta_dot"), (True, False), ((-np.pi, np.pi), (-8.0, 8.0)),
         _pendulum_state, ("torque",),
         "theta = atan2(sin, cos) in [-pi, pi) (periodic), theta_dot in [-8, 8] rad/s"),
+    "MountainCarContinuous-v0": ObservationAdapter(
+        ("position", "velocity"), (False, False), ((-1.2, 0.6), (-0.07, 0.07)), _RAW,
+        ("force",), "position in [-1.2, 0.6], velocity in [-0.07, 0.07] (the observation)"),
+    "CartPole-v1": ObservationAdapter(
+        ("x", "x_dot", "theta", "theta_dot"), (False,) * 4, (None,) * 4, _RAW, ("push",),
+        "x, x_dot, theta, theta_dot (the observation); push 0 = left, 1 = right"),
+    # Acrobot-v1 clips the velocities to [-4 pi, 4 pi] and [-9 pi, 9 pi]
+    "Acrobot-v1": ObservationAdapter(
+        ("theta1", "theta2", "theta1_dot", "theta2_dot"), (True, True, False, False),
+        ((-np.pi, np.pi), (-np.pi, np.pi), (-4 * np.pi, 4 * np.pi), (-9 * np.pi, 9 * np.pi)),
+        _acrobot_state, ("torque",),
+        "theta1, theta2 = atan2(sin, cos) (periodic), theta1_dot, theta2_dot; torque "
+        "0, 1, 2 = -1, 0, +1"),
+    "InvertedPendulum-v5": ObservationAdapter(
+        ("x", "theta", "x_dot", "theta_dot"), (False,) * 4, (None,) * 4, _RAW, ("force",),
+        "x, theta, x_dot, theta_dot (the observation)"),
+    "InvertedDoublePendulum-v5": ObservationAdapter(
+        ("x", "theta1", "theta2", "x_dot", "theta1_dot", "theta2_dot"),
+        (False, True, True, False, False, False), (None,) * 6, _double_pendulum_state,
+        ("force",), "x, theta1, theta2 = atan2(sin, cos) (periodic), x_dot, theta1_dot, "
+        "theta2_dot; the constraint force is dropped"),
 }
 """Compact states of classic-control envs, by gymnasium id."""
 
@@ -108,17 +154,20 @@ def env_name(env) -> str:
     return spec.id if spec is not None else type(getattr(env, "unwrapped", env)).__name__
 
 
-def check_box_spaces(env) -> None:
-    """Raise ``ValueError`` naming the space unless observations and actions are Boxes."""
+def check_spaces(env) -> None:
+    """Raise ``ValueError`` naming the space unless the observations are a Box and the
+    actions a Box or a Discrete set."""
     from gymnasium import spaces
 
-    for what, space in (("observation", env.observation_space), ("action", env.action_space)):
-        if not isinstance(space, spaces.Box):
+    for what, space, kinds, told in (
+            ("observation", env.observation_space, (spaces.Box,), "a Box"),
+            ("action", env.action_space, (spaces.Box, spaces.Discrete), "a Box or Discrete")):
+        if not isinstance(space, kinds):
             kind = type(space).__name__
             shown = repr(space) if repr(space).startswith(kind) else f"{space!r} ({kind})"
-            raise ValueError(f"{env_name(env)}: the {what} space is {shown}, not a Box; "
-                             "symid control needs continuous (Box) observation and action "
-                             "spaces")
+            raise ValueError(f"{env_name(env)}: the {what} space is {shown}, not {told}; "
+                             "symid control needs a Box observation space and a Box or "
+                             "Discrete action space")
 
 
 def observation_adapter(env) -> ObservationAdapter:
@@ -127,7 +176,7 @@ def observation_adapter(env) -> ObservationAdapter:
     Raw observations are named ``o0, o1, ...``; a grid dimension spans the observation
     space's bounds where they are finite (below :data:`PLACEHOLDER_BOUND`), else the data.
     """
-    check_box_spaces(env)
+    check_spaces(env)
     spec = getattr(env, "spec", None)
     if spec is not None and spec.id in ADAPTERS:
         return ADAPTERS[spec.id]
@@ -149,6 +198,9 @@ def make_env(env):
     gymnasium = require("gymnasium", "controlling a gymnasium env needs")
     try:
         return gymnasium.make(env)
+    except gymnasium.error.DependencyNotInstalled as exc:
+        raise ValueError(f"cannot make gymnasium environment {env!r}: {exc}; for the "
+                         'MuJoCo environments: pip install "symid[mujoco]"') from None
     except gymnasium.error.Error as exc:
         raise ValueError(f"cannot make gymnasium environment {env!r}: {exc}") from None
 

@@ -16,7 +16,7 @@ from symid.control._diagnostics import warn_worse_than_random, worse_than_random
 from symid.control._gym_adapters import (
     SEED_HIGH,
     action_sampler,
-    check_box_spaces,
+    check_spaces,
     env_name,
     make_env,
 )
@@ -87,7 +87,7 @@ def evaluate_env_policy(env, policy, episodes: int = 10, seed: int = 0,
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     env = make_env(env)
-    check_box_spaces(env)
+    check_spaces(env)
     rng = np.random.default_rng(seed)
     resets = [int(s) for s in rng.integers(SEED_HIGH, size=episodes)]
     sample = action_sampler(env.action_space, int(rng.integers(SEED_HIGH)))

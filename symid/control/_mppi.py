@@ -14,6 +14,13 @@ always one of the candidates (sample 0, no noise), so the update can never lose 
 are clipped to the box before they are rolled out, and the plan is kept inside it.
 The rollouts run through the model's own batched ``predict_step``; any callable
 ``transition(X, U) -> X_next`` and ``reward(X, U, X_next) -> r`` vectorised over rows works.
+An optional ``terminal(X_next) -> bool`` ends a candidate's rollout (the pole fell, the
+goal was reached): the rewards after its terminal step count nothing.
+
+:class:`DiscreteMPPI` plans over a finite action set (gymnasium's Discrete spaces): the
+plan is one action index per step, candidates resample each step's index with a given
+probability, and every step of the plan becomes the index with the largest total weight
+among the candidates (a weighted vote, the categorical form of the weighted average).
 """
 
 from __future__ import annotations
@@ -68,6 +75,9 @@ class MPPI:
         nearly the best candidate; large: nearly the plain average).
     gamma : float, default=1.0
         Discount of the rewards along the horizon.
+    terminal : callable, optional
+        ``terminal(X_next) -> bool`` on rows: a candidate earns nothing after the step
+        whose next state is terminal.
     random_state : int, Generator or None, default=None
 
     Examples
@@ -85,11 +95,14 @@ class MPPI:
 
     def __init__(self, transition, reward, action_bounds, horizon: int = 30,
                  n_samples: int = 256, noise_std: float = 0.3, temperature: float = 0.1,
-                 gamma: float = 1.0, random_state=None):
+                 gamma: float = 1.0, terminal=None, random_state=None):
         if not callable(transition) or not callable(reward):
             raise TypeError("MPPI needs callables transition(X, U) and reward(X, U, X_next)")
+        if terminal is not None and not callable(terminal):
+            raise TypeError("terminal must be a callable terminal(X_next) -> bool, or None")
         self.transition = transition
         self.reward = reward
+        self.terminal = terminal
         self.low, self.high = _bounds(action_bounds)
         self.horizon = int(_positive("horizon", horizon, integer=True))
         self.n_samples = int(_positive("n_samples", n_samples, integer=True))
@@ -115,12 +128,17 @@ class MPPI:
         n = len(sequences)
         X = np.repeat(np.asarray(x, dtype=float).reshape(1, -1), n, axis=0)
         total = np.zeros(n)
+        alive = np.ones(n, dtype=bool)
         with np.errstate(all="ignore"):
             for k in range(self.horizon):
                 U = sequences[:, k, :]
                 Xn = np.asarray(self.transition(X, U), dtype=float).reshape(n, -1)
                 r = np.asarray(self.reward(X, U, Xn), dtype=float).reshape(n)
-                total += self.gamma ** k * r
+                total += np.where(alive, self.gamma ** k * r, 0.0)
+                if self.terminal is not None:
+                    alive &= ~np.asarray(self.terminal(Xn), dtype=bool).reshape(n)
+                    if not alive.any():
+                        break
                 X = Xn
         total[~np.isfinite(total)] = -np.inf
         return total
@@ -158,4 +176,69 @@ class MPPI:
         self.plan = np.clip(np.tensordot(w, V, axes=1), self.low, self.high)
         action = self.plan[0].copy()
         self.plan = np.vstack([self.plan[1:], self.plan[-1:]])   # warm start, shifted
+        return action.reshape(1, -1)
+
+
+class DiscreteMPPI(MPPI):
+    """:class:`MPPI` over a finite action set: a plan of action indices, updated by vote.
+
+    Parameters
+    ----------
+    transition, reward : callable
+        As for :class:`MPPI`.
+    actions : array-like of shape (A,) or (A, m)
+        The finite action set (e.g. ``[[0.0], [1.0]]`` for ``CartPole-v1``).
+    horizon, n_samples, temperature, gamma, terminal, random_state
+        As for :class:`MPPI`.
+    switch_prob : float, default=0.2
+        Probability that a candidate replaces the plan's action at a step by one drawn
+        uniformly from the set.
+
+    Examples
+    --------
+    >>> step = lambda X, U: X + 0.1 * (2.0 * U - 1.0)           # left or right
+    >>> reward = lambda X, U, Xn: -np.abs(Xn[:, 0])
+    >>> mpc = DiscreteMPPI(step, reward, [0.0, 1.0], horizon=10, random_state=0)
+    >>> x = np.array([[1.0]])
+    >>> for _ in range(30):
+    ...     x = step(x, mpc(x))
+    >>> bool(abs(x[0, 0]) <= 0.1 + 1e-9)
+    True
+    """
+
+    def __init__(self, transition, reward, actions, horizon: int = 30, n_samples: int = 256,
+                 temperature: float = 0.1, gamma: float = 1.0, terminal=None,
+                 switch_prob: float = 0.2, random_state=None):
+        values = np.asarray(actions, dtype=float)
+        values = values.reshape(-1, 1) if values.ndim <= 1 else values
+        if values.ndim != 2 or len(values) < 1 or not np.all(np.isfinite(values)):
+            raise ValueError(f"actions must be a non-empty finite set of shape (A, m), got "
+                             f"{actions!r}")
+        if not 0 < switch_prob <= 1:
+            raise ValueError(f"switch_prob must be in (0, 1], got {switch_prob!r}")
+        self.values = values
+        self.switch_prob = float(switch_prob)
+        box = np.stack([values.min(axis=0), values.max(axis=0) + 1.0], axis=1)
+        super().__init__(transition, reward, box, horizon, n_samples, 1.0, temperature,
+                         gamma, terminal, random_state)
+
+    def reset(self) -> None:
+        """Forget the plan (the next call starts from the first action of the set)."""
+        self.index_plan = np.zeros(self.horizon, dtype=np.int64)
+
+    def __call__(self, state) -> np.ndarray:
+        """The action for ``state`` (a row of the set), shape ``(1, m)``."""
+        x = np.asarray(state, dtype=float).reshape(-1)
+        a = len(self.values)
+        idx = np.tile(self.index_plan, (self.n_samples, 1))
+        switch = self.rng.random(idx.shape) < self.switch_prob
+        switch[0] = False                        # the current plan is always a candidate
+        idx[switch] = self.rng.integers(a, size=int(switch.sum()))
+        w = self._weights(self.returns(x, self.values[idx]))
+        votes = np.zeros((self.horizon, a))
+        for choice in range(a):
+            votes[:, choice] = w @ (idx == choice)
+        plan = np.argmax(votes, axis=1)
+        action = self.values[plan[0]].copy()
+        self.index_plan = np.concatenate([plan[1:], plan[-1:]])
         return action.reshape(1, -1)

@@ -57,14 +57,18 @@ def env_rollout(env, policy, n_steps: int | None = None, seed=None, gamma: float
     """An episode of ``policy`` on a gymnasium environment (until it ends or ``n_steps``).
 
     ``obs_to_state`` maps an observation to the policy's state (identity by default).
+    A policy with a ``reset()`` method (a planner's) is reset first; a Discrete action
+    space takes the policy's action rounded to an integer.
     """
     obs, _ = env.reset(seed=seed)
+    if callable(getattr(policy, "reset", None)):
+        policy.reset()
     to_state = obs_to_state or (lambda o: np.asarray(o, dtype=float))
     X, U, R = [to_state(obs)], [], []
     k = 0
     while n_steps is None or k < n_steps:
-        u = np.asarray(policy(X[-1][None, :]), dtype=float).reshape(env.action_space.shape)
-        obs, r, terminated, truncated, _ = env.step(u)
+        u = np.asarray(policy(X[-1][None, :]), dtype=float)
+        obs, r, terminated, truncated, _ = env.step(_env_action(env.action_space, u))
         X.append(to_state(obs))
         U.append(u.reshape(-1))
         R.append(float(r))
@@ -74,3 +78,10 @@ def env_rollout(env, policy, n_steps: int | None = None, seed=None, gamma: float
     rewards = np.asarray(R)
     disc = float(np.sum(rewards * gamma ** np.arange(len(rewards))))
     return Rollout(np.asarray(X), np.asarray(U).reshape(len(U), -1), rewards, disc)
+
+
+def _env_action(space, u: np.ndarray):
+    """``u`` as ``space`` takes it: an integer for a Discrete space, else reshaped."""
+    if getattr(space, "n", None) is not None and not getattr(space, "shape", ()):
+        return int(np.rint(u.reshape(-1)[0]))
+    return u.reshape(space.shape)

@@ -6,7 +6,9 @@ computed once, for all grid points and actions in one batch call, and located on
 the grid (multilinear interpolation); each sweep is then a compiled loop over the
 ``N x A x 2^d`` (index, weight) table -- no model call, no Python loop per point.
 Next states that leave the grid are clipped to its bounds and counted; non-finite
-ones are replaced by a bound and counted; ``V`` is never NaN.
+ones are replaced by a bound and counted; ``V`` is never NaN.  With a ``terminal(X_next)``
+function, a transition into a terminal state (a goal reached, a fall) ends the episode:
+its reward counts and nothing after it, ``Q = r`` instead of ``r + gamma V(x')``.
 """
 
 from __future__ import annotations
@@ -107,7 +109,8 @@ class ValueIterationResult:
 
 
 def value_iteration(transition, reward, grid: Grid, actions, gamma: float = 0.95,
-                    tol: float = 1e-6, max_sweeps: int = 5000, V0=None) -> ValueIterationResult:
+                    tol: float = 1e-6, max_sweeps: int = 5000, V0=None,
+                    terminal=None) -> ValueIterationResult:
     """Solve the Bellman equation on ``grid`` for a deterministic model.
 
     Parameters
@@ -128,6 +131,9 @@ def value_iteration(transition, reward, grid: Grid, actions, gamma: float = 0.95
     max_sweeps : int, default=5000
     V0 : ndarray, optional
         Initial V (zeros by default).
+    terminal : callable, optional
+        ``terminal(X_next) -> bool`` of shape ``(M,)``: transitions into a terminal state
+        earn their reward and no value after it.
 
     Returns
     -------
@@ -157,6 +163,9 @@ def value_iteration(transition, reward, grid: Grid, actions, gamma: float = 0.95
                          "(state, action) pair(s)")
     index = where.index.reshape(n, a, -1)
     weight = where.weight.reshape(n, a, -1)
+    if terminal is not None:
+        ends = np.asarray(terminal(X_next), dtype=bool).reshape(n, a)
+        weight = np.where(ends[:, :, None], 0.0, weight)
     t2 = time.perf_counter()
     V = np.zeros(n) if V0 is None else np.array(V0, dtype=float).reshape(n)
     V_new, best = np.empty(n), np.zeros(n, dtype=np.int64)
@@ -189,12 +198,16 @@ class GreedyPolicy:
     actions : array-like, optional
         Action set searched at run time (e.g. finer than the one of the value
         iteration); default the value iteration's.
+    terminal : callable, optional
+        As for :func:`value_iteration` (no value after a terminal next state).
     """
 
-    def __init__(self, result: ValueIterationResult, transition, reward, actions=None):
+    def __init__(self, result: ValueIterationResult, transition, reward, actions=None,
+                 terminal=None):
         self.result = result
         self.transition = transition
         self.reward = reward
+        self.terminal = terminal
         self.actions = check_actions(actions) if actions is not None else result.actions
 
     def __call__(self, X) -> np.ndarray:
@@ -206,6 +219,9 @@ class GreedyPolicy:
         grid = self.result.grid
         with np.errstate(all="ignore"):
             nxt = grid.clip(np.asarray(self.transition(Xr, Ur), dtype=float).reshape(b * a, -1))
-            q = self.reward(Xr, Ur, nxt) + self.result.gamma * self.result.value(nxt)
+            future = self.result.gamma * self.result.value(nxt)
+            if self.terminal is not None:
+                future = np.where(np.asarray(self.terminal(nxt), dtype=bool), 0.0, future)
+            q = self.reward(Xr, Ur, nxt) + future
         q = np.where(np.isfinite(q), q, -np.inf).reshape(b, a)
         return self.actions[np.argmax(q, axis=1)]

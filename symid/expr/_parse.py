@@ -220,6 +220,11 @@ class _Walker:
                         f"{self.segment(node)!r}", node)
 
 
+POWERS = {2.0: "square", 3.0: "cube"}
+"""The literal exponents a symid tree takes, as the functions they stand for (``** 0.5`` is
+not ``sqrt``: symid's is the protected ``sqrt(|a|)``)."""
+
+
 class _TreeBuilder:
     """Builds symid trees: the function set's names, no ``**``."""
 
@@ -244,8 +249,11 @@ class _TreeBuilder:
 
     def binary(self, op, left, right):
         if op == "**":
-            raise _Reject("unsupported construct: the power operator ** in a symid tree "
-                          "(write square(), cube() or sqrt())")
+            power = POWERS.get(right.value) if isinstance(right, Const) else None
+            if power is None:
+                raise _Reject("unsupported construct: the power operator ** in a symid tree "
+                              "other than ** 2 and ** 3 (write square(), cube() or sqrt())")
+            return Call(power, (left,))
         return Call(op, (left, right))
 
     def check_call(self, name, n_args):

@@ -6,15 +6,23 @@ while it controls (the online scheme of Derner et al.).  The control machinery t
 is :mod:`symid.control`; the learners are :mod:`symid.learners`.
 """
 
+from symid.mbrl._episodic import CurvePoint, EpisodicResult, learn_episodic, plot_learning_curve
 from symid.mbrl._gym import (
-    EnvPolicy,
     EnvPolicyResult,
     collect_transitions,
     default_regressor,
-    fit_reward,
+    fit_and_plan,
     learn_env_policy,
 )
 from symid.mbrl._online import LEARNERS, OnlineLearner, OnlineResult
+from symid.mbrl._planning import PLANNERS, EnvPolicy, PlannerSettings
+from symid.mbrl._rewards import RewardFunction, fit_reward, reward_expression
+from symid.mbrl._termination import StateBounds, TerminationModel
+from symid.mbrl._transitions import Episode, Transitions, random_episodes, run_episode
 
-__all__ = ["LEARNERS", "EnvPolicy", "EnvPolicyResult", "OnlineLearner", "OnlineResult",
-           "collect_transitions", "default_regressor", "fit_reward", "learn_env_policy"]
+__all__ = ["LEARNERS", "PLANNERS", "CurvePoint", "EnvPolicy", "EnvPolicyResult", "Episode",
+           "EpisodicResult", "OnlineLearner", "learn_episodic", "plot_learning_curve",
+           "OnlineResult", "PlannerSettings", "RewardFunction", "StateBounds",
+           "TerminationModel", "Transitions", "collect_transitions", "default_regressor",
+           "fit_and_plan", "fit_reward", "learn_env_policy", "random_episodes",
+           "reward_expression", "run_episode"]

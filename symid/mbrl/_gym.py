@@ -1,24 +1,26 @@
 """Control a gymnasium environment with a policy computed on models learned from its data.
 
 :func:`learn_env_policy` runs the model-based RL scheme of Derner et al. on any
-environment with Box observation and action spaces of small dimension:
+environment with a Box observation space and a Box or Discrete action space:
 
 1. ``n_samples`` transitions with uniformly random actions (episodes reset whenever
    the environment ends them), observations mapped to states by an
-   :class:`~symid.control.ObservationAdapter`;
+   :class:`~symid.control.ObservationAdapter` (registered, or the observation with its
+   (cos, sin) pairs recognised as angles);
 2. a :class:`~symid.dynamics.StateSpaceModel` of the state (one SR model per state
-   variable) and an SR model of the reward ``r_k = g(x_k, u_k)`` fitted to the logged
-   rewards -- the environment's reward function is not available as a function;
-3. value iteration of the learned transition and reward on a grid over the state box,
-   with ``n_actions`` evenly spaced values per action dimension over the action box;
-4. the greedy policy, which maps a raw observation to an action in the action box.
+   variable);
+3. the reward (a user's expression, the registered task's, or an SR model of the logged
+   rewards, :mod:`symid.mbrl._rewards`) and the termination (given bounds, the registered
+   task's, or a classifier of the logged terminations, :mod:`symid.mbrl._termination`);
+4. a planner on the models (:mod:`symid.mbrl._planning`): value iteration on a state grid
+   for up to two states, MPPI beyond, and the policy that maps a raw observation to an
+   env action.
 
-The value iteration knows no terminal states: it suits envs that run until truncated
-(``Pendulum-v1``) better than envs whose episodes end on success or failure, and it
-needs data in which the reward depends on the state.  Both failures are reported as
-:class:`~symid.control.ControlWarning` (see :mod:`symid.control._diagnostics`);
-:func:`~symid.control.evaluate_env_policy` (in :mod:`symid.control._gym_evaluation`)
-compares a policy with random actions on the real env.
+A learned reward that does not depend on the state (the data never showed a reward
+signal) is reported as :class:`~symid.control.ControlWarning` (see
+:mod:`symid.control._diagnostics`); :func:`~symid.control.evaluate_env_policy` compares a
+policy with random actions on the real env.  :func:`~symid.mbrl.learn_episodic` repeats
+collect-fit-plan with the planner in the loop.
 """
 
 from __future__ import annotations
@@ -27,37 +29,49 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
-from sklearn.base import clone
 
 from symid.control import (
-    SEED_HIGH,
-    GreedyPolicy,
-    Grid,
+    ADAPTERS,
+    EnvTask,
     ObservationAdapter,
     ValueIterationResult,
-    action_sampler,
-    check_box_spaces,
+    angle_adapter,
+    check_spaces,
+    env_actions,
     env_name,
+    env_task,
     make_env,
     observation_adapter,
-    value_iteration,
+    recognised_angles,
     warn_constant_reward,
-    warn_termination,
+    warn_few_terminations,
 )
-from symid.dynamics import Dataset, Predictor, StateSpaceModel
+from symid.dynamics import Dataset, StateSpaceModel
+from symid.mbrl._planning import (
+    EnvPolicy,
+    PlannerSettings,
+    build_planner,
+    default_horizon,
+    state_grid,
+)
+from symid.mbrl._rewards import (
+    RewardFunction,
+    fit_reward,
+    learned_reward,
+    reward_expression,
+    reward_rows,
+)
+from symid.mbrl._termination import StateBounds, TerminationModel
+from symid.mbrl._transitions import Transitions, random_episodes
 from symid.sr import SNGPRegressor
 from symid.systems import sampling_period
+
+LEARN = "learn"
+"""``reward=LEARN`` learns the reward from the logged rewards even for a registered task."""
 
 DEFAULT_GAMMA = 0.98
 """Discount: a horizon of about 50 steps (2.5 s of Pendulum-v1), enough for a swing-up."""
 
-MAX_TABLE_ENTRIES = 8_000_000
-"""Largest ``grid points x actions x 2^d`` (index, weight) table value iteration may build
-(about 130 MB); beyond it the state or action set is too large for a grid."""
-
-MARGIN = 0.1
-"""A grid dimension spanned by the data is widened by this fraction of its range per side."""
 
 # ---------------------------------------------------------------------- data
 def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: int,
@@ -75,37 +89,14 @@ def collect_transitions(env, adapter: ObservationAdapter, n_samples: int, seed: 
         Only with ``return_terminated``: whether the env ended its episode by
         termination (not truncation) at the ``k``-th transition.
     """
-    rng = np.random.default_rng(seed)
-    sample = action_sampler(env.action_space, int(rng.integers(SEED_HIGH)))
-    X, U, ids, rewards, ends = [], [], [], [], []
-    episode, k = 0, 0
-    while k < n_samples:
-        obs, _ = env.reset(seed=int(rng.integers(SEED_HIGH)))
-        states, actions = [adapter(obs)], []
-        done = False
-        while k < n_samples and not done:
-            action = sample()
-            obs, r, terminated, truncated, _ = env.step(action)
-            states.append(adapter(obs))
-            actions.append(np.asarray(action, dtype=float).reshape(-1))
-            rewards.append(float(r))
-            ends.append(bool(terminated))
-            k += 1
-            done = terminated or truncated
-        X += states
-        U += actions + actions[-1:]
-        ids += [episode] * len(states)
-        episode += 1
-    inputs = adapter.inputs(len(U[0]))
-    data = Dataset.from_arrays(np.array(X), np.array(U), Ts=_sampling_period(env),
-                               states=adapter.state_names, inputs=inputs, sequence_ids=ids,
-                               angles=adapter.angles)
+    log = Transitions(random_episodes(env, n_samples, seed), env_period(env))
+    data = log.dataset(adapter)
     if return_terminated:
-        return data, np.asarray(rewards), np.asarray(ends, dtype=bool)
-    return data, np.asarray(rewards)
+        return data, log.rewards, log.terminated
+    return data, log.rewards
 
 
-def _sampling_period(env) -> float:
+def env_period(env) -> float:
     """The env's sampling period if it tells one, else 1 (a step is the time unit)."""
     try:
         return sampling_period(env)
@@ -113,107 +104,56 @@ def _sampling_period(env) -> float:
         return 1.0
 
 
-def _reward_rows(data: Dataset) -> np.ndarray:
-    """``(x_k, u_k)`` of every transition, in the order of :func:`collect_transitions`."""
-    names = list(data.states) + list(data.inputs)
-    return np.concatenate([Z[:-1] for Z in data.arrays(names)])
+def env_adapter(env, log: Transitions, adapter: ObservationAdapter | None = None
+                ) -> ObservationAdapter:
+    """``adapter``, else the registered one, else the observation with the (cos, sin)
+    pairs recognised in the log made angles."""
+    if adapter is not None:
+        return adapter
+    spec = getattr(env, "spec", None)
+    if spec is not None and spec.id in ADAPTERS:
+        return ADAPTERS[spec.id]
+    return angle_adapter(observation_adapter(env), recognised_angles(log.observations))
 
 
-def fit_reward(data: Dataset, rewards: np.ndarray, regressor) -> Predictor:
-    """An SR model ``r = g(x, u)`` of the logged rewards over the states and inputs."""
-    names = list(data.states) + list(data.inputs)
-    est = clone(regressor).fit(pd.DataFrame(_reward_rows(data), columns=names), rewards)
-    return Predictor.from_estimator(est, names)
+# ---------------------------------------------------------------------- reward, termination
+def resolve_reward(reward, task: EnvTask | None, data: Dataset, rewards, regressor
+                   ) -> RewardFunction:
+    """The user's expression, else the registered task's reward, else a learned model
+    (always learned with ``reward == "learn"``)."""
+    if isinstance(reward, str) and reward.strip() != LEARN:
+        return reward_expression(reward, data.states, data.inputs)
+    if reward is not None and not isinstance(reward, str):
+        raise TypeError(f"reward must be an expression (str), 'learn' or None, got "
+                        f"{reward!r}")
+    if task is not None and reward is None:
+        return RewardFunction(task.objective, "registered", f"{task.env_id}'s reward")
+    return learned_reward(fit_reward(data, rewards, regressor))
 
 
-# ---------------------------------------------------------------------- grid and actions
-def state_grid(adapter: ObservationAdapter, data: Dataset, n_points) -> Grid:
-    """A grid over the adapter's bounds; a dimension without bounds spans the data.
+def resolve_termination(terminal, task: EnvTask | None, log: Transitions,
+                        adapter: ObservationAdapter, seed: int, env_id: str = "env"):
+    """The termination test and where it came from.
 
-    A periodic dimension without bounds spans ``[-pi, pi)``; any other spans the
-    data's range widened by :data:`MARGIN` of it on each side.
+    ``terminal`` may be a dict of state bounds, a callable ``terminal(X_next)``, or
+    ``None`` (the registered task's, else learned when the log holds terminations).
     """
-    X = np.concatenate(data.arrays(list(data.states)))
-    bounds = []
-    for j, (given, wrap) in enumerate(zip(adapter.bounds, adapter.periodic, strict=True)):
-        if given is not None:
-            bounds.append(tuple(float(b) for b in given))
-        elif wrap:
-            bounds.append((-np.pi, np.pi))
-        else:
-            lo, hi = float(X[:, j].min()), float(X[:, j].max())
-            pad = MARGIN * (hi - lo) if hi > lo else max(1.0, abs(lo))
-            bounds.append((lo - pad, hi + pad))
-    return Grid(bounds, n_points, periodic=adapter.periodic, names=adapter.state_names)
-
-
-def action_set(space, n_actions: int, data: Dataset) -> np.ndarray:
-    """``n_actions`` evenly spaced values per action dimension, all combinations.
-
-    Over the Box bounds where they are finite; over the actions in ``data`` (random
-    draws) where the Box is unbounded.
-
-    Returns
-    -------
-    ndarray of shape (n_actions ** n_inputs, n_inputs)
-    """
-    if n_actions < 1:
-        raise ValueError(f"n_actions must be >= 1, got {n_actions}")
-    m = int(np.prod(space.shape))
-    low, high = space.low.reshape(m).astype(float), space.high.reshape(m).astype(float)
-    U = np.concatenate(data.arrays(list(data.inputs)))
-    axes = []
-    for j in range(m):
-        lo = low[j] if np.isfinite(low[j]) else float(U[:, j].min())
-        hi = high[j] if np.isfinite(high[j]) else float(U[:, j].max())
-        axes.append(np.linspace(lo, hi, n_actions) if n_actions > 1 else
-                    np.array([0.5 * (lo + hi)]))
-    mesh = np.meshgrid(*axes, indexing="ij")
-    return np.stack([a.ravel() for a in mesh], axis=1)
-
-
-def check_table_size(grid: Grid, actions: np.ndarray) -> None:
-    """Refuse a value-iteration table larger than :data:`MAX_TABLE_ENTRIES`."""
-    entries = grid.n_total * len(actions) * 2 ** grid.ndim
-    if entries > MAX_TABLE_ENTRIES:
-        shape = " x ".join(str(k) for k in grid.shape)
-        raise ValueError(f"value iteration on a {shape} grid ({grid.ndim} state dimensions) "
-                         f"with {len(actions)} actions needs {entries:.3g} table entries, "
-                         f"more than {MAX_TABLE_ENTRIES:.0e}: use fewer grid points or "
-                         "actions, or an observation adapter with fewer states")
-
-
-# ---------------------------------------------------------------------- policy
-class EnvPolicy:
-    """The greedy policy of a learned model, applied to raw observations.
-
-    ``policy(obs)`` gives one action of shape ``action_shape`` for one observation of
-    shape ``observation_shape``; observations stacked as ``(B, *observation_shape)``
-    give actions of shape ``(B, n_inputs)``.
-
-    Parameters
-    ----------
-    greedy : GreedyPolicy
-        Acts on states.
-    adapter : ObservationAdapter
-        Maps an observation to the policy's state.
-    observation_shape, action_shape : tuple of int
-        Shapes of one observation and one action of the environment.
-    """
-
-    def __init__(self, greedy: GreedyPolicy, adapter: ObservationAdapter, observation_shape,
-                 action_shape):
-        self.greedy = greedy
-        self.adapter = adapter
-        self.observation_shape = tuple(observation_shape)
-        self.action_shape = tuple(action_shape)
-
-    def __call__(self, obs) -> np.ndarray:
-        obs = np.asarray(obs, dtype=float)
-        if obs.shape == self.observation_shape:
-            return self.greedy(self.adapter(obs.reshape(-1))[None, :])[0].reshape(
-                self.action_shape)
-        return self.greedy(self.adapter(obs.reshape(len(obs), -1)))
+    if isinstance(terminal, dict):
+        return StateBounds(adapter.state_names, terminal), "given bounds"
+    if callable(terminal):
+        return terminal, "given"
+    if terminal is not None:
+        raise TypeError(f"terminal must be a dict of state bounds, a callable or None, "
+                        f"got {terminal!r}")
+    if task is not None:
+        return task.terminal, "registered" if task.terminal is not None else "none"
+    ended = log.terminated
+    if not ended.any():
+        return None, "none (no logged episode terminated)"
+    _, _, X_next = log.step_rows(adapter)
+    model = TerminationModel(adapter.state_names, X_next, ended, random_state=seed)
+    warn_few_terminations(env_id, model.n_terminated, log.n_steps, stacklevel=3)
+    return model, f"learned from {model.n_terminated} terminations"
 
 
 @dataclass(frozen=True)
@@ -226,84 +166,143 @@ class EnvPolicyResult:
     policy : EnvPolicy
     model : StateSpaceModel
         The learned transition ``x_{k+1} = f(x_k, u_k)``.
-    reward_model : Predictor
-        The learned reward ``r_k = g(x_k, u_k)``.
-    value_iteration : ValueIterationResult
+    reward : RewardFunction
+        What the planner maximises, and where it came from.
+    planner : str
+        ``"value-iteration"`` or ``"mppi"``.
     data : Dataset
-        The random-action transitions.
+        The logged transitions as states.
     rewards : ndarray of shape (n_samples,)
     timings : dict
-        Seconds spent collecting, fitting the models, and on value iteration.
+        Seconds spent collecting, fitting the models, and planning.
     terminated : ndarray of bool, shape (n_samples,), optional
         Which transitions ended their episode by termination.
+    value_iteration : ValueIterationResult, optional
+        With the value-iteration planner.
+    termination : callable, optional
+        ``terminal(X_next)`` the planner used.
+    termination_source : str
     """
 
     env_id: str
     policy: EnvPolicy
     model: StateSpaceModel
-    reward_model: Predictor
-    value_iteration: ValueIterationResult
+    reward: RewardFunction
+    planner: str
     data: Dataset
     rewards: np.ndarray
     timings: dict = field(default_factory=dict)
     terminated: np.ndarray | None = None
+    value_iteration: ValueIterationResult | None = None
+    termination: object = None
+    termination_source: str = "none"
+
+    @property
+    def reward_model(self):
+        """The learned reward model (``None`` when the reward is known)."""
+        return self.reward.model
 
     def equations(self, precision: int | None = 6) -> dict[str, str]:
-        """The learned equations: every state's and ``"reward"``."""
-        return {**self.model.equations(precision),
-                "reward": self.reward_model.equation("reward", precision)}
+        """The learned equations: every state's, and ``"reward"`` when it was learned."""
+        eqs = self.model.equations(precision)
+        if self.reward.model is not None:
+            eqs["reward"] = self.reward.model.equation("reward", precision)
+        return eqs
 
     def reward_rmse(self) -> float:
-        """Training RMSE of the reward model on the logged rewards."""
-        pred = self.reward_model.predict(_reward_rows(self.data))
+        """RMSE of the reward function on the logged rewards (training RMSE when learned)."""
+        data = self.data
+        rows = reward_rows(data)
+        n = len(data.states)
+        X_next = np.concatenate([Z[1:] for Z in data.arrays(list(data.states))])
+        pred = self.reward(rows[:, :n], rows[:, n:], X_next)
         return float(np.sqrt(np.mean((pred - self.rewards) ** 2)))
 
 
 def default_regressor(seed: int):
-    """The SR learner of both models: :class:`symid.SNGPRegressor` with its default settings."""
+    """The SR learner of the models: :class:`symid.SNGPRegressor` with its default settings."""
     return SNGPRegressor(random_state=seed)
 
 
-def _reward_of(reward_model: Predictor):
-    def reward(X, U, X_next):
-        return reward_model.predict(np.concatenate([X, U], axis=1))
-    return reward
+def _settings(planner, grid_points, n_actions, gamma, horizon) -> PlannerSettings:
+    if isinstance(planner, PlannerSettings):
+        return planner
+    return PlannerSettings(planner, grid_points, n_actions, gamma, horizon)
 
 
-def _fit_models(data, rewards, regressor, seed: int, stage):
-    """The state-space model, the reward model and the seconds each took."""
+def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, seed: int,
+                 adapter: ObservationAdapter | None = None, reward=None, terminal=None,
+                 stage=None) -> EnvPolicyResult:
+    """Fit the models to ``log`` and compute the planner's policy on them."""
+    stage = stage or (lambda text: None)
+    adapter = env_adapter(env, log, adapter)
+    data = log.dataset(adapter)
+    actions = env_actions(env.action_space, log.actions)
+    task = env_task(env_name(env)) if adapter is ADAPTERS.get(env_name(env)) else None
     stage(f"learning the models of {', '.join(data.states)}")
     t0 = time.perf_counter()
     model = StateSpaceModel(regressor, random_state=seed).fit(data)
     t1 = time.perf_counter()
-    stage("learning the reward model")
-    reward_model = fit_reward(data, rewards, regressor)
-    return model, reward_model, {"model": t1 - t0, "reward": time.perf_counter() - t1}
+    if reward == LEARN or (reward is None and task is None):
+        stage("learning the reward model")
+    objective = resolve_reward(reward, task, data, log.rewards, regressor)
+    if objective.source == "learned":
+        warn_constant_reward(env_name(env), objective.model, reward_rows(data)[
+            :, :len(data.states)], actions.grid(settings.n_actions), log.rewards)
+    ends, ends_source = resolve_termination(terminal, task, log, adapter, seed,
+                                            env_name(env))
+    t2 = time.perf_counter()
+    kind = settings.resolved(len(data.states))
+    grid = state_grid(adapter, data, settings.grid_points) if kind == "value-iteration" else None
+    stage(f"planning ({kind})")
+    horizon = settings.horizon or (task.horizon if task is not None
+                                   else default_horizon(log.Ts))
+    planner, vi = build_planner(kind, settings, model.predict_step, objective, ends, actions,
+                                grid, horizon, seed)
+    policy = EnvPolicy(planner, adapter, actions, env.observation_space.shape)
+    timings = {"model": t1 - t0, "reward": t2 - t1, "planning": time.perf_counter() - t2}
+    return EnvPolicyResult(env_name(env), policy, model, objective, kind, data, log.rewards,
+                           timings, log.terminated, vi, ends, ends_source)
 
 
-def learn_env_policy(env, n_samples: int = 200, seed: int = 0, grid_points=41,
-                     n_actions: int = 11, regressor=None, gamma: float = DEFAULT_GAMMA,
-                     adapter: ObservationAdapter | None = None,
-                     on_stage=None) -> EnvPolicyResult:
+def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
+                     grid_points=41, n_actions: int = 11, gamma: float = DEFAULT_GAMMA,
+                     horizon: int | None = None, regressor=None,
+                     adapter: ObservationAdapter | None = None, reward: str | None = None,
+                     terminal=None, on_stage=None) -> EnvPolicyResult:
     """Learn models of an environment from random actions and compute a policy on them.
 
     Parameters
     ----------
     env : gymnasium.Env or str
-        An environment with Box observation and action spaces, or its id.
+        An environment with a Box observation space and a Box or Discrete action space,
+        or its id.
     n_samples : int, default=200
         Random-action transitions to learn from.
     seed : int, default=0
-        Seeds the resets, the random actions and the default regressor.
+        Seeds the resets, the random actions, the planner and the default regressor.
+    planner : {"auto", "value-iteration", "mppi"} or PlannerSettings, default="auto"
+        ``"auto"``: value iteration up to two states, MPPI beyond.
     grid_points : int or sequence of int, default=41
-        Grid points per state dimension.
+        Value iteration: grid points per state dimension.
     n_actions : int, default=11
-        Evenly spaced values per action dimension.
-    regressor : scikit-learn regressor, optional
-        Cloned for every state and for the reward; :func:`default_regressor` if ``None``.
+        Value iteration: evenly spaced values per Box action dimension.
     gamma : float, default=0.98
+        Value iteration's discount.
+    horizon : int, optional
+        MPPI: planning horizon in steps (default: the registered task's, else 1.5 s).
+    regressor : scikit-learn regressor, optional
+        Cloned for every state (and a learned reward); :func:`default_regressor` if ``None``.
     adapter : ObservationAdapter, optional
-        Default :func:`observation_adapter` (a registered one, else raw observations).
+        Default: the registered one, else the observation with recognised angles.
+    reward : str, optional
+        The reward as an expression over the states, the inputs and ``<state>_next``, or
+        ``"learn"`` for a model learned from the logged rewards; default the registered
+        task's reward, else a learned model.
+    terminal : dict or callable, optional
+        State bounds ``{"theta": (-0.2, 0.2)}`` outside which an episode ends, or
+        ``terminal(X_next) -> bool``; default the registered task's, else a classifier of
+        the logged terminations (none when no episode terminated).
     on_stage : callable, optional
         ``on_stage(text)`` is called as each stage starts (for progress displays).
 
@@ -314,9 +313,8 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, grid_points=41,
     Warns
     -----
     ControlWarning
-        When the env terminated episodes of the data (termination is not modelled),
-        when the learned reward does not depend on the visited states (the data showed
-        no reward signal), and when the value function is flat.
+        When a learned reward does not depend on the visited states (the data showed no
+        reward signal), and when the value function is flat.
 
     Examples
     --------
@@ -324,8 +322,8 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, grid_points=41,
     >>> sngp = SNGPRegressor(population_size=50, n_epochs=2, epoch_length=100, random_state=0)
     >>> result = learn_env_policy("Pendulum-v1", n_samples=60, grid_points=15, n_actions=5,
     ...                           regressor=sngp)
-    >>> sorted(result.equations())
-    ['reward', 'theta', 'theta_dot']
+    >>> result.planner, result.reward.source, sorted(result.equations())
+    ('value-iteration', 'registered', ['theta', 'theta_dot'])
     >>> from symid.control import evaluate_env_policy
     >>> evaluation = evaluate_env_policy("Pendulum-v1", result.policy, episodes=2)
     >>> bool(evaluation.mean > evaluation.random_mean)
@@ -333,29 +331,15 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, grid_points=41,
     """
     if n_samples < 10:
         raise ValueError(f"n_samples must be >= 10 transitions, got {n_samples}")
+    settings = _settings(planner, grid_points, n_actions, gamma, horizon)
     env = make_env(env)
-    check_box_spaces(env)
-    adapter = adapter if adapter is not None else observation_adapter(env)
+    check_spaces(env)
     regressor = regressor if regressor is not None else default_regressor(seed)
     stage = on_stage or (lambda text: None)
     t0 = time.perf_counter()
     stage(f"collecting {n_samples} random-action transitions")
-    data, rewards, terminated = collect_transitions(env, adapter, n_samples, seed,
-                                                    return_terminated=True)
-    t1 = time.perf_counter()
-    warn_termination(env_name(env), terminated, len(data.sequence_ids))
-    grid = state_grid(adapter, data, grid_points)
-    actions = action_set(env.action_space, n_actions, data)
-    check_table_size(grid, actions)
-    model, reward_model, fit_timings = _fit_models(data, rewards, regressor, seed, stage)
-    warn_constant_reward(env_name(env), reward_model, _reward_rows(data)[:, :len(data.states)],
-                         actions, rewards)
-    stage(f"value iteration on {grid.n_total} grid points x {len(actions)} actions")
-    reward = _reward_of(reward_model)
-    result = value_iteration(model.predict_step, reward, grid, actions, gamma)
-    greedy = GreedyPolicy(result, model.predict_step, reward)
-    policy = EnvPolicy(greedy, adapter, env.observation_space.shape,
-                       env.action_space.shape)
-    timings = {"collect": t1 - t0, **fit_timings, "value_iteration": result.timings["total"]}
-    return EnvPolicyResult(env_name(env), policy, model, reward_model, result, data,
-                           rewards, timings, terminated)
+    log = Transitions(random_episodes(env, n_samples, seed), env_period(env))
+    collect = time.perf_counter() - t0
+    result = fit_and_plan(env, log, settings, regressor, seed, adapter, reward, terminal, stage)
+    result.timings["collect"] = collect
+    return result

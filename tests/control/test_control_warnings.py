@@ -92,13 +92,17 @@ def test_a_state_dependent_reward_on_a_truncating_env_gives_no_warning():
     assert messages == []
 
 
-def test_termination_is_reported_with_its_counts():
+@pytest.mark.parametrize("n_samples", [40, 400])
+def test_termination_learned_from_few_examples_is_reported(n_samples):
     result, messages = control_warnings(learn_env_policy, Drift("state", fall=0.25), seed=0,
-                                        regressor=quadratic(), **SMALL)
+                                        regressor=quadratic(), grid_points=15, n_actions=5,
+                                        n_samples=n_samples)
     ended = int(result.terminated.sum())
-    assert ended >= 1
-    (message,) = [m for m in messages if "termination is not modelled" in m]
-    assert f"terminated {ended} of the {len(result.data.sequence_ids)} episodes" in message
+    assert ended >= 1 and result.termination_source == f"learned from {ended} terminations"
+    few = [m for m in messages if "learned from only" in m]
+    assert bool(few) == (ended < 5)
+    if few:
+        assert f"only {ended} terminal transition(s) among {n_samples}" in few[0]
 
 
 def test_a_policy_worse_than_random_actions_is_reported():
@@ -166,7 +170,7 @@ def test_value_iteration_on_a_state_free_reward_warns_flat():
 @pytest.fixture
 def falling_env_id():
     env_id = "SymidTestFalling-v0"
-    gymnasium.register(env_id, entry_point=Drift, kwargs={"fall": 0.25},
+    gymnasium.register(env_id, entry_point=Drift, kwargs={"fall": 0.25, "reward": "none"},
                        max_episode_steps=50)
     yield env_id
     gymnasium.registry.pop(env_id, None)
@@ -177,14 +181,17 @@ def test_cli_prints_each_warning_on_one_line(falling_env_id, capsys):
                  "--episodes", "2", "--grid", "9", "--actions", "3"])
     captured = capsys.readouterr()
     assert code == 0 and "mean return" in captured.out
+    assert "termination: learned from" in captured.out
     lines = [line for line in captured.err.splitlines() if line.startswith("warning:")]
-    assert any("termination is not modelled" in line for line in lines)
+    assert any("reward model is constant" in line or "learned from only" in line
+               for line in lines)
     assert "warning:" not in captured.out and "ControlWarning" not in captured.err
 
 
 def test_real_cli_warns_that_mountain_car_data_shows_no_reward():
     proc = subprocess.run([sys.executable, "-m", "symid", "control",
                            "gym:MountainCarContinuous-v0", "--quick", "--samples", "60",
+                           "--reward", "learn",
                            "--episodes", "1", "--grid", "9", "--actions", "3", "--quiet"],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symid.control import MPPI, rollout
+from symid.control import MPPI, DiscreteMPPI, rollout
 
 DT = 0.1
 
@@ -79,3 +79,45 @@ def test_bad_settings_are_named(kwargs, message):
 def test_a_transition_must_be_callable():
     with pytest.raises(TypeError, match="callables"):
         MPPI("model", regulate, [(-1.0, 1.0)])
+
+
+# ------------------------------------------------------------------ termination
+def test_a_candidate_earns_nothing_after_its_terminal_step():
+    step = lambda X, U: X + U                                        # noqa: E731
+    reward = lambda X, U, Xn: np.ones(len(X))                        # noqa: E731
+    mpc = MPPI(step, reward, [(-1.0, 1.0)], horizon=5, terminal=lambda Xn: Xn[:, 0] > 1.5,
+               random_state=0)
+    V = np.array([[[1.0]] * 5, [[0.0]] * 5, [[0.5]] * 5])           # falls at 2, never, at 4
+    np.testing.assert_array_equal(mpc.returns([0.0], V), [2.0, 5.0, 4.0])
+
+
+def test_terminal_must_be_callable():
+    with pytest.raises(TypeError, match="terminal"):
+        MPPI(double_integrator, regulate, [(-1.0, 1.0)], terminal=0.5)
+
+
+# ------------------------------------------------------------------ finite action sets
+def test_discrete_mppi_balances_a_falling_integrator_with_two_actions():
+    """An unstable x' = 1.1 x + 0.1 (2u - 1): only pushing back in time keeps it alive."""
+    step = lambda X, U: 1.1 * X + 0.1 * (2.0 * U - 1.0)              # noqa: E731
+    alive = lambda X, U, Xn: np.ones(len(X))                         # noqa: E731
+    fell = lambda Xn: np.abs(Xn[:, 0]) > 1.0                         # noqa: E731
+    mpc = DiscreteMPPI(step, alive, [0.0, 1.0], horizon=15, n_samples=64, terminal=fell,
+                       random_state=0)
+    run = rollout(step, mpc, [0.3], 200, alive)
+    assert np.all(np.abs(run.X) <= 1.0)
+    assert set(np.unique(run.U)) <= {0.0, 1.0}
+
+
+def test_discrete_mppi_same_seed_same_actions_and_bad_sets():
+    step = lambda X, U: X + 0.1 * (U - 1.0)                           # noqa: E731
+    reward = lambda X, U, Xn: -np.abs(Xn[:, 0])                       # noqa: E731
+    runs = [rollout(step, DiscreteMPPI(step, reward, [[0.0], [1.0], [2.0]], horizon=8,
+                                       n_samples=16, random_state=5), [1.0], 20, reward)
+            for _ in range(2)]
+    np.testing.assert_array_equal(runs[0].U, runs[1].U)
+    assert abs(runs[0].X[-1, 0]) < 0.15
+    with pytest.raises(ValueError, match="non-empty finite set"):
+        DiscreteMPPI(step, reward, [])
+    with pytest.raises(ValueError, match="switch_prob"):
+        DiscreteMPPI(step, reward, [0.0, 1.0], switch_prob=0.0)
