@@ -12,8 +12,11 @@ call (warm start).
 deviation), so one setting works whatever the reward's scale; the current plan itself is
 always one of the candidates (sample 0, no noise), so the update can never lose it; actions
 are clipped to the box before they are rolled out, and the plan is kept inside it.
-The rollouts run through the model's own batched ``predict_step``; any callable
-``transition(X, U) -> X_next`` and ``reward(X, U, X_next) -> r`` vectorised over rows works.
+When ``transition`` is the ``predict_step`` of a symbolic
+:class:`~symid.dynamics.StateSpaceModel`, the rollouts of the whole horizon run in one
+compiled call (:mod:`symid.control._compiled_rollout`); any other callable
+``transition(X, U) -> X_next`` is called once per step of the horizon, and
+``reward(X, U, X_next) -> r`` (vectorised over rows) once per control step.
 An optional ``terminal(X_next) -> bool`` ends a candidate's rollout (the pole fell, the
 goal was reached): the rewards after its terminal step count nothing.
 
@@ -28,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from symid._utils._random import check_random_state
+from symid.control._compiled_rollout import compile_model, compiled_rollout
 
 SPREAD_FLOOR = 1e-12
 """Below this spread of the sampled returns every candidate weighs the same."""
@@ -79,6 +83,9 @@ class MPPI:
         ``terminal(X_next) -> bool`` on rows: a candidate earns nothing after the step
         whose next state is terminal.
     random_state : int, Generator or None, default=None
+    compiled : bool, default=True
+        Roll a symbolic state-space model's ``predict_step`` out in compiled code
+        (``False``: through ``predict_step``, e.g. to compare).
 
     Examples
     --------
@@ -95,7 +102,8 @@ class MPPI:
 
     def __init__(self, transition, reward, action_bounds, horizon: int = 30,
                  n_samples: int = 256, noise_std: float = 0.3, temperature: float = 0.1,
-                 gamma: float = 1.0, terminal=None, random_state=None):
+                 gamma: float = 1.0, terminal=None, random_state=None,
+                 compiled: bool = True):
         if not callable(transition) or not callable(reward):
             raise TypeError("MPPI needs callables transition(X, U) and reward(X, U, X_next)")
         if terminal is not None and not callable(terminal):
@@ -112,6 +120,9 @@ class MPPI:
             raise ValueError(f"gamma must be in (0, 1], got {gamma!r}")
         self.gamma = float(gamma)
         self.rng = check_random_state(random_state)
+        owner = getattr(transition, "__self__", None)
+        self.compiled = (compile_model(owner) if compiled and owner is not None and
+                         getattr(transition, "__name__", "") == "predict_step" else None)
         self.reset()
 
     @property
@@ -124,22 +135,30 @@ class MPPI:
 
     def returns(self, x, sequences) -> np.ndarray:
         """Discounted returns of ``sequences`` ``(N, horizon, m)`` from state ``x``; a
-        candidate whose rollout leaves the finite numbers scores ``-inf``."""
-        n = len(sequences)
-        X = np.repeat(np.asarray(x, dtype=float).reshape(1, -1), n, axis=0)
+        candidate whose rollout leaves the finite numbers scores ``-inf``.
+
+        The model is called once per step of the horizon (all candidates at once); the
+        reward and the termination once for the whole rollout.
+        """
+        n, h = len(sequences), self.horizon
+        X = np.empty((h + 1, n, np.size(x)))
+        X[0] = np.asarray(x, dtype=float).reshape(1, -1)
+        U = np.ascontiguousarray(np.swapaxes(sequences, 0, 1))          # (h, N, m)
+        with np.errstate(all="ignore"):
+            if self.compiled is not None:
+                X = compiled_rollout(self.compiled, x, U)
+            for k in range(h if self.compiled is None else 0):
+                X[k + 1] = np.asarray(self.transition(X[k], U[k]), dtype=float).reshape(n, -1)
+            rows = X[:-1].reshape(h * n, -1), U.reshape(h * n, -1), X[1:].reshape(h * n, -1)
+            r = np.asarray(self.reward(*rows), dtype=float).reshape(h, n)
+            ends = (np.asarray(self.terminal(rows[2]), dtype=bool).reshape(h, n)
+                    if self.terminal is not None else None)
         total = np.zeros(n)
         alive = np.ones(n, dtype=bool)
-        with np.errstate(all="ignore"):
-            for k in range(self.horizon):
-                U = sequences[:, k, :]
-                Xn = np.asarray(self.transition(X, U), dtype=float).reshape(n, -1)
-                r = np.asarray(self.reward(X, U, Xn), dtype=float).reshape(n)
-                total += np.where(alive, self.gamma ** k * r, 0.0)
-                if self.terminal is not None:
-                    alive &= ~np.asarray(self.terminal(Xn), dtype=bool).reshape(n)
-                    if not alive.any():
-                        break
-                X = Xn
+        for k in range(h):
+            total += np.where(alive, self.gamma ** k * r[k], 0.0)
+            if ends is not None:
+                alive &= ~ends[k]
         total[~np.isfinite(total)] = -np.inf
         return total
 
@@ -188,7 +207,7 @@ class DiscreteMPPI(MPPI):
         As for :class:`MPPI`.
     actions : array-like of shape (A,) or (A, m)
         The finite action set (e.g. ``[[0.0], [1.0]]`` for ``CartPole-v1``).
-    horizon, n_samples, temperature, gamma, terminal, random_state
+    horizon, n_samples, temperature, gamma, terminal, random_state, compiled
         As for :class:`MPPI`.
     switch_prob : float, default=0.2
         Probability that a candidate replaces the plan's action at a step by one drawn
@@ -208,7 +227,7 @@ class DiscreteMPPI(MPPI):
 
     def __init__(self, transition, reward, actions, horizon: int = 30, n_samples: int = 256,
                  temperature: float = 0.1, gamma: float = 1.0, terminal=None,
-                 switch_prob: float = 0.2, random_state=None):
+                 switch_prob: float = 0.2, random_state=None, compiled: bool = True):
         values = np.asarray(actions, dtype=float)
         values = values.reshape(-1, 1) if values.ndim <= 1 else values
         if values.ndim != 2 or len(values) < 1 or not np.all(np.isfinite(values)):
@@ -220,7 +239,7 @@ class DiscreteMPPI(MPPI):
         self.switch_prob = float(switch_prob)
         box = np.stack([values.min(axis=0), values.max(axis=0) + 1.0], axis=1)
         super().__init__(transition, reward, box, horizon, n_samples, 1.0, temperature,
-                         gamma, terminal, random_state)
+                         gamma, terminal, random_state, compiled)
 
     def reset(self) -> None:
         """Forget the plan (the next call starts from the first action of the set)."""

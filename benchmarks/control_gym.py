@@ -1,0 +1,152 @@
+"""Benchmark of episodic model-based control on gymnasium tasks (issue 21's targets).
+
+Run from the repository root::
+
+    python benchmarks/control_gym.py                          # every task, 5 seeds
+    python benchmarks/control_gym.py --tasks CartPole-v1 --seeds 2
+    python benchmarks/control_gym.py --out runs.jsonl         # resumable: done runs are kept
+
+Per task and seed, :func:`symid.mbrl.learn_episodic` with symid's defaults (SNGP models,
+the registered reward and termination, the planner chosen from the state dimension):
+``n_random`` random steps, then fit, evaluate (not counted), and one training episode with
+exploration, until the evaluation return reaches the task's solved score or the training
+budget is spent.  Printed per task: the runs solved, the median training steps to the
+solved score (over the solved runs, with the unsolved counted as the budget), the median
+final return, the median wall time, and the planning time per control step beside the
+control period.
+
+The anchors are the published sample counts of the methods the issue names, as far as
+they are stated here (see ``benchmarks/README.md`` for the sources); the targets are the
+issue's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from symid.control import ControlWarning, env_task, make_env
+from symid.mbrl import learn_episodic
+from symid.systems import sampling_period
+
+TASKS = {
+    # env id: (training budget, random steps, longest training episode, evaluation episodes)
+    "Pendulum-v1": (200, 200, 200, 5),
+    "MountainCarContinuous-v0": (2000, 200, 999, 1),
+    "CartPole-v1": (1000, 200, 200, 1),
+    "Acrobot-v1": (1000, 200, 200, 1),
+    "InvertedPendulum-v5": (1000, 200, 200, 1),
+    "InvertedDoublePendulum-v5": (10000, 300, 300, 1),
+}
+
+TARGETS = {
+    "Pendulum-v1": ">= -150 from <= 200 steps",
+    "MountainCarContinuous-v0": ">= 90 within 2,000 steps",
+    "CartPole-v1": "475 within 1,000 steps",
+    "Acrobot-v1": ">= -100 within 1,000 steps",
+    "InvertedPendulum-v5": "1,000 within 1,000 steps",
+    "InvertedDoublePendulum-v5": ">= 9,000 within 10,000 steps",
+}
+
+ANCHORS = {
+    "CartPole-v1": "model-free RL: tens of thousands of steps",
+    "InvertedPendulum-v5": "PETS / MBPO: thousands of steps",
+    "InvertedDoublePendulum-v5": "PETS / MBPO: thousands of steps",
+}
+
+
+def run_one(env_id: str, seed: int) -> dict:
+    """One episodic run: its curve, steps to solve, final return, times."""
+    budget, n_random, episode_steps, eval_episodes = TASKS[env_id]
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ControlWarning)
+        result = learn_episodic(env_id, max_steps=budget, n_random=n_random, seed=seed,
+                                episode_steps=episode_steps, eval_episodes=eval_episodes)
+    env = make_env(env_id)
+    return {"env": env_id, "seed": seed, "planner": result.final.planner,
+            "steps_to_solve": result.steps_to_solve, "final_return": result.final_return,
+            "curve": [[p.steps, p.mean] for p in result.curve],
+            "plan_ms": max(p.plan_ms for p in result.curve),
+            "fit_s": float(sum(p.fit_seconds for p in result.curve)),
+            "period_ms": _period_ms(env), "seconds": time.perf_counter() - start,
+            "equations": result.final.equations(4)}
+
+
+def _period_ms(env) -> float | None:
+    """The env's control period in milliseconds (``None``: it tells none)."""
+    try:
+        return 1e3 * sampling_period(env)
+    except ValueError:
+        return None
+
+
+def _load(path: Path | None) -> list[dict]:
+    if path is None or not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def _median_steps(runs: list[dict], budget: int) -> str:
+    steps = [r["steps_to_solve"] if r["steps_to_solve"] is not None else np.inf for r in runs]
+    med = float(np.median(steps))
+    return f"{med:.0f}" if np.isfinite(med) else f"> {budget}"
+
+
+def _table(runs: list[dict]) -> Table:
+    table = Table(title="Episodic model-based control (median over seeds)")
+    for col in ("task", "planner", "solved", "steps to solve", "final return", "target",
+                "wall s", "plan ms/step (max)", "period ms", "anchor"):
+        table.add_column(col)
+    for env_id in TASKS:
+        mine = [r for r in runs if r["env"] == env_id]
+        if not mine:
+            continue
+        solved = sum(r["steps_to_solve"] is not None for r in mine)
+        table.add_row(env_id, mine[0]["planner"], f"{solved}/{len(mine)}",
+                      _median_steps(mine, TASKS[env_id][0]),
+                      f"{np.median([r['final_return'] for r in mine]):.1f}", TARGETS[env_id],
+                      f"{np.median([r['seconds'] for r in mine]):.0f}",
+                      f"{max(r['plan_ms'] for r in mine):.1f}",
+                      "-" if mine[0]["period_ms"] is None else f"{mine[0]['period_ms']:.0f}",
+                      ANCHORS.get(env_id, ""))
+    return table
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--tasks", nargs="*", default=list(TASKS), choices=list(TASKS))
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--out", type=Path, default=None,
+                        help="JSON-lines file of runs; runs already in it are not repeated")
+    args = parser.parse_args(argv)
+    console = Console()
+    runs = _load(args.out)
+    done = {(r["env"], r["seed"]) for r in runs}
+    for env_id in args.tasks:
+        if env_task(env_id) is None:
+            raise SystemExit(f"{env_id} is not a registered task")
+        for seed in range(args.seeds):
+            if (env_id, seed) in done:
+                continue
+            run = run_one(env_id, seed)
+            runs.append(run)
+            if args.out is not None:
+                with args.out.open("a") as fh:
+                    fh.write(json.dumps(run) + "\n")
+            console.print(f"{env_id} seed {seed}: solved at {run['steps_to_solve']}, final "
+                          f"{run['final_return']:.1f}, {run['seconds']:.0f} s, planning "
+                          f"{run['plan_ms']:.1f} ms/step")
+    console.print(_table([r for r in runs if r["env"] in args.tasks
+                          and r["seed"] < args.seeds]))
+
+
+if __name__ == "__main__":
+    main()
