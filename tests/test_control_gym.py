@@ -178,7 +178,7 @@ def test_cli_bad_sample_count(capsys):
     assert "--samples" in capsys.readouterr().err
     assert main(["control", "gym:Pendulum-v1", "--method", "gplearn"]) == 2
     assert "['sngp', 'mggp']" in capsys.readouterr().err
-    assert main(["control", "gym:Pendulum-v1", "--planner", "ilqr"]) == 2
+    assert main(["control", "gym:Pendulum-v1", "--planner", "lqg"]) == 2
     assert "--planner must be one of" in capsys.readouterr().err
     assert main(["control", "gym:Pendulum-v1", "--steps", "50"]) == 2
     assert "--steps (50) must be at least --samples (200)" in capsys.readouterr().err

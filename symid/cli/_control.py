@@ -84,7 +84,8 @@ def control(
                                               "--samples, learn episode by episode with "
                                               "the planner in the loop.")] = None,
     planner: Annotated[str, typer.Option(help="auto (value iteration up to 2 states, "
-                                         "else MPPI), value-iteration or mppi.")] = "auto",
+                                         "else MPPI), value-iteration, mppi or "
+                                         "ilqr.")] = "auto",
     episodes: Annotated[int | None, typer.Option(help="Evaluation episodes on the real env "
                                                  "(default 10; 3 with --quick).")] = None,
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
@@ -232,6 +233,10 @@ def _report_planner(result) -> None:
                   f"{sweeps} in {t['planning']:.2f} s "
                   f"({'converged' if vi.converged else 'not converged'}; "
                   f"{vi.n_clipped} model transitions left the grid)")
+    elif result.planner == "ilqr":
+        mpc = result.policy.planner
+        out.print(f"iLQR: horizon {mpc.horizon} steps, {mpc.iterations} iterations per "
+                  "control step on the models' exact Jacobians")
     else:
         mpc = result.policy.planner
         out.print(f"MPPI: horizon {mpc.horizon} steps, {mpc.n_samples} candidate sequences "

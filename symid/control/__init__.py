@@ -1,10 +1,13 @@
-"""Control with learned analytic models: grids, value iteration, tasks, policies, rollouts.
+"""Control with learned analytic models: grids, value iteration, MPC, tasks, rollouts.
 
 State grids with periodic dimensions, value iteration vectorised over all grid points
-and actions, the greedy policy, sampling model-predictive control (:class:`MPPI`),
-closed-loop rollouts, control on a NARX model's lagged state, the swing-up task (Derner et
-al., "Model-Based RL Scheme" and swing-up slides), and gymnasium observation adapters and
-evaluation.  Nothing here learns a model: the loops that learn and control are in
+and actions (with terminal states), the greedy policy, sampling model-predictive control
+(:class:`MPPI`, :class:`DiscreteMPPI` for finite action sets, rollouts compiled from a
+symbolic model's expressions), gradient MPC (:class:`ILQR` on the models' exact
+Jacobians), closed-loop rollouts, control on a NARX model's lagged state, the swing-up
+task (Derner et al., "Model-Based RL Scheme" and swing-up slides), and gymnasium
+observation adapters, action spaces, registered tasks (reward, termination, solved score)
+and evaluation.  Nothing here learns a model: the loops that learn and control are in
 :mod:`symid.mbrl`, the papers' control studies in :mod:`symid.studies.control`.
 """
 
@@ -30,6 +33,7 @@ from symid.control._gym_adapters import (
 from symid.control._gym_angles import angle_adapter, recognised_angles
 from symid.control._gym_evaluation import EnvEvaluation, evaluate_env_policy
 from symid.control._gym_tasks import ENV_TASKS, EnvTask, env_task
+from symid.control._ilqr import ILQR
 from symid.control._mppi import MPPI, DiscreteMPPI
 from symid.control._narx import NARXLags, NARXTask, narx_transition
 from symid.control._rollout import Rollout, env_rollout, rollout
@@ -37,9 +41,9 @@ from symid.control._tasks import Task, pendulum_swing_up, upright_for
 from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
 
 __all__ = [
-    "ADAPTERS", "ENV_TASKS", "MPPI", "SEED_HIGH", "ControlWarning", "DiscreteMPPI", "EnvActions",
-    "EnvEvaluation", "EnvTask", "GreedyPolicy", "Grid", "Interpolation", "NARXLags", "NARXTask",
-    "ObservationAdapter", "Rollout", "Task", "ValueIterationResult", "action_sampler",
+    "ADAPTERS", "ENV_TASKS", "ILQR", "MPPI", "SEED_HIGH", "ControlWarning", "DiscreteMPPI",
+    "EnvActions", "EnvEvaluation", "EnvTask", "GreedyPolicy", "Grid", "Interpolation", "NARXLags",
+    "NARXTask", "ObservationAdapter", "Rollout", "Task", "ValueIterationResult", "action_sampler",
     "angle_adapter", "check_spaces", "env_actions", "env_name", "env_rollout", "env_task",
     "evaluate_env_policy", "make_env", "narx_transition", "observation_adapter",
     "pendulum_swing_up", "recognised_angles", "rollout", "upright_for", "value_iteration",

@@ -281,7 +281,7 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
         Random-action transitions to learn from.
     seed : int, default=0
         Seeds the resets, the random actions, the planner and the default regressor.
-    planner : {"auto", "value-iteration", "mppi"} or PlannerSettings, default="auto"
+    planner : {"auto", "value-iteration", "mppi", "ilqr"} or PlannerSettings, default="auto"
         ``"auto"``: value iteration up to two states, MPPI beyond.
     grid_points : int or sequence of int, default=41
         Value iteration: grid points per state dimension.

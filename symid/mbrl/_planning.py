@@ -4,6 +4,8 @@
 (cheap per step; the grid grows as ``points ** n_states``).  ``"mppi"`` plans at every
 step by sampling action sequences on the model (:class:`~symid.control.MPPI`, or
 :class:`~symid.control.DiscreteMPPI` for a finite action set); it needs no grid.
+``"ilqr"`` refines a plan by iterative LQR on the model's exact Jacobians at every step
+(:class:`~symid.control.ILQR`; Box actions and smooth rewards only: it ignores termination).
 ``"auto"`` takes value iteration up to :data:`VI_MAX_STATES` states and MPPI beyond.
 """
 
@@ -14,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symid.control import (
+    ILQR,
     MPPI,
     DiscreteMPPI,
     EnvActions,
@@ -24,7 +27,7 @@ from symid.control import (
 )
 from symid.dynamics import Dataset
 
-PLANNERS = ("auto", "value-iteration", "mppi")
+PLANNERS = ("auto", "value-iteration", "mppi", "ilqr")
 
 VI_MAX_STATES = 2
 """``"auto"`` plans by value iteration up to this many states: a 41-point grid has 1,681
@@ -135,6 +138,12 @@ def build_planner(kind: str, settings: PlannerSettings, transition, objective, t
         result = value_iteration(transition, objective, grid, A, settings.gamma,
                                  terminal=terminal)
         return GreedyPolicy(result, transition, objective, terminal=terminal), result
+    if kind == "ilqr":
+        if actions.discrete:
+            raise ValueError("the planner 'ilqr' needs a Box action space (gradients in the "
+                             "actions); use 'mppi' for a Discrete one")
+        return ILQR(transition, objective, actions.bounds, horizon=horizon,
+                    random_state=seed), None
     if actions.discrete:
         return DiscreteMPPI(transition, objective, actions.values, horizon,
                             settings.n_samples, terminal=terminal, random_state=seed), None

@@ -157,3 +157,19 @@ def test_a_given_reward_replaces_the_learned_one():
     assert result.reward_rmse() < 1e-12                 # the env's reward exactly
     with pytest.raises(TypeError, match="reward must be"):
         learn_env_policy(Cart(), n_samples=60, regressor=quadratic(), reward=3.0)
+
+
+# ------------------------------------------------------------------ planners
+def test_ilqr_planner_on_the_learned_model_keeps_the_cart_near_zero():
+    result = learn_env_policy(Cart(), n_samples=200, seed=0, regressor=quadratic(),
+                              planner="ilqr", reward="-(o0_next**2)", horizon=10)
+    assert result.planner == "ilqr"
+    from symid.control import evaluate_env_policy
+
+    evaluation = evaluate_env_policy(Cart(), result.policy, episodes=2, seed=0, max_steps=20)
+    assert evaluation.mean > evaluation.random_mean and evaluation.mean > -1.5
+
+
+def test_ilqr_refuses_discrete_actions():
+    with pytest.raises(ValueError, match="'ilqr' needs a Box action space"):
+        learn_env_policy(Shuttle(), n_samples=60, regressor=quadratic(), planner="ilqr")

@@ -1,0 +1,235 @@
+"""Gradient model-predictive control: iLQR on the model's exact Jacobians.
+
+Iterative LQR (Li and Todorov, 2004; Tassa et al., 2012) maximises the return
+``sum_k r(x_k, u_k, x_{k+1})`` of an action sequence over ``horizon`` steps: the model is
+linearised along the current plan (``A_k, B_k``), the reward expanded to second order, a
+backward Riccati pass gives feedforward and feedback gains, and a forward pass on the model
+with a line search keeps the first step size that improves the return.  At every control
+step the plan is shifted by one step and a few iterations refine it (warm start).
+
+The model's Jacobians are exact for symbolic models
+(:meth:`~symid.dynamics.StateSpaceModel.jacobian`: SymPy derivatives propagated through
+the integrator); the reward's derivatives are central differences, all perturbations in one
+vectorised call.  *Ours*: the line search tries every step size in one batched rollout (one
+model call per step of the horizon), and actions are clipped to the box in the forward pass
+(no box-constrained QP).  Termination is not modelled: iLQR suits smooth rewards
+(a swing-up, a tip height); survival rewards have no gradient -- use :class:`MPPI`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from symid._utils._random import check_random_state
+from symid.control._mppi import _bounds, _positive
+
+STEPS = np.array([1.0, 0.5, 0.25, 0.1, 0.03])
+"""Line-search step sizes, all rolled out at once."""
+
+FD_STEP = 1e-4
+"""Relative step of the central differences of the reward."""
+
+
+def _wrap(d: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    if angles.any():
+        d = d.copy()
+        d[..., angles] = (d[..., angles] + np.pi) % (2 * np.pi) - np.pi
+    return d
+
+
+class ILQR:
+    """Iterative LQR: a policy that refines a warm-started plan at every call.
+
+    Parameters
+    ----------
+    transition : callable
+        ``transition(X, U) -> X_next`` on rows (a fitted model's ``predict_step``).
+    reward : callable
+        ``reward(X, U, X_next) -> r`` on rows, smooth in its arguments.
+    action_bounds : sequence of (low, high)
+    jacobian : callable, optional
+        ``jacobian(X, U) -> (A, B)`` of shapes ``(n, nx, nx)`` and ``(n, nx, nu)``;
+        default the model's own ``jacobian`` when ``transition`` is a model's
+        ``predict_step``, else central differences of ``transition``.
+    horizon : int, default=30
+    iterations : int, default=3
+        Iterations per control step (the plan is warm-started from the last one).
+    regularization : float, default=1e-3
+        Added to the action Hessian of the backward pass (relative to its scale).
+    angles : sequence of bool, optional
+        Periodic states (their differences are wrapped); default the model's angles.
+    random_state : int, Generator or None
+        Seeds the small random initial plan (a symmetric start has no gradient).
+
+    Examples
+    --------
+    >>> step = lambda X, U: X + 0.1 * U
+    >>> reward = lambda X, U, Xn: -(Xn[:, 0] ** 2) - 0.01 * U[:, 0] ** 2
+    >>> mpc = ILQR(step, reward, [(-1.0, 1.0)], horizon=10, random_state=0)
+    >>> x = np.array([[1.0]])
+    >>> for _ in range(30):
+    ...     x = step(x, mpc(x))
+    >>> bool(abs(x[0, 0]) < 0.05)
+    True
+    """
+
+    def __init__(self, transition, reward, action_bounds, jacobian=None, horizon: int = 30,
+                 iterations: int = 3, regularization: float = 1e-3, angles=None,
+                 random_state=None):
+        if not callable(transition) or not callable(reward):
+            raise TypeError("ILQR needs callables transition(X, U) and reward(X, U, X_next)")
+        self.transition, self.reward = transition, reward
+        self.low, self.high = _bounds(action_bounds)
+        owner = getattr(transition, "__self__", None)
+        if jacobian is None and owner is not None and callable(getattr(owner, "jacobian", None)):
+            jacobian = owner.jacobian
+        self.jacobian = jacobian if jacobian is not None else self._fd_jacobian
+        states = list(getattr(owner, "states_", []) or [])
+        if angles is None and states:
+            angles = [s in set(getattr(owner, "angles_", ())) for s in states]
+        self.angles = None if angles is None else np.asarray(angles, dtype=bool)
+        self.horizon = int(_positive("horizon", horizon, integer=True))
+        self.iterations = int(_positive("iterations", iterations, integer=True))
+        self.regularization = float(_positive("regularization", regularization))
+        self.rng = check_random_state(random_state)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the plan (the next call starts near the middle of the box)."""
+        mid, span = (self.low + self.high) / 2, self.high - self.low
+        self.plan = mid + 0.01 * span * self.rng.standard_normal((self.horizon, self.low.size))
+
+    # ------------------------------------------------------------------ model pieces
+    def _fd_jacobian(self, X, U):
+        n, nx = X.shape
+        h = 1e-6 * (1 + np.abs(np.concatenate([X, U], axis=1)))
+        cols = []
+        for j in range(nx + U.shape[1]):
+            Z_plus, Z_minus = np.concatenate([X, U], 1), np.concatenate([X, U], 1)
+            Z_plus[:, j] += h[:, j]
+            Z_minus[:, j] -= h[:, j]
+            diff = _wrap(self.transition(Z_plus[:, :nx], Z_plus[:, nx:])
+                         - self.transition(Z_minus[:, :nx], Z_minus[:, nx:]), self._angles(nx))
+            cols.append(diff / (2 * h[:, j:j + 1]))
+        J = np.stack(cols, axis=2)
+        return J[:, :, :nx], J[:, :, nx:]
+
+    def _angles(self, nx: int) -> np.ndarray:
+        return self.angles if self.angles is not None else np.zeros(nx, dtype=bool)
+
+    def _rollout(self, x0, U):
+        """States along plans ``U`` of shape ``(P, H, m)`` from ``x0``: ``(P, H + 1, nx)``."""
+        P = U.shape[0]
+        X = np.empty((P, self.horizon + 1, x0.size))
+        X[:, 0] = x0
+        for k in range(self.horizon):
+            X[:, k + 1] = self.transition(X[:, k], U[:, k])
+        return X
+
+    def _returns(self, X, U) -> np.ndarray:
+        P, H = U.shape[:2]
+        r = self.reward(X[:, :-1].reshape(P * H, -1), U.reshape(P * H, -1),
+                        X[:, 1:].reshape(P * H, -1))
+        R = np.asarray(r, dtype=float).reshape(P, H).sum(axis=1)
+        return np.where(np.isfinite(R), R, -np.inf)
+
+    def _reward_derivatives(self, X, U):
+        """Gradient ``(H, d)`` and Hessian ``(H, d, d)`` of the reward in ``(x, u, x')``."""
+        Z = np.concatenate([X[:-1], U, X[1:]], axis=1)                    # (H, d)
+        H, d = Z.shape
+        nx, nu = X.shape[1], U.shape[1]
+        h = FD_STEP * (1 + np.abs(Z))
+        eye = np.eye(d)
+        signs = ((1, 1), (1, -1), (-1, 1), (-1, -1))
+        i, j = np.triu_indices(d)
+        shifts = np.concatenate([
+            np.stack([eye[a] * sa + eye[b] * sb for a, b in zip(i, j, strict=True)])[None]
+            for sa, sb in signs])                                           # (4, T, d)
+        plus, minus = eye, -eye
+        pert = np.concatenate([shifts.reshape(-1, d), plus, minus])          # (Q, d)
+        rows = Z[:, None, :] + pert[None] * h[:, None, :]
+        flat = rows.reshape(-1, d)
+        r = np.asarray(self.reward(flat[:, :nx], flat[:, nx:nx + nu], flat[:, nx + nu:]),
+                       dtype=float).reshape(H, -1)
+        T = len(i)
+        quad = r[:, :4 * T].reshape(H, 4, T)
+        grad = (r[:, 4 * T:4 * T + d] - r[:, 4 * T + d:]) / (2 * h)
+        hess_upper = (quad[:, 0] - quad[:, 1] - quad[:, 2] + quad[:, 3]) / (
+            4 * h[:, i] * h[:, j])
+        hess = np.zeros((H, d, d))
+        hess[:, i, j] = hess_upper
+        hess[:, j, i] = hess_upper
+        return grad, hess
+
+    # ------------------------------------------------------------------ one iteration
+    def _backward(self, A, B, grad, hess, nx, nu):
+        """Gains ``k (H, m)`` and ``K (H, m, nx)`` of the cost ``-r``."""
+        H = A.shape[0]
+        eye_x, eye_u = np.eye(nx), np.eye(nu)
+        # (x, u, x') = J (x, u) with J = [[I, 0], [0, I], [A, B]]: cost c = -r
+        Vx, Vxx = np.zeros(nx), np.zeros((nx, nx))
+        kff, K = np.zeros((H, nu)), np.zeros((H, nu, nx))
+        for k in reversed(range(H)):
+            J = np.concatenate([np.concatenate([eye_x, np.zeros((nx, nu))], 1),
+                                np.concatenate([np.zeros((nu, nx)), eye_u], 1),
+                                np.concatenate([A[k], B[k]], 1)])
+            g = -J.T @ grad[k]
+            G = -J.T @ hess[k] @ J
+            F = np.concatenate([A[k], B[k]], 1)
+            Q = g + F.T @ Vx
+            QQ = G + F.T @ Vxx @ F
+            Qx, Qu = Q[:nx], Q[nx:]
+            Qxx, Quu, Qux = QQ[:nx, :nx], QQ[nx:, nx:], QQ[nx:, :nx]
+            scale = max(float(np.max(np.abs(np.diag(Quu)))), 1e-8)
+            Quu = Quu + self.regularization * scale * eye_u
+            w, v = np.linalg.eigh(0.5 * (Quu + Quu.T))
+            w = np.maximum(w, self.regularization * scale)                 # keep it convex
+            inv = (v / w) @ v.T
+            kff[k], K[k] = -inv @ Qu, -inv @ Qux
+            Vx = Qx + K[k].T @ Quu @ kff[k] + K[k].T @ Qu + Qux.T @ kff[k]
+            Vxx = Qxx + K[k].T @ Quu @ K[k] + K[k].T @ Qux + Qux.T @ K[k]
+            Vxx = 0.5 * (Vxx + Vxx.T)
+        return kff, K
+
+    def _forward(self, x0, X, U, kff, K):
+        """Plans for every step size of :data:`STEPS`, rolled out together."""
+        P, H = len(STEPS), self.horizon
+        angles = self._angles(x0.size)
+        Xn = np.empty((P, H + 1, x0.size))
+        Un = np.empty((P, H, U.shape[1]))
+        Xn[:, 0] = x0
+        for k in range(H):
+            dx = _wrap(Xn[:, k] - X[k], angles)
+            Un[:, k] = np.clip(U[k] + STEPS[:, None] * kff[k] + dx @ K[k].T, self.low,
+                               self.high)
+            Xn[:, k + 1] = self.transition(Xn[:, k], Un[:, k])
+        return Xn, Un
+
+    def improve(self, x0) -> float:
+        """One iLQR iteration of the plan from ``x0``; returns the plan's return."""
+        U = self.plan
+        with np.errstate(all="ignore"):
+            X = self._rollout(x0, U[None])[0]
+            base = self._returns(X[None], U[None])[0]
+            A, B = self.jacobian(X[:-1], U)
+            grad, hess = self._reward_derivatives(X, U)
+            if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))
+                    and np.all(np.isfinite(grad)) and np.all(np.isfinite(hess))):
+                return base
+            kff, K = self._backward(A, B, grad, hess, x0.size, U.shape[1])
+            Xn, Un = self._forward(x0, X, U, kff, K)
+            R = self._returns(Xn, Un)
+        best = int(np.argmax(R))
+        if R[best] > base:
+            self.plan = Un[best]
+            return float(R[best])
+        return float(base)
+
+    def __call__(self, state) -> np.ndarray:
+        """The action for ``state`` (shape ``(n,)`` or ``(1, n)``), shape ``(1, m)``."""
+        x0 = np.asarray(state, dtype=float).reshape(-1)
+        for _ in range(self.iterations):
+            self.improve(x0)
+        action = self.plan[0].copy()
+        self.plan = np.vstack([self.plan[1:], self.plan[-1:]])            # warm start
+        return action.reshape(1, -1)

@@ -1,0 +1,100 @@
+"""iLQR: the exact finite-horizon LQR plan on linear-quadratic problems, swing-ups, bad input."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from symid.control import ILQR, rollout
+
+A = np.array([[1.0, 0.1], [0.0, 1.0]])
+B = np.array([[0.005], [0.1]])
+Q = np.diag([1.0, 0.1])
+R = np.array([[0.01]])
+
+
+def linear(X, U):
+    return X @ A.T + U @ B.T
+
+
+def quadratic(X, U, Xn):
+    return -(np.einsum("ni,ij,nj->n", Xn, Q, Xn) + np.einsum("ni,ij,nj->n", U, R, U))
+
+
+def optimal_plan(x0, horizon):
+    """The minimiser of sum_k x_{k+1}' Q x_{k+1} + u_k' R u_k, solved as one least squares."""
+    # x_{k+1} = A^{k+1} x0 + sum_{j<=k} A^{k-j} B u_j
+    n, m = B.shape
+    G = np.zeros((horizon * n, horizon * m))
+    c = np.zeros(horizon * n)
+    for k in range(horizon):
+        c[k * n:(k + 1) * n] = np.linalg.matrix_power(A, k + 1) @ x0
+        for j in range(k + 1):
+            G[k * n:(k + 1) * n, j * m:(j + 1) * m] = np.linalg.matrix_power(A, k - j) @ B
+    Qb = np.kron(np.eye(horizon), Q)
+    Rb = np.kron(np.eye(horizon), R)
+    return np.linalg.solve(G.T @ Qb @ G + Rb, -G.T @ Qb @ c).reshape(horizon, m)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.floats(-1, 1), st.floats(-1, 1))
+def test_one_iteration_is_the_exact_lqr_plan(p0, v0):
+    x0 = np.array([p0, v0])
+    mpc = ILQR(linear, quadratic, [(-1e3, 1e3)], horizon=15, iterations=1,
+               regularization=1e-9, random_state=0)
+    mpc.improve(x0)
+    np.testing.assert_allclose(mpc.plan, optimal_plan(x0, 15), rtol=1e-4, atol=1e-5)
+
+
+def test_exact_jacobians_are_used_when_given():
+    calls = []
+
+    def jacobian(X, U):
+        calls.append(len(X))
+        return np.broadcast_to(A, (len(X), 2, 2)), np.broadcast_to(B, (len(X), 2, 1))
+
+    mpc = ILQR(linear, quadratic, [(-1.0, 1.0)], jacobian=jacobian, horizon=10,
+               random_state=0)
+    run = rollout(linear, mpc, [1.0, 0.0], 60, quadratic)
+    assert calls and set(calls) == {10}
+    assert np.all(np.abs(run.X[-1]) < 0.05) and np.all(np.abs(run.U) <= 1.0)
+
+
+def test_pendulum_swing_up_with_the_true_model():
+    """A torque-limited pendulum (the task of Pendulum-v1) swings up from hanging."""
+    dt, g, length, m = 0.05, 10.0, 1.0, 1.0
+
+    def pendulum(X, U):
+        th, w = X[:, 0], X[:, 1]
+        w_next = np.clip(w + (3 * g / (2 * length) * np.sin(th) + 3.0 / (m * length ** 2) * U[:, 0])
+                         * dt, -8, 8)
+        th_next = (th + w_next * dt + np.pi) % (2 * np.pi) - np.pi
+        return np.column_stack([th_next, w_next])
+
+    def reward(X, U, Xn):
+        return -(((X[:, 0] + np.pi) % (2 * np.pi) - np.pi) ** 2 + 0.1 * X[:, 1] ** 2
+                 + 0.001 * U[:, 0] ** 2)
+
+    mpc = ILQR(pendulum, reward, [(-2.0, 2.0)], horizon=40, iterations=4,
+               angles=[True, False], random_state=0)
+    run = rollout(pendulum, mpc, [np.pi, 0.0], 200, reward)
+    assert np.all(np.abs(run.X[-40:, 0]) < 0.2)
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"horizon": 0}, ValueError, "horizon"),
+    ({"iterations": 0}, ValueError, "iterations"),
+    ({"regularization": -1.0}, ValueError, "regularization"),
+])
+def test_bad_settings_are_named(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        ILQR(linear, quadratic, [(-1.0, 1.0)], **kwargs)
+    with pytest.raises(TypeError, match="callables"):
+        ILQR(None, quadratic, [(-1.0, 1.0)])
+
+
+def test_a_model_that_blows_up_keeps_the_plan_finite():
+    blow = lambda X, U: np.exp(50 * X) + U                            # noqa: E731
+    mpc = ILQR(blow, quadratic, [(-1.0, 1.0)], horizon=8, random_state=0)
+    u = mpc(np.array([3.0, 3.0]))
+    assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
