@@ -44,6 +44,7 @@ TASKS = {
     "Acrobot-v1": (1000, 200, 200, 1),
     "InvertedPendulum-v5": (1000, 200, 200, 1),
     "InvertedDoublePendulum-v5": (10000, 300, 300, 1),
+    "symid/CartPoleSwingUp-v0": (200, 40, 40, 1),
 }
 
 TARGETS = {
@@ -53,9 +54,11 @@ TARGETS = {
     "Acrobot-v1": ">= -100 within 1,000 steps",
     "InvertedPendulum-v5": "1,000 within 1,000 steps",
     "InvertedDoublePendulum-v5": ">= 9,000 within 10,000 steps",
+    "symid/CartPoleSwingUp-v0": "solved within 20 s (200 steps)",
 }
 
 ANCHORS = {
+    "symid/CartPoleSwingUp-v0": "PILCO: about 17.5 s",
     "CartPole-v1": "model-free RL: tens of thousands of steps",
     "InvertedPendulum-v5": "PETS / MBPO: thousands of steps",
     "InvertedDoublePendulum-v5": "PETS / MBPO: thousands of steps",

@@ -196,3 +196,15 @@ def test_cli_quick_run_reports_models_and_returns(method, capsys):
     assert "theta_next =" in text and "reward: registered" in text
     assert "sweeps" in text and "random actions" in text and "mean return" in text
     assert "solved score (reference)" in text
+
+
+def test_cli_episodic_run_prints_the_learning_curve_and_saves_its_plot(tmp_path, capsys):
+    plot = tmp_path / "curve.png"
+    code = main(["control", "gym:symid/CartPoleSwingUp-v0", "--quick", "--samples", "40",
+                 "--steps", "80", "--episodes", "1", "--plot", str(plot)])
+    text = capsys.readouterr().out
+    assert code == 0
+    assert "Learning curve" in text and "training steps" in text
+    assert ("solved (return >= 20)" in text) or ("not solved within the budget" in text)
+    assert "MPPI: horizon 20 steps" in text and "termination: none" in text
+    assert plot.exists() and plot.stat().st_size > 1000

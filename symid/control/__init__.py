@@ -32,7 +32,7 @@ from symid.control._gym_adapters import (
 )
 from symid.control._gym_angles import angle_adapter, recognised_angles
 from symid.control._gym_evaluation import EnvEvaluation, evaluate_env_policy
-from symid.control._gym_tasks import ENV_TASKS, EnvTask, env_task
+from symid.control._gym_tasks import ENV_TASKS, SWING_UP_ID, EnvTask, env_task
 from symid.control._ilqr import ILQR
 from symid.control._mppi import MPPI, DiscreteMPPI
 from symid.control._narx import NARXLags, NARXTask, narx_transition
@@ -41,11 +41,12 @@ from symid.control._tasks import Task, pendulum_swing_up, upright_for
 from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
 
 __all__ = [
-    "ADAPTERS", "ENV_TASKS", "ILQR", "MPPI", "SEED_HIGH", "ControlWarning", "DiscreteMPPI",
-    "EnvActions", "EnvEvaluation", "EnvTask", "GreedyPolicy", "Grid", "Interpolation", "NARXLags",
-    "NARXTask", "ObservationAdapter", "Rollout", "Task", "ValueIterationResult", "action_sampler",
-    "angle_adapter", "check_spaces", "env_actions", "env_name", "env_rollout", "env_task",
-    "evaluate_env_policy", "make_env", "narx_transition", "observation_adapter",
-    "pendulum_swing_up", "recognised_angles", "rollout", "upright_for", "value_iteration",
-    "warn_constant_reward", "warn_few_terminations", "warn_worse_than_random", "worse_than_random",
+    "ADAPTERS", "ENV_TASKS", "ILQR", "MPPI", "SEED_HIGH", "SWING_UP_ID", "ControlWarning",
+    "DiscreteMPPI", "EnvActions", "EnvEvaluation", "EnvTask", "GreedyPolicy", "Grid",
+    "Interpolation", "NARXLags", "NARXTask", "ObservationAdapter", "Rollout", "Task",
+    "ValueIterationResult", "action_sampler", "angle_adapter", "check_spaces", "env_actions",
+    "env_name", "env_rollout", "env_task", "evaluate_env_policy", "make_env", "narx_transition",
+    "observation_adapter", "pendulum_swing_up", "recognised_angles", "rollout", "upright_for",
+    "value_iteration", "warn_constant_reward", "warn_few_terminations", "warn_worse_than_random",
+    "worse_than_random",
 ]

@@ -18,6 +18,7 @@ environment                    state used by ``symid control``
 ``InvertedDoublePendulum-v5``  ``x, theta1, theta2`` (angles from their sin and cos),
                                ``x_dot, theta1_dot, theta2_dot``; the constraint
                                force is dropped
+``symid/CartPoleSwingUp-v0``   ``x, x_dot, theta, theta_dot`` (the observation)
 =============================  ===================================================
 
 Any other env's observation is used as it is, except that pairs of components that are
@@ -144,6 +145,10 @@ ADAPTERS: dict[str, ObservationAdapter] = {
         (False, True, True, False, False, False), (None,) * 6, _double_pendulum_state,
         ("force",), "x, theta1, theta2 = atan2(sin, cos) (periodic), x_dot, theta1_dot, "
         "theta2_dot; the constraint force is dropped"),
+    "symid/CartPoleSwingUp-v0": ObservationAdapter(
+        ("x", "x_dot", "theta", "theta_dot"), (False, False, True, False),
+        (None, None, (-np.pi, np.pi), None), _RAW, ("u",),
+        "x, x_dot, theta (0 hanging, periodic), theta_dot (the observation)"),
 }
 """Compact states of classic-control envs, by gymnasium id."""
 

@@ -8,7 +8,11 @@ its logged rewards and its termination from the logged terminations (:mod:`symid
 
 ``solved`` is gymnasium's ``reward_threshold`` where the env declares one; ``Pendulum-v1``
 declares none, and -150 (a mean return reached by the papers' swing-up controllers) is
-used.  ``planning_reward`` is *ours*: an objective the planner maximises instead of the
+used.  The cart-pole swing-up (``symid/CartPoleSwingUp-v0``, PILCO's benchmark on
+:class:`symid.systems.CartPole`) rewards ``1 - cost`` of PILCO's saturating cost per step
+over a 4-s episode; it counts as solved at :data:`SWING_UP_SOLVED`.
+
+``planning_reward`` is *ours*: an objective the planner maximises instead of the
 env's reward where that reward is too sparse to plan with over a short horizon (Acrobot's
 -1 per step until the tip is high: the planner raises the tip) or blind to a limit the
 data never show (InvertedPendulum's slider ends at ``|x| = 1``: the planner also keeps the
@@ -143,6 +147,27 @@ def _double_reward(X, U, Xn):
     return alive - (0.01 * x ** 2 + (y - 2.0) ** 2) - (1e-3 * v1 ** 2 + 5e-3 * v2 ** 2)
 
 
+POLE = 0.5
+"""Pole length of the cart-pole swing-up (:class:`symid.systems.CartPole`'s default)."""
+
+SWING_UP_WIDTH = 0.25
+"""Width (m) of PILCO's saturating cost ``1 - exp(-d^2 / (2 * 0.25^2))`` of the distance
+``d`` between the pole's tip and its upright position over the origin."""
+
+
+def _swing_up_reward(X, U, Xn):
+    tip_x = Xn[:, 0] + POLE * np.sin(Xn[:, 2])
+    tip_gap = POLE * (1.0 + np.cos(Xn[:, 2]))      # 0 when upright (theta = +-pi)
+    return np.exp(-(tip_x ** 2 + tip_gap ** 2) / (2 * SWING_UP_WIDTH ** 2))
+
+
+SWING_UP_SOLVED = 20.0
+"""Return of a 40-step swing-up episode that counts as solved: the tip near its target for
+about half of the 4 s (MPPI with a 2-s horizon on the true model scores 22-27)."""
+
+SWING_UP_ID = "symid/CartPoleSwingUp-v0"
+"""gymnasium id of the cart-pole swing-up (registered by :mod:`symid.mbrl`)."""
+
 ENV_TASKS: dict[str, EnvTask] = {
     "Pendulum-v1": EnvTask("Pendulum-v1", _pendulum_reward, None, -150.0),
     "MountainCarContinuous-v0": EnvTask("MountainCarContinuous-v0", _car_reward, _car_goal,
@@ -156,6 +181,7 @@ ENV_TASKS: dict[str, EnvTask] = {
                                    planning_reward=_centred_alive),
     "InvertedDoublePendulum-v5": EnvTask("InvertedDoublePendulum-v5", _double_reward,
                                          _double_fell, 9100.0),
+    SWING_UP_ID: EnvTask(SWING_UP_ID, _swing_up_reward, None, SWING_UP_SOLVED, horizon=20),
 }
 """The registered tasks, by gymnasium id."""
 

@@ -6,6 +6,7 @@ while it controls (the online scheme of Derner et al.).  The control machinery t
 is :mod:`symid.control`; the learners are :mod:`symid.learners`.
 """
 
+from symid.mbrl._envs import SWING_UP_STEPS, cart_pole_swing_up, register_envs
 from symid.mbrl._episodic import CurvePoint, EpisodicResult, learn_episodic, plot_learning_curve
 from symid.mbrl._gym import (
     EnvPolicyResult,
@@ -20,9 +21,13 @@ from symid.mbrl._rewards import RewardFunction, fit_reward, reward_expression
 from symid.mbrl._termination import StateBounds, TerminationModel
 from symid.mbrl._transitions import Episode, Transitions, random_episodes, run_episode
 
-__all__ = ["LEARNERS", "PLANNERS", "CurvePoint", "EnvPolicy", "EnvPolicyResult", "Episode",
-           "EpisodicResult", "OnlineLearner", "learn_episodic", "plot_learning_curve",
-           "OnlineResult", "PlannerSettings", "RewardFunction", "StateBounds",
-           "TerminationModel", "Transitions", "collect_transitions", "default_regressor",
-           "fit_and_plan", "fit_reward", "learn_env_policy", "random_episodes",
-           "reward_expression", "run_episode"]
+register_envs()
+
+__all__ = [
+    "LEARNERS", "PLANNERS", "SWING_UP_STEPS", "CurvePoint", "EnvPolicy", "EnvPolicyResult",
+    "Episode", "EpisodicResult", "OnlineLearner", "OnlineResult", "PlannerSettings",
+    "RewardFunction", "StateBounds", "TerminationModel", "Transitions", "cart_pole_swing_up",
+    "collect_transitions", "default_regressor", "fit_and_plan", "fit_reward", "learn_env_policy",
+    "learn_episodic", "plot_learning_curve", "random_episodes", "register_envs",
+    "reward_expression", "run_episode",
+]

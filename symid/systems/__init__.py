@@ -5,6 +5,7 @@ Nothing here learns.  ``make(name, **params)`` builds a registered system;
 """
 
 from symid.systems._base import System, describe_params, wrap_angle
+from symid.systems._cart_pole import CartPole, CartPoleParams
 from symid.systems._drone import Drone, DroneParams, TrackingGains, gray_box_features, track
 from symid.systems._free_flying import FreeFlyingObject
 from symid.systems._free_flying_data import euler_angles, second_order_data
@@ -26,9 +27,9 @@ def __getattr__(name):
 
 
 __all__ = [
-    "Drone", "DroneParams", "FreeFlyingObject", "FreeFlyingParams", "Hopper", "HopperParams",
-    "Magman", "MagmanParams", "MobileRobot", "MobileRobotParams", "Pendulum", "PendulumParams",
-    "System", "SystemEnv", "TrackingGains", "collect", "describe_params", "euler_angles",
-    "gray_box_features", "list_systems", "make", "register", "sampling_period",
-    "second_order_data", "system_class", "track", "wrap_angle",
+    "CartPole", "CartPoleParams", "Drone", "DroneParams", "FreeFlyingObject", "FreeFlyingParams",
+    "Hopper", "HopperParams", "Magman", "MagmanParams", "MobileRobot", "MobileRobotParams",
+    "Pendulum", "PendulumParams", "System", "SystemEnv", "TrackingGains", "collect",
+    "describe_params", "euler_angles", "gray_box_features", "list_systems", "make", "register",
+    "sampling_period", "second_order_data", "system_class", "track", "wrap_angle",
 ]

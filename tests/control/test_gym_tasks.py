@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 gymnasium = pytest.importorskip("gymnasium")
 
+import symid.mbrl  # noqa: E402,F401 -- registers symid/CartPoleSwingUp-v0
 from symid.control import (  # noqa: E402
     ADAPTERS,
     ENV_TASKS,
