@@ -27,6 +27,8 @@ def _swing_up_reward(x, u, x_next) -> float:
 
 def cart_pole_swing_up(**params):
     """The swing-up env: :class:`symid.systems.SystemEnv` of a :class:`CartPole`."""
+    # imported here: SystemEnv needs gymnasium, an optional extra that symid.systems loads
+    # only on first use (importing symid.mbrl must not require it)
     from symid.systems import SystemEnv
 
     return SystemEnv(CartPole(**params), reward=_swing_up_reward)

@@ -10,6 +10,7 @@ from sklearn.preprocessing import PolynomialFeatures
 
 gymnasium = pytest.importorskip("gymnasium")
 
+from symid.control import evaluate_env_policy  # noqa: E402
 from symid.mbrl import (  # noqa: E402
     StateBounds,
     TerminationModel,
@@ -164,8 +165,6 @@ def test_ilqr_planner_on_the_learned_model_keeps_the_cart_near_zero():
     result = learn_env_policy(Cart(), n_samples=200, seed=0, regressor=quadratic(),
                               planner="ilqr", reward="-(o0_next**2)", horizon=10)
     assert result.planner == "ilqr"
-    from symid.control import evaluate_env_policy
-
     evaluation = evaluate_env_policy(Cart(), result.policy, episodes=2, seed=0, max_steps=20)
     assert evaluation.mean > evaluation.random_mean and evaluation.mean > -1.5
 
