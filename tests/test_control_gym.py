@@ -208,3 +208,57 @@ def test_cli_episodic_run_prints_the_learning_curve_and_saves_its_plot(tmp_path,
     assert ("solved (return >= 20)" in text) or ("not solved within the budget" in text)
     assert "MPPI: horizon 20 steps" in text and "termination: none" in text
     assert plot.exists() and plot.stat().st_size > 1000
+
+
+class DictObservationEnv(gymnasium.Env):
+    """A pendulum observed as dm_control does: a Dict of (cos, sin) position and velocity."""
+
+    observation_space = gymnasium.spaces.Dict({
+        "position": gymnasium.spaces.Box(-1.0, 1.0, (2,), dtype=np.float64),
+        "velocity": gymnasium.spaces.Box(-np.inf, np.inf, (1,), dtype=np.float64)})
+    action_space = gymnasium.spaces.Box(-1.0, 1.0, (1,), dtype=np.float64)
+    dt = 0.05
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._s = self.np_random.uniform(-1, 1, 2)
+        return self._obs(), {}
+
+    def _obs(self):
+        th, w = self._s
+        return {"position": np.array([np.cos(th), np.sin(th)]), "velocity": np.array([w])}
+
+    def step(self, action):
+        th, w = self._s
+        w = w + 0.05 * (-np.sin(th) + float(np.asarray(action).reshape(-1)[0]))
+        self._s = np.array([th + 0.05 * w, w])
+        return self._obs(), -float(np.cos(self._s[0])), False, False, {}
+
+
+def test_dict_observations_are_flattened_and_their_angle_recognised():
+    result = learn_env_policy(DictObservationEnv(), n_samples=60, seed=0,
+                              regressor=tiny_regressor(0), **TINY)
+    assert result.policy.adapter.state_names == ("theta_0_1", "o2")
+    assert result.policy.adapter.periodic == (True, False)
+    obs = {"position": np.array([0.0, 1.0]), "velocity": np.array([0.3])}
+    ev = evaluate_env_policy(DictObservationEnv(), result.policy, episodes=1, max_steps=20)
+    assert np.isfinite(ev.mean)
+    flat = np.concatenate([obs["position"], obs["velocity"]])
+    assert result.policy(flat).shape == (1,)
+
+
+def test_dm_control_without_shimmy_names_the_extra(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "shimmy", None)          # as if not installed
+    with pytest.raises(ValueError, match="needs shimmy.*symid\\[dm-control\\]"):
+        learn_env_policy("dm_control/cartpole-swingup-v0", n_samples=20)
+
+
+def test_dm_control_observations_become_one_box():
+    pytest.importorskip("shimmy")
+    from symid.control import make_env
+
+    env = make_env("dm_control/cartpole-swingup-v0")
+    assert isinstance(env.observation_space, gymnasium.spaces.Box)
+    assert env.observation_space.shape == (5,)

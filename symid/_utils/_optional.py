@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import importlib
 
-EXTRAS = {"gymnasium": "gym", "mujoco": "mujoco", "distributed": "dask", "matplotlib": "plot",
-          "pyarrow": "parquet"}
+EXTRAS = {"gymnasium": "gym", "mujoco": "mujoco", "shimmy": "dm-control", "distributed": "dask",
+          "matplotlib": "plot", "pyarrow": "parquet"}
 """The extra that installs each optional top-level package."""
 
 

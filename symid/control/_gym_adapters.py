@@ -197,17 +197,42 @@ def observation_adapter(env) -> ObservationAdapter:
 
 
 def make_env(env):
-    """``env`` itself, or ``gymnasium.make(env)`` for an id; its errors become ``ValueError``."""
-    if not isinstance(env, str):
-        return env
+    """``env``, or ``gymnasium.make(env)`` for an id, with a Dict observation flattened.
+
+    Errors of ``gymnasium.make`` become ``ValueError``.  An id ``dm_control/...`` needs
+    shimmy, the bridge that registers the dm_control suite with gymnasium (``pip install
+    "symid[dm-control]"``); it is imported on demand.  A Dict observation space of Boxes
+    (dm_control's ``position``, ``velocity``, ...) is flattened into one Box in the
+    space's key order (:class:`gymnasium.wrappers.FlattenObservation`).
+    """
     gymnasium = require("gymnasium", "controlling a gymnasium env needs")
+    if isinstance(env, str):
+        env = _make(gymnasium, env)
+    return _flattened(gymnasium, env)
+
+
+def _make(gymnasium, env_id: str):
+    if env_id.startswith("dm_control/"):
+        try:
+            import shimmy  # noqa: F401 -- registers the dm_control suite
+        except ImportError:
+            raise ValueError(f"cannot make {env_id!r}: the dm_control suite needs shimmy: "
+                             'pip install "symid[dm-control]"') from None
     try:
-        return gymnasium.make(env)
+        return gymnasium.make(env_id)
     except gymnasium.error.DependencyNotInstalled as exc:
-        raise ValueError(f"cannot make gymnasium environment {env!r}: {exc}; for the "
+        raise ValueError(f"cannot make gymnasium environment {env_id!r}: {exc}; for the "
                          'MuJoCo environments: pip install "symid[mujoco]"') from None
     except gymnasium.error.Error as exc:
-        raise ValueError(f"cannot make gymnasium environment {env!r}: {exc}") from None
+        raise ValueError(f"cannot make gymnasium environment {env_id!r}: {exc}") from None
+
+
+def _flattened(gymnasium, env):
+    space = getattr(env, "observation_space", None)
+    if isinstance(space, gymnasium.spaces.Dict) and all(
+            isinstance(s, gymnasium.spaces.Box) for s in space.spaces.values()):
+        return gymnasium.wrappers.FlattenObservation(env)
+    return env
 
 
 SEED_HIGH = 2**31 - 1
