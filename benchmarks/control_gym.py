@@ -59,7 +59,6 @@ TARGETS = {
 
 ANCHORS = {
     "symid/CartPoleSwingUp-v0": "PILCO: about 17.5 s",
-    "CartPole-v1": "model-free RL: tens of thousands of steps",
     "InvertedPendulum-v5": "PETS / MBPO: thousands of steps",
     "InvertedDoublePendulum-v5": "PETS / MBPO: thousands of steps",
 }
@@ -88,7 +87,8 @@ def _period_ms(env) -> float | None:
     try:
         return 1e3 * sampling_period(env)
     except ValueError:
-        return None
+        tau = getattr(env.unwrapped, "tau", None)            # CartPole-v1's step length
+        return None if tau is None else 1e3 * float(tau)
 
 
 def _load(path: Path | None) -> list[dict]:
