@@ -9,8 +9,9 @@
    MBPO, whose curves plot the evaluation return against the training steps);
 3. stop when the mean evaluation return reaches the task's solved score, or when the
    training budget ``max_steps`` is spent;
-4. run one training episode with the policy plus exploration noise (at most
-   ``episode_steps`` steps and the rest of the budget) and add it to the log.
+4. run training episodes with the policy plus exploration noise (each at most
+   ``episode_steps`` steps) until the log has grown by ``min_new_steps`` or 10 % of it,
+   within the budget, and add them to the log.
 
 The learning curve (training steps against evaluation return) is kept in the result and
 drawn by :func:`plot_learning_curve`.
@@ -142,7 +143,31 @@ def _evaluate(env, policy: EnvPolicy, seeds, max_steps: int):
     return np.array(returns), 1e3 * (time.perf_counter() - t0) / max(steps, 1)
 
 
-def _check(max_steps: int, n_random: int, eval_episodes: int, exploration: float) -> None:
+REFIT_GROWTH = 0.1
+"""The models are refitted once the log has grown by this fraction (or by ``min_new_steps``,
+whichever is more): episodes that fail after a few steps (a double pendulum falls in 10)
+would otherwise cost a fit each, and the number of fits grows only logarithmically with
+the budget."""
+
+
+def _new_steps(n_logged: int, min_new_steps: int) -> int:
+    """Training steps to log before the next fit."""
+    return max(int(min_new_steps), int(np.ceil(REFIT_GROWTH * n_logged)))
+
+
+def _train(env, log: Transitions, explorer, rng, n_new: int, train_steps: int, stage) -> None:
+    """Training episodes with ``explorer`` until ``n_new`` steps are logged (the last one
+    cut short by the budget)."""
+    target = log.n_steps + n_new
+    while log.n_steps < target:
+        stage(f"training episode ({log.n_steps} of {target} steps before the next fit)")
+        explorer.policy.reset()
+        log.episodes.append(run_episode(env, explorer, min(target - log.n_steps, train_steps),
+                                        int(rng.integers(SEED_HIGH))))
+
+
+def _check(max_steps: int, n_random: int, eval_episodes: int, exploration: float,
+           min_new_steps: int) -> None:
     if not 10 <= n_random <= max_steps:
         raise ValueError(f"n_random must be >= 10 and <= max_steps ({max_steps}), got "
                          f"{n_random}")
@@ -150,13 +175,15 @@ def _check(max_steps: int, n_random: int, eval_episodes: int, exploration: float
         raise ValueError(f"eval_episodes must be >= 1, got {eval_episodes}")
     if not 0 <= exploration <= 1:
         raise ValueError(f"exploration must be in [0, 1], got {exploration}")
+    if min_new_steps < 1:
+        raise ValueError(f"min_new_steps must be >= 1, got {min_new_steps}")
 
 
 def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 0,
                    planner="auto", episode_steps: int | None = None,
                    exploration: float = 0.1, eval_episodes: int = 1,
-                   solved: float | None = None, regressor=None, reward=None, terminal=None,
-                   on_stage=None) -> EpisodicResult:
+                   solved: float | None = None, min_new_steps: int = 50, regressor=None,
+                   reward=None, terminal=None, on_stage=None) -> EpisodicResult:
     """Learn to control an env episode by episode with the planner in the loop.
 
     Parameters
@@ -179,6 +206,9 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
     solved : float, optional
         Stop when the mean evaluation return reaches it; default the registered task's
         solved score (none for an unregistered env: the whole budget is spent).
+    min_new_steps : int, default=50
+        Training steps logged between fits, at least (and at least :data:`REFIT_GROWTH`
+        of the log): several training episodes when they end early.
     regressor, reward, terminal
         As for :func:`learn_env_policy`.
     on_stage : callable, optional
@@ -188,7 +218,7 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
     -------
     EpisodicResult
     """
-    _check(max_steps, n_random, eval_episodes, exploration)
+    _check(max_steps, n_random, eval_episodes, exploration, min_new_steps)
     env = make_env(env)
     check_spaces(env)
     settings = planner if isinstance(planner, PlannerSettings) else PlannerSettings(planner)
@@ -217,11 +247,8 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
         left = max_steps - log.n_steps
         if (solved is not None and curve[-1].mean >= solved) or left <= 0:
             break
-        stage(f"training episode ({log.n_steps} of {max_steps} steps)")
-        result.policy.reset()
-        explorer = _Explorer(result.policy, exploration, rng)
-        log.episodes.append(run_episode(env, explorer, min(left, train_steps),
-                                        int(rng.integers(SEED_HIGH))))
+        _train(env, log, _Explorer(result.policy, exploration, rng), rng,
+               min(left, _new_steps(log.n_steps, min_new_steps)), train_steps, stage)
     return EpisodicResult(env_name(env), result, curve, log, solved,
                           time.perf_counter() - start)
 

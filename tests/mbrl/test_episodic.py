@@ -62,6 +62,9 @@ def test_episodic_learning_keeps_its_budget_and_curve():
                             planner="mppi", eval_episodes=2, episode_steps=40)
     steps = [p.steps for p in result.curve]
     assert steps[0] == 50 and steps == sorted(steps) and steps[-1] == result.log.n_steps <= 150
+    # episodes of at most 40 steps, refits after at least 50 new ones (or the budget's end)
+    gaps = np.diff(steps)
+    assert np.all(gaps[:-1] >= 50) and np.all(gaps > 0)
     assert all(len(p.returns) == 2 and p.plan_ms > 0 for p in result.curve)
     assert result.solved is None and result.steps_to_solve is None  # no registered score
     assert result.final_return > -5.0          # the cart is kept near 0 (random: about -12)
@@ -92,6 +95,7 @@ def test_discrete_actions_through_the_loop():
     ({"n_random": 500}, r"n_random must be >= 10 and <= max_steps \(300\)"),
     ({"eval_episodes": 0}, "eval_episodes must be >= 1"),
     ({"exploration": 1.5}, "exploration must be in"),
+    ({"min_new_steps": 0}, "min_new_steps must be >= 1"),
 ])
 def test_bad_loop_settings_are_named(kwargs, match):
     with pytest.raises(ValueError, match=match):
