@@ -15,6 +15,7 @@ from symid.control._diagnostics import (
     ControlWarning,
     warn_constant_reward,
     warn_few_terminations,
+    warn_inputs_ignored,
     warn_worse_than_random,
     worse_than_random,
 )
@@ -47,6 +48,6 @@ __all__ = [
     "ValueIterationResult", "action_sampler", "angle_adapter", "check_spaces", "env_actions",
     "env_name", "env_rollout", "env_task", "evaluate_env_policy", "make_env", "narx_transition",
     "observation_adapter", "pendulum_swing_up", "recognised_angles", "rollout", "upright_for",
-    "value_iteration", "warn_constant_reward", "warn_few_terminations", "warn_worse_than_random",
-    "worse_than_random",
+    "value_iteration", "warn_constant_reward", "warn_few_terminations", "warn_inputs_ignored",
+    "warn_worse_than_random", "worse_than_random",
 ]

@@ -9,6 +9,7 @@ nothing.  The checks here turn the known causes into warnings that say what to d
   :func:`reward_state_spread`, :func:`warn_constant_reward`;
 * the termination of an episode was learned from too few terminal transitions:
   :func:`warn_few_terminations`;
+* the learned models do not depend on the actions (:func:`warn_inputs_ignored`);
 * the value function is flat over the grid: :func:`is_flat`, :func:`warn_flat_value`;
 * the policy scored worse than uniformly random actions from the same initial states:
   :func:`worse_than_random`, :func:`warn_worse_than_random`.
@@ -125,6 +126,16 @@ def warn_few_terminations(env_id: str, n_terminated: int, n_steps: int,
           "env's. Give them (terminal={'state': (low, high)}, --bound STATE=LOW:HIGH) or "
           "collect more transitions", stacklevel + 1)
     return True
+
+
+# ---------------------------------------------------------------------- inputs
+def warn_inputs_ignored(env_id: str, n_steps: int, stacklevel: int = 2) -> None:
+    """Warn that the learned models do not depend on the actions at the logged states."""
+    _warn(f"{env_id}: the learned models do not depend on the actions at any of the "
+          f"{n_steps} logged transitions (their input Jacobian is zero): no planner can "
+          "control with them. The logged actions did not vary enough to show their effect "
+          "(e.g. a planner that already did nothing); collect random-action transitions",
+          stacklevel + 1)
 
 
 # ---------------------------------------------------------------------- value function

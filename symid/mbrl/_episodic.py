@@ -11,7 +11,9 @@
    training budget ``max_steps`` is spent;
 4. run training episodes with the policy plus exploration noise (each at most
    ``episode_steps`` steps) until the log has grown by ``min_new_steps`` or 10 % of it,
-   within the budget, and add them to the log.
+   within the budget, and add them to the log.  When the fitted models ignore the actions
+   (a planner on them does nothing, so its data cannot show the actions' effect either),
+   the training actions are random instead.
 
 The learning curve (training steps against evaluation return) is kept in the result and
 drawn by :func:`plot_learning_curve`.
@@ -107,7 +109,8 @@ class EpisodicResult:
 
 
 class _Explorer:
-    """``act(obs) -> (model action, env action)``: the policy plus exploration noise."""
+    """``act(obs) -> (model action, env action)``: the policy plus exploration noise, or
+    uniformly random actions with ``noise == 1``."""
 
     def __init__(self, policy: EnvPolicy, noise: float, rng):
         self.policy = policy
@@ -115,8 +118,13 @@ class _Explorer:
         self.rng = rng
 
     def __call__(self, obs):
-        u = self.policy.model_action(obs)
         actions = self.policy.actions
+        if self.noise >= 1.0:
+            u = (actions.values[self.rng.integers(len(actions.values))].copy()
+                 if actions.discrete else self.rng.uniform(actions.bounds[:, 0],
+                                                           actions.bounds[:, 1]))
+            return u, actions.to_env(u)
+        u = self.policy.model_action(obs)
         if self.noise > 0:
             if actions.discrete:
                 if self.rng.random() < self.noise:
@@ -247,7 +255,8 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
         left = max_steps - log.n_steps
         if (solved is not None and curve[-1].mean >= solved) or left <= 0:
             break
-        _train(env, log, _Explorer(result.policy, exploration, rng), rng,
+        noise = 1.0 if result.inputs_ignored else exploration      # random actions then
+        _train(env, log, _Explorer(result.policy, noise, rng), rng,
                min(left, _new_steps(log.n_steps, min_new_steps)), train_steps, stage)
     return EpisodicResult(env_name(env), result, curve, log, solved,
                           time.perf_counter() - start)

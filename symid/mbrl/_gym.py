@@ -45,6 +45,7 @@ from symid.control import (
     recognised_angles,
     warn_constant_reward,
     warn_few_terminations,
+    warn_inputs_ignored,
 )
 from symid.dynamics import Dataset, StateSpaceModel
 from symid.mbrl._planning import (
@@ -182,6 +183,9 @@ class EnvPolicyResult:
     termination : callable, optional
         ``terminal(X_next)`` the planner used.
     termination_source : str
+    inputs_ignored : bool
+        Whether the learned models do not depend on the actions (see
+        :func:`~symid.control.warn_inputs_ignored`).
     """
 
     env_id: str
@@ -196,6 +200,7 @@ class EnvPolicyResult:
     value_iteration: ValueIterationResult | None = None
     termination: object = None
     termination_source: str = "none"
+    inputs_ignored: bool = False
 
     @property
     def reward_model(self):
@@ -230,6 +235,26 @@ def _settings(planner, grid_points, n_actions, gamma, horizon) -> PlannerSetting
     return PlannerSettings(planner, grid_points, n_actions, gamma, horizon)
 
 
+INPUT_RTOL = 1e-10
+"""The models ignore the inputs when every input derivative is at most this fraction of the
+largest state derivative (central differences of a non-symbolic model leave rounding)."""
+
+MAX_CHECKED = 200
+"""At most this many logged transitions (evenly spaced) are checked for the input Jacobian."""
+
+
+def ignores_inputs(model: StateSpaceModel, data: Dataset) -> bool:
+    """Whether every state's model has a zero derivative in every input (to
+    :data:`INPUT_RTOL`) at the logged transitions (at most :data:`MAX_CHECKED` of them)."""
+    Z = reward_rows(data)
+    Z = Z[::-(-len(Z) // MAX_CHECKED)]
+    n = len(data.states)
+    with np.errstate(all="ignore"):
+        A, B = model.jacobian(Z[:, :n], Z[:, n:])
+    scale = max(1.0, float(np.max(np.abs(np.nan_to_num(A)))))
+    return bool(np.all(np.abs(np.nan_to_num(B)) <= INPUT_RTOL * scale))
+
+
 def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, seed: int,
                  adapter: ObservationAdapter | None = None, reward=None, terminal=None,
                  stage=None) -> EnvPolicyResult:
@@ -242,6 +267,9 @@ def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, se
     stage(f"learning the models of {', '.join(data.states)}")
     t0 = time.perf_counter()
     model = StateSpaceModel(regressor, random_state=seed).fit(data)
+    blind = ignores_inputs(model, data)
+    if blind:
+        warn_inputs_ignored(env_name(env), log.n_steps, stacklevel=3)
     t1 = time.perf_counter()
     if reward == LEARN or (reward is None and task is None):
         stage("learning the reward model")
@@ -262,7 +290,7 @@ def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, se
     policy = EnvPolicy(planner, adapter, actions, env.observation_space.shape)
     timings = {"model": t1 - t0, "reward": t2 - t1, "planning": time.perf_counter() - t2}
     return EnvPolicyResult(env_name(env), policy, model, objective, kind, data, log.rewards,
-                           timings, log.terminated, vi, ends, ends_source)
+                           timings, log.terminated, vi, ends, ends_source, blind)
 
 
 def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",

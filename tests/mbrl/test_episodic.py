@@ -176,3 +176,20 @@ def test_ilqr_planner_on_the_learned_model_keeps_the_cart_near_zero():
 def test_ilqr_refuses_discrete_actions():
     with pytest.raises(ValueError, match="'ilqr' needs a Box action space"):
         learn_env_policy(Shuttle(), n_samples=60, regressor=quadratic(), planner="ilqr")
+
+
+class Deaf(Cart):
+    """The cart with no push at all: nothing the actions do shows in the data."""
+
+    push = 0.0
+
+
+def test_models_that_ignore_the_actions_are_reported_and_explored_at_random():
+    from symid.control import ControlWarning
+
+    with pytest.warns(ControlWarning, match="do not depend on the actions"):
+        result = learn_episodic(Deaf(), max_steps=150, n_random=50, seed=0,
+                                regressor=quadratic(), planner="mppi", episode_steps=40)
+    assert result.final.inputs_ignored
+    trained = np.concatenate([e.actions for e in result.log.episodes[2:]]).ravel()
+    assert trained.std() > 0.4                 # uniform on [-1, 1]: 0.58; planner + noise: less
