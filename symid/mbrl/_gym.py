@@ -52,7 +52,9 @@ from symid.mbrl._planning import (
     EnvPolicy,
     PlannerSettings,
     build_planner,
+    check_table_size,
     default_horizon,
+    grid_shape,
     state_grid,
 )
 from symid.mbrl._rewards import (
@@ -281,7 +283,13 @@ def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, se
                                             env_name(env))
     t2 = time.perf_counter()
     kind = settings.resolved(len(data.states))
-    grid = state_grid(adapter, data, settings.grid_points) if kind == "value-iteration" else None
+    if kind == "value-iteration":
+        check_table_size(grid_shape(settings.grid_points, len(data.states)),
+                         len(actions.grid(settings.n_actions)))
+
+    def grid():
+        return state_grid(adapter, data, settings.grid_points)
+
     stage(f"planning ({kind})")
     horizon = settings.horizon or (task.horizon if task is not None
                                    else default_horizon(log.Ts))

@@ -110,20 +110,39 @@ def state_grid(adapter: ObservationAdapter, data: Dataset, n_points) -> Grid:
     return Grid(bounds, n_points, periodic=adapter.periodic, names=adapter.state_names)
 
 
-def check_table_size(grid: Grid, actions: np.ndarray) -> None:
-    """Refuse a value-iteration table larger than :data:`MAX_TABLE_ENTRIES`."""
-    entries = grid.n_total * len(actions) * 2 ** grid.ndim
+def check_table_size(shape, n_actions: int) -> None:
+    """Refuse a value-iteration table larger than :data:`MAX_TABLE_ENTRIES`, before the
+    grid is built (a 41-point grid in 5-D alone would take 4 GB).
+
+    Parameters
+    ----------
+    shape : sequence of int
+        Grid points per state dimension.
+    n_actions : int
+    """
+    shape = [int(k) for k in shape]
+    entries = float(np.prod(shape, dtype=float)) * n_actions * 2 ** len(shape)
     if entries > MAX_TABLE_ENTRIES:
-        shape = " x ".join(str(k) for k in grid.shape)
-        raise ValueError(f"value iteration on a {shape} grid ({grid.ndim} state dimensions) "
-                         f"with {len(actions)} actions needs {entries:.3g} table entries, "
+        shown = " x ".join(str(k) for k in shape)
+        raise ValueError(f"value iteration on a {shown} grid ({len(shape)} state dimensions) "
+                         f"with {n_actions} actions needs {entries:.3g} table entries, "
                          f"more than {MAX_TABLE_ENTRIES:.0e}: use fewer grid points or "
                          "actions, an observation adapter with fewer states, or the "
                          "planner 'mppi'")
 
 
+def grid_shape(n_points, n_states: int) -> list[int]:
+    """Grid points per dimension: ``n_points`` for each, or one entry per state."""
+    if np.ndim(n_points) == 0:
+        return [int(n_points)] * n_states
+    shape = [int(k) for k in n_points]
+    if len(shape) != n_states:
+        raise ValueError(f"grid_points has {len(shape)} entries for {n_states} states")
+    return shape
+
+
 def build_planner(kind: str, settings: PlannerSettings, transition, objective, terminal,
-                  actions: EnvActions, grid: Grid | None, horizon: int, seed: int):
+                  actions: EnvActions, grid, horizon: int, seed: int):
     """The state policy of planner ``kind`` and, for value iteration, its result.
 
     Returns
@@ -131,10 +150,12 @@ def build_planner(kind: str, settings: PlannerSettings, transition, objective, t
     policy : callable
         ``policy(X) -> U`` on rows of states; MPPI plans for one state per call.
     value_iteration : ValueIterationResult or None
+
+    ``grid`` is a callable that builds the value-iteration grid (called only for it).
     """
     if kind == "value-iteration":
         A = actions.grid(settings.n_actions)
-        check_table_size(grid, A)
+        grid = grid()                       # built only now: the table size was checked
         result = value_iteration(transition, objective, grid, A, settings.gamma,
                                  terminal=terminal)
         return GreedyPolicy(result, transition, objective, terminal=terminal), result
