@@ -12,6 +12,7 @@ gymnasium = pytest.importorskip("gymnasium")
 
 from symid.control import evaluate_env_policy  # noqa: E402
 from symid.mbrl import (  # noqa: E402
+    PlannerSettings,
     StateBounds,
     TerminationModel,
     learn_env_policy,
@@ -19,6 +20,9 @@ from symid.mbrl import (  # noqa: E402
     plot_learning_curve,
     reward_expression,
 )
+
+SMALL_MPPI = PlannerSettings("mppi", horizon=10, n_samples=64)
+"""A short, light MPPI: the test models are scikit-learn pipelines (no compiled rollouts)."""
 
 
 def quadratic():
@@ -59,7 +63,7 @@ class Shuttle(Cart):
 # ------------------------------------------------------------------ the loop
 def test_episodic_learning_keeps_its_budget_and_curve():
     result = learn_episodic(Cart(), max_steps=150, n_random=50, seed=0, regressor=quadratic(),
-                            planner="mppi", eval_episodes=2, episode_steps=40)
+                            planner=SMALL_MPPI, eval_episodes=2, episode_steps=40)
     steps = [p.steps for p in result.curve]
     assert steps[0] == 50 and steps == sorted(steps) and steps[-1] == result.log.n_steps <= 150
     # episodes of at most 40 steps, refits after at least 50 new ones (or the budget's end)
@@ -74,7 +78,7 @@ def test_episodic_learning_keeps_its_budget_and_curve():
 
 def test_episodic_learning_stops_when_solved_and_same_seed_same_curve():
     runs = [learn_episodic(Cart(), max_steps=400, n_random=50, seed=1, regressor=quadratic(),
-                           planner="mppi", solved=-3.0, episode_steps=40) for _ in range(2)]
+                           planner=SMALL_MPPI, solved=-3.0, episode_steps=40) for _ in range(2)]
     first = runs[0]
     assert first.steps_to_solve is not None and first.curve[-1].mean >= -3.0
     assert [p.steps for p in first.curve] == [p.steps for p in runs[1].curve]
@@ -189,7 +193,7 @@ def test_models_that_ignore_the_actions_are_reported_and_explored_at_random():
 
     with pytest.warns(ControlWarning, match="do not depend on the actions"):
         result = learn_episodic(Deaf(), max_steps=150, n_random=50, seed=0,
-                                regressor=quadratic(), planner="mppi", episode_steps=40)
+                                regressor=quadratic(), planner=SMALL_MPPI, episode_steps=40)
     assert result.final.inputs_ignored
     trained = np.concatenate([e.actions for e in result.log.episodes[2:]]).ravel()
     assert trained.std() > 0.4                 # uniform on [-1, 1]: 0.58; planner + noise: less
