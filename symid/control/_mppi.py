@@ -141,14 +141,10 @@ class MPPI:
         reward and the termination once for the whole rollout.
         """
         n, h = len(sequences), self.horizon
-        X = np.empty((h + 1, n, np.size(x)))
-        X[0] = np.asarray(x, dtype=float).reshape(1, -1)
         U = np.ascontiguousarray(np.swapaxes(sequences, 0, 1))          # (h, N, m)
         with np.errstate(all="ignore"):
-            if self.compiled is not None:
-                X = compiled_rollout(self.compiled, x, U)
-            for k in range(h if self.compiled is None else 0):
-                X[k + 1] = np.asarray(self.transition(X[k], U[k]), dtype=float).reshape(n, -1)
+            X = (compiled_rollout(self.compiled, x, U) if self.compiled is not None
+                 else self._rollout(x, U))
             rows = X[:-1].reshape(h * n, -1), U.reshape(h * n, -1), X[1:].reshape(h * n, -1)
             r = np.asarray(self.reward(*rows), dtype=float).reshape(h, n)
             ends = (np.asarray(self.terminal(rows[2]), dtype=bool).reshape(h, n)
@@ -161,6 +157,15 @@ class MPPI:
                 alive &= ~ends[k]
         total[~np.isfinite(total)] = -np.inf
         return total
+
+    def _rollout(self, x, U) -> np.ndarray:
+        """States along ``U`` ``(h, N, m)`` through ``transition``: ``(h + 1, N, n)``."""
+        h, n = U.shape[:2]
+        X = np.empty((h + 1, n, np.size(x)))
+        X[0] = np.asarray(x, dtype=float).reshape(1, -1)
+        for k in range(h):
+            X[k + 1] = np.asarray(self.transition(X[k], U[k]), dtype=float).reshape(n, -1)
+        return X
 
     def _candidates(self) -> np.ndarray:
         scale = self.noise_std * (self.high - self.low)
