@@ -118,6 +118,42 @@ def test_central_derivative_error_is_second_order():
     assert forward > 10 * coarse
 
 
+def _decay_field_errors(Ts):
+    """Largest error of the midpoint and the forward derivative against the field
+    ``dx/dt = -x`` of ``x = exp(-t)``, each at the row's regressor state."""
+    t = np.arange(0.0, 3.0, Ts)
+    data = Dataset.from_arrays(np.exp(-t), np.zeros_like(t), Ts=Ts, states=["x"],
+                               inputs=["u"])
+    out = []
+    for method in ("midpoint", "forward"):
+        X, Y = data.transitions("derivative", method)
+        out.append(np.abs(Y["x"].to_numpy() + X["x"].to_numpy()).max())
+    return out
+
+
+def test_midpoint_derivative_is_the_field_at_the_midpoint_to_second_order():
+    (mid_coarse, fwd_coarse), (mid_fine, fwd_fine) = (_decay_field_errors(0.1),
+                                                      _decay_field_errors(0.05))
+    assert 3.5 < mid_coarse / mid_fine < 4.5          # second order
+    assert 1.7 < fwd_coarse / fwd_fine < 2.3          # the forward difference: first order
+    assert mid_coarse < fwd_coarse / 50
+
+
+def test_midpoint_rows_hold_the_input_of_the_step_and_cross_the_wrap():
+    theta = wrap_angle(np.array([3.0, 3.1, 3.2, 3.3]))      # crosses +pi
+    u = np.array([1.0, 2.0, 3.0, 4.0])
+    data = Dataset.from_arrays(theta, u, Ts=0.1, states=["theta"], inputs=["u"],
+                               angles=["theta"])
+    X, Y = data.transitions("derivative", "midpoint")
+    assert len(X) == 3
+    np.testing.assert_allclose(Y["theta"], 1.0)                # 0.1 rad per 0.1 s
+    np.testing.assert_allclose(X["theta"], wrap_angle(np.array([3.05, 3.15, 3.25])))
+    np.testing.assert_array_equal(X["u"], u[:-1])
+    with pytest.raises(ValueError, match="midpoint"):
+        from symid.data import derivative
+        derivative(theta[:, None], 0.1, "midpoint")
+
+
 def test_spline_derivative_is_accurate_on_smooth_data():
     interior, _ = _sine_derivative_error(0.05, "spline")
     central, _ = _sine_derivative_error(0.05, "central")
@@ -381,7 +417,7 @@ def test_sequence_too_short_for_a_derivative_is_named():
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"target": "next_state"}, r"unknown target 'next_state'; known: \['next', 'delta'"),
     ({"target": "derivative", "derivative": "backward"},
-     r"unknown derivative method 'backward'; known: \['forward', 'central', 'spline'\]"),
+     r"unknown derivative method 'backward'; known: \['forward', 'central', 'spline', 'midpoint'\]"),
     ({"derivative": "centre"}, r"unknown derivative method 'centre'"),
 ])
 def test_unknown_target_or_derivative(kwargs, match):

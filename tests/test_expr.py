@@ -18,6 +18,7 @@ from symid.expr import (
     Var,
     compile_trees,
     parse,
+    substitute,
     tree_from_nodes,
 )
 from symid.expr.kernels import apply_op, run_program_point
@@ -153,6 +154,27 @@ def test_compiled_program_matches_reference_and_rebuilds_trees(es):
         rebuilt = tree_from_nodes(prog.ops, prog.arg0, prog.arg1, prog.constants, VARIABLES,
                                   prog.roots[i])
         assert rebuilt == e
+
+
+@settings(max_examples=100, deadline=None)
+@given(es=st.lists(trees(), min_size=1, max_size=4),
+       coef=st.lists(st.floats(-3, 3), min_size=4, max_size=4))
+def test_substituted_model_is_the_model_of_the_substituted_values(es, coef):
+    """``sin_q`` and ``cos_q`` (here ``x`` and ``y``) replaced by ``sin(q)``, ``cos(q)``:
+    the new model at ``q`` is the old one at ``(sin q, cos q)``, bit for bit."""
+    model = LinearModel(0.5, coef[:len(es)], es, VARIABLES)
+    mapping = {"x": Call("sin", (Var("q"),)), "y": Call("cos", (Var("q"),))}
+    new = model.substituted(["q", "phi", "vf", "va"], mapping)
+    assert new.variables == ("q", "phi", "vf", "va")
+    assert all(f.variables() <= set(new.variables) for f in new.features)
+    q = np.random.default_rng(1).uniform(-4, 4, 23)
+    rest = _data(np.random.default_rng(2), n=23, low=-3.0, high=3.0)
+    sin_q, cos_q = compile_trees([mapping["x"], mapping["y"]], ["q"]).evaluate(q[:, None])
+    old_rows = np.column_stack([sin_q, cos_q, rest["phi"], rest["vf"], rest["va"]])
+    new_rows = np.column_stack([q, rest["phi"], rest["vf"], rest["va"]])
+    with np.errstate(all="ignore"):
+        np.testing.assert_array_equal(new.predict(new_rows), model.predict(old_rows))
+    assert substitute(Var("phi"), mapping) == Var("phi")
 
 
 @settings(deadline=None)

@@ -258,6 +258,15 @@ class Dataset:
             the target is continuous in ``x_k``); ``delta``: ``x_{k+1} - x_k`` (angles wrapped);
             ``derivative``: ``dx/dt`` at ``k`` by ``derivative`` (see
             :func:`symid.data._derivatives.derivative`).
+        derivative : {"forward", "central", "spline", "midpoint"}, default="forward"
+            How ``dx/dt`` is estimated for ``target="derivative"``.  ``midpoint``: the
+            forward difference ``(x_{k+1} - x_k) / Ts`` paired with the midpoint state
+            ``(x_k + x_{k+1}) / 2`` (angles: ``x_k`` plus half the wrapped change) and the
+            held input ``u_k`` as the row's regressors.  The midpoint rule makes the
+            difference quotient the field at the midpoint to second order in ``Ts``,
+            where the forward difference is the field at ``x_k`` only to first order:
+            at coarse sampling of fast dynamics (a cart-pole swinging at 0.1 s) the
+            field is learned several times more accurately.
         filter_cutoff : float, optional
             Cut-off frequency (Hz) of a zero-phase Butterworth filter applied to the
             states of each sequence before anything is derived.
@@ -288,6 +297,8 @@ class Dataset:
             S = self._filtered(S_all[a:b], filter_cutoff, filter_order)
             U = U_all[a:b]
             rows, Y = self._targets(S, target, derivative, smoothing)
+            if target == "derivative" and derivative == "midpoint":
+                S = self._midpoints(S)
             xs.append(np.hstack([S[rows], U[rows]]))
             ys.append(Y)
             index.append((np.full(len(rows), sid, dtype=object), K_all[a:b][rows]))
@@ -321,9 +332,20 @@ class Dataset:
         S[:, mask] = wrap_angle(S[:, mask])
         return S
 
+    def _midpoints(self, S: np.ndarray) -> np.ndarray:
+        """``(x_k + x_{k+1}) / 2`` for ``k < n - 1`` (angles: ``x_k`` plus half the wrapped
+        change, wrapped); the last row is kept so that rows index as ``S`` does."""
+        diff = np.diff(S, axis=0)
+        mask = self._angle_mask(self.states)
+        diff[:, mask] = wrap_angle(diff[:, mask])
+        mid = S.copy()
+        mid[:-1] += 0.5 * diff
+        mid[:, mask] = wrap_angle(mid[:, mask])
+        return mid
+
     def _targets(self, S, target, derivative, smoothing):
         n = len(S)
-        if target in ("next", "delta") or derivative == "forward":
+        if target in ("next", "delta") or derivative in ("forward", "midpoint"):
             rows = np.arange(max(n - 1, 0))
             diff = np.diff(S, axis=0)
             mask = self._angle_mask(self.states)

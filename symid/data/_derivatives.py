@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-DERIVATIVES = ("forward", "central", "spline")
+DERIVATIVES = ("forward", "central", "spline", "midpoint")
+"""Derivative estimates; ``midpoint`` pairs the forward difference with the midpoint state
+(:meth:`symid.data.Dataset.transitions`), so :func:`derivative` does not compute it."""
 
 
 def butterworth(signal: np.ndarray, Ts: float, cutoff: float, order: int = 2) -> np.ndarray:
@@ -60,6 +62,9 @@ def derivative(signal: np.ndarray, Ts: float, method: str = "forward",
         return np.gradient(signal, Ts, axis=0, edge_order=2 if len(signal) > 2 else 1)
     if method == "spline":
         return _spline_derivative(signal, Ts, smoothing)
+    if method == "midpoint":
+        raise ValueError("the 'midpoint' derivative pairs each forward difference with the "
+                         "midpoint state; it is computed by Dataset.transitions")
     raise ValueError(f"unknown derivative method {method!r}; known: {list(DERIVATIVES)}")
 
 

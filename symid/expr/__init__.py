@@ -49,6 +49,7 @@ from symid.expr._tree import (
     check_depth,
     compile_trees,
     distinct_nodes,
+    substitute,
     tree_from_nodes,
 )
 
@@ -92,5 +93,6 @@ __all__ = [
     "register_kind",
     "resolve_functions",
     "sanitize_names",
+    "substitute",
     "tree_from_nodes",
 ]

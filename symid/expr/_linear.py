@@ -20,7 +20,14 @@ from symid.expr._io import (
 )
 from symid.expr._names import sanitize_names
 from symid.expr._parse import parse
-from symid.expr._tree import Const, Expr, check_depth, compile_trees, distinct_nodes
+from symid.expr._tree import (
+    Const,
+    Expr,
+    check_depth,
+    compile_trees,
+    distinct_nodes,
+    substitute,
+)
 
 DEBRIS_MAX = 1e-12
 
@@ -256,6 +263,14 @@ class LinearModel:
         for f in self.features:
             own.update(abs(c.value) for c in distinct_nodes(f) if isinstance(c, Const))
         return own
+
+    def substituted(self, variables, mapping: dict[str, Expr]) -> LinearModel:
+        """The same model over ``variables``, each variable named in ``mapping`` replaced
+        by its tree in every feature (:func:`symid.expr.substitute`); the constants, the
+        metadata and the printing plan (its terms are the same) are kept."""
+        return LinearModel(self.intercept, self.coefficients,
+                           [substitute(f, mapping) for f in self.features], variables,
+                           target=self.target, metadata=self.metadata, printing=self.printing)
 
     def latex(self, precision: int | None = 6) -> str:
         """LaTeX of the model (right-hand side)."""

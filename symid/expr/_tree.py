@@ -264,6 +264,22 @@ def compile_trees(trees, variables) -> Program:
     )
 
 
+def substitute(tree: Expr, mapping: dict[str, Expr]) -> Expr:
+    """``tree`` with every variable named in ``mapping`` replaced by its tree.
+
+    >>> print(substitute(Call("*", (Var("s"), Var("w"))), {"s": Call("sin", (Var("q"),))}))
+    sin(q) * w
+    """
+    def walk(e: Expr) -> Expr:
+        if isinstance(e, Var):
+            return mapping.get(e.name, e)
+        if isinstance(e, Call):
+            return Call(e.function, tuple(walk(a) for a in e.args))
+        return e
+
+    return _guarded(tree, "substitute in", lambda: walk(tree))
+
+
 def tree_from_nodes(ops, arg0, arg1, constants, variables, root) -> Expr:
     """Rebuild the tree rooted at node ``root`` of a node array (the SNGP population)."""
     memo: dict[int, Expr] = {}
