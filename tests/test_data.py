@@ -417,7 +417,8 @@ def test_sequence_too_short_for_a_derivative_is_named():
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"target": "next_state"}, r"unknown target 'next_state'; known: \['next', 'delta'"),
     ({"target": "derivative", "derivative": "backward"},
-     r"unknown derivative method 'backward'; known: \['forward', 'central', 'spline', 'midpoint'\]"),
+     r"unknown derivative method 'backward'; known: \['forward', 'central', 'spline', "
+     r"'midpoint'\]"),
     ({"derivative": "centre"}, r"unknown derivative method 'centre'"),
 ])
 def test_unknown_target_or_derivative(kwargs, match):

@@ -207,3 +207,55 @@ def test_jacobian_of_a_model_with_sign_and_protected_functions():
     smooth = np.all(np.isclose(fd(1e-5), fd(1e-6), rtol=1e-4, atol=1e-7), axis=1)
     assert smooth.any()
     assert np.allclose(A[smooth, :, 0], fd(1e-6)[smooth], rtol=1e-3, atol=1e-5)
+
+
+# ------------------------------------------------------------ angles as sine and cosine
+def _encoded_robot(target="derivative", **kw):
+    data = MobileRobot().collect("random", seed=3, n_sequences=2, n_steps=30)
+    est = symid.SNGPRegressor(random_state=1, n_epochs=4)
+    return data, StateSpaceModel(est, target=target, angle_encoding="sincos", **kw).fit(data)
+
+
+@pytest.mark.parametrize("target", ["delta", "derivative"])
+def test_encoded_angles_give_models_periodic_in_the_angle(target):
+    data, model = _encoded_robot(target)
+    for name, p in model.predictors_.items():
+        assert p.is_symbolic and p.columns == ("x", "y", "phi", "vf", "va")
+        assert p.model.variables == p.columns, name      # rewritten in phi itself
+        assert "sin_phi" not in model.equations()[name]
+    X = np.array([[0.1, -0.2, 3.0], [0.3, 0.4, -2.5]])
+    U = np.array([[0.5, 0.2], [-0.3, 0.4]])
+    turned = X + np.array([0.0, 0.0, 2 * np.pi])
+    np.testing.assert_allclose(model.predict_step(turned, U), model.predict_step(X, U),
+                               atol=1e-12)
+    A, B = model.jacobian(X, U)
+    A2, B2 = model.jacobian(turned, U)
+    np.testing.assert_allclose(A2, A, atol=1e-9)
+    fresh = MobileRobot().collect("random", seed=99, n_sequences=2, n_steps=50)
+    assert max(model.rmse_step(fresh).values()) < 1e-3
+
+
+def test_encoded_model_with_midpoint_differences_saves_and_loads(tmp_path):
+    data, model = _encoded_robot(derivative="midpoint", integrator="rk4")
+    path = tmp_path / "robot.json"
+    model.save(path)
+    loaded = symid.load(path)
+    assert loaded.equations() == model.equations()
+    X, U = np.array([[0.1, 0.2, 3.1]]), np.array([[0.5, 0.3]])
+    np.testing.assert_array_equal(loaded.predict_step(X, U), model.predict_step(X, U))
+
+
+def test_angle_encoding_settings_are_checked():
+    data = MobileRobot().collect("random", seed=3, n_sequences=1, n_steps=20)
+    with pytest.raises(ValueError, match="angle_encoding='sincos' needs target"):
+        StateSpaceModel(angle_encoding="sincos").fit(data)
+    with pytest.raises(ValueError, match="angle_encoding"):
+        StateSpaceModel(angle_encoding="polar", target="delta").fit(data)
+    with pytest.raises(TypeError, match="needs a symbolic regressor"):
+        StateSpaceModel(LinearRegression(), target="delta", angle_encoding="sincos").fit(data)
+    # a dataset without angles: the setting changes nothing
+    lin = _linear_data()
+    plain = StateSpaceModel(symid.SNGPRegressor(random_state=0, n_epochs=2), target="delta")
+    coded = StateSpaceModel(symid.SNGPRegressor(random_state=0, n_epochs=2), target="delta",
+                            angle_encoding="sincos")
+    assert plain.fit(lin).equations() == coded.fit(lin).equations()

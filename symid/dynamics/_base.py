@@ -8,9 +8,10 @@ import numpy as np
 from sklearn.base import BaseEstimator, clone
 
 from symid.data import Dataset, wrap_angle
+from symid.dynamics._angle_encoding import decode, encoded_columns
 from symid.dynamics._predictor import Predictor
 from symid.dynamics._settings import check_meta
-from symid.expr import check_keys, get_mapping, write_json
+from symid.expr import LinearModel, check_keys, get_mapping, write_json
 from symid.prior import PriorKnowledge
 from symid.sr import SNGPRegressor
 
@@ -99,9 +100,31 @@ class DynamicModelBase(BaseEstimator):
             if (params or {}).get(name):
                 est.set_params(**params[name])
             cols = columns[name]
-            est.fit(X[cols], Y[name].to_numpy())
+            est.fit(X[encoded_columns(cols, self._encoding_of(cols))], Y[name].to_numpy())
             self.models_[name] = est
-            self.predictors_[name] = Predictor.from_estimator(est, cols)
+            self.predictors_[name] = self._predictor(est, cols)
+
+    def _encoding_of(self, columns) -> dict[str, tuple[str, str]]:
+        """The encoded angles among ``columns`` (``{angle: (sine, cosine) column}``, set
+        by ``_setup``; see ``symid.dynamics._angle_encoding``)."""
+        names = getattr(self, "_encoding", None) or {}
+        return {a: pair for a, pair in names.items() if a in columns}
+
+    def _predictor(self, estimator, columns, linear=None) -> Predictor:
+        """The predictor over ``columns`` of ``estimator``'s fitted model (or of its
+        candidate ``linear``), its expressions rewritten in the angles they encode."""
+        names = self._encoding_of(columns)
+        if linear is None:
+            if not names:
+                return Predictor.from_estimator(estimator, columns)
+            linear = getattr(estimator, "model_", None)
+        if not names:
+            return Predictor(linear, columns, estimator)
+        if not isinstance(linear, LinearModel):
+            raise TypeError(f"angle_encoding='sincos' needs a symbolic regressor (a symid SR "
+                            f"estimator, whose expressions are rewritten in the angles); "
+                            f"got {type(estimator).__name__}")
+        return Predictor(decode(linear, columns, names), columns, estimator)
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "predictors_"):

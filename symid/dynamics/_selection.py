@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from symid.dynamics._angle_encoding import encoded_columns
 from symid.dynamics._base import check_dataset
 from symid.dynamics._predictor import Predictor
 from symid.dynamics._simulation import modelled, sim_score
@@ -201,11 +202,12 @@ def candidate_predictor(model, variable: str, index: int) -> Predictor:
     candidate = estimator.candidates_[index]
     linear = candidate if isinstance(candidate, LinearModel) else getattr(candidate, "model",
                                                                            None)
-    if isinstance(linear, LinearModel) and len(linear.variables) == len(columns):
-        return Predictor(linear, columns, estimator)
+    searched = encoded_columns(columns, model._encoding_of(columns))
+    if isinstance(linear, LinearModel) and len(linear.variables) == len(searched):
+        return model._predictor(estimator, columns, linear)
     chosen = copy.copy(estimator)
     chosen.use_candidate(index)
-    return Predictor.from_estimator(chosen, columns)
+    return model._predictor(chosen, columns)
 
 
 def with_predictor(model, variable: str, predictor: Predictor):
@@ -253,8 +255,7 @@ def select_candidates(model, validation, priors: dict, seed: int = 0,
         sel = select_model(candidate_views(model, name), validation, name, prior, seed,
                            tolerance)
         estimator.use_candidate(sel.index)
-        model.predictors_[name] = Predictor.from_estimator(
-            estimator, model.predictors_[name].columns)
+        model.predictors_[name] = model._predictor(estimator, model.predictors_[name].columns)
         selections[name] = sel
     return selections
 
@@ -321,6 +322,5 @@ def select_jointly(model, validation, selections: dict, tolerance: float = 0.0) 
             break
     for v, i in chosen.items():
         model.models_[v].use_candidate(i)
-        model.predictors_[v] = Predictor.from_estimator(model.models_[v],
-                                                        model.predictors_[v].columns)
+        model.predictors_[v] = model._predictor(model.models_[v], model.predictors_[v].columns)
     return {v: replace(sel, index=chosen[v]) for v, sel in selections.items()}

@@ -14,6 +14,7 @@ import numpy as np
 
 from symid import integrate
 from symid.data import DERIVATIVES
+from symid.dynamics._angle_encoding import ENCODINGS
 
 
 def is_int(value, low: int) -> bool:
@@ -97,6 +98,7 @@ STATE_SPACE = {
     "states": _optional_names,
     "model_inputs": _model_inputs,
     "random_state": integer(0),
+    "angle_encoding": one_of(ENCODINGS),
     **FITTING,
 }
 """The settings of a :class:`StateSpaceModel` that need no data."""
@@ -125,6 +127,10 @@ def check_table(model, table: dict, where: str = "") -> None:
 def check_state_space(model, where: str = "") -> None:
     """The settings of a :class:`StateSpaceModel` that need no data."""
     check_table(model, STATE_SPACE, where)
+    if model.angle_encoding == "sincos" and model.target == "next":
+        raise ValueError(f"{where}angle_encoding='sincos' needs target='delta' or "
+                         "'derivative': an angle's next value needs the angle itself, which "
+                         "the encoded models see only as its sine and cosine")
 
 
 def check_narx(model, where: str = "") -> None:

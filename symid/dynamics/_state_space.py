@@ -7,6 +7,7 @@ import numpy as np
 from symid import integrate
 from symid._utils._threads import single_blas
 from symid.dynamics import _jacobian
+from symid.dynamics._angle_encoding import add_encoded, encoding_names
 from symid.dynamics._base import DynamicModelBase, check_dataset
 from symid.dynamics._fitting import fit_model
 from symid.dynamics._holdout import DEFAULT_FRACTION
@@ -35,8 +36,10 @@ class StateSpaceModel(DynamicModelBase):
         Integration of derivative models over one sampling period.
     substeps : int, default=1
         Integration substeps per sampling period (derivative models).
-    derivative : {"forward", "central", "spline"}, default="forward"
-        How derivative targets are estimated from the data.
+    derivative : {"forward", "central", "spline", "midpoint"}, default="forward"
+        How derivative targets are estimated from the data (``midpoint``: the forward
+        difference at the midpoint state, second-order accurate; see
+        :meth:`symid.data.Dataset.transitions`).
     filter_cutoff : float, optional
         Cut-off (Hz) of a zero-phase Butterworth filter applied before differencing.
     states : sequence of str, optional
@@ -74,6 +77,14 @@ class StateSpaceModel(DynamicModelBase):
         other states taken from the data (Algorithm 2), choose again coordinate-wise
         on the full free run, every state fed back (``select_jointly``).  False keeps
         the per-state choice of the paper.
+    angle_encoding : {"raw", "sincos"}, default="raw"
+        How a periodic state (``data.angles``) enters the models.  ``raw``: as it is
+        (the papers').  ``sincos``: the regressor is fitted on its sine and cosine in
+        its place and the expressions are rewritten in the angle, so every model is
+        periodic in it and continuous where the log wraps it
+        (``symid.dynamics._angle_encoding``).  Needs ``target="delta"`` or
+        ``"derivative"`` (an angle's next value needs the angle itself) and a symbolic
+        regressor.
     selection_tolerance : float, default=0.05
         Parsimony of the choice among candidates: the candidate with the fewest terms
         (then nodes) among those whose validation RMSE_sim is within this share of the
@@ -115,7 +126,8 @@ class StateSpaceModel(DynamicModelBase):
                  derivative="forward", filter_cutoff=None, states=None, model_inputs=None,
                  prior=None, random_state=0, validation_fraction=DEFAULT_FRACTION,
                  refine="simulation", refine_horizon=DEFAULT_HORIZON,
-                 joint_selection=True, selection_tolerance=DEFAULT_TOLERANCE):
+                 joint_selection=True, selection_tolerance=DEFAULT_TOLERANCE,
+                 angle_encoding="raw"):
         self.regressor = regressor
         self.target = target
         self.integrator = integrator
@@ -131,6 +143,7 @@ class StateSpaceModel(DynamicModelBase):
         self.refine_horizon = refine_horizon
         self.joint_selection = joint_selection
         self.selection_tolerance = selection_tolerance
+        self.angle_encoding = angle_encoding
 
     # ------------------------------------------------------------------ fit
     @single_blas
@@ -167,6 +180,8 @@ class StateSpaceModel(DynamicModelBase):
         self.Ts_ = float(data.Ts)
         self._modelled = list(self.states) if self.states is not None else list(data.states)
         names = list(data.states) + list(data.inputs)
+        self._encoding = (encoding_names(self.angles_, names)
+                          if self.angle_encoding == "sincos" else {})
         return {s: list((self.model_inputs or {}).get(s, names)) for s in self._modelled}
 
     def _data_columns(self) -> tuple[str, ...]:
@@ -175,7 +190,7 @@ class StateSpaceModel(DynamicModelBase):
     def _regression_data(self, data):
         """One-step regression rows and the modelled states' targets."""
         X, Y = data.transitions(self.target, self.derivative, self.filter_cutoff)
-        return X, Y[self._modelled]
+        return add_encoded(X, self._encoding), Y[self._modelled]
 
     def _tail_limits(self) -> tuple[int, int]:
         """Fewest samples of a held-out tail and of the part that stays."""
