@@ -6,7 +6,8 @@ Run from the repository root::
     python benchmarks/control_gym.py --tasks CartPole-v1 --seeds 2
     python benchmarks/control_gym.py --out runs.jsonl         # resumable: done runs are kept
 
-Per task and seed, :func:`symid.mbrl.learn_episodic` with symid's defaults (SNGP models,
+Per task and seed, :func:`symid.mbrl.learn_episodic` with symid's defaults (SNGP models in
+the form that predicts the log better, discrete or continuous,
 the registered reward and termination, the planner chosen from the state dimension):
 ``n_random`` random steps, then fit, evaluate (not counted), and one training episode with
 exploration, until the evaluation return reaches the task's solved score or the training
@@ -76,6 +77,7 @@ def run_one(env_id: str, seed: int) -> dict:
     return {"env": env_id, "seed": seed, "planner": result.final.planner,
             "steps_to_solve": result.steps_to_solve, "final_return": result.final_return,
             "curve": [[p.steps, p.mean] for p in result.curve],
+            "forms": [p.dynamics for p in result.curve],
             "plan_ms": max(p.plan_ms for p in result.curve),
             "fit_s": float(sum(p.fit_seconds for p in result.curve)),
             "period_ms": _period_ms(env), "seconds": time.perf_counter() - start,
@@ -105,7 +107,8 @@ def _median_steps(runs: list[dict], budget: int) -> str:
 
 def _table(runs: list[dict]) -> Table:
     table = Table(title="Episodic model-based control (median over seeds)")
-    for col in ("task", "planner", "solved", "steps to solve", "final return", "target",
+    for col in ("task", "planner", "model form (last fit)", "solved", "steps to solve",
+                "final return", "target",
                 "wall s", "plan ms/step (max)", "period ms", "anchor"):
         table.add_column(col)
     for env_id in TASKS:
@@ -113,7 +116,9 @@ def _table(runs: list[dict]) -> Table:
         if not mine:
             continue
         solved = sum(r["steps_to_solve"] is not None for r in mine)
-        table.add_row(env_id, mine[0]["planner"], f"{solved}/{len(mine)}",
+        forms = [r.get("forms", ["discrete"])[-1] for r in mine]
+        form = ", ".join(f"{f} {forms.count(f)}/{len(forms)}" for f in sorted(set(forms)))
+        table.add_row(env_id, mine[0]["planner"], form, f"{solved}/{len(mine)}",
                       _median_steps(mine, TASKS[env_id][0]),
                       f"{np.median([r['final_return'] for r in mine]):.1f}", TARGETS[env_id],
                       f"{np.median([r['seconds'] for r in mine]):.0f}",

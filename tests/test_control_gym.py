@@ -158,6 +158,22 @@ def test_learned_policy_beats_random_actions(seed):
     assert ev.mean > ev.random_mean
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_continuous_models_of_the_pendulum_beat_random_actions(seed):
+    # the vector field from midpoint differences, integrated by RK4, theta as sin/cos
+    result = learn_env_policy("Pendulum-v1", n_samples=100, seed=seed,
+                              regressor=tiny_regressor(seed), dynamics="continuous", **TINY)
+    assert result.model.target == "derivative" and result.model.angle_encoding == "sincos"
+    assert all("sin_theta" not in eq for eq in result.equations().values())
+    ev = evaluate_env_policy("Pendulum-v1", result.policy, episodes=3, seed=seed)
+    assert ev.mean > ev.random_mean
+
+
+def test_unknown_dynamics_is_named_before_any_work():
+    with pytest.raises(ValueError, match=r"unknown dynamics 'hybrid'; known: \['auto', "):
+        learn_env_policy("Pendulum-v1", dynamics="hybrid")
+
+
 # ------------------------------------------------------------------ the command
 def test_cli_needs_the_gym_prefix(capsys):
     assert main(["control", "Pendulum-v1"]) == 2
@@ -180,6 +196,8 @@ def test_cli_bad_sample_count(capsys):
     assert "['sngp', 'mggp']" in capsys.readouterr().err
     assert main(["control", "gym:Pendulum-v1", "--planner", "lqg"]) == 2
     assert "--planner must be one of" in capsys.readouterr().err
+    assert main(["control", "gym:Pendulum-v1", "--dynamics", "hybrid"]) == 2
+    assert "--dynamics must be one of ['auto', 'discrete', 'continuous']" in capsys.readouterr().err
     assert main(["control", "gym:Pendulum-v1", "--steps", "50"]) == 2
     assert "--steps (50) must be at least --samples (200)" in capsys.readouterr().err
     assert main(["control", "gym:Pendulum-v1", "--bound", "theta"]) == 2
@@ -193,7 +211,9 @@ def test_cli_quick_run_reports_models_and_returns(method, capsys):
     text = capsys.readouterr().out
     assert code == 0
     assert f"Learned models ({method.upper()})" in text
-    assert "theta_next =" in text and "reward: registered" in text
+    assert "model form: " in text and "chosen by one-step error" in text
+    assert ("theta_next =" in text) != ("dtheta/dt =" in text)
+    assert "reward: registered" in text
     assert "sweeps" in text and "random actions" in text and "mean return" in text
     assert "solved score (reference)" in text
 
@@ -201,10 +221,12 @@ def test_cli_quick_run_reports_models_and_returns(method, capsys):
 def test_cli_episodic_run_prints_the_learning_curve_and_saves_its_plot(tmp_path, capsys):
     plot = tmp_path / "curve.png"
     code = main(["control", "gym:symid/CartPoleSwingUp-v0", "--quick", "--samples", "40",
-                 "--steps", "80", "--episodes", "1", "--plot", str(plot)])
+                 "--steps", "80", "--episodes", "1", "--plot", str(plot),
+                 "--dynamics", "continuous"])
     text = capsys.readouterr().out
     assert code == 0
-    assert "Learning curve" in text and "training steps" in text
+    assert "Learning curve" in text and "training steps" in text and "model form" in text
+    assert "dx_dot/dt =" in text and "continuous: dx/dt = f(x, u), RK4" in text
     assert ("solved (return >= 20)" in text) or ("not solved within the budget" in text)
     assert "MPPI: horizon 20 steps" in text and "termination: none" in text
     assert plot.exists() and plot.stat().st_size > 1000

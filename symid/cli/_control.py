@@ -105,6 +105,11 @@ def control(
     bound: Annotated[list[str] | None, typer.Option(help="STATE=LOW:HIGH: an episode ends "
                                                     "outside (repeatable; default the "
                                                     "task's, else learned).")] = None,
+    dynamics: Annotated[str, typer.Option(help="Form of the state models: discrete "
+                                          "(x_next = f(x, u)), continuous (dx/dt = f(x, u) "
+                                          "from midpoint differences, RK4, angles as "
+                                          "sin/cos) or auto (both; the one that predicts "
+                                          "the log better).")] = "auto",
     plot: Annotated[str | None, typer.Option(help="Save the learning curve to this image "
                                              "file (with --steps).")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Small SR budget, grid and "
@@ -121,7 +126,7 @@ def control(
     actions) are shown as ``warning:`` lines on stderr.
     """
     from symid.control import ControlWarning
-    from symid.mbrl import PLANNERS, PlannerSettings
+    from symid.mbrl import DYNAMICS, PLANNERS, PlannerSettings
 
     env_id = _env_id(env)
     regressor = _regressor(method, seed, quick)
@@ -134,10 +139,12 @@ def control(
         raise UserError(f"--steps ({steps}) must be at least --samples ({samples})")
     if planner not in PLANNERS:
         raise UserError(f"--planner must be one of {list(PLANNERS)}, got {planner!r}")
+    if dynamics not in ("auto", *DYNAMICS):
+        raise UserError(f"--dynamics must be one of {['auto', *DYNAMICS]}, got {dynamics!r}")
     settings = PlannerSettings(planner, opts["grid"], opts["actions"], gamma, horizon)
     job = {"samples": samples, "steps": steps, "seed": seed, "settings": settings,
            "regressor": regressor, "reward": reward, "terminal": _bounds(bound or []),
-           "episodes": opts["episodes"]}
+           "episodes": opts["episodes"], "dynamics": dynamics}
     start = time.perf_counter()
     with warnings_as_lines(ControlWarning):
         result, curve, evaluation = _learn_and_evaluate(env_id, job, method, quiet)
@@ -161,7 +168,8 @@ def _learn_and_evaluate(env_id: str, job: dict, method: str, quiet: bool):
 
             common = {"seed": job["seed"], "planner": job["settings"],
                       "regressor": job["regressor"], "reward": job["reward"],
-                      "terminal": job["terminal"], "on_stage": stage}
+                      "terminal": job["terminal"], "on_stage": stage,
+                      "dynamics": job["dynamics"]}
             if job["steps"] is not None and job["steps"] > job["samples"]:
                 curve = learn_episodic(environment, max_steps=job["steps"],
                                        n_random=job["samples"], **common)
@@ -201,6 +209,7 @@ def _report(result, evaluation, seconds: float, method: str = "sngp", curve=None
     for name, eq in result.equations(4).items():
         table.add_row(escape(name), escape(eq))
     out.print(table)
+    out.print(f"model form: {_form(result)}")
     rmse = f" (RMSE {result.reward_rmse():.3g} on the logged rewards)"
     out.print(f"reward: {result.reward.source}, {escape(result.reward.equation)}{rmse}")
     out.print(f"termination: {escape(result.termination_source)}")
@@ -222,6 +231,17 @@ def _report(result, evaluation, seconds: float, method: str = "sngp", curve=None
         table.add_row("solved score (reference)", f"{task.solved:.1f}", "")
     out.print(table)
     out.print(f"total {seconds:.1f} s")
+
+
+def _form(result) -> str:
+    """The model form, with the one-step scores when both forms were fitted."""
+    text = {"discrete": "discrete: x_next = f(x, u)",
+            "continuous": "continuous: dx/dt = f(x, u), RK4"}.get(result.dynamics,
+                                                                 result.dynamics)
+    if len(result.form_scores) > 1:
+        scores = ", ".join(f"{k} {v:.3g}" for k, v in result.form_scores.items())
+        text += f"; chosen by one-step error relative to the change: {scores}"
+    return text
 
 
 def _report_planner(result) -> None:
@@ -247,10 +267,12 @@ def _report_planner(result) -> None:
 
 def _report_curve(curve) -> None:
     table = Table(title=f"Learning curve ({curve.env_id})")
-    for col in ("training steps", "evaluation return", "fit s", "planning ms/step"):
+    for col in ("training steps", "evaluation return", "model form", "fit s",
+                "planning ms/step"):
         table.add_column(col)
     for p in curve.curve:
-        table.add_row(str(p.steps), f"{p.mean:.1f}", f"{p.fit_seconds:.1f}", f"{p.plan_ms:.2f}")
+        table.add_row(str(p.steps), f"{p.mean:.1f}", p.dynamics, f"{p.fit_seconds:.1f}",
+                      f"{p.plan_ms:.2f}")
     out.print(table)
     solved = curve.steps_to_solve
     out.print(f"solved (return >= {curve.solved:g}) after {solved} training steps"

@@ -6,6 +6,13 @@ while it controls (the online scheme of Derner et al.).  The control machinery t
 is :mod:`symid.control`; the learners are :mod:`symid.learners`.
 """
 
+from symid.mbrl._dynamics import (
+    DEFAULT_DYNAMICS,
+    DYNAMICS,
+    dynamic_model,
+    fit_dynamics,
+    form_score,
+)
 from symid.mbrl._envs import SWING_UP_STEPS, cart_pole_swing_up, register_envs
 from symid.mbrl._episodic import CurvePoint, EpisodicResult, learn_episodic, plot_learning_curve
 from symid.mbrl._gym import (
@@ -24,10 +31,11 @@ from symid.mbrl._transitions import Episode, Transitions, random_episodes, run_e
 register_envs()
 
 __all__ = [
-    "LEARNERS", "PLANNERS", "SWING_UP_STEPS", "CurvePoint", "EnvPolicy", "EnvPolicyResult",
-    "Episode", "EpisodicResult", "OnlineLearner", "OnlineResult", "PlannerSettings",
-    "RewardFunction", "StateBounds", "TerminationModel", "Transitions", "cart_pole_swing_up",
-    "collect_transitions", "default_regressor", "fit_and_plan", "fit_reward", "learn_env_policy",
+    "DEFAULT_DYNAMICS", "DYNAMICS", "LEARNERS", "PLANNERS", "SWING_UP_STEPS", "CurvePoint",
+    "EnvPolicy", "EnvPolicyResult", "Episode", "EpisodicResult", "OnlineLearner", "OnlineResult",
+    "PlannerSettings", "RewardFunction", "StateBounds", "TerminationModel", "Transitions",
+    "cart_pole_swing_up", "collect_transitions", "default_regressor", "dynamic_model",
+    "fit_and_plan", "fit_dynamics", "fit_reward", "form_score", "learn_env_policy",
     "learn_episodic", "plot_learning_curve", "random_episodes", "register_envs",
     "reward_expression", "run_episode",
 ]

@@ -29,6 +29,7 @@ import numpy as np
 from symid._utils._optional import require
 from symid._utils._random import check_random_state
 from symid.control import SEED_HIGH, check_spaces, env_name, env_task, make_env
+from symid.mbrl._dynamics import DEFAULT_DYNAMICS, check_dynamics
 from symid.mbrl._gym import EnvPolicyResult, default_regressor, env_period, fit_and_plan
 from symid.mbrl._planning import EnvPolicy, PlannerSettings
 from symid.mbrl._transitions import Transitions, random_episodes, run_episode
@@ -51,12 +52,15 @@ class CurvePoint:
         Fitting the models and planning.
     plan_ms : float
         Mean planning time per control step during the evaluation (milliseconds).
+    dynamics : str
+        The form of the fitted state model (see :func:`symid.mbrl.fit_dynamics`).
     """
 
     steps: int
     returns: np.ndarray
     fit_seconds: float
     plan_ms: float
+    dynamics: str = "discrete"
 
     @property
     def mean(self) -> float:
@@ -191,7 +195,8 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
                    planner="auto", episode_steps: int | None = None,
                    exploration: float = 0.1, eval_episodes: int = 1,
                    solved: float | None = None, min_new_steps: int = 50, regressor=None,
-                   reward=None, terminal=None, on_stage=None) -> EpisodicResult:
+                   reward=None, terminal=None, on_stage=None,
+                   dynamics: str = DEFAULT_DYNAMICS) -> EpisodicResult:
     """Learn to control an env episode by episode with the planner in the loop.
 
     Parameters
@@ -221,12 +226,15 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
         As for :func:`learn_env_policy`.
     on_stage : callable, optional
         ``on_stage(text)`` as each stage starts.
+    dynamics : {"auto", "discrete", "continuous"}, default="auto"
+        As for :func:`learn_env_policy`.
 
     Returns
     -------
     EpisodicResult
     """
     _check(max_steps, n_random, eval_episodes, exploration, min_new_steps)
+    check_dynamics(dynamics)                  # an unknown form fails before any work
     env = make_env(env)
     check_spaces(env)
     settings = planner if isinstance(planner, PlannerSettings) else PlannerSettings(planner)
@@ -247,11 +255,11 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
         t0 = time.perf_counter()
         stage(f"fitting on {log.n_steps} steps")
         result = fit_and_plan(env, log, settings, regressor, seed, reward=reward,
-                              terminal=terminal, stage=stage)
+                              terminal=terminal, stage=stage, dynamics=dynamics)
         fit_s = time.perf_counter() - t0
         stage(f"evaluating the policy fitted on {log.n_steps} steps")
         returns, plan_ms = _evaluate(env, result.policy, eval_seeds, longest)
-        curve.append(CurvePoint(log.n_steps, returns, fit_s, plan_ms))
+        curve.append(CurvePoint(log.n_steps, returns, fit_s, plan_ms, result.dynamics))
         left = max_steps - log.n_steps
         if (solved is not None and curve[-1].mean >= solved) or left <= 0:
             break

@@ -48,6 +48,7 @@ from symid.control import (
     warn_inputs_ignored,
 )
 from symid.dynamics import Dataset, StateSpaceModel
+from symid.mbrl._dynamics import DEFAULT_DYNAMICS, check_dynamics, fit_dynamics
 from symid.mbrl._planning import (
     EnvPolicy,
     PlannerSettings,
@@ -168,7 +169,8 @@ class EnvPolicyResult:
     env_id : str
     policy : EnvPolicy
     model : StateSpaceModel
-        The learned transition ``x_{k+1} = f(x_k, u_k)``.
+        The learned transition (``x_{k+1} = f(x_k, u_k)``, or a vector field integrated
+        over the step: ``dynamics``).
     reward : RewardFunction
         What the planner maximises, and where it came from.
     planner : str
@@ -188,6 +190,10 @@ class EnvPolicyResult:
     inputs_ignored : bool
         Whether the learned models do not depend on the actions (see
         :func:`~symid.control.warn_inputs_ignored`).
+    dynamics : str
+        The form of ``model`` (a key of :data:`symid.mbrl.DYNAMICS`).
+    form_scores : dict of str to float
+        :func:`symid.mbrl.form_score` of every form fitted (both with ``"auto"``).
     """
 
     env_id: str
@@ -203,6 +209,8 @@ class EnvPolicyResult:
     termination: object = None
     termination_source: str = "none"
     inputs_ignored: bool = False
+    dynamics: str = "discrete"
+    form_scores: dict = field(default_factory=dict)
 
     @property
     def reward_model(self):
@@ -259,8 +267,9 @@ def ignores_inputs(model: StateSpaceModel, data: Dataset) -> bool:
 
 def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, seed: int,
                  adapter: ObservationAdapter | None = None, reward=None, terminal=None,
-                 stage=None) -> EnvPolicyResult:
-    """Fit the models to ``log`` and compute the planner's policy on them."""
+                 stage=None, dynamics: str = DEFAULT_DYNAMICS) -> EnvPolicyResult:
+    """Fit the models (of form ``dynamics``, see :func:`symid.mbrl.fit_dynamics`) to
+    ``log`` and compute the planner's policy on them."""
     stage = stage or (lambda text: None)
     adapter = env_adapter(env, log, adapter)
     data = log.dataset(adapter)
@@ -268,7 +277,7 @@ def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, se
     task = env_task(env_name(env)) if adapter is ADAPTERS.get(env_name(env)) else None
     stage(f"learning the models of {', '.join(data.states)}")
     t0 = time.perf_counter()
-    model = StateSpaceModel(regressor, random_state=seed).fit(data)
+    model, form, form_scores = fit_dynamics(dynamics, regressor, seed, data)
     blind = ignores_inputs(model, data)
     if blind:
         warn_inputs_ignored(env_name(env), log.n_steps, stacklevel=3)
@@ -298,14 +307,17 @@ def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, se
     policy = EnvPolicy(planner, adapter, actions, env.observation_space.shape)
     timings = {"model": t1 - t0, "reward": t2 - t1, "planning": time.perf_counter() - t2}
     return EnvPolicyResult(env_name(env), policy, model, objective, kind, data, log.rewards,
-                           timings, log.terminated, vi, ends, ends_source, blind)
+                           timings, log.terminated, vi, ends, ends_source, blind, form,
+                           form_scores)
 
 
 def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
                      grid_points=41, n_actions: int = 11, gamma: float = DEFAULT_GAMMA,
                      horizon: int | None = None, regressor=None,
                      adapter: ObservationAdapter | None = None, reward: str | None = None,
-                     terminal=None, on_stage=None) -> EnvPolicyResult:
+                     terminal=None, on_stage=None,
+                     dynamics: str = DEFAULT_DYNAMICS
+                     ) -> EnvPolicyResult:
     """Learn models of an environment from random actions and compute a policy on them.
 
     Parameters
@@ -341,6 +353,9 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
         the logged terminations (none when no episode terminated).
     on_stage : callable, optional
         ``on_stage(text)`` is called as each stage starts (for progress displays).
+    dynamics : {"auto", "discrete", "continuous"}, default="auto"
+        The form of the state model (:data:`symid.mbrl.DYNAMICS`); ``"auto"`` fits both
+        and keeps the one that predicts the log's next states better.
 
     Returns
     -------
@@ -367,6 +382,7 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
     """
     if n_samples < 10:
         raise ValueError(f"n_samples must be >= 10 transitions, got {n_samples}")
+    check_dynamics(dynamics)                  # an unknown form fails before any work
     settings = _settings(planner, grid_points, n_actions, gamma, horizon)
     env = make_env(env)
     check_spaces(env)
@@ -376,6 +392,7 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
     stage(f"collecting {n_samples} random-action transitions")
     log = Transitions(random_episodes(env, n_samples, seed), env_period(env))
     collect = time.perf_counter() - t0
-    result = fit_and_plan(env, log, settings, regressor, seed, adapter, reward, terminal, stage)
+    result = fit_and_plan(env, log, settings, regressor, seed, adapter, reward, terminal, stage,
+                          dynamics)
     result.timings["collect"] = collect
     return result

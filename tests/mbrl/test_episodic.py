@@ -25,6 +25,11 @@ SMALL_MPPI = PlannerSettings("mppi", horizon=10, n_samples=64)
 """A short, light MPPI: the test models are scikit-learn pipelines (no compiled rollouts)."""
 
 
+EXACT = "discrete"
+"""The envs below are discrete maps: the discrete form is exact, and one form is one fit
+(``dynamics="auto"`` fits both; the scikit-learn models' RK4 rollouts are slow)."""
+
+
 def quadratic():
     """Exact for the env below (linear dynamics): no SR, no luck."""
     return make_pipeline(PolynomialFeatures(2), LinearRegression())
@@ -63,7 +68,8 @@ class Shuttle(Cart):
 # ------------------------------------------------------------------ the loop
 def test_episodic_learning_keeps_its_budget_and_curve():
     result = learn_episodic(Cart(), max_steps=150, n_random=50, seed=0, regressor=quadratic(),
-                            planner=SMALL_MPPI, eval_episodes=2, episode_steps=40)
+                            dynamics=EXACT, planner=SMALL_MPPI, eval_episodes=2,
+                            episode_steps=40)
     steps = [p.steps for p in result.curve]
     assert steps[0] == 50 and steps == sorted(steps) and steps[-1] == result.log.n_steps <= 150
     # episodes of at most 40 steps, refits after at least 50 new ones (or the budget's end)
@@ -78,6 +84,7 @@ def test_episodic_learning_keeps_its_budget_and_curve():
 
 def test_episodic_learning_stops_when_solved_and_same_seed_same_curve():
     runs = [learn_episodic(Cart(), max_steps=400, n_random=50, seed=1, regressor=quadratic(),
+                           dynamics=EXACT,
                            planner=SMALL_MPPI, solved=-3.0, episode_steps=40) for _ in range(2)]
     first = runs[0]
     assert first.steps_to_solve is not None and first.curve[-1].mean >= -3.0
@@ -88,7 +95,7 @@ def test_episodic_learning_stops_when_solved_and_same_seed_same_curve():
 
 def test_discrete_actions_through_the_loop():
     result = learn_episodic(Shuttle(), max_steps=120, n_random=60, seed=0,
-                            regressor=quadratic(), episode_steps=40)
+                            regressor=quadratic(), dynamics=EXACT, episode_steps=40)
     assert result.final.planner == "value-iteration" and result.final.policy.actions.discrete
     action = result.policy(np.array([0.5, 0.0]))
     assert isinstance(action, int) and action in (0, 1)
@@ -115,6 +122,7 @@ class Wobbly(Cart):
 
 def test_learned_termination_finds_the_envs_bound():
     result = learn_env_policy(Wobbly(), n_samples=400, seed=0, regressor=quadratic(),
+                              dynamics=EXACT,
                               grid_points=15, n_actions=5)
     ends = result.termination
     assert isinstance(ends, TerminationModel) and ends.n_terminated >= 5
@@ -128,7 +136,7 @@ def test_learned_termination_finds_the_envs_bound():
 
 
 def test_given_bounds_are_used_and_checked():
-    result = learn_env_policy(Cart(), n_samples=60, seed=0, regressor=quadratic(),
+    result = learn_env_policy(Cart(), n_samples=60, seed=0, regressor=quadratic(), dynamics=EXACT,
                               grid_points=15, n_actions=5, terminal={"o0": (-1.0, 1.0)})
     assert isinstance(result.termination, StateBounds)
     assert result.termination_source == "given bounds"
@@ -160,17 +168,17 @@ def test_reward_expressions_are_parsed_never_evaluated(text, match):
 
 
 def test_a_given_reward_replaces_the_learned_one():
-    result = learn_env_policy(Cart(), n_samples=60, seed=0, regressor=quadratic(),
+    result = learn_env_policy(Cart(), n_samples=60, seed=0, regressor=quadratic(), dynamics=EXACT,
                               grid_points=15, n_actions=5, reward="-(o0_next**2)")
     assert result.reward.source == "expression" and result.reward_model is None
     assert result.reward_rmse() < 1e-12                 # the env's reward exactly
     with pytest.raises(TypeError, match="reward must be"):
-        learn_env_policy(Cart(), n_samples=60, regressor=quadratic(), reward=3.0)
+        learn_env_policy(Cart(), n_samples=60, regressor=quadratic(), dynamics=EXACT, reward=3.0)
 
 
 # ------------------------------------------------------------------ planners
 def test_ilqr_planner_on_the_learned_model_keeps_the_cart_near_zero():
-    result = learn_env_policy(Cart(), n_samples=200, seed=0, regressor=quadratic(),
+    result = learn_env_policy(Cart(), n_samples=200, seed=0, regressor=quadratic(), dynamics=EXACT,
                               planner="ilqr", reward="-(o0_next**2)", horizon=10)
     assert result.planner == "ilqr"
     evaluation = evaluate_env_policy(Cart(), result.policy, episodes=2, seed=0, max_steps=20)
@@ -179,7 +187,8 @@ def test_ilqr_planner_on_the_learned_model_keeps_the_cart_near_zero():
 
 def test_ilqr_refuses_discrete_actions():
     with pytest.raises(ValueError, match="'ilqr' needs a Box action space"):
-        learn_env_policy(Shuttle(), n_samples=60, regressor=quadratic(), planner="ilqr")
+        learn_env_policy(Shuttle(), n_samples=60, regressor=quadratic(),
+                         dynamics=EXACT, planner="ilqr")
 
 
 class Deaf(Cart):
@@ -193,7 +202,8 @@ def test_models_that_ignore_the_actions_are_reported_and_explored_at_random():
 
     with pytest.warns(ControlWarning, match="do not depend on the actions"):
         result = learn_episodic(Deaf(), max_steps=150, n_random=50, seed=0,
-                                regressor=quadratic(), planner=SMALL_MPPI, episode_steps=40)
+                                regressor=quadratic(), dynamics=EXACT, planner=SMALL_MPPI,
+                                episode_steps=40)
     assert result.final.inputs_ignored
     trained = np.concatenate([e.actions for e in result.log.episodes[2:]]).ravel()
     assert trained.std() > 0.4                 # uniform on [-1, 1]: 0.58; planner + noise: less

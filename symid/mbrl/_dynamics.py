@@ -1,0 +1,103 @@
+"""The form of the learned state model, and its choice on the data ("auto").
+
+Two forms, both :class:`symid.StateSpaceModel` settings (:data:`DYNAMICS`):
+
+- ``discrete``: ``x_{k+1} = f(x_k, u_k)``, the papers' form.  Exact for an env that is
+  itself a discrete map, such as gymnasium's classic-control Euler steps with their
+  velocity clipping.
+- ``continuous``: the vector field ``dx/dt = f(x, u)`` learned from midpoint differences
+  (second-order accurate) and integrated by RK4 over the sampling period, with the angles
+  entering as their sine and cosine.  The form of a physical system sampled coarsely: on
+  PILCO's cart-pole at 0.1 s one Euler step of the true field is already off by
+  0.4-0.7 m/s in the cart velocity, and the discrete models learned from 200 steps are off
+  by as much; the continuous ones are 3-5 times closer.
+
+``auto`` (the default) fits both and keeps the one whose one-step predictions of the log
+are closer (:func:`form_score`): neither form is right for every env, and the log tells
+them apart -- the discrete form reproduces a discrete simulator exactly, the continuous one
+a coarsely sampled physical system far better.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from symid._utils._model_estimator import LinearModelEstimatorMixin
+from symid.dynamics import StateSpaceModel, wrap_angle
+
+DYNAMICS = {
+    "discrete": {},
+    "continuous": {"target": "derivative", "derivative": "midpoint", "integrator": "rk4",
+                   "angle_encoding": "sincos"},
+}
+"""The state-model forms by name (``StateSpaceModel`` settings)."""
+
+AUTO = "auto"
+DEFAULT_DYNAMICS = AUTO
+"""The model form of :func:`symid.mbrl.learn_env_policy` and
+:func:`symid.mbrl.learn_episodic`."""
+
+
+def check_dynamics(dynamics: str) -> None:
+    if dynamics != AUTO and dynamics not in DYNAMICS:
+        raise ValueError(f"unknown dynamics {dynamics!r}; known: {[AUTO, *DYNAMICS]}")
+
+
+def dynamic_model(dynamics: str, regressor, seed: int) -> StateSpaceModel:
+    """The unfitted state model of form ``dynamics`` (a key of :data:`DYNAMICS`).
+
+    A regressor that is not a symid SR estimator sees the angles as they are (the sine
+    and cosine encoding rewrites expressions)."""
+    check_dynamics(dynamics)
+    if dynamics == AUTO:
+        raise ValueError("dynamic_model needs one form; 'auto' is chosen by fit_dynamics")
+    settings = dict(DYNAMICS[dynamics])
+    if regressor is not None and not isinstance(regressor, LinearModelEstimatorMixin):
+        settings.pop("angle_encoding", None)
+    return StateSpaceModel(regressor, random_state=seed, **settings)
+
+
+def form_score(model: StateSpaceModel, data) -> float:
+    """Mean over the states of the one-step RMSE on ``data`` relative to the RMS change of
+    the state per step (0: exact; 1: no better than predicting no change).
+
+    The one-step prediction is the whole model's (:meth:`StateSpaceModel.predict_step`):
+    a vector field is integrated over the step with every state moving, as the planner
+    uses it (``rmse_step`` holds the other states at their logged values instead)."""
+    X, Y = data.transitions("next")
+    states, inputs = list(data.states), list(data.inputs)
+    with np.errstate(all="ignore"):
+        pred = model.predict_step(X[states].to_numpy(), X[inputs].to_numpy())
+    true, now = Y[states].to_numpy(), X[states].to_numpy()
+    err, change = pred - true, true - now
+    angles = [j for j, s in enumerate(states) if s in data.angles]
+    err[:, angles] = wrap_angle(err[:, angles])
+    change[:, angles] = wrap_angle(change[:, angles])
+    rmse = np.sqrt(np.mean(err ** 2, axis=0))
+    scale = np.sqrt(np.mean(change ** 2, axis=0))
+    with np.errstate(all="ignore"):
+        ratios = np.where(scale > 0, rmse / np.where(scale > 0, scale, 1.0),
+                          np.where(rmse == 0, 0.0, np.inf))
+    score = float(np.mean(ratios))
+    return score if np.isfinite(score) else np.inf
+
+
+def fit_dynamics(dynamics: str, regressor, seed: int, data):
+    """The fitted state model of form ``dynamics`` and its form's name; with ``"auto"``
+    both forms are fitted and the one with the lower :func:`form_score` is kept.
+
+    Returns
+    -------
+    model : StateSpaceModel
+    form : str
+    scores : dict of str to float
+        :func:`form_score` of every fitted form (one entry unless ``"auto"``).
+    """
+    check_dynamics(dynamics)
+    forms = list(DYNAMICS) if dynamics == AUTO else [dynamics]
+    fitted, scores = {}, {}
+    for form in forms:
+        model = dynamic_model(form, regressor, seed).fit(data)
+        fitted[form], scores[form] = model, form_score(model, data)
+    best = min(forms, key=lambda f: (scores[f], forms.index(f)))
+    return fitted[best], best, scores
