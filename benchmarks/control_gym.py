@@ -135,7 +135,7 @@ def main(argv=None) -> None:
     parser.add_argument("--out", type=Path, default=None,
                         help="JSON-lines file of runs; runs already in it are not repeated")
     args = parser.parse_args(argv)
-    console = Console()
+    console = Console(width=200)   # the table is wide: no squeeze in a log file
     runs = _load(args.out)
     done = {(r["env"], r["seed"]) for r in runs}
     for env_id in args.tasks:

@@ -198,6 +198,9 @@ def dynamic_models() -> dict[str, object]:
         "state-space-derivative-rk4": StateSpaceModel(lin, target="derivative",
                                                       integrator="rk4", substeps=2),
         "state-space-sngp": StateSpaceModel(symid.SNGPRegressor(**small_settings("sngp"))),
+        "state-space-sngp-field-sincos": StateSpaceModel(
+            symid.SNGPRegressor(**small_settings("sngp")), target="derivative",
+            derivative="midpoint", integrator="rk4", angle_encoding="sincos"),
         "narx": NARXModel(ny=2, nu=2, regressor=lin),
         "narx-sngp": NARXModel(ny=2, nu=1, regressor=symid.SNGPRegressor(
             **small_settings("sngp"))),
