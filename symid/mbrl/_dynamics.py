@@ -28,13 +28,9 @@ from symid.dynamics import StateSpaceModel, wrap_angle
 DYNAMICS = {
     "discrete": {},
     "continuous": {"target": "derivative", "derivative": "midpoint", "integrator": "rk4",
-                   "angle_encoding": "sincos", "refine": None},
+                   "angle_encoding": "sincos"},
 }
-"""The state-model forms by name (``StateSpaceModel`` settings).
-
-The continuous form skips the simulation-error refinement of the constants: through RK4 it
-was half of every fit's time on the cart-pole swing-up, and it was rejected (no lower
-validation error) at every fit of five seeds, whose returns were the same without it."""
+"""The state-model forms by name (``StateSpaceModel`` settings)."""
 
 AUTO = "auto"
 DEFAULT_DYNAMICS = AUTO
