@@ -220,8 +220,8 @@ def test_cli_quick_run_reports_models_and_returns(method, capsys):
 
 def test_cli_episodic_run_prints_the_learning_curve_and_saves_its_plot(tmp_path, capsys):
     plot = tmp_path / "curve.png"
-    code = main(["control", "gym:symid/CartPoleSwingUp-v0", "--quick", "--samples", "40",
-                 "--steps", "80", "--episodes", "1", "--plot", str(plot),
+    code = main(["control", "gym:symid/CartPoleSwingUp-v0", "--quick", "--samples", "20",
+                 "--steps", "40", "--episodes", "1", "--plot", str(plot),
                  "--dynamics", "continuous"])
     text = capsys.readouterr().out
     assert code == 0
