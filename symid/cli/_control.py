@@ -108,8 +108,8 @@ def control(
     dynamics: Annotated[str, typer.Option(help="Form of the state models: discrete "
                                           "(x_next = f(x, u)), continuous (dx/dt = f(x, u) "
                                           "from midpoint differences, RK4, angles as "
-                                          "sin/cos) or auto (both; the one that predicts "
-                                          "the log better).")] = "auto",
+                                          "sin/cos) or auto (both; the field when it "
+                                          "predicts the log clearly better).")] = "auto",
     plot: Annotated[str | None, typer.Option(help="Save the learning curve to this image "
                                              "file (with --steps).")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Small SR budget, grid and "
@@ -240,7 +240,10 @@ def _form(result) -> str:
                                                                  result.dynamics)
     if len(result.form_scores) > 1:
         scores = ", ".join(f"{k} {v:.3g}" for k, v in result.form_scores.items())
-        text += f"; chosen by one-step error relative to the change: {scores}"
+        from symid.mbrl import PREFER_MARGIN
+
+        text += (f"; chosen by one-step error relative to the change (the field when "
+                 f"below {PREFER_MARGIN:g} of the map's): {scores}")
     return text
 
 

@@ -9,6 +9,7 @@ is :mod:`symid.control`; the learners are :mod:`symid.learners`.
 from symid.mbrl._dynamics import (
     DEFAULT_DYNAMICS,
     DYNAMICS,
+    PREFER_MARGIN,
     dynamic_model,
     fit_dynamics,
     form_score,
@@ -31,8 +32,9 @@ from symid.mbrl._transitions import Episode, Transitions, random_episodes, run_e
 register_envs()
 
 __all__ = [
-    "DEFAULT_DYNAMICS", "DYNAMICS", "LEARNERS", "PLANNERS", "SWING_UP_STEPS", "CurvePoint",
-    "EnvPolicy", "EnvPolicyResult", "Episode", "EpisodicResult", "OnlineLearner", "OnlineResult",
+    "DEFAULT_DYNAMICS", "DYNAMICS", "LEARNERS", "PLANNERS", "PREFER_MARGIN", "SWING_UP_STEPS",
+    "CurvePoint", "EnvPolicy", "EnvPolicyResult", "Episode", "EpisodicResult", "OnlineLearner",
+    "OnlineResult",
     "PlannerSettings", "RewardFunction", "StateBounds", "TerminationModel", "Transitions",
     "cart_pole_swing_up", "collect_transitions", "default_regressor", "dynamic_model",
     "fit_and_plan", "fit_dynamics", "fit_reward", "form_score", "learn_env_policy",

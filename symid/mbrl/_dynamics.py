@@ -12,10 +12,11 @@ Two forms, both :class:`symid.StateSpaceModel` settings (:data:`DYNAMICS`):
   0.4-0.7 m/s in the cart velocity, and the discrete models learned from 200 steps are off
   by as much; the continuous ones are 3-5 times closer.
 
-``auto`` (the default) fits both and keeps the one whose one-step predictions of the log
-are closer (:func:`form_score`): neither form is right for every env, and the log tells
-them apart -- the discrete form reproduces a discrete simulator exactly, the continuous one
-a coarsely sampled physical system far better.
+``auto`` (the default) fits both and keeps the discrete one unless the continuous one's
+one-step predictions of the log are clearly closer (:func:`form_score`, by
+:data:`PREFER_MARGIN`): neither form is right for every env, and the log tells them apart --
+the discrete form reproduces a discrete simulator exactly, the continuous one a coarsely
+sampled physical system far better.
 """
 
 from __future__ import annotations
@@ -31,6 +32,15 @@ DYNAMICS = {
                    "angle_encoding": "sincos"},
 }
 """The state-model forms by name (``StateSpaceModel`` settings)."""
+
+PREFER_MARGIN = 0.75
+"""``auto`` keeps the discrete form unless the continuous one's :func:`form_score` is below
+this fraction of the discrete one's.  Scores within a quarter of each other are within the
+search's own spread (on Acrobot-v1 both forms score 0.017-0.033 from one log to the next,
+and the choice between them flipped from fit to fit with no gain), and the discrete form is
+the simpler claim: no integrator, and its training target is what it predicts.  Where the
+continuous form is the right one it wins by far more (the cart-pole swing-up: 0.15-0.34 of
+the discrete score at every fit measured)."""
 
 AUTO = "auto"
 DEFAULT_DYNAMICS = AUTO
@@ -84,7 +94,8 @@ def form_score(model: StateSpaceModel, data) -> float:
 
 def fit_dynamics(dynamics: str, regressor, seed: int, data):
     """The fitted state model of form ``dynamics`` and its form's name; with ``"auto"``
-    both forms are fitted and the one with the lower :func:`form_score` is kept.
+    both forms are fitted, and the continuous one is kept when its :func:`form_score` is
+    below :data:`PREFER_MARGIN` of the discrete one's.
 
     Returns
     -------
@@ -99,5 +110,8 @@ def fit_dynamics(dynamics: str, regressor, seed: int, data):
     for form in forms:
         model = dynamic_model(form, regressor, seed).fit(data)
         fitted[form], scores[form] = model, form_score(model, data)
-    best = min(forms, key=lambda f: (scores[f], forms.index(f)))
+    best = forms[0]
+    for form in forms[1:]:
+        if scores[form] < PREFER_MARGIN * scores[best]:
+            best = form
     return fitted[best], best, scores

@@ -26,8 +26,22 @@ def test_form_score_is_zero_when_exact_and_one_for_no_change():
 def test_auto_keeps_the_discrete_form_of_a_discrete_map():
     data = MobileRobot().collect("random", seed=1, n_sequences=2, n_steps=30)
     model, form, scores = fit_dynamics("auto", small_sngp(), 0, data)
-    assert set(scores) == set(DYNAMICS) and form == min(scores, key=scores.get)
+    assert set(scores) == set(DYNAMICS)
     assert form == "discrete" and model.target == "next"
+
+
+@pytest.mark.parametrize("ratio, kept", [(0.5, "continuous"), (0.74, "continuous"),
+                                         (0.76, "discrete"), (1.2, "discrete")])
+def test_auto_keeps_the_discrete_form_unless_the_continuous_is_clearly_better(
+        monkeypatch, ratio, kept):
+    import symid.mbrl._dynamics as forms
+
+    monkeypatch.setattr(forms, "form_score", lambda model, data: (
+        ratio * 0.2 if model.target == "derivative" else 0.2))
+    data = MobileRobot().collect("random", seed=1, n_sequences=1, n_steps=20)
+    tiny = SNGPRegressor(population_size=30, n_epochs=1, epoch_length=50, random_state=0)
+    assert forms.PREFER_MARGIN == 0.75
+    assert fit_dynamics("auto", tiny, 0, data)[1] == kept
 
 
 def test_auto_takes_the_continuous_form_of_a_coarsely_sampled_cart_pole():
