@@ -40,7 +40,7 @@ search's own spread (on Acrobot-v1 both forms score 0.017-0.033 from one log to 
 and the choice between them flipped from fit to fit with no gain), and the discrete form is
 the simpler claim: no integrator, and its training target is what it predicts.  Where the
 continuous form is the right one it wins by far more (the cart-pole swing-up: 0.15-0.34 of
-the discrete score at every fit measured)."""
+the discrete score at the last fit of every seed measured)."""
 
 AUTO = "auto"
 DEFAULT_DYNAMICS = AUTO
