@@ -335,21 +335,24 @@ class Dataset:
     def _midpoints(self, S: np.ndarray) -> np.ndarray:
         """``(x_k + x_{k+1}) / 2`` for ``k < n - 1`` (angles: ``x_k`` plus half the wrapped
         change, wrapped); the last row is kept so that rows index as ``S`` does."""
+        mid = S.copy()
+        mid[:-1] += 0.5 * self._wrapped_diff(S)
+        mask = self._angle_mask(self.states)
+        mid[:, mask] = wrap_angle(mid[:, mask])
+        return mid
+
+    def _wrapped_diff(self, S: np.ndarray) -> np.ndarray:
+        """``x_{k+1} - x_k`` along the rows, angles' changes wrapped to ``[-pi, pi)``."""
         diff = np.diff(S, axis=0)
         mask = self._angle_mask(self.states)
         diff[:, mask] = wrap_angle(diff[:, mask])
-        mid = S.copy()
-        mid[:-1] += 0.5 * diff
-        mid[:, mask] = wrap_angle(mid[:, mask])
-        return mid
+        return diff
 
     def _targets(self, S, target, derivative, smoothing):
         n = len(S)
         if target in ("next", "delta") or derivative in ("forward", "midpoint"):
             rows = np.arange(max(n - 1, 0))
-            diff = np.diff(S, axis=0)
-            mask = self._angle_mask(self.states)
-            diff[:, mask] = wrap_angle(diff[:, mask])
+            diff = self._wrapped_diff(S)
             if target == "next":
                 # an angle's next value continues from x_k (x_k + wrapped change), so a
                 # model never has to jump by 2 pi where the log wraps

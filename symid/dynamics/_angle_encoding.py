@@ -13,9 +13,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from symid._utils._model_estimator import LinearModelEstimatorMixin
 from symid.expr import Call, LinearModel, Var
 
 ENCODINGS = ("raw", "sincos")
+
+
+def check_symbolic(regressor) -> None:
+    """TypeError unless ``regressor`` is a symid SR estimator (its fitted ``model_`` is a
+    :class:`~symid.expr.LinearModel`, whose expressions can be rewritten in the angles)."""
+    if not isinstance(regressor, LinearModelEstimatorMixin):
+        raise TypeError(f"angle_encoding='sincos' needs a symbolic regressor (a symid SR "
+                        f"estimator, whose expressions are rewritten in the angles); got "
+                        f"{type(regressor).__name__}")
 
 
 def encoding_names(angles, taken) -> dict[str, tuple[str, str]]:

@@ -11,7 +11,7 @@ from symid.data import Dataset, wrap_angle
 from symid.dynamics._angle_encoding import decode, encoded_columns
 from symid.dynamics._predictor import Predictor
 from symid.dynamics._settings import check_meta
-from symid.expr import LinearModel, check_keys, get_mapping, write_json
+from symid.expr import check_keys, get_mapping, write_json
 from symid.prior import PriorKnowledge
 from symid.sr import SNGPRegressor
 
@@ -114,17 +114,12 @@ class DynamicModelBase(BaseEstimator):
         """The predictor over ``columns`` of ``estimator``'s fitted model (or of its
         candidate ``linear``), its expressions rewritten in the angles they encode."""
         names = self._encoding_of(columns)
+        if linear is None and not names:
+            return Predictor.from_estimator(estimator, columns)
         if linear is None:
-            if not names:
-                return Predictor.from_estimator(estimator, columns)
-            linear = getattr(estimator, "model_", None)
-        if not names:
-            return Predictor(linear, columns, estimator)
-        if not isinstance(linear, LinearModel):
-            raise TypeError(f"angle_encoding='sincos' needs a symbolic regressor (a symid SR "
-                            f"estimator, whose expressions are rewritten in the angles); "
-                            f"got {type(estimator).__name__}")
-        return Predictor(decode(linear, columns, names), columns, estimator)
+            linear = estimator.model_
+        return Predictor(decode(linear, columns, names) if names else linear, columns,
+                         estimator)
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "predictors_"):

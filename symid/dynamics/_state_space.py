@@ -7,7 +7,7 @@ import numpy as np
 from symid import integrate
 from symid._utils._threads import single_blas
 from symid.dynamics import _jacobian
-from symid.dynamics._angle_encoding import add_encoded, encoding_names
+from symid.dynamics._angle_encoding import add_encoded, check_symbolic, encoding_names
 from symid.dynamics._base import DynamicModelBase, check_dataset
 from symid.dynamics._fitting import fit_model
 from symid.dynamics._holdout import DEFAULT_FRACTION
@@ -180,8 +180,10 @@ class StateSpaceModel(DynamicModelBase):
         self.Ts_ = float(data.Ts)
         self._modelled = list(self.states) if self.states is not None else list(data.states)
         names = list(data.states) + list(data.inputs)
-        self._encoding = (encoding_names(self.angles_, names)
-                          if self.angle_encoding == "sincos" else {})
+        self._encoding = {}
+        if self.angle_encoding == "sincos":
+            check_symbolic(self._base_regressor())
+            self._encoding = encoding_names(self.angles_, names)
         return {s: list((self.model_inputs or {}).get(s, names)) for s in self._modelled}
 
     def _data_columns(self) -> tuple[str, ...]:

@@ -34,8 +34,8 @@ register_envs()
 __all__ = [
     "DEFAULT_DYNAMICS", "DYNAMICS", "LEARNERS", "PLANNERS", "PREFER_MARGIN", "SWING_UP_STEPS",
     "CurvePoint", "EnvPolicy", "EnvPolicyResult", "Episode", "EpisodicResult", "OnlineLearner",
-    "OnlineResult",
-    "PlannerSettings", "RewardFunction", "StateBounds", "TerminationModel", "Transitions",
+    "OnlineResult", "PlannerSettings", "RewardFunction", "StateBounds", "TerminationModel",
+    "Transitions",
     "cart_pole_swing_up", "collect_transitions", "default_regressor", "dynamic_model",
     "fit_and_plan", "fit_dynamics", "fit_reward", "form_score", "learn_env_policy",
     "learn_episodic", "plot_learning_curve", "random_episodes", "register_envs",

@@ -85,9 +85,8 @@ def form_score(model: StateSpaceModel, data) -> float:
     change[:, angles] = wrap_angle(change[:, angles])
     rmse = np.sqrt(np.mean(err ** 2, axis=0))
     scale = np.sqrt(np.mean(change ** 2, axis=0))
-    with np.errstate(all="ignore"):
-        ratios = np.where(scale > 0, rmse / np.where(scale > 0, scale, 1.0),
-                          np.where(rmse == 0, 0.0, np.inf))
+    # a state that never changed: exact (0) or infinitely worse than no change
+    ratios = np.divide(rmse, scale, out=np.where(rmse == 0, 0.0, np.inf), where=scale > 0)
     score = float(np.mean(ratios))
     return score if np.isfinite(score) else np.inf
 
