@@ -12,7 +12,12 @@ The model's Jacobians are exact for symbolic models
 the integrator); the reward's derivatives are central differences, all perturbations in one
 vectorised call.  *Ours*: the line search tries every step size in one batched rollout (one
 model call per step of the horizon), and actions are clipped to the box in the forward pass
-(no box-constrained QP).  Termination is not modelled: iLQR suits smooth rewards
+(no box-constrained QP).  The stage cost's Hessian is projected onto the positive
+semi-definite matrices before the backward pass (a reward that curves the wrong way away
+from the goal, such as a tip height past the horizontal, would otherwise give the Riccati
+recursion an indefinite value function and a step that climbs the cost), and the first call
+after a reset iterates :data:`COLD_START` times longer (there is no warm start to refine
+yet).  Termination is not modelled: iLQR suits smooth rewards
 (a swing-up, a tip height); survival rewards have no gradient -- use :class:`MPPI`.
 """
 
@@ -26,6 +31,9 @@ from symid.control._mppi import _bounds, _positive
 STEPS = np.array([1.0, 0.5, 0.25, 0.1, 0.03])
 """Line-search step sizes, all rolled out at once."""
 
+COLD_START = 10
+"""The first call after a reset runs this many times the iterations (no warm start yet)."""
+
 FD_STEP = 1e-4
 """Relative step of the central differences of the reward."""
 
@@ -35,6 +43,13 @@ def _wrap(d: np.ndarray, angles: np.ndarray) -> np.ndarray:
         d = d.copy()
         d[..., angles] = (d[..., angles] + np.pi) % (2 * np.pi) - np.pi
     return d
+
+
+def _convex(G: np.ndarray) -> np.ndarray:
+    """The nearest positive semi-definite matrix of a symmetric ``G`` (negative
+    eigenvalues set to zero)."""
+    w, v = np.linalg.eigh(0.5 * (G + G.T))
+    return (v * np.maximum(w, 0.0)) @ v.T
 
 
 class ILQR:
@@ -53,7 +68,8 @@ class ILQR:
         ``predict_step``, else central differences of ``transition``.
     horizon : int, default=30
     iterations : int, default=3
-        Iterations per control step (the plan is warm-started from the last one).
+        Iterations per control step (the plan is warm-started from the last one; the first
+        call after a reset runs :data:`COLD_START` times as many).
     regularization : float, default=1e-3
         Added to the action Hessian of the backward pass (relative to its scale).
     angles : sequence of bool, optional
@@ -98,6 +114,7 @@ class ILQR:
         """Forget the plan (the next call starts near the middle of the box)."""
         mid, span = (self.low + self.high) / 2, self.high - self.low
         self.plan = mid + 0.01 * span * self.rng.standard_normal((self.horizon, self.low.size))
+        self.cold = True
 
     # ------------------------------------------------------------------ model pieces
     def _fd_jacobian(self, X, U):
@@ -174,7 +191,7 @@ class ILQR:
                                 np.concatenate([np.zeros((nu, nx)), eye_u], 1),
                                 np.concatenate([A[k], B[k]], 1)])
             g = -J.T @ grad[k]
-            G = -J.T @ hess[k] @ J
+            G = _convex(-J.T @ hess[k] @ J)
             F = np.concatenate([A[k], B[k]], 1)
             Q = g + F.T @ Vx
             QQ = G + F.T @ Vxx @ F
@@ -228,8 +245,9 @@ class ILQR:
     def __call__(self, state) -> np.ndarray:
         """The action for ``state`` (shape ``(n,)`` or ``(1, n)``), shape ``(1, m)``."""
         x0 = np.asarray(state, dtype=float).reshape(-1)
-        for _ in range(self.iterations):
+        for _ in range(self.iterations * (COLD_START if self.cold else 1)):
             self.improve(x0)
+        self.cold = False
         action = self.plan[0].copy()
         self.plan = np.vstack([self.plan[1:], self.plan[-1:]])            # warm start
         return action.reshape(1, -1)

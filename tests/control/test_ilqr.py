@@ -98,3 +98,34 @@ def test_a_model_that_blows_up_keeps_the_plan_finite():
     mpc = ILQR(blow, quadratic, [(-1.0, 1.0)], horizon=8, random_state=0)
     u = mpc(np.array([3.0, 3.0]))
     assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(1, 5), st.integers(0, 2**31 - 1))
+def test_the_stage_hessian_is_made_positive_semidefinite(n, seed):
+    from symid.control._ilqr import _convex
+
+    rng = np.random.default_rng(seed)
+    M = rng.standard_normal((n, n))
+    G = M + M.T
+    C = _convex(G)
+    assert np.linalg.eigvalsh(C).min() >= -1e-9 * max(1.0, np.abs(G).max())
+    psd = M @ M.T
+    np.testing.assert_allclose(_convex(psd), psd, atol=1e-9 * max(1.0, np.abs(psd).max()))
+
+
+def test_a_cold_start_iterates_longer_than_a_warm_one():
+    from symid.control._ilqr import COLD_START
+
+    mpc = ILQR(linear, quadratic, [(-5.0, 5.0)], horizon=10, iterations=2, random_state=0)
+    calls = []
+    improve = mpc.improve
+    mpc.improve = lambda x0: calls.append(1) or improve(x0)
+    x = np.array([1.0, 0.0])
+    mpc(x)
+    assert len(calls) == 2 * COLD_START
+    mpc(x)
+    assert len(calls) == 2 * COLD_START + 2
+    mpc.reset()
+    mpc(x)
+    assert len(calls) == 4 * COLD_START + 2
