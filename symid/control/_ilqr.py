@@ -16,8 +16,9 @@ model call per step of the horizon), and actions are clipped to the box in the f
 semi-definite matrices before the backward pass (a reward that curves the wrong way away
 from the goal, such as a tip height past the horizontal, would otherwise give the Riccati
 recursion an indefinite value function and a step that climbs the cost), and the first call
-after a reset iterates :data:`COLD_START` times longer (there is no warm start to refine
-yet).  Termination is not modelled: iLQR suits smooth rewards
+after a reset refines the plan over growing horizons (:meth:`ILQR.cold_start`: from an
+arbitrary plan an unstable system falls within the horizon, and iLQR settles around the
+fall).  Termination is not modelled: iLQR suits smooth rewards
 (a swing-up, a tip height); survival rewards have no gradient -- use :class:`MPPI`.
 """
 
@@ -31,8 +32,12 @@ from symid.control._mppi import _bounds, _positive
 STEPS = np.array([1.0, 0.5, 0.25, 0.1, 0.03])
 """Line-search step sizes, all rolled out at once."""
 
-COLD_START = 10
-"""The first call after a reset runs this many times the iterations (no warm start yet)."""
+COLD_STAGES = 6
+"""A cold start (the first call after a reset) refines the plan over this many growing
+horizons, ``horizon / COLD_STAGES`` steps more at each stage."""
+
+COLD_ITERATIONS = 10
+"""Iterations at each stage of a cold start."""
 
 FD_STEP = 1e-4
 """Relative step of the central differences of the reward."""
@@ -69,7 +74,7 @@ class ILQR:
     horizon : int, default=30
     iterations : int, default=3
         Iterations per control step (the plan is warm-started from the last one; the first
-        call after a reset runs :data:`COLD_START` times as many).
+        call after a reset refines it first by :meth:`cold_start`).
     regularization : float, default=1e-3
         Added to the action Hessian of the backward pass (relative to its scale).
     angles : sequence of bool, optional
@@ -242,12 +247,33 @@ class ILQR:
             return float(R[best])
         return float(base)
 
+    def cold_start(self, x0) -> None:
+        """Refine the plan from ``x0`` over growing horizons (continuation).
+
+        From an arbitrary plan an unstable system falls within a long horizon, and iLQR
+        then settles in a local optimum around the fall (the poles go over and stay down).
+        Over the first ``horizon / COLD_STAGES`` steps nothing has fallen yet; each stage
+        refines that prefix and hands it to a longer one.
+        """
+        full, horizon = self.plan.copy(), self.horizon
+        try:
+            for stage in range(1, COLD_STAGES + 1):
+                self.horizon = max(1, -(-horizon * stage // COLD_STAGES))
+                self.plan = full[:self.horizon].copy()
+                for _ in range(COLD_ITERATIONS):
+                    self.improve(x0)
+                full[:self.horizon] = self.plan
+        finally:
+            self.horizon, self.plan = horizon, full
+        self.cold = False
+
     def __call__(self, state) -> np.ndarray:
         """The action for ``state`` (shape ``(n,)`` or ``(1, n)``), shape ``(1, m)``."""
         x0 = np.asarray(state, dtype=float).reshape(-1)
-        for _ in range(self.iterations * (COLD_START if self.cold else 1)):
+        if self.cold:
+            self.cold_start(x0)
+        for _ in range(self.iterations):
             self.improve(x0)
-        self.cold = False
         action = self.plan[0].copy()
         self.plan = np.vstack([self.plan[1:], self.plan[-1:]])            # warm start
         return action.reshape(1, -1)

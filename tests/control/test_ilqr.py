@@ -56,7 +56,7 @@ def test_exact_jacobians_are_used_when_given():
     mpc = ILQR(linear, quadratic, [(-1.0, 1.0)], jacobian=jacobian, horizon=10,
                random_state=0)
     run = rollout(linear, mpc, [1.0, 0.0], 60, quadratic)
-    assert calls and set(calls) == {10}
+    assert calls and calls[-1] == 10 and max(calls) == 10    # shorter only in the cold start
     assert np.all(np.abs(run.X[-1]) < 0.05) and np.all(np.abs(run.U) <= 1.0)
 
 
@@ -114,18 +114,59 @@ def test_the_stage_hessian_is_made_positive_semidefinite(n, seed):
     np.testing.assert_allclose(_convex(psd), psd, atol=1e-9 * max(1.0, np.abs(psd).max()))
 
 
-def test_a_cold_start_iterates_longer_than_a_warm_one():
-    from symid.control._ilqr import COLD_START
+def test_a_cold_start_refines_the_plan_over_growing_horizons():
+    from symid.control._ilqr import COLD_ITERATIONS, COLD_STAGES
 
-    mpc = ILQR(linear, quadratic, [(-5.0, 5.0)], horizon=10, iterations=2, random_state=0)
-    calls = []
+    mpc = ILQR(linear, quadratic, [(-5.0, 5.0)], horizon=12, iterations=2, random_state=0)
+    horizons = []
     improve = mpc.improve
-    mpc.improve = lambda x0: calls.append(1) or improve(x0)
+    mpc.improve = lambda x0: horizons.append((mpc.horizon, len(mpc.plan))) or improve(x0)
     x = np.array([1.0, 0.0])
     mpc(x)
-    assert len(calls) == 2 * COLD_START
-    mpc(x)
-    assert len(calls) == 2 * COLD_START + 2
+    cold = [h for h, _ in horizons[:COLD_STAGES * COLD_ITERATIONS]]
+    assert all(h == n for h, n in horizons)                      # the plan fits the horizon
+    assert cold == sorted(cold) and cold[0] < 12 and cold[-1] == 12
+    assert len(horizons) == COLD_STAGES * COLD_ITERATIONS + 2
+    assert mpc.horizon == 12 and mpc.plan.shape == (12, 1)
+    mpc(x)                                                         # warm: no cold start
+    assert len(horizons) == COLD_STAGES * COLD_ITERATIONS + 4
     mpc.reset()
     mpc(x)
-    assert len(calls) == 4 * COLD_START + 2
+    assert len(horizons) == 2 * COLD_STAGES * COLD_ITERATIONS + 6
+
+
+def test_the_double_pendulum_is_balanced_on_its_true_dynamics():
+    """MuJoCo's own dynamics as the model: what the planner alone achieves (without the
+    cold start over growing horizons this run falls: iLQR settles around a fall of the
+    second pole)."""
+    pytest.importorskip("mujoco")
+    gym = pytest.importorskip("gymnasium")
+    import mujoco
+    from mujoco import rollout as mj_rollout
+
+    from symid.control._gym_adapters import ADAPTERS
+    from symid.control._gym_tasks import ENV_TASKS
+
+    env = gym.make("InvertedDoublePendulum-v5")
+    model, frames = env.unwrapped.model, env.unwrapped.frame_skip
+    data = [mujoco.MjData(model)]
+    size = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+
+    def true_step(X, U):
+        S = np.zeros((len(X), size))
+        S[:, 1:7] = X                                  # time, qpos (3), qvel (3), ...
+        ctrl = np.repeat(np.clip(U, -1, 1)[:, None, :], frames, axis=1)
+        states, _ = mj_rollout.rollout(model, data, S, ctrl, nstep=frames)
+        return states[:, -1, 1:7].copy()
+
+    task, adapter = ENV_TASKS["InvertedDoublePendulum-v5"], ADAPTERS["InvertedDoublePendulum-v5"]
+    mpc = ILQR(true_step, task.reward, [(-1.0, 1.0)], horizon=30,
+               angles=[False, True, True, False, False, False], random_state=1)
+    obs, _ = env.reset(seed=0)
+    total = 0.0
+    for _ in range(30):
+        obs, r, terminated, truncated, _ = env.step(mpc(adapter(obs)).reshape(-1))
+        total += r
+        assert not terminated
+    assert total > 30 * 9.0
+    assert np.abs(adapter(obs)[[1, 2, 4, 5]]).max() < 0.2        # upright and nearly still
