@@ -169,6 +169,44 @@ def test_continuous_models_of_the_pendulum_beat_random_actions(seed):
     assert ev.mean > ev.random_mean
 
 
+def test_an_observer_filters_noisy_pendulum_observations(monkeypatch):
+    # Pendulum-v1 observed with noise of 0.05 on cos, sin and theta_dot: the policy acts
+    # through an EKF on the learned models whose noise levels come from the log
+    from symid.control import ModelObserver, make_env
+
+    class Noisy(gymnasium.ObservationWrapper):
+        def __init__(self, env):
+            super().__init__(env)
+            self.rng = np.random.default_rng(0)
+
+        def observation(self, obs):
+            return obs + 0.05 * self.rng.standard_normal(np.shape(obs))
+
+    env = Noisy(make_env("Pendulum-v1"))
+    result = learn_env_policy(env, n_samples=200, seed=0, regressor=tiny_regressor(0),
+                              observer="ekf", **TINY)
+    observer = result.policy.observer
+    assert isinstance(observer, ModelObserver)
+    assert np.all(np.isfinite(observer.measurement_std)) and np.all(observer.process_std > 0)
+    assert 0.0 < observer.measurement_std[1] < 1.0         # theta_dot's noise seen, bounded
+    result.policy.reset()
+    obs, _ = env.reset(seed=1)
+    for _ in range(5):
+        action = result.policy(obs)
+        assert env.action_space.contains(np.asarray(action, dtype=np.float32))
+        obs, *_ = env.step(action)
+    assert observer.x is not None and observer.n_resets == 0
+    result.policy.reset()
+    assert observer.x is None
+
+
+def test_unknown_observer_is_named_before_any_work(capsys):
+    with pytest.raises(ValueError, match=r"observer must be one of \['none', 'ekf'\]"):
+        learn_env_policy("Pendulum-v1", observer="kalman")
+    assert main(["control", "gym:Pendulum-v1", "--observer", "kalman"]) == 2
+    assert "--observer must be one of ['none', 'ekf']" in capsys.readouterr().err
+
+
 def test_unknown_dynamics_is_named_before_any_work():
     with pytest.raises(ValueError, match=r"unknown dynamics 'hybrid'; known: \['auto', "):
         learn_env_policy("Pendulum-v1", dynamics="hybrid")

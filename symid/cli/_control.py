@@ -83,9 +83,9 @@ def control(
     steps: Annotated[int | None, typer.Option(help="Training budget in env steps: above "
                                               "--samples, learn episode by episode with "
                                               "the planner in the loop.")] = None,
-    planner: Annotated[str, typer.Option(help="auto (value iteration up to 2 states, "
-                                         "else MPPI), value-iteration, mppi or "
-                                         "ilqr.")] = "auto",
+    planner: Annotated[str, typer.Option(help="auto (a registered task's planner, else "
+                                         "value iteration up to 2 states, else MPPI), "
+                                         "value-iteration, mppi or ilqr.")] = "auto",
     episodes: Annotated[int | None, typer.Option(help="Evaluation episodes on the real env "
                                                  "(default 10; 3 with --quick).")] = None,
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
@@ -110,6 +110,11 @@ def control(
                                           "from midpoint differences, RK4, angles as "
                                           "sin/cos) or auto (both; the field when it "
                                           "predicts the log clearly better).")] = "auto",
+    observer: Annotated[str, typer.Option(help="What the planner acts on: none (the "
+                                          "observed state) or ekf (an extended Kalman "
+                                          "filter on the learned models, its noise "
+                                          "estimated from the log; for noisy "
+                                          "sensors).")] = "none",
     plot: Annotated[str | None, typer.Option(help="Save the learning curve to this image "
                                              "file (with --steps).")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Small SR budget, grid and "
@@ -126,7 +131,7 @@ def control(
     actions) are shown as ``warning:`` lines on stderr.
     """
     from symid.control import ControlWarning
-    from symid.mbrl import DYNAMICS, PLANNERS, PlannerSettings
+    from symid.mbrl import DYNAMICS, OBSERVERS, PLANNERS, PlannerSettings
 
     env_id = _env_id(env)
     regressor = _regressor(method, seed, quick)
@@ -141,10 +146,12 @@ def control(
         raise UserError(f"--planner must be one of {list(PLANNERS)}, got {planner!r}")
     if dynamics not in ("auto", *DYNAMICS):
         raise UserError(f"--dynamics must be one of {['auto', *DYNAMICS]}, got {dynamics!r}")
+    if observer not in OBSERVERS:
+        raise UserError(f"--observer must be one of {list(OBSERVERS)}, got {observer!r}")
     settings = PlannerSettings(planner, opts["grid"], opts["actions"], gamma, horizon)
     job = {"samples": samples, "steps": steps, "seed": seed, "settings": settings,
            "regressor": regressor, "reward": reward, "terminal": _bounds(bound or []),
-           "episodes": opts["episodes"], "dynamics": dynamics}
+           "episodes": opts["episodes"], "dynamics": dynamics, "observer": observer}
     start = time.perf_counter()
     with warnings_as_lines(ControlWarning):
         result, curve, evaluation = _learn_and_evaluate(env_id, job, method, quiet)
@@ -169,7 +176,7 @@ def _learn_and_evaluate(env_id: str, job: dict, method: str, quiet: bool):
             common = {"seed": job["seed"], "planner": job["settings"],
                       "regressor": job["regressor"], "reward": job["reward"],
                       "terminal": job["terminal"], "on_stage": stage,
-                      "dynamics": job["dynamics"]}
+                      "dynamics": job["dynamics"], "observer": job["observer"]}
             if job["steps"] is not None and job["steps"] > job["samples"]:
                 curve = learn_episodic(environment, max_steps=job["steps"],
                                        n_random=job["samples"], **common)
@@ -210,6 +217,12 @@ def _report(result, evaluation, seconds: float, method: str = "sngp", curve=None
         table.add_row(escape(name), escape(eq))
     out.print(table)
     out.print(f"model form: {_form(result)}")
+    observer = getattr(result.policy, "observer", None)
+    if observer is not None:
+        noise = ", ".join(f"{name} {m:.3g}/{q:.3g}" for name, m, q in zip(
+            result.data.states, observer.measurement_std, observer.process_std, strict=True))
+        out.print(f"observer: extended Kalman filter on the models; noise std estimated "
+                  f"from the log (measurement/process): {noise}")
     rmse = f" (RMSE {result.reward_rmse():.3g} on the logged rewards)"
     out.print(f"reward: {result.reward.source}, {escape(result.reward.equation)}{rmse}")
     out.print(f"termination: {escape(result.termination_source)}")

@@ -17,6 +17,11 @@ env's reward where that reward is too sparse to plan with over a short horizon (
 -1 per step until the tip is high: the planner raises the tip) or blind to a limit the
 data never show (InvertedPendulum's slider ends at ``|x| = 1``: the planner also keeps the
 cart near the middle).
+
+``planner`` is *ours* too: the double pendulum is planned by iLQR (:class:`~symid.control.ILQR`
+on the models' exact Jacobians).  On MuJoCo's own dynamics as the model, MPPI with 256
+samples kept both poles up for only 30-83 steps (returns 270-760), while iLQR balanced
+1,000 steps (9,360, the most an episode gives).
 """
 
 from __future__ import annotations
@@ -47,6 +52,9 @@ class EnvTask:
         where a failure must be seen coming from further (the cart-pole's track end).
     planning_reward : callable or None
         What the planner maximises instead of ``reward`` (see the module notes).
+    planner : str or None
+        The planner ``planner="auto"`` takes for this task instead of the one the state
+        dimension gives (see the module notes).
     """
 
     env_id: str
@@ -55,6 +63,7 @@ class EnvTask:
     solved: float
     horizon: int = 30
     planning_reward: Callable | None = None
+    planner: str | None = None
 
     @property
     def objective(self) -> Callable:
@@ -180,7 +189,7 @@ ENV_TASKS: dict[str, EnvTask] = {
                                    _pendulum_fell, 950.0, horizon=40,
                                    planning_reward=_centred_alive),
     "InvertedDoublePendulum-v5": EnvTask("InvertedDoublePendulum-v5", _double_reward,
-                                         _double_fell, 9100.0),
+                                         _double_fell, 9100.0, planner="ilqr"),
     SWING_UP_ID: EnvTask(SWING_UP_ID, _swing_up_reward, None, SWING_UP_SOLVED, horizon=20),
 }
 """The registered tasks, by gymnasium id."""

@@ -24,7 +24,7 @@ from symid.mbrl._gym import (
     learn_env_policy,
 )
 from symid.mbrl._online import LEARNERS, OnlineLearner, OnlineResult
-from symid.mbrl._planning import PLANNERS, EnvPolicy, PlannerSettings
+from symid.mbrl._planning import OBSERVERS, PLANNERS, EnvPolicy, PlannerSettings
 from symid.mbrl._rewards import RewardFunction, fit_reward, reward_expression
 from symid.mbrl._termination import StateBounds, TerminationModel
 from symid.mbrl._transitions import Episode, Transitions, random_episodes, run_episode
@@ -32,7 +32,8 @@ from symid.mbrl._transitions import Episode, Transitions, random_episodes, run_e
 register_envs()
 
 __all__ = [
-    "DEFAULT_DYNAMICS", "DYNAMICS", "LEARNERS", "PLANNERS", "PREFER_MARGIN", "SWING_UP_STEPS",
+    "DEFAULT_DYNAMICS", "DYNAMICS", "LEARNERS", "OBSERVERS", "PLANNERS", "PREFER_MARGIN",
+    "SWING_UP_STEPS",
     "CurvePoint", "EnvPolicy", "EnvPolicyResult", "Episode", "EpisodicResult", "OnlineLearner",
     "OnlineResult", "PlannerSettings", "RewardFunction", "StateBounds", "TerminationModel",
     "Transitions",

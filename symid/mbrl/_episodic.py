@@ -31,7 +31,7 @@ from symid._utils._random import check_random_state
 from symid.control import SEED_HIGH, check_spaces, env_name, env_task, make_env
 from symid.mbrl._dynamics import DEFAULT_DYNAMICS, check_dynamics
 from symid.mbrl._gym import EnvPolicyResult, default_regressor, env_period, fit_and_plan
-from symid.mbrl._planning import EnvPolicy, PlannerSettings
+from symid.mbrl._planning import EnvPolicy, PlannerSettings, check_observer
 from symid.mbrl._transitions import Transitions, random_episodes, run_episode
 
 MAX_EPISODE = 1000
@@ -127,6 +127,7 @@ class _Explorer:
             u = (actions.values[self.rng.integers(len(actions.values))].copy()
                  if actions.discrete else self.rng.uniform(actions.bounds[:, 0],
                                                            actions.bounds[:, 1]))
+            self.policy.applied(u)
             return u, actions.to_env(u)
         u = self.policy.model_action(obs)
         if self.noise > 0:
@@ -137,6 +138,7 @@ class _Explorer:
                 span = actions.bounds[:, 1] - actions.bounds[:, 0]
                 u = np.clip(u + self.noise * span * self.rng.standard_normal(u.shape),
                             actions.bounds[:, 0], actions.bounds[:, 1])
+        self.policy.applied(u)
         return u, actions.to_env(u)
 
 
@@ -196,7 +198,8 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
                    exploration: float = 0.1, eval_episodes: int = 1,
                    solved: float | None = None, min_new_steps: int = 50, regressor=None,
                    reward=None, terminal=None, on_stage=None,
-                   dynamics: str = DEFAULT_DYNAMICS) -> EpisodicResult:
+                   dynamics: str = DEFAULT_DYNAMICS, observer: str = "none"
+                   ) -> EpisodicResult:
     """Learn to control an env episode by episode with the planner in the loop.
 
     Parameters
@@ -228,6 +231,8 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
         ``on_stage(text)`` as each stage starts.
     dynamics : {"auto", "discrete", "continuous"}, default="auto"
         As for :func:`learn_env_policy`.
+    observer : {"none", "ekf"}, default="none"
+        As for :func:`learn_env_policy`: training and evaluation episodes act through it.
 
     Returns
     -------
@@ -235,6 +240,7 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
     """
     _check(max_steps, n_random, eval_episodes, exploration, min_new_steps)
     check_dynamics(dynamics)                  # an unknown form fails before any work
+    check_observer(observer)
     env = make_env(env)
     check_spaces(env)
     settings = planner if isinstance(planner, PlannerSettings) else PlannerSettings(planner)
@@ -255,7 +261,8 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
         t0 = time.perf_counter()
         stage(f"fitting on {log.n_steps} steps")
         result = fit_and_plan(env, log, settings, regressor, seed, reward=reward,
-                              terminal=terminal, stage=stage, dynamics=dynamics)
+                              terminal=terminal, stage=stage, dynamics=dynamics,
+                              observer=observer)
         fit_s = time.perf_counter() - t0
         stage(f"evaluating the policy fitted on {log.n_steps} steps")
         returns, plan_ms = _evaluate(env, result.policy, eval_seeds, longest)

@@ -52,7 +52,9 @@ from symid.mbrl._dynamics import DEFAULT_DYNAMICS, check_dynamics, fit_dynamics
 from symid.mbrl._planning import (
     EnvPolicy,
     PlannerSettings,
+    build_observer,
     build_planner,
+    check_observer,
     check_table_size,
     default_horizon,
     grid_shape,
@@ -267,9 +269,11 @@ def ignores_inputs(model: StateSpaceModel, data: Dataset) -> bool:
 
 def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, seed: int,
                  adapter: ObservationAdapter | None = None, reward=None, terminal=None,
-                 stage=None, dynamics: str = DEFAULT_DYNAMICS) -> EnvPolicyResult:
+                 stage=None, dynamics: str = DEFAULT_DYNAMICS, observer: str = "none"
+                 ) -> EnvPolicyResult:
     """Fit the models (of form ``dynamics``, see :func:`symid.mbrl.fit_dynamics`) to
-    ``log`` and compute the planner's policy on them."""
+    ``log`` and compute the planner's policy on them (acting through ``observer``, one of
+    :data:`~symid.mbrl.OBSERVERS`)."""
     stage = stage or (lambda text: None)
     adapter = env_adapter(env, log, adapter)
     data = log.dataset(adapter)
@@ -291,7 +295,7 @@ def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, se
     ends, ends_source = resolve_termination(terminal, task, log, adapter, seed,
                                             env_name(env))
     t2 = time.perf_counter()
-    kind = settings.resolved(len(data.states))
+    kind = settings.resolved(len(data.states), task.planner if task is not None else None)
     if kind == "value-iteration":
         check_table_size(grid_shape(settings.grid_points, len(data.states)),
                          len(actions.grid(settings.n_actions)))
@@ -304,7 +308,8 @@ def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, se
                                    else default_horizon(log.Ts))
     planner, vi = build_planner(kind, settings, model.predict_step, objective, ends, actions,
                                 grid, horizon, seed)
-    policy = EnvPolicy(planner, adapter, actions, env.observation_space.shape)
+    policy = EnvPolicy(planner, adapter, actions, env.observation_space.shape,
+                       build_observer(observer, model, data))
     timings = {"model": t1 - t0, "reward": t2 - t1, "planning": time.perf_counter() - t2}
     return EnvPolicyResult(env_name(env), policy, model, objective, kind, data, log.rewards,
                            timings, log.terminated, vi, ends, ends_source, blind, form,
@@ -316,7 +321,7 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
                      horizon: int | None = None, regressor=None,
                      adapter: ObservationAdapter | None = None, reward: str | None = None,
                      terminal=None, on_stage=None,
-                     dynamics: str = DEFAULT_DYNAMICS
+                     dynamics: str = DEFAULT_DYNAMICS, observer: str = "none"
                      ) -> EnvPolicyResult:
     """Learn models of an environment from random actions and compute a policy on them.
 
@@ -330,7 +335,8 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
     seed : int, default=0
         Seeds the resets, the random actions, the planner and the default regressor.
     planner : {"auto", "value-iteration", "mppi", "ilqr"} or PlannerSettings, default="auto"
-        ``"auto"``: value iteration up to two states, MPPI beyond.
+        ``"auto"``: the registered task's planner, else value iteration up to two states,
+        MPPI beyond.
     grid_points : int or sequence of int, default=41
         Value iteration: grid points per state dimension.
     n_actions : int, default=11
@@ -356,6 +362,10 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
     dynamics : {"auto", "discrete", "continuous"}, default="auto"
         The form of the state model (:data:`symid.mbrl.DYNAMICS`); ``"auto"`` fits both
         and keeps the one that predicts the log's next states better.
+    observer : {"none", "ekf"}, default="none"
+        What the planner acts on (:data:`symid.mbrl.OBSERVERS`): the observed state, or
+        the estimate of an extended Kalman filter on the learned models (for noisy
+        observations).
 
     Returns
     -------
@@ -383,6 +393,7 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
     if n_samples < 10:
         raise ValueError(f"n_samples must be >= 10 transitions, got {n_samples}")
     check_dynamics(dynamics)                  # an unknown form fails before any work
+    check_observer(observer)
     settings = _settings(planner, grid_points, n_actions, gamma, horizon)
     env = make_env(env)
     check_spaces(env)
@@ -393,6 +404,6 @@ def learn_env_policy(env, n_samples: int = 200, seed: int = 0, planner="auto",
     log = Transitions(random_episodes(env, n_samples, seed), env_period(env))
     collect = time.perf_counter() - t0
     result = fit_and_plan(env, log, settings, regressor, seed, adapter, reward, terminal, stage,
-                          dynamics)
+                          dynamics, observer)
     result.timings["collect"] = collect
     return result

@@ -6,7 +6,8 @@ step by sampling action sequences on the model (:class:`~symid.control.MPPI`, or
 :class:`~symid.control.DiscreteMPPI` for a finite action set); it needs no grid.
 ``"ilqr"`` refines a plan by iterative LQR on the model's exact Jacobians at every step
 (:class:`~symid.control.ILQR`; Box actions and smooth rewards only: it ignores termination).
-``"auto"`` takes value iteration up to :data:`VI_MAX_STATES` states and MPPI beyond.
+``"auto"`` takes a registered task's planner (:attr:`~symid.control.EnvTask.planner`), else
+value iteration up to :data:`VI_MAX_STATES` states and MPPI beyond.
 """
 
 from __future__ import annotations
@@ -22,12 +23,19 @@ from symid.control import (
     EnvActions,
     GreedyPolicy,
     Grid,
+    ModelObserver,
     ObservationAdapter,
+    noise_from_residuals,
     value_iteration,
 )
 from symid.dynamics import Dataset
 
 PLANNERS = ("auto", "value-iteration", "mppi", "ilqr")
+
+OBSERVERS = ("none", "ekf")
+"""What the planner acts on: ``"none"``, the observed state; ``"ekf"``, the estimate of a
+:class:`~symid.control.ModelObserver` on the learned models, its noise levels estimated from
+the log by :func:`~symid.control.noise_from_residuals`."""
 
 VI_MAX_STATES = 2
 """``"auto"`` plans by value iteration up to this many states: a 41-point grid has 1,681
@@ -70,12 +78,16 @@ class PlannerSettings:
     horizon: int | None = None
     n_samples: int = 256
 
-    def resolved(self, n_states: int) -> str:
-        """The planner ``"auto"`` stands for with ``n_states`` states."""
+    def resolved(self, n_states: int, preferred: str | None = None) -> str:
+        """The planner ``"auto"`` stands for with ``n_states`` states: ``preferred`` (a
+        registered task's) if given, else value iteration up to :data:`VI_MAX_STATES`
+        states and MPPI beyond."""
         if self.kind not in PLANNERS:
             raise ValueError(f"planner must be one of {list(PLANNERS)}, got {self.kind!r}")
         if self.kind != "auto":
             return self.kind
+        if preferred is not None:
+            return preferred
         return "value-iteration" if n_states <= VI_MAX_STATES else "mppi"
 
 
@@ -172,6 +184,22 @@ def build_planner(kind: str, settings: PlannerSettings, transition, objective, t
                 terminal=terminal, random_state=seed), None
 
 
+def check_observer(observer: str) -> str:
+    """``observer`` if it is one of :data:`OBSERVERS`, else a ValueError naming them."""
+    if observer not in OBSERVERS:
+        raise ValueError(f"observer must be one of {list(OBSERVERS)}, got {observer!r}")
+    return observer
+
+
+def build_observer(observer: str, model, data: Dataset):
+    """The observer ``observer`` names for ``model`` fitted to ``data`` (``None`` for
+    ``"none"``)."""
+    if check_observer(observer) == "none":
+        return None
+    noise = noise_from_residuals(model, data)
+    return ModelObserver(model.predict_step, noise.measurement_std, noise.process_std)
+
+
 class EnvPolicy:
     """A state policy applied to raw observations of an env.
 
@@ -190,24 +218,48 @@ class EnvPolicy:
     actions : EnvActions
         The env's actions (maps a model action to an env action).
     observation_shape : tuple of int
+    observer : callable, optional
+        ``observer(state, previous_action) -> estimate`` with ``reset()`` (a
+        :class:`~symid.control.ModelObserver`): the planner acts on its estimate of the
+        state instead of the observed one.  Stacked observations bypass it (each row is
+        planned for as it is).
     """
 
     def __init__(self, planner, adapter: ObservationAdapter, actions: EnvActions,
-                 observation_shape):
+                 observation_shape, observer=None):
         self.planner = planner
         self.adapter = adapter
         self.actions = actions
         self.observation_shape = tuple(observation_shape)
+        self.observer = observer
+        self._applied = None
 
     def reset(self) -> None:
-        reset = getattr(self.planner, "reset", None)
-        if reset is not None:
-            reset()
+        for part in (self.planner, self.observer):
+            reset = getattr(part, "reset", None)
+            if reset is not None:
+                reset()
+        self._applied = None
+
+    def state(self, obs) -> np.ndarray:
+        """The state the planner acts on for one observation: the adapter's, filtered by
+        the observer if there is one."""
+        state = self.adapter(np.asarray(obs, dtype=float).reshape(-1))
+        if self.observer is not None:
+            state = np.asarray(self.observer(state, self._applied), dtype=float)
+        return state
+
+    def applied(self, action) -> None:
+        """Tell the observer the model action actually applied (the planner's, or one
+        perturbed for exploration) since the last observation."""
+        self._applied = np.asarray(action, dtype=float).reshape(-1).copy()
 
     def model_action(self, obs) -> np.ndarray:
-        """The planner's action for one observation, shape ``(n_inputs,)``."""
-        state = self.adapter(np.asarray(obs, dtype=float).reshape(-1))
-        return np.asarray(self.planner(state[None, :]), dtype=float).reshape(-1)
+        """The planner's action for one observation, shape ``(n_inputs,)`` (recorded as
+        applied; :meth:`applied` overrides it)."""
+        u = np.asarray(self.planner(self.state(obs)[None, :]), dtype=float).reshape(-1)
+        self.applied(u)
+        return u
 
     def __call__(self, obs):
         obs = np.asarray(obs, dtype=float)

@@ -140,3 +140,14 @@ def test_constant_and_unit_norm_but_unrelated_columns_are_not_angles():
     x = np.linspace(0.1, 0.9, 30)
     assert recognised_angles(np.column_stack([x, x])) == []
     assert recognised_angles(np.empty((0, 3))) == []
+
+
+def test_a_registered_planner_is_what_auto_takes_and_is_a_known_one():
+    from symid.mbrl import PLANNERS, PlannerSettings
+
+    for task in ENV_TASKS.values():
+        assert task.planner is None or task.planner in set(PLANNERS) - {"auto"}
+    auto = PlannerSettings("auto")
+    assert auto.resolved(6, "ilqr") == "ilqr"
+    assert auto.resolved(6) == "mppi" and auto.resolved(2) == "value-iteration"
+    assert PlannerSettings("mppi").resolved(6, "ilqr") == "mppi"      # the user's choice wins
