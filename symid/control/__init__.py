@@ -38,7 +38,12 @@ from symid.control._gym_tasks import ENV_TASKS, SWING_UP_ID, EnvTask, env_task
 from symid.control._ilqr import ILQR
 from symid.control._mppi import MPPI, DiscreteMPPI
 from symid.control._narx import NARXLags, NARXTask, narx_transition
-from symid.control._observer import ModelObserver, NoiseEstimate, noise_from_residuals
+from symid.control._observer import (
+    ModelObserver,
+    NoiseEstimate,
+    noise_from_residuals,
+    smooth_states,
+)
 from symid.control._rollout import Rollout, env_rollout, rollout
 from symid.control._tasks import Task, pendulum_swing_up, upright_for
 from symid.control._value_iteration import GreedyPolicy, ValueIterationResult, value_iteration
@@ -50,7 +55,7 @@ __all__ = [
     "ObservationAdapter", "Rollout", "Task",
     "ValueIterationResult", "action_sampler", "angle_adapter", "check_spaces", "env_actions",
     "env_name", "env_rollout", "env_task", "evaluate_env_policy", "make_env", "narx_transition",
-    "noise_from_residuals",
+    "noise_from_residuals", "smooth_states",
     "observation_adapter", "pendulum_swing_up", "recognised_angles", "rollout", "upright_for",
     "value_iteration", "warn_constant_reward", "warn_few_terminations", "warn_inputs_ignored",
     "warn_worse_than_random", "worse_than_random",

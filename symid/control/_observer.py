@@ -186,3 +186,76 @@ class ModelObserver:
         P = (np.eye(n) - K) @ P
         self.P = 0.5 * (P + P.T)
         return self.x.copy()
+
+
+def smooth_states(model, data, noise: NoiseEstimate):
+    """The log's states smoothed by the model: an extended Kalman filter forward and a
+    Rauch-Tung-Striebel pass backward over each sequence (the model linearised at the
+    observed states, one Jacobian call per sequence).
+
+    Fitting a model to noisy states attenuates it (errors in the regressors pull the
+    coefficients towards zero); refitting on the smoothed states removes most of that.
+
+    Parameters
+    ----------
+    model : fitted state-space model
+        With ``predict_step`` and ``jacobian``.
+    data : Dataset
+    noise : NoiseEstimate
+        E.g. :func:`noise_from_residuals` of ``model`` on ``data``.
+
+    Returns
+    -------
+    Dataset
+        ``data`` with every state column replaced by its smoothed value (angles wrapped).
+    """
+    from symid.data import Dataset
+
+    states, inputs = list(data.states), list(data.inputs)
+    angles = np.array([s in set(data.angles) for s in states], dtype=bool)
+    R = np.diag(_variances(noise.measurement_std, len(states), "measurement_std"))
+    Q = np.diag(_variances(noise.process_std, len(states), "process_std"))
+    smoothed = []
+    for Z, V in zip(data.arrays(states), data.arrays(inputs), strict=True):
+        try:
+            smoothed.append(_rts(model, Z, V, R, Q, angles))
+        except np.linalg.LinAlgError:
+            smoothed.append(Z.copy())           # a singular covariance: keep the log
+    frame = data.to_frame()
+    frame[states] = np.concatenate(smoothed)
+    return Dataset(frame, states=states, inputs=inputs, outputs=data.outputs, Ts=data.Ts,
+                   angles=data.angles, time="t", sequence="sequence")
+
+
+def _rts(model, Z, V, R, Q, angles) -> np.ndarray:
+    """Smoothed states of one sequence ``Z`` (observed) under inputs ``V``."""
+    n, d = Z.shape
+    if n < 2:
+        return Z.copy()
+
+    def wrap(v):
+        v = np.array(v, dtype=float)
+        v[..., angles] = wrap_angle(v[..., angles])
+        return v
+
+    xf, Pf = np.empty((n, d)), np.empty((n, d, d))
+    xp, Pp, F = np.empty((n, d)), np.empty((n, d, d)), np.empty((n, d, d))
+    xf[0], Pf[0] = Z[0], R
+    with np.errstate(all="ignore"):
+        # linearised at the observed states, all rows in one call (the filtered state is
+        # within the noise of them); the predictions are made from the filtered states
+        F[1:] = np.asarray(model.jacobian(Z[:-1], V[:-1])[0], dtype=float).reshape(n - 1, d, d)
+        for k in range(1, n):
+            xp[k] = np.asarray(model.predict_step(xf[k - 1][None], V[k - 1][None]),
+                               dtype=float).reshape(-1)
+            Pp[k] = F[k] @ Pf[k - 1] @ F[k].T + Q
+            K = np.linalg.solve((Pp[k] + R).T, Pp[k].T).T
+            xf[k] = wrap(xp[k] + K @ wrap(Z[k] - xp[k]))
+            Pf[k] = (np.eye(d) - K) @ Pp[k]
+        xs = xf.copy()
+        for k in range(n - 2, -1, -1):
+            C = np.linalg.solve(Pp[k + 1].T, (Pf[k] @ F[k + 1].T).T).T
+            xs[k] = wrap(xf[k] + C @ wrap(xs[k + 1] - xp[k + 1]))
+    if not np.all(np.isfinite(xs)):
+        return Z.copy()                     # the model left the finite numbers: keep the log
+    return xs

@@ -11,6 +11,7 @@ from symid.mbrl._dynamics import (
     DYNAMICS,
     PREFER_MARGIN,
     dynamic_model,
+    fit_denoised,
     fit_dynamics,
     form_score,
 )
@@ -38,7 +39,7 @@ __all__ = [
     "OnlineResult", "PlannerSettings", "RewardFunction", "StateBounds", "TerminationModel",
     "Transitions",
     "cart_pole_swing_up", "collect_transitions", "default_regressor", "dynamic_model",
-    "fit_and_plan", "fit_dynamics", "fit_reward", "form_score", "learn_env_policy",
+    "fit_and_plan", "fit_denoised", "fit_dynamics", "fit_reward", "form_score", "learn_env_policy",
     "learn_episodic", "plot_learning_curve", "random_episodes", "register_envs",
     "reward_expression", "run_episode",
 ]

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
+from symid.control import noise_from_residuals, smooth_states
 from symid.dynamics import StateSpaceModel, wrap_angle
 
 DYNAMICS = {
@@ -114,3 +115,44 @@ def fit_dynamics(dynamics: str, regressor, seed: int, data):
         if scores[form] < PREFER_MARGIN * scores[best]:
             best = form
     return fitted[best], best, scores
+
+
+NOISY_SHARE = 0.2
+""":func:`fit_denoised` refits on smoothed states when, for some state, the estimated
+measurement variance is more than this share of the measurement and process variances
+together.  On a clean log the estimate is sampling noise of about ``1 / sqrt(n)`` of the
+residual variance (0.03-0.07 from 200-1,000 transitions)."""
+
+
+def fit_denoised(dynamics: str, regressor, seed: int, data, fitted):
+    """Refit on the log's states smoothed by the first fit, when the log is noisy.
+
+    Noise on the logged states is noise in the regressors: least squares then attenuates
+    the models (on ``InvertedPendulum-v5`` observed with noise of 0.01, ``x_next = 0.92 x``
+    where the env has ``x_next = x + Ts x_dot``).  The first fit's residuals tell the
+    noise levels (:func:`~symid.control.noise_from_residuals`); when they are material
+    (:data:`NOISY_SHARE`), the states are smoothed by the first model
+    (:func:`~symid.control.smooth_states`) and the models fitted again on them.
+
+    Parameters
+    ----------
+    dynamics, regressor, seed, data
+        As for :func:`fit_dynamics`.
+    fitted : tuple
+        What :func:`fit_dynamics` returned on ``data``.
+
+    Returns
+    -------
+    model, form, scores
+        As for :func:`fit_dynamics` (the refit's, or ``fitted``'s on a clean log).
+    noise : NoiseEstimate
+        The noise of the raw log under the returned model.
+    """
+    model, form, scores = fitted
+    noise = noise_from_residuals(model, data)
+    r, q = noise.measurement_std ** 2, noise.process_std ** 2
+    if not np.any(r > NOISY_SHARE * (r + q)):
+        return model, form, scores, noise
+    model, form, scores = fit_dynamics(dynamics, regressor, seed,
+                                       smooth_states(model, data, noise))
+    return model, form, scores, noise_from_residuals(model, data)

@@ -48,7 +48,7 @@ from symid.control import (
     warn_inputs_ignored,
 )
 from symid.dynamics import Dataset, StateSpaceModel
-from symid.mbrl._dynamics import DEFAULT_DYNAMICS, check_dynamics, fit_dynamics
+from symid.mbrl._dynamics import DEFAULT_DYNAMICS, check_dynamics, fit_denoised, fit_dynamics
 from symid.mbrl._planning import (
     EnvPolicy,
     PlannerSettings,
@@ -282,6 +282,11 @@ def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, se
     stage(f"learning the models of {', '.join(data.states)}")
     t0 = time.perf_counter()
     model, form, form_scores = fit_dynamics(dynamics, regressor, seed, data)
+    noise = None
+    if check_observer(observer) != "none":
+        stage("estimating the log's noise; refitting on the smoothed log if it is noisy")
+        model, form, form_scores, noise = fit_denoised(
+            dynamics, regressor, seed, data, (model, form, form_scores))
     blind = ignores_inputs(model, data)
     if blind:
         warn_inputs_ignored(env_name(env), log.n_steps, stacklevel=3)
@@ -309,7 +314,7 @@ def fit_and_plan(env, log: Transitions, settings: PlannerSettings, regressor, se
     planner, vi = build_planner(kind, settings, model.predict_step, objective, ends, actions,
                                 grid, horizon, seed)
     policy = EnvPolicy(planner, adapter, actions, env.observation_space.shape,
-                       build_observer(observer, model, data))
+                       build_observer(observer, model, noise))
     timings = {"model": t1 - t0, "reward": t2 - t1, "planning": time.perf_counter() - t2}
     return EnvPolicyResult(env_name(env), policy, model, objective, kind, data, log.rewards,
                            timings, log.terminated, vi, ends, ends_source, blind, form,

@@ -25,7 +25,6 @@ from symid.control import (
     Grid,
     ModelObserver,
     ObservationAdapter,
-    noise_from_residuals,
     value_iteration,
 )
 from symid.dynamics import Dataset
@@ -35,7 +34,8 @@ PLANNERS = ("auto", "value-iteration", "mppi", "ilqr")
 OBSERVERS = ("none", "ekf")
 """What the planner acts on: ``"none"``, the observed state; ``"ekf"``, the estimate of a
 :class:`~symid.control.ModelObserver` on the learned models, its noise levels estimated from
-the log by :func:`~symid.control.noise_from_residuals`."""
+the log by :func:`~symid.control.noise_from_residuals` (and the models refitted on the
+smoothed log when it is noisy, :func:`symid.mbrl.fit_denoised`)."""
 
 VI_MAX_STATES = 2
 """``"auto"`` plans by value iteration up to this many states: a 41-point grid has 1,681
@@ -191,12 +191,11 @@ def check_observer(observer: str) -> str:
     return observer
 
 
-def build_observer(observer: str, model, data: Dataset):
-    """The observer ``observer`` names for ``model`` fitted to ``data`` (``None`` for
-    ``"none"``)."""
+def build_observer(observer: str, model, noise):
+    """The observer ``observer`` names on ``model`` with the noise levels ``noise`` (a
+    :class:`~symid.control.NoiseEstimate`; ``None`` for ``"none"``)."""
     if check_observer(observer) == "none":
         return None
-    noise = noise_from_residuals(model, data)
     return ModelObserver(model.predict_step, noise.measurement_std, noise.process_std)
 
 

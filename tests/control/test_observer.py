@@ -175,3 +175,51 @@ def test_the_env_policy_filters_through_its_observer_and_resets_it():
     assert observer.resets == 2
     policy.model_action(np.array([3.0]))
     assert seen[2][1] is None                        # a new episode has no previous action
+
+
+def test_smoothing_is_closer_to_the_states_than_filtering_and_keeps_a_clean_log():
+    from symid.control import NoiseEstimate, smooth_states
+
+    X, Z, U, _ = noisy_log(2000, 0.05, 0.01, seed=2)
+    data = Dataset.from_arrays(Z, U, Ts=0.05, states=["p", "v"])
+    model = Linear()
+    noise = NoiseEstimate(np.full(2, 0.05), np.full(2, 0.01))
+    smoothed = smooth_states(model, data, noise)
+    S = smoothed.arrays(["p", "v"])[0]
+    observer = ModelObserver(model.predict_step, 0.05, 0.01)
+    F = np.array([observer(Z[0])] + [observer(Z[k], U[k - 1]) for k in range(1, len(Z))])
+    rmse = {name: np.sqrt(np.mean((E - X) ** 2)) for name, E in
+            (("raw", Z), ("filtered", F), ("smoothed", S))}
+    assert rmse["smoothed"] < 0.9 * rmse["filtered"] < 0.6 * rmse["raw"]
+    np.testing.assert_array_equal(smoothed.arrays(list(smoothed.inputs))[0], U)
+    clean = smooth_states(model, data, NoiseEstimate(np.zeros(2), np.full(2, 0.01)))
+    np.testing.assert_allclose(clean.arrays(["p", "v"])[0], Z, atol=1e-12)
+
+
+def test_a_refit_on_the_smoothed_log_undoes_the_attenuation():
+    from sklearn.linear_model import LinearRegression
+
+    from symid.mbrl import fit_denoised, fit_dynamics
+
+    X, Z, U, ids = noisy_log(700, 0.05, 0.005, seed=4, sequences=3)
+    data = Dataset.from_arrays(Z, U, Ts=0.05, states=["p", "v"], sequence_ids=ids)
+    first = fit_dynamics("discrete", LinearRegression(), 0, data)
+    model, form, scores, noise = fit_denoised("discrete", LinearRegression(), 0, data, first)
+    assert form == "discrete" and set(scores) == {"discrete"}
+    np.testing.assert_allclose(noise.measurement_std, 0.05, rtol=0.3)
+    x0 = np.zeros((1, 2))
+    A_raw = first[0].jacobian(x0, np.zeros((1, 1)))[0][0]
+    A_new = model.jacobian(x0, np.zeros((1, 1)))[0][0]
+    assert np.abs(A_new - A).max() < 0.5 * np.abs(A_raw - A).max()
+
+
+def test_a_clean_log_is_not_refitted():
+    from sklearn.linear_model import LinearRegression
+
+    from symid.mbrl import fit_denoised, fit_dynamics
+
+    X, _, U, ids = noisy_log(300, 0.0, 0.01, seed=5, sequences=2)
+    data = Dataset.from_arrays(X, U, Ts=0.05, states=["p", "v"], sequence_ids=ids)
+    first = fit_dynamics("discrete", LinearRegression(), 0, data)
+    model, *_ = fit_denoised("discrete", LinearRegression(), 0, data, first)
+    assert model is first[0]
