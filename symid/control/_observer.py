@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symid.dynamics import wrap_angle
+from symid.dynamics import Dataset, wrap_angle
 
 VARIANCE_FLOOR = 1e-12
 """Smallest process variance (relative to the state's variance) the filter is given: a
@@ -209,8 +209,6 @@ def smooth_states(model, data, noise: NoiseEstimate):
     Dataset
         ``data`` with every state column replaced by its smoothed value (angles wrapped).
     """
-    from symid.data import Dataset
-
     states, inputs = list(data.states), list(data.inputs)
     angles = np.array([s in set(data.angles) for s in states], dtype=bool)
     R = np.diag(_variances(noise.measurement_std, len(states), "measurement_std"))
