@@ -168,3 +168,16 @@ def compiled_rollout(model: CompiledModel, x0, U) -> np.ndarray:
                  model.arg0, model.arg1, model.constants, model.roots, model.owner, model.coef,
                  model.intercept, U, X)
     return X
+
+
+def compiled_step(model: CompiledModel, X, U) -> np.ndarray:
+    """One step of the model from every row of ``X`` ``(N, n_states)`` under ``U``
+    ``(N, n_inputs)``: ``(N, n_states)`` (a closed-loop planner's forward pass)."""
+    U = np.ascontiguousarray(np.asarray(U, dtype=float).reshape(1, len(X), -1))
+    out = np.empty((2, len(X), model.n_states))
+    out[0] = np.asarray(X, dtype=float)
+    with np.errstate(all="ignore"):
+        _rollout(model.target, model.method, model.h, model.substeps, model.wrap, model.ops,
+                 model.arg0, model.arg1, model.constants, model.roots, model.owner, model.coef,
+                 model.intercept, U, out)
+    return out[1]

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from symid._utils._random import check_random_state
+from symid.control._compiled_rollout import compile_model, compiled_step
 from symid.control._mppi import _bounds, _positive
 
 STEPS = np.array([1.0, 0.5, 0.25, 0.1, 0.03])
@@ -81,6 +82,9 @@ class ILQR:
         Periodic states (their differences are wrapped); default the model's angles.
     random_state : int, Generator or None
         Seeds the small random initial plan (a symmetric start has no gradient).
+    compiled : bool, default=True
+        Step a symbolic state-space model's ``predict_step`` in compiled code
+        (:mod:`symid.control._compiled_rollout`; ``False``: through ``predict_step``).
 
     Examples
     --------
@@ -96,7 +100,7 @@ class ILQR:
 
     def __init__(self, transition, reward, action_bounds, jacobian=None, horizon: int = 30,
                  iterations: int = 3, regularization: float = 1e-3, angles=None,
-                 random_state=None):
+                 random_state=None, compiled: bool = True):
         if not callable(transition) or not callable(reward):
             raise TypeError("ILQR needs callables transition(X, U) and reward(X, U, X_next)")
         self.transition, self.reward = transition, reward
@@ -105,6 +109,8 @@ class ILQR:
         if jacobian is None and owner is not None and callable(getattr(owner, "jacobian", None)):
             jacobian = owner.jacobian
         self.jacobian = jacobian if jacobian is not None else self._fd_jacobian
+        self.compiled = (compile_model(owner) if compiled and owner is not None and
+                         getattr(transition, "__name__", "") == "predict_step" else None)
         states = list(getattr(owner, "states_", []) or [])
         if angles is None and states:
             angles = [s in set(getattr(owner, "angles_", ())) for s in states]
@@ -122,6 +128,12 @@ class ILQR:
         self.cold = True
 
     # ------------------------------------------------------------------ model pieces
+    def _step(self, X, U) -> np.ndarray:
+        """One model step from every row (compiled for a symbolic model)."""
+        if self.compiled is not None:
+            return compiled_step(self.compiled, X, U)
+        return np.asarray(self.transition(X, U), dtype=float)
+
     def _fd_jacobian(self, X, U):
         n, nx = X.shape
         h = 1e-6 * (1 + np.abs(np.concatenate([X, U], axis=1)))
@@ -130,8 +142,8 @@ class ILQR:
             Z_plus, Z_minus = np.concatenate([X, U], 1), np.concatenate([X, U], 1)
             Z_plus[:, j] += h[:, j]
             Z_minus[:, j] -= h[:, j]
-            diff = _wrap(self.transition(Z_plus[:, :nx], Z_plus[:, nx:])
-                         - self.transition(Z_minus[:, :nx], Z_minus[:, nx:]), self._angles(nx))
+            diff = _wrap(self._step(Z_plus[:, :nx], Z_plus[:, nx:])
+                         - self._step(Z_minus[:, :nx], Z_minus[:, nx:]), self._angles(nx))
             cols.append(diff / (2 * h[:, j:j + 1]))
         J = np.stack(cols, axis=2)
         return J[:, :, :nx], J[:, :, nx:]
@@ -145,7 +157,7 @@ class ILQR:
         X = np.empty((P, self.horizon + 1, x0.size))
         X[:, 0] = x0
         for k in range(self.horizon):
-            X[:, k + 1] = self.transition(X[:, k], U[:, k])
+            X[:, k + 1] = self._step(X[:, k], U[:, k])
         return X
 
     def _returns(self, X, U) -> np.ndarray:
@@ -224,7 +236,7 @@ class ILQR:
             dx = _wrap(Xn[:, k] - X[k], angles)
             Un[:, k] = np.clip(U[k] + STEPS[:, None] * kff[k] + dx @ K[k].T, self.low,
                                self.high)
-            Xn[:, k + 1] = self.transition(Xn[:, k], Un[:, k])
+            Xn[:, k + 1] = self._step(Xn[:, k], Un[:, k])
         return Xn, Un
 
     def improve(self, x0) -> float:

@@ -75,3 +75,17 @@ def test_mppi_plans_the_same_compiled_or_not(robot_data):
         assert (mpc.compiled is not None) == compiled
         plans.append(np.vstack([mpc(np.array([0.5, -0.3, 0.2])) for _ in range(5)]))
     np.testing.assert_allclose(plans[0], plans[1], rtol=1e-8, atol=1e-10)
+
+
+def test_ilqr_plans_the_same_compiled_or_not(robot_data):
+    from symid.control import ILQR
+
+    model = StateSpaceModel(tiny(), target="derivative", integrator="rk4").fit(robot_data)
+    reward = lambda X, U, Xn: -np.sum(Xn[:, :2] ** 2, axis=1) - 0.1 * np.sum(U ** 2, axis=1)  # noqa: E731
+    plans = []
+    for compiled in (True, False):
+        mpc = ILQR(model.predict_step, reward, [(-1.0, 1.0)] * 2, horizon=8, random_state=4,
+                   compiled=compiled)
+        assert (mpc.compiled is not None) == compiled
+        plans.append(np.vstack([mpc(np.array([0.5, -0.3, 0.2])) for _ in range(3)]))
+    np.testing.assert_allclose(plans[0], plans[1], rtol=1e-6, atol=1e-8)
