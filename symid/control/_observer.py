@@ -33,6 +33,11 @@ import numpy as np
 
 from symid.dynamics import Dataset, wrap_angle
 
+SMOOTHED_WITHIN = 6.0
+"""A sequence whose smoothed states leave the observations by more than this many
+measurement standard deviations anywhere is kept as logged (the smoother followed a wrong
+model away from the data; a Gaussian error exceeds six deviations once in 500 million)."""
+
 VARIANCE_FLOOR = 1e-12
 """Smallest process variance (relative to the state's variance) the filter is given: a
 model is never taken as exact."""
@@ -207,7 +212,9 @@ def smooth_states(model, data, noise: NoiseEstimate):
     Returns
     -------
     Dataset
-        ``data`` with every state column replaced by its smoothed value (angles wrapped).
+        ``data`` with every state column replaced by its smoothed value (angles wrapped);
+        a sequence the smoother moved off the observations by more than
+        :data:`SMOOTHED_WITHIN` measurement deviations is kept as logged.
     """
     states, inputs = list(data.states), list(data.inputs)
     angles = np.array([s in set(data.angles) for s in states], dtype=bool)
@@ -254,6 +261,8 @@ def _rts(model, Z, V, R, Q, angles) -> np.ndarray:
         for k in range(n - 2, -1, -1):
             C = np.linalg.solve(Pp[k + 1].T, (Pf[k] @ F[k + 1].T).T).T
             xs[k] = wrap(xf[k] + C @ wrap(xs[k + 1] - xp[k + 1]))
-    if not np.all(np.isfinite(xs)):
-        return Z.copy()                     # the model left the finite numbers: keep the log
+    gap = wrap(xs - Z)
+    bound = SMOOTHED_WITHIN * np.sqrt(np.diag(R)) + 1e-12 * (1.0 + np.abs(Z).max(axis=0))
+    if not (np.all(np.isfinite(xs)) and np.all(np.abs(gap) <= bound)):
+        return Z.copy()            # the model drove the estimate off the log: keep the log
     return xs

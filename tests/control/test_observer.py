@@ -223,3 +223,19 @@ def test_a_clean_log_is_not_refitted():
     first = fit_dynamics("discrete", LinearRegression(), 0, data)
     model, *_ = fit_denoised("discrete", LinearRegression(), 0, data, first)
     assert model is first[0]
+
+
+def test_a_sequence_the_smoother_drives_off_the_log_is_kept_as_logged():
+    from symid.control import NoiseEstimate, smooth_states
+
+    class Wrong(Linear):                       # an unstable model that disagrees with the log
+        def predict_step(self, X, U):
+            return 3.0 * np.asarray(X) + 1.0
+
+        def jacobian(self, X, U):
+            return np.broadcast_to(3.0 * np.eye(2), (len(X), 2, 2)), np.zeros((len(X), 2, 1))
+
+    _, Z, U, _ = noisy_log(200, 0.05, 0.01, seed=6)
+    data = Dataset.from_arrays(Z, U, Ts=0.05, states=["p", "v"])
+    smoothed = smooth_states(Wrong(), data, NoiseEstimate(np.full(2, 0.05), np.full(2, 1e-4)))
+    np.testing.assert_array_equal(smoothed.arrays(["p", "v"])[0], Z)

@@ -132,6 +132,22 @@ def test_stepwise_subsets_hold_the_fixed_columns(seed, k):
     assert len(set(subsets)) == len(subsets)
 
 
+@pytest.mark.parametrize("big", [np.inf, 1e200])
+def test_stepwise_subsets_survive_a_column_that_overflows(big):
+    # a feature that overflowed (seen on a smoothed control log: the Gram matrix was NaN,
+    # and the least squares raised "SVD did not converge")
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal(40)
+    cols = np.column_stack([x, np.where(x > 0, big, 1.0), x ** 2])
+    y = 2 * x + x ** 2
+    subsets = _front.stepwise_subsets(cols, y, set())
+    assert (0, 2) in subsets and (0, 1, 2) in subsets
+    gram = _front._Gram(cols, y)
+    assert gram.rss([0, 2]) < 1e-9
+    if not np.isfinite(big):
+        assert gram.rss([1]) == np.inf and gram.rss([0, 1]) == np.inf
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.integers(2, 8))
 def test_choice_is_within_the_band_and_no_smaller_one_is(seed, n_models):

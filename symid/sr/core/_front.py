@@ -169,19 +169,26 @@ class _Gram:
     (fast enough for the stepwise paths; the subsets are then scored by an SVD fit)."""
 
     def __init__(self, columns, y):
-        centred = columns - columns.mean(axis=0)
-        scale = np.sqrt(np.mean(centred**2, axis=0))
-        scale[~(scale > 0)] = 1.0
-        z = centred / scale
-        yc = y - y.mean()
-        self.G, self.c, self.total = z.T @ z, z.T @ yc, float(yc @ yc)
+        with np.errstate(over="ignore", invalid="ignore"):
+            centred = columns - columns.mean(axis=0)
+            scale = np.sqrt(np.mean(centred**2, axis=0))
+            scale[~(scale > 0)] = 1.0
+            z = centred / scale
+            yc = y - y.mean()
+            self.G, self.c, self.total = z.T @ z, z.T @ yc, float(yc @ yc)
 
     def rss(self, subset) -> float:
         if not subset:
             return self.total
         idx = np.asarray(subset)
-        coef = np.linalg.lstsq(self.G[np.ix_(idx, idx)], self.c[idx], rcond=1e-12)[0]
-        return self.total - float(self.c[idx] @ coef)
+        G, c = self.G[np.ix_(idx, idx)], self.c[idx]
+        if not (np.all(np.isfinite(G)) and np.all(np.isfinite(c))):
+            return np.inf          # a column too large to standardise (its square overflows)
+        try:
+            coef = np.linalg.lstsq(G, c, rcond=1e-12)[0]
+        except np.linalg.LinAlgError:
+            return np.inf
+        return self.total - float(c @ coef)
 
 
 def stepwise_subsets(columns, y, fixed, backward: bool = True) -> list[tuple[int, ...]]:
