@@ -5,10 +5,12 @@ Run from the repository root::
     python benchmarks/control_gym.py                          # every task, 5 seeds
     python benchmarks/control_gym.py --tasks CartPole-v1 --seeds 2
     python benchmarks/control_gym.py --out runs.jsonl         # resumable: done runs are kept
+    python benchmarks/control_gym.py --tasks InvertedPendulum-v5 --noise 0.01 --observer ekf
 
 Per task and seed, :func:`symid.mbrl.learn_episodic` with symid's defaults (SNGP models in
 the form that predicts the log better, discrete or continuous,
-the registered reward and termination, the planner chosen from the state dimension):
+the registered reward and termination, the registered planner or the one the state
+dimension gives):
 ``n_random`` random steps, then fit, evaluate (not counted), and one training episode with
 exploration, until the evaluation return reaches the task's solved score or the training
 budget is spent.  Printed per task: the runs solved, the median training steps to the
@@ -65,16 +67,31 @@ ANCHORS = {
 }
 
 
-def run_one(env_id: str, seed: int) -> dict:
+def noisy(env_id: str, std: float, seed: int):
+    """The env with Gaussian noise of standard deviation ``std`` added to every observed
+    component (gymnasium's ``TransformObservation``; the noise seeded by ``seed``)."""
+    env = make_env(env_id)
+    if std <= 0:
+        return env
+    from gymnasium.wrappers import TransformObservation
+
+    rng = np.random.default_rng(10_000 + seed)
+    return TransformObservation(
+        env, lambda obs: obs + std * rng.standard_normal(np.shape(obs)), env.observation_space)
+
+
+def run_one(env_id: str, seed: int, noise: float = 0.0, observer: str = "none") -> dict:
     """One episodic run: its curve, steps to solve, final return, times."""
     budget, n_random, episode_steps, eval_episodes = TASKS[env_id]
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ControlWarning)
-        result = learn_episodic(env_id, max_steps=budget, n_random=n_random, seed=seed,
-                                episode_steps=episode_steps, eval_episodes=eval_episodes)
+        result = learn_episodic(noisy(env_id, noise, seed), max_steps=budget,
+                                n_random=n_random, seed=seed, episode_steps=episode_steps,
+                                eval_episodes=eval_episodes, observer=observer)
     env = make_env(env_id)
-    return {"env": env_id, "seed": seed, "planner": result.final.planner,
+    return {"env": env_id, "seed": seed, "noise": noise, "observer": observer,
+            "planner": result.final.planner,
             "steps_to_solve": result.steps_to_solve, "final_return": result.final_return,
             "curve": [[p.steps, p.mean] for p in result.curve],
             "forms": [p.dynamics for p in result.curve],
@@ -105,20 +122,27 @@ def _median_steps(runs: list[dict], budget: int) -> str:
     return f"{med:.0f}" if np.isfinite(med) else f"> {budget}"
 
 
+def _setting(run: dict) -> tuple:
+    """What a run was measured under: env, observation noise, observer."""
+    return run["env"], run.get("noise", 0.0), run.get("observer", "none")
+
+
 def _table(runs: list[dict]) -> Table:
     table = Table(title="Episodic model-based control (median over seeds)")
-    for col in ("task", "planner", "model form (last fit)", "solved", "steps to solve",
-                "final return", "target",
+    for col in ("task", "obs noise", "observer", "planner", "model form (last fit)", "solved",
+                "steps to solve", "final return", "target",
                 "wall s", "plan ms/step (max)", "period ms", "anchor"):
         table.add_column(col)
-    for env_id in TASKS:
-        mine = [r for r in runs if r["env"] == env_id]
-        if not mine:
-            continue
+    settings = sorted({_setting(r) for r in runs}, key=lambda k: (list(TASKS).index(k[0]),
+                                                                  k[1], k[2]))
+    for key in settings:
+        env_id = key[0]
+        mine = [r for r in runs if _setting(r) == key]
         solved = sum(r["steps_to_solve"] is not None for r in mine)
         forms = [r.get("forms", ["discrete"])[-1] for r in mine]
         form = ", ".join(f"{f} {forms.count(f)}/{len(forms)}" for f in sorted(set(forms)))
-        table.add_row(env_id, mine[0]["planner"], form, f"{solved}/{len(mine)}",
+        table.add_row(env_id, f"{key[1]:g}", key[2], mine[0]["planner"], form,
+                      f"{solved}/{len(mine)}",
                       _median_steps(mine, TASKS[env_id][0]),
                       f"{np.median([r['final_return'] for r in mine]):.1f}", TARGETS[env_id],
                       f"{np.median([r['seconds'] for r in mine]):.0f}",
@@ -134,17 +158,21 @@ def main(argv=None) -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--out", type=Path, default=None,
                         help="JSON-lines file of runs; runs already in it are not repeated")
+    parser.add_argument("--noise", type=float, default=0.0,
+                        help="standard deviation of Gaussian noise on every observed component")
+    parser.add_argument("--observer", default="none", choices=["none", "ekf"],
+                        help="what the planner acts on (symid.mbrl.OBSERVERS)")
     args = parser.parse_args(argv)
-    console = Console(width=200)   # the table is wide: no squeeze in a log file
+    console = Console(width=220)   # the table is wide: no squeeze in a log file
     runs = _load(args.out)
-    done = {(r["env"], r["seed"]) for r in runs}
+    done = {(*_setting(r), r["seed"]) for r in runs}
     for env_id in args.tasks:
         if env_task(env_id) is None:
             raise SystemExit(f"{env_id} is not a registered task")
         for seed in range(args.seeds):
-            if (env_id, seed) in done:
+            if (env_id, args.noise, args.observer, seed) in done:
                 continue
-            run = run_one(env_id, seed)
+            run = run_one(env_id, seed, args.noise, args.observer)
             runs.append(run)
             if args.out is not None:
                 with args.out.open("a") as fh:
@@ -154,6 +182,8 @@ def main(argv=None) -> None:
                           f"{run['plan_ms']:.1f} ms/step")
     console.print(_table([r for r in runs if r["env"] in args.tasks
                           and r["seed"] < args.seeds]))
+    # the table shows every (noise, observer) setting in the file, e.g. the clean runs
+    # beside the noisy ones
 
 
 if __name__ == "__main__":
