@@ -20,9 +20,12 @@ manner of Odelson, Rajamani and Rawlings, 2006, kept to the diagonal).  Model er
 persist from step to step make ``C1`` less negative: the estimate of ``R`` then errs low,
 and the filter trusts the observations more (with ``R = 0`` it passes them through).
 
-Written here: the estimation layer's :class:`~symid.estimation.ExtendedKalmanFilter` is the
-continuous-discrete filter of the free-flight study (a vector field and partial
-measurements over a whole record), not a one-step filter inside a control loop.
+Written here: the filter is a few lines of linear algebra around the model's own
+``predict_step`` and exact ``jacobian``; filterpy, the usual Python package for it, has
+had no release since 2018.  The estimation layer's
+:class:`~symid.estimation.ExtendedKalmanFilter` is the continuous-discrete filter of the
+free-flight study (a vector field and partial measurements over a whole record), not a
+one-step filter inside a control loop.
 """
 
 from __future__ import annotations

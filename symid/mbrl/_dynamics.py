@@ -124,15 +124,25 @@ together.  On a clean log the estimate is sampling noise of about ``1 / sqrt(n)`
 residual variance (0.03-0.07 from 200-1,000 transitions)."""
 
 
+DENOISE_ROUNDS = 3
+""":func:`fit_denoised`'s rounds of smoothing the raw log by the latest models and refitting
+them.  On 400 random steps of ``InvertedPendulum-v5`` observed with noise of 0.01 the
+diagonal of the models' state Jacobian at the origin went from (0.91, 0.87, 0.99, 0.94)
+through (0.95, 0.92), (0.97, 0.96) to (0.98, 1.02, 0.98, 0.94) in three rounds (a clean
+log's fit: 1.00, 1.02, 1.00, 0.94), and the clean env's return under them from 38 to 211."""
+
+
 def fit_denoised(dynamics: str, regressor, seed: int, data, fitted):
-    """Refit on the log's states smoothed by the first fit, when the log is noisy.
+    """Refit on the log's states smoothed by the models, while the log looks noisy.
 
     Noise on the logged states is noise in the regressors: least squares then attenuates
-    the models (on ``InvertedPendulum-v5`` observed with noise of 0.01, ``x_next = 0.92 x``
-    where the env has ``x_next = x + Ts x_dot``).  The first fit's residuals tell the
-    noise levels (:func:`~symid.control.noise_from_residuals`); when they are material
-    (:data:`NOISY_SHARE`), the states are smoothed by the first model
-    (:func:`~symid.control.smooth_states`) and the models fitted again on them.
+    the models (on ``InvertedPendulum-v5`` observed with noise of 0.01, ``x_next = 0.91 x``
+    where the env has ``x_next = x + Ts x_dot``).  The fit's residuals tell the noise
+    levels (:func:`~symid.control.noise_from_residuals`); while they are material
+    (:data:`NOISY_SHARE`), the raw log is smoothed by the latest models
+    (:func:`~symid.control.smooth_states`) and the models fitted again on it, at most
+    :data:`DENOISE_ROUNDS` times (each round a fit more; an EM-like iteration, each
+    smoothing by less attenuated models).
 
     Parameters
     ----------
@@ -144,15 +154,17 @@ def fit_denoised(dynamics: str, regressor, seed: int, data, fitted):
     Returns
     -------
     model, form, scores
-        As for :func:`fit_dynamics` (the refit's, or ``fitted``'s on a clean log).
+        As for :func:`fit_dynamics` (the last refit's, or ``fitted``'s on a clean log).
     noise : NoiseEstimate
         The noise of the raw log under the returned model.
     """
     model, form, scores = fitted
     noise = noise_from_residuals(model, data)
-    r, q = noise.measurement_std ** 2, noise.process_std ** 2
-    if not np.any(r > NOISY_SHARE * (r + q)):
-        return model, form, scores, noise
-    model, form, scores = fit_dynamics(dynamics, regressor, seed,
-                                       smooth_states(model, data, noise))
-    return model, form, scores, noise_from_residuals(model, data)
+    for _ in range(DENOISE_ROUNDS):
+        r, q = noise.measurement_std ** 2, noise.process_std ** 2
+        if not np.any(r > NOISY_SHARE * (r + q)):
+            break
+        model, form, scores = fit_dynamics(dynamics, regressor, seed,
+                                           smooth_states(model, data, noise))
+        noise = noise_from_residuals(model, data)
+    return model, form, scores, noise

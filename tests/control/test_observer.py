@@ -239,3 +239,18 @@ def test_a_sequence_the_smoother_drives_off_the_log_is_kept_as_logged():
     data = Dataset.from_arrays(Z, U, Ts=0.05, states=["p", "v"])
     smoothed = smooth_states(Wrong(), data, NoiseEstimate(np.full(2, 0.05), np.full(2, 1e-4)))
     np.testing.assert_array_equal(smoothed.arrays(["p", "v"])[0], Z)
+
+
+def test_the_refit_rounds_stop_at_their_limit(monkeypatch):
+    from sklearn.linear_model import LinearRegression
+
+    import symid.mbrl._dynamics as forms
+
+    _, Z, U, ids = noisy_log(500, 0.05, 0.005, seed=7, sequences=2)
+    data = Dataset.from_arrays(Z, U, Ts=0.05, states=["p", "v"], sequence_ids=ids)
+    first = forms.fit_dynamics("discrete", LinearRegression(), 0, data)
+    calls = []
+    fit = forms.fit_dynamics
+    monkeypatch.setattr(forms, "fit_dynamics", lambda *a: calls.append(1) or fit(*a))
+    forms.fit_denoised("discrete", LinearRegression(), 0, data, first)
+    assert 1 <= len(calls) <= forms.DENOISE_ROUNDS
