@@ -156,6 +156,8 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--tasks", nargs="*", default=list(TASKS), choices=list(TASKS))
     parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--first-seed", type=int, default=0,
+                        help="seeds first-seed .. first-seed + seeds - 1 (to split a run)")
     parser.add_argument("--out", type=Path, default=None,
                         help="JSON-lines file of runs; runs already in it are not repeated")
     parser.add_argument("--noise", type=float, default=0.0,
@@ -169,7 +171,7 @@ def main(argv=None) -> None:
     for env_id in args.tasks:
         if env_task(env_id) is None:
             raise SystemExit(f"{env_id} is not a registered task")
-        for seed in range(args.seeds):
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             if (env_id, args.noise, args.observer, seed) in done:
                 continue
             run = run_one(env_id, seed, args.noise, args.observer)
@@ -181,7 +183,7 @@ def main(argv=None) -> None:
                           f"{run['final_return']:.1f}, {run['seconds']:.0f} s, planning "
                           f"{run['plan_ms']:.1f} ms/step")
     console.print(_table([r for r in runs if r["env"] in args.tasks
-                          and r["seed"] < args.seeds]))
+                          and r["seed"] < args.first_seed + args.seeds]))
     # the table shows every (noise, observer) setting in the file, e.g. the clean runs
     # beside the noisy ones
 
