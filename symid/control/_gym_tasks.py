@@ -20,7 +20,7 @@ cart near the middle).
 
 ``planner`` is *ours* too: the double pendulum is planned by iLQR (:class:`~symid.control.ILQR`
 on the models' exact Jacobians).  On MuJoCo's own dynamics as the model, MPPI with 256
-samples kept both poles up for only 30-83 steps (returns 270-760), while iLQR balanced
+samples kept both poles up for only 30-75 steps (returns 270-690), while iLQR balanced
 1,000 steps (9,360, the most an episode gives).
 """
 
