@@ -200,6 +200,15 @@ def test_an_observer_filters_noisy_pendulum_observations(monkeypatch):
     assert observer.x is None
 
 
+def test_cli_reports_the_observer_and_its_noise_levels(capsys):
+    code = main(["control", "gym:Pendulum-v1", "--samples", "60", "--quick", "--episodes", "1",
+                 "--grid", "11", "--observer", "ekf"])
+    text = capsys.readouterr().out
+    assert code == 0
+    assert "observer: extended Kalman filter on the models" in text
+    assert "theta " in text.split("observer:")[1] and "(measurement/process)" in text
+
+
 def test_unknown_observer_is_named_before_any_work(capsys):
     with pytest.raises(ValueError, match=r"observer must be one of \['none', 'ekf'\]"):
         learn_env_policy("Pendulum-v1", observer="kalman")
