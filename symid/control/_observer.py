@@ -124,6 +124,14 @@ class ModelObserver:
     angles : sequence of bool, optional
         Periodic states (innovations and estimates wrapped); default the model's angles.
 
+    Attributes
+    ----------
+    x, P : ndarray or None
+        The current estimate and its covariance (``None`` before the first observation).
+    n_resets : int
+        Steps at which the filter restarted from the observation (the model left the
+        finite numbers, or no noise at all left nothing to weigh).
+
     Examples
     --------
     >>> import numpy as np
@@ -153,6 +161,8 @@ class ModelObserver:
         if angles is None and states:
             angles = [s in set(getattr(owner, "angles_", ())) for s in states]
         self.transition, self.jacobian = transition, jacobian
+        for name, value in (("measurement_std", measurement_std), ("process_std", process_std)):
+            _variances(value, np.size(value), name)          # named now, sizes at the call
         self.measurement_std, self.process_std = measurement_std, process_std
         self.angles = None if angles is None else np.asarray(angles, dtype=bool)
         self.n_resets = 0
@@ -184,9 +194,12 @@ class ModelObserver:
             A = np.asarray(self.jacobian(self.x[None], u)[0], dtype=float).reshape(n, n)
             P = A @ self.P @ A.T + Q
             S = P + R
-            K = np.linalg.solve(S.T, P.T).T if np.all(np.isfinite(S)) else None
+            try:
+                K = np.linalg.solve(S.T, P.T).T if np.all(np.isfinite(S)) else None
+            except np.linalg.LinAlgError:       # no noise at all: nothing to weigh
+                K = None
         if K is None or not (np.all(np.isfinite(prior)) and np.all(np.isfinite(K))):
-            self.n_resets += 1                  # the model left the finite numbers
+            self.n_resets += 1
             self.x, self.P = z.copy(), R.copy()
             return self.x.copy()
         x = prior + K @ self._wrap(z - prior)

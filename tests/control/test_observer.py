@@ -120,10 +120,16 @@ def test_a_model_that_blows_up_restarts_from_the_observation():
     (dict(measurement_std=0.1, process_std=np.nan), "process_std must be"),
 ])
 def test_bad_noise_levels_are_named(kwargs, match):
-    observer = ModelObserver(Linear().predict_step, **kwargs)
     with pytest.raises(ValueError, match=match):
+        observer = ModelObserver(Linear().predict_step, **kwargs)
         observer([0.0, 0.0])
         observer([0.0, 0.0], [0.0])
+
+
+def test_no_noise_at_all_passes_the_observations_through():
+    observer = ModelObserver(Linear().predict_step, 0.0, 0.0)
+    observer([1.0, 0.0])
+    np.testing.assert_array_equal(observer([0.5, 0.2], [0.0]), [0.5, 0.2])
 
 
 def test_a_transition_without_jacobian_is_refused():
