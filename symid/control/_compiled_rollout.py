@@ -163,11 +163,16 @@ def compiled_rollout(model: CompiledModel, x0, U) -> np.ndarray:
     horizon, n_rows, _ = U.shape
     X = np.empty((horizon + 1, n_rows, model.n_states))
     X[0] = np.asarray(x0, dtype=float).reshape(1, -1)
+    _run(model, U, X)
+    return X
+
+
+def _run(model: CompiledModel, U: np.ndarray, X: np.ndarray) -> None:
+    """Fill ``X[1:]`` from ``X[0]`` along ``U`` (``(horizon, N, m)``) with the kernel."""
     with np.errstate(all="ignore"):
         _rollout(model.target, model.method, model.h, model.substeps, model.wrap, model.ops,
                  model.arg0, model.arg1, model.constants, model.roots, model.owner, model.coef,
                  model.intercept, U, X)
-    return X
 
 
 def compiled_step(model: CompiledModel, X, U) -> np.ndarray:
@@ -176,8 +181,15 @@ def compiled_step(model: CompiledModel, X, U) -> np.ndarray:
     U = np.ascontiguousarray(np.asarray(U, dtype=float).reshape(1, len(X), -1))
     out = np.empty((2, len(X), model.n_states))
     out[0] = np.asarray(X, dtype=float)
-    with np.errstate(all="ignore"):
-        _rollout(model.target, model.method, model.h, model.substeps, model.wrap, model.ops,
-                 model.arg0, model.arg1, model.constants, model.roots, model.owner, model.coef,
-                 model.intercept, U, out)
+    _run(model, U, out)
     return out[1]
+
+
+def compiled_transition(transition, compiled: bool = True) -> CompiledModel | None:
+    """The :class:`CompiledModel` behind ``transition`` when it is a symbolic state-space
+    model's ``predict_step`` (and ``compiled``), else ``None`` (the planner then calls
+    ``transition``)."""
+    owner = getattr(transition, "__self__", None)
+    if not compiled or owner is None or getattr(transition, "__name__", "") != "predict_step":
+        return None
+    return compile_model(owner)

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from symid._utils._random import check_random_state
-from symid.control._compiled_rollout import compile_model, compiled_step
+from symid.control._compiled_rollout import compiled_step, compiled_transition
 from symid.control._mppi import _bounds, _positive
 
 STEPS = np.array([1.0, 0.5, 0.25, 0.1, 0.03])
@@ -109,8 +109,7 @@ class ILQR:
         if jacobian is None and owner is not None and callable(getattr(owner, "jacobian", None)):
             jacobian = owner.jacobian
         self.jacobian = jacobian if jacobian is not None else self._fd_jacobian
-        self.compiled = (compile_model(owner) if compiled and owner is not None and
-                         getattr(transition, "__name__", "") == "predict_step" else None)
+        self.compiled = compiled_transition(transition, compiled)
         states = list(getattr(owner, "states_", []) or [])
         if angles is None and states:
             angles = [s in set(getattr(owner, "angles_", ())) for s in states]

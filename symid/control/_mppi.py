@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from symid._utils._random import check_random_state
-from symid.control._compiled_rollout import compile_model, compiled_rollout
+from symid.control._compiled_rollout import compiled_rollout, compiled_transition
 
 SPREAD_FLOOR = 1e-12
 """Below this spread of the sampled returns every candidate weighs the same."""
@@ -120,9 +120,7 @@ class MPPI:
             raise ValueError(f"gamma must be in (0, 1], got {gamma!r}")
         self.gamma = float(gamma)
         self.rng = check_random_state(random_state)
-        owner = getattr(transition, "__self__", None)
-        self.compiled = (compile_model(owner) if compiled and owner is not None and
-                         getattr(transition, "__name__", "") == "predict_step" else None)
+        self.compiled = compiled_transition(transition, compiled)
         self.reset()
 
     @property

@@ -46,6 +46,15 @@ VARIANCE_FLOOR = 1e-12
 model is never taken as exact."""
 
 
+def _wrapped(d: np.ndarray, angles) -> np.ndarray:
+    """A copy of ``d`` with its periodic components (``angles``, a mask of the last axis,
+    or ``None``) wrapped to ``[-pi, pi)``."""
+    d = np.array(d, dtype=float)
+    if angles is not None and np.any(angles):
+        d[..., angles] = wrap_angle(d[..., angles])
+    return d
+
+
 def _variances(value, n: int, name: str) -> np.ndarray:
     """Per-state variances from standard deviations (a scalar or one per state)."""
     std = np.asarray(value, dtype=float).reshape(-1)
@@ -164,6 +173,7 @@ class ModelObserver:
         for name, value in (("measurement_std", measurement_std), ("process_std", process_std)):
             _variances(value, np.size(value), name)          # named now, sizes at the call
         self.measurement_std, self.process_std = measurement_std, process_std
+        self._covariances = (None, None, None)
         self.angles = None if angles is None else np.asarray(angles, dtype=bool)
         self.n_resets = 0
         self.reset()
@@ -172,22 +182,23 @@ class ModelObserver:
         """Forget the estimate (the next observation starts a new one)."""
         self.x = self.P = None
 
-    def _wrap(self, d: np.ndarray) -> np.ndarray:
-        if self.angles is not None and self.angles.any():
-            d = d.copy()
-            d[self.angles] = wrap_angle(d[self.angles])
-        return d
+    def _noise(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """The covariances ``R`` and ``Q`` for ``n`` states (checked once per size)."""
+        if self._covariances[0] != n:
+            self._covariances = (n, np.diag(_variances(self.measurement_std, n,
+                                                        "measurement_std")),
+                                 np.diag(_variances(self.process_std, n, "process_std")))
+        return self._covariances[1], self._covariances[2]
 
     def __call__(self, z, u_previous=None) -> np.ndarray:
         """The state estimate after observing ``z`` (shape ``(n_states,)``), given the
         action ``u_previous`` applied since the last call (ignored on the first)."""
         z = np.asarray(z, dtype=float).reshape(-1)
         n = z.size
-        R = np.diag(_variances(self.measurement_std, n, "measurement_std"))
+        R, Q = self._noise(n)
         if self.x is None or u_previous is None:
             self.x, self.P = z.copy(), R.copy()
             return self.x.copy()
-        Q = np.diag(_variances(self.process_std, n, "process_std"))
         u = np.asarray(u_previous, dtype=float).reshape(1, -1)
         with np.errstate(all="ignore"):
             prior = np.asarray(self.transition(self.x[None], u), dtype=float).reshape(-1)
@@ -202,8 +213,7 @@ class ModelObserver:
             self.n_resets += 1
             self.x, self.P = z.copy(), R.copy()
             return self.x.copy()
-        x = prior + K @ self._wrap(z - prior)
-        self.x = self._wrap(x) if self.angles is not None else x
+        self.x = _wrapped(prior + K @ _wrapped(z - prior, self.angles), self.angles)
         P = (np.eye(n) - K) @ P
         self.P = 0.5 * (P + P.T)
         return self.x.copy()
@@ -255,9 +265,7 @@ def _rts(model, Z, V, R, Q, angles) -> np.ndarray:
         return Z.copy()
 
     def wrap(v):
-        v = np.array(v, dtype=float)
-        v[..., angles] = wrap_angle(v[..., angles])
-        return v
+        return _wrapped(v, angles)
 
     xf, Pf = np.empty((n, d)), np.empty((n, d, d))
     xp, Pp, F = np.empty((n, d)), np.empty((n, d, d)), np.empty((n, d, d))
