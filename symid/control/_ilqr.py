@@ -5,7 +5,10 @@ Iterative LQR (Li and Todorov, 2004; Tassa et al., 2012) maximises the return
 linearised along the current plan (``A_k, B_k``), the reward expanded to second order, a
 backward Riccati pass gives feedforward and feedback gains, and a forward pass on the model
 with a line search keeps the first step size that improves the return.  At every control
-step the plan is shifted by one step and a few iterations refine it (warm start).
+step the plan is shifted by one step and a few iterations refine it (warm start); the
+shifted plan is rolled out under the last iteration's feedback gains (``u_k + K_k (x -
+x_k)``), since an open-loop plan of an unstable system diverges from any other start and a
+learned model extrapolates the divergence without bound.
 
 The model's Jacobians are exact for symbolic models
 (:meth:`~symid.dynamics.StateSpaceModel.jacobian`: SymPy derivatives propagated through
@@ -124,6 +127,7 @@ class ILQR:
         """Forget the plan (the next call starts near the middle of the box)."""
         mid, span = (self.low + self.high) / 2, self.high - self.low
         self.plan = mid + 0.01 * span * self.rng.standard_normal((self.horizon, self.low.size))
+        self.nominal = self.gains = None
         self.cold = True
 
     # ------------------------------------------------------------------ model pieces
@@ -238,11 +242,36 @@ class ILQR:
             Xn[:, k + 1] = self._step(Xn[:, k], Un[:, k])
         return Xn, Un
 
+    def _closed_loop(self, x0):
+        """The plan from ``x0`` under the last iteration's feedback gains, or ``None``.
+
+        An open-loop plan of an unstable system diverges from any other start, and a learned
+        model extrapolates the divergence without bound (angles of hundreds of radians,
+        where the reward's derivatives mean nothing); the feedback keeps it near the
+        trajectory it was planned around.
+        """
+        if self.gains is None or len(self.gains) != self.horizon:
+            return None
+        X = np.empty((self.horizon + 1, x0.size))
+        U = np.empty_like(self.plan)
+        X[0] = x0
+        angles = self._angles(x0.size)
+        for k in range(self.horizon):
+            dx = _wrap(X[k] - self.nominal[k], angles)
+            U[k] = np.clip(self.plan[k] + self.gains[k] @ dx, self.low, self.high)
+            X[k + 1] = self._step(X[k:k + 1], U[k:k + 1])[0]
+        return X, U
+
     def improve(self, x0) -> float:
         """One iLQR iteration of the plan from ``x0``; returns the plan's return."""
-        U = self.plan
         with np.errstate(all="ignore"):
-            X = self._rollout(x0, U[None])[0]
+            closed = self._closed_loop(x0)
+            if closed is None:
+                U = self.plan
+                X = self._rollout(x0, U[None])[0]
+            else:
+                X, U = closed
+                self.plan = U
             base = self._returns(X[None], U[None])[0]
             A, B = self.jacobian(X[:-1], U)
             grad, hess = self._reward_derivatives(X, U)
@@ -254,8 +283,9 @@ class ILQR:
             R = self._returns(Xn, Un)
         best = int(np.argmax(R))
         if R[best] > base:
-            self.plan = Un[best]
+            self.plan, self.nominal, self.gains = Un[best], Xn[best], K
             return float(R[best])
+        self.nominal, self.gains = X, K
         return float(base)
 
     def cold_start(self, x0) -> None:
@@ -271,6 +301,7 @@ class ILQR:
             for stage in range(1, COLD_STAGES + 1):
                 self.horizon = max(1, -(-horizon * stage // COLD_STAGES))
                 self.plan = full[:self.horizon].copy()
+                self.nominal = self.gains = None
                 for _ in range(COLD_ITERATIONS):
                     self.improve(x0)
                 full[:self.horizon] = self.plan
@@ -287,4 +318,7 @@ class ILQR:
             self.improve(x0)
         action = self.plan[0].copy()
         self.plan = np.vstack([self.plan[1:], self.plan[-1:]])            # warm start
+        if self.gains is not None:
+            self.nominal = np.vstack([self.nominal[1:], self.nominal[-1:]])
+            self.gains = np.concatenate([self.gains[1:], self.gains[-1:]])
         return action.reshape(1, -1)

@@ -135,6 +135,29 @@ def test_a_cold_start_refines_the_plan_over_growing_horizons():
     assert len(horizons) == 2 * COLD_STAGES * COLD_ITERATIONS + 6
 
 
+def test_a_linear_model_of_a_fast_unstable_system_keeps_it_balanced():
+    """The warm plan is rolled out under the last feedback gains: open loop, the shifted
+    plan of a fast unstable linear model diverges to angles of tens of radians by the end
+    of the horizon, where a periodic reward's derivatives mean nothing (the open-loop
+    warm start lets this pendulum fall within 100 steps)."""
+    dt, g = 0.05, 150.0
+    A, B = np.array([[1.0, dt], [g * dt, 1.0]]), np.array([[0.0], [dt * g / 2]])
+    linear_model = lambda X, U: X @ A.T + U @ B.T                        # noqa: E731
+
+    def pendulum(X, U):
+        omega = X[:, 1] + dt * g * (np.sin(X[:, 0]) + U[:, 0] / 2)
+        return np.column_stack([X[:, 0] + dt * omega, omega])
+
+    reward = lambda X, U, Xn: np.cos(Xn[:, 0]) - 1e-3 * Xn[:, 1] ** 2   # noqa: E731
+    mpc = ILQR(linear_model, reward, [(-1.0, 1.0)], horizon=30, angles=[True, False],
+               random_state=0)
+    x, worst = np.array([[0.05, 0.0]]), 0.0
+    for _ in range(100):
+        x = pendulum(x, mpc(x))
+        worst = max(worst, abs(float(x[0, 0])))
+    assert worst < 0.2
+
+
 def test_the_double_pendulum_is_balanced_on_its_true_dynamics():
     """MuJoCo's own dynamics as the model: what the planner alone achieves (without the
     cold start over growing horizons this run falls: iLQR settles around a fall of the
