@@ -260,6 +260,8 @@ class ILQR:
             dx = _wrap(X[k] - self.nominal[k], angles)
             U[k] = np.clip(self.plan[k] + self.gains[k] @ dx, self.low, self.high)
             X[k + 1] = self._step(X[k:k + 1], U[k:k + 1])[0]
+        if not np.all(np.isfinite(U)):            # the model blew up: keep the open-loop plan
+            return None
         return X, U
 
     def improve(self, x0) -> float:

@@ -100,6 +100,21 @@ def test_a_model_that_blows_up_keeps_the_plan_finite():
     assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
 
 
+def test_a_model_that_blows_up_off_the_plan_keeps_the_actions_finite():
+    """Smooth near the plan, overflowing away from it: the warm plan's closed-loop rollout
+    from a far start meets infinities, and the actions must stay finite."""
+    def cliff(X, U):
+        far = np.abs(X) > 2.0
+        return X + 0.1 * U + np.where(far, np.sign(X) * np.exp(50 * np.abs(X) * far), 0.0)
+
+    mpc = ILQR(cliff, quadratic, [(-1.0, 1.0)], horizon=8, random_state=0)
+    for x in ([0.5, -0.5], [0.4, -0.4], [3.0, -3.0], [0.3, -0.3]):  # cold, then warm steps
+        with np.errstate(all="ignore"):
+            u = mpc(np.array(x))
+        assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
+        assert np.all(np.isfinite(mpc.plan))
+
+
 @settings(max_examples=30, deadline=None)
 @given(st.integers(1, 5), st.integers(0, 2**31 - 1))
 def test_the_stage_hessian_is_made_positive_semidefinite(n, seed):
