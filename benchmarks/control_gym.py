@@ -16,7 +16,8 @@ exploration, until the evaluation return reaches the task's solved score or the 
 budget is spent.  Printed per task: the runs solved, the median training steps to the
 solved score (over the solved runs, with the unsolved counted as the budget), the median
 final return, the median wall time, and the planning time per control step beside the
-control period.
+control period (the policy's own time, the first step of an episode -- iLQR's cold start,
+before the first action -- apart).
 
 The anchors are the published sample counts of the methods the issue names, as far as
 they are stated here (see ``benchmarks/README.md`` for the sources); the targets are the
@@ -96,6 +97,7 @@ def run_one(env_id: str, seed: int, noise: float = 0.0, observer: str = "none") 
             "curve": [[p.steps, p.mean] for p in result.curve],
             "forms": [p.dynamics for p in result.curve],
             "plan_ms": max(p.plan_ms for p in result.curve),
+            "first_ms": max(p.first_ms for p in result.curve),
             "fit_s": float(sum(p.fit_seconds for p in result.curve)),
             "period_ms": _period_ms(env), "seconds": time.perf_counter() - start,
             "equations": result.final.equations(4)}
@@ -122,6 +124,13 @@ def _median_steps(runs: list[dict], budget: int) -> str:
     return f"{med:.0f}" if np.isfinite(med) else f"> {budget}"
 
 
+def _first_ms(runs: list[dict]) -> str:
+    """The longest first step of an episode (a cold start), or ``-`` for runs recorded
+    before it was measured apart."""
+    first = [r["first_ms"] for r in runs if "first_ms" in r]
+    return f"{max(first):.0f}" if first else "-"
+
+
 def _setting(run: dict) -> tuple:
     """What a run was measured under: env, observation noise, observer."""
     return run["env"], run.get("noise", 0.0), run.get("observer", "none")
@@ -131,7 +140,7 @@ def _table(runs: list[dict]) -> Table:
     table = Table(title="Episodic model-based control (median over seeds)")
     for col in ("task", "obs noise", "observer", "planner", "model form (last fit)", "solved",
                 "steps to solve", "final return", "target",
-                "wall s", "plan ms/step (max)", "period ms", "anchor"):
+                "wall s", "plan ms/step (max)", "first step ms (max)", "period ms", "anchor"):
         table.add_column(col)
     settings = sorted({_setting(r) for r in runs}, key=lambda k: (list(TASKS).index(k[0]),
                                                                   k[1], k[2]))
@@ -146,7 +155,7 @@ def _table(runs: list[dict]) -> Table:
                       _median_steps(mine, TASKS[env_id][0]),
                       f"{np.median([r['final_return'] for r in mine]):.1f}", TARGETS[env_id],
                       f"{np.median([r['seconds'] for r in mine]):.0f}",
-                      f"{max(r['plan_ms'] for r in mine):.1f}",
+                      f"{max(r['plan_ms'] for r in mine):.1f}", _first_ms(mine),
                       "-" if mine[0]["period_ms"] is None else f"{mine[0]['period_ms']:.0f}",
                       ANCHORS.get(env_id, ""))
     return table

@@ -284,11 +284,11 @@ def _report_planner(result) -> None:
 def _report_curve(curve) -> None:
     table = Table(title=f"Learning curve ({curve.env_id})")
     for col in ("training steps", "evaluation return", "model form", "fit s",
-                "planning ms/step"):
+                "planning ms/step", "first step ms"):
         table.add_column(col)
     for p in curve.curve:
         table.add_row(str(p.steps), f"{p.mean:.1f}", p.dynamics, f"{p.fit_seconds:.1f}",
-                      f"{p.plan_ms:.2f}")
+                      f"{p.plan_ms:.2f}", f"{p.first_ms:.1f}")
     out.print(table)
     solved = curve.steps_to_solve
     out.print(f"solved (return >= {curve.solved:g}) after {solved} training steps"

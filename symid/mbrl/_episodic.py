@@ -51,9 +51,13 @@ class CurvePoint:
     fit_seconds : float
         Fitting the models and planning.
     plan_ms : float
-        Mean planning time per control step during the evaluation (milliseconds).
+        Mean time of the policy per control step during the evaluation, each episode's
+        first step excepted (milliseconds).
     dynamics : str
         The form of the fitted state model (see :func:`symid.mbrl.fit_dynamics`).
+    first_ms : float
+        Mean time of the policy's first step of an episode (milliseconds; iLQR's cold
+        start, once per episode before the first action).
     """
 
     steps: int
@@ -61,6 +65,7 @@ class CurvePoint:
     fit_seconds: float
     plan_ms: float
     dynamics: str = "discrete"
+    first_ms: float = 0.0
 
     @property
     def mean(self) -> float:
@@ -143,18 +148,25 @@ class _Explorer:
 
 
 def _evaluate(env, policy: EnvPolicy, seeds, max_steps: int):
-    """Evaluation returns and the mean milliseconds per control step."""
+    """Evaluation returns, the policy's mean milliseconds per control step (an episode's
+    first step excepted) and per first step."""
+    times: list[float] = []
+
     def act(obs):
+        t = time.perf_counter()
         u = policy.model_action(obs)
+        times.append(time.perf_counter() - t)
         return u, policy.actions.to_env(u)
 
-    returns, steps, t0 = [], 0, time.perf_counter()
+    returns, first, rest = [], [], []
     for s in seeds:
         policy.reset()
-        episode = run_episode(env, act, max_steps, s)
-        returns.append(episode.total)
-        steps += episode.n_steps
-    return np.array(returns), 1e3 * (time.perf_counter() - t0) / max(steps, 1)
+        times.clear()
+        returns.append(run_episode(env, act, max_steps, s).total)
+        first.append(times[0])
+        rest.extend(times[1:])
+    first_ms = 1e3 * float(np.mean(first))
+    return np.array(returns), 1e3 * float(np.mean(rest)) if rest else first_ms, first_ms
 
 
 REFIT_GROWTH = 0.1
@@ -265,8 +277,9 @@ def learn_episodic(env, max_steps: int = 1000, n_random: int = 200, seed: int = 
                               observer=observer)
         fit_s = time.perf_counter() - t0
         stage(f"evaluating the policy fitted on {log.n_steps} steps")
-        returns, plan_ms = _evaluate(env, result.policy, eval_seeds, longest)
-        curve.append(CurvePoint(log.n_steps, returns, fit_s, plan_ms, result.dynamics))
+        returns, plan_ms, first_ms = _evaluate(env, result.policy, eval_seeds, longest)
+        curve.append(CurvePoint(log.n_steps, returns, fit_s, plan_ms, result.dynamics,
+                                first_ms))
         left = max_steps - log.n_steps
         if (solved is not None and curve[-1].mean >= solved) or left <= 0:
             break

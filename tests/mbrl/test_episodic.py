@@ -75,7 +75,7 @@ def test_episodic_learning_keeps_its_budget_and_curve():
     # episodes of at most 40 steps, refits after at least 50 new ones (or the budget's end)
     gaps = np.diff(steps)
     assert np.all(gaps[:-1] >= 50) and np.all(gaps > 0)
-    assert all(len(p.returns) == 2 and p.plan_ms > 0 for p in result.curve)
+    assert all(len(p.returns) == 2 and p.plan_ms > 0 and p.first_ms > 0 for p in result.curve)
     assert result.solved is None and result.steps_to_solve is None  # no registered score
     assert result.final_return > -5.0          # the cart is kept near 0 (random: about -12)
     ax = plot_learning_curve(result)
