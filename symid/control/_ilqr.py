@@ -27,6 +27,8 @@ fall).  Termination is not modelled: iLQR suits smooth rewards
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from symid._utils._random import check_random_state
@@ -56,9 +58,22 @@ def _wrap(d: np.ndarray, angles: np.ndarray) -> np.ndarray:
 
 def _convex(G: np.ndarray) -> np.ndarray:
     """The nearest positive semi-definite matrix of a symmetric ``G`` (negative
-    eigenvalues set to zero)."""
-    w, v = np.linalg.eigh(0.5 * (G + G.T))
-    return (v * np.maximum(w, 0.0)) @ v.T
+    eigenvalues set to zero); a stack ``(..., d, d)`` is projected matrix by matrix."""
+    w, v = np.linalg.eigh(0.5 * (G + np.swapaxes(G, -1, -2)))
+    return (v * np.maximum(w, 0.0)[..., None, :]) @ np.swapaxes(v, -1, -2)
+
+
+@lru_cache(maxsize=8)
+def _perturbations(d: int) -> np.ndarray:
+    """Unit perturbations of the reward's central differences in ``d`` arguments: the four
+    sign pairs ``(+-e_a +- e_b)`` of every pair ``a <= b`` (sign pair by sign pair), then
+    ``+e_a`` and ``-e_a``; shape ``(4 T + 2 d, d)`` with ``T = d (d + 1) / 2``."""
+    eye = np.eye(d)
+    i, j = np.triu_indices(d)
+    shifts = [eye[i] * sa + eye[j] * sb for sa, sb in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
+    pert = np.concatenate([*shifts, eye, -eye])
+    pert.flags.writeable = False
+    return pert
 
 
 class ILQR:
@@ -176,14 +191,8 @@ class ILQR:
         H, d = Z.shape
         nx, nu = X.shape[1], U.shape[1]
         h = FD_STEP * (1 + np.abs(Z))
-        eye = np.eye(d)
-        signs = ((1, 1), (1, -1), (-1, 1), (-1, -1))
         i, j = np.triu_indices(d)
-        shifts = np.concatenate([
-            np.stack([eye[a] * sa + eye[b] * sb for a, b in zip(i, j, strict=True)])[None]
-            for sa, sb in signs])                                           # (4, T, d)
-        plus, minus = eye, -eye
-        pert = np.concatenate([shifts.reshape(-1, d), plus, minus])          # (Q, d)
+        pert = _perturbations(d)
         rows = Z[:, None, :] + pert[None] * h[:, None, :]
         flat = rows.reshape(-1, d)
         r = np.asarray(self.reward(flat[:, :nx], flat[:, nx:nx + nu], flat[:, nx + nu:]),
@@ -202,26 +211,30 @@ class ILQR:
     def _backward(self, A, B, grad, hess, nx, nu):
         """Gains ``k (H, m)`` and ``K (H, m, nx)`` of the cost ``-r``."""
         H = A.shape[0]
-        eye_x, eye_u = np.eye(nx), np.eye(nu)
+        eye_u = np.eye(nu)
         # (x, u, x') = J (x, u) with J = [[I, 0], [0, I], [A, B]]: cost c = -r
+        F = np.concatenate([A, B], axis=2)                                  # (H, nx, nx+nu)
+        J = np.concatenate([np.broadcast_to(np.eye(nx + nu), (H, nx + nu, nx + nu)), F],
+                           axis=1)
+        Jt = np.swapaxes(J, 1, 2)
+        g_all = -np.einsum("hij,hj->hi", Jt, grad)
+        G_all = _convex(-Jt @ hess @ J)
         Vx, Vxx = np.zeros(nx), np.zeros((nx, nx))
         kff, K = np.zeros((H, nu)), np.zeros((H, nu, nx))
         for k in reversed(range(H)):
-            J = np.concatenate([np.concatenate([eye_x, np.zeros((nx, nu))], 1),
-                                np.concatenate([np.zeros((nu, nx)), eye_u], 1),
-                                np.concatenate([A[k], B[k]], 1)])
-            g = -J.T @ grad[k]
-            G = _convex(-J.T @ hess[k] @ J)
-            F = np.concatenate([A[k], B[k]], 1)
-            Q = g + F.T @ Vx
-            QQ = G + F.T @ Vxx @ F
+            g, G = g_all[k], G_all[k]
+            Q = g + F[k].T @ Vx
+            QQ = G + F[k].T @ Vxx @ F[k]
             Qx, Qu = Q[:nx], Q[nx:]
             Qxx, Quu, Qux = QQ[:nx, :nx], QQ[nx:, nx:], QQ[nx:, :nx]
             scale = max(float(np.max(np.abs(np.diag(Quu)))), 1e-8)
             Quu = Quu + self.regularization * scale * eye_u
-            w, v = np.linalg.eigh(0.5 * (Quu + Quu.T))
-            w = np.maximum(w, self.regularization * scale)                 # keep it convex
-            inv = (v / w) @ v.T
+            if nu == 1:
+                inv = 1.0 / np.maximum(Quu, self.regularization * scale)
+            else:
+                w, v = np.linalg.eigh(0.5 * (Quu + Quu.T))
+                w = np.maximum(w, self.regularization * scale)             # keep it convex
+                inv = (v / w) @ v.T
             kff[k], K[k] = -inv @ Qu, -inv @ Qux
             Vx = Qx + K[k].T @ Quu @ kff[k] + K[k].T @ Qu + Qux.T @ kff[k]
             Vxx = Qxx + K[k].T @ Quu @ K[k] + K[k].T @ Qux + Qux.T @ K[k]
