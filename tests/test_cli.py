@@ -91,3 +91,17 @@ def test_demo_recovers_the_robot_and_swings_the_pendulum_up(capsys, tmp_path):
     assert "all three models recovered" in text
     assert "Swing-up from hanging down" in text and "return ratio" in text
     assert (tmp_path / "demo" / "swing-up.png").stat().st_size > 1000
+
+
+def test_show_exports_a_saved_model_as_source(robot_csv, tmp_path, capsys):
+    out = tmp_path / "m.json"
+    assert main(["fit", str(robot_csv), "--target", "x_next", "--out", str(out),
+                 "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["show", str(out), "--export", "c"]) == 0
+    c_source = capsys.readouterr().out
+    assert "double x_next(const double *x)" in c_source and "#include <math.h>" in c_source
+    assert main(["show", str(out), "--export", "python"]) == 0
+    assert "def x_next(X):" in capsys.readouterr().out
+    assert main(["show", str(out), "--export", "fortran"]) == 2
+    assert "language must be one of" in capsys.readouterr().err

@@ -9,8 +9,8 @@ from symid._utils._validation import check_finite, check_numeric_columns, column
 
 
 class LinearModelEstimatorMixin:
-    """``predict``, ``sympy``, ``latex`` and ``save`` delegated to the fitted ``model_``,
-    and the input checks at the door of ``fit``."""
+    """``predict``, ``sympy``, ``latex``, ``to_numpy``, ``to_source`` and ``save`` delegated
+    to the fitted ``model_``, and the input checks at the door of ``fit``."""
 
     def _fit_data(self, X, y):
         """Checked ``(X, y, column names or None, target name)``; errors name the columns."""
@@ -43,6 +43,17 @@ class LinearModelEstimatorMixin:
         """LaTeX of the fitted model."""
         check_is_fitted(self, "model_")
         return self.model_.latex(precision)
+
+    def to_numpy(self):
+        """The fitted model as a plain NumPy callable ``f(X) -> y``."""
+        check_is_fitted(self, "model_")
+        return self.model_.to_numpy()
+
+    def to_source(self, language: str = "python", name: str | None = None) -> str:
+        """Self-contained source (``"python"`` or ``"c"``) of a function computing
+        ``predict`` (see :func:`symid.expr.model_source`)."""
+        check_is_fitted(self, "model_")
+        return self.model_.to_source(language, name)
 
     def save(self, path) -> None:
         """Save the fitted model as JSON (load it with :func:`symid.load`)."""

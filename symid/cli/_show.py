@@ -13,11 +13,20 @@ from symid.cli._common import out
 def show(
     path: Annotated[Path, typer.Argument(help="A model saved as JSON.")],
     latex: Annotated[bool, typer.Option(help="Also print LaTeX.")] = False,
+    export: Annotated[str | None, typer.Option(
+        help="Print the model as self-contained source instead: python (NumPy) or c (C99); "
+             "a state-space model's one-step map with its integrator.")] = None,
 ):
     """Print a saved model (one equation, or one per variable of a dynamic model)."""
     import symid
 
     model = symid.load(path)
+    if export is not None:
+        if not callable(getattr(model, "to_source", None)):
+            raise ValueError(f"{path}: a {type(model).__name__} cannot be exported as source "
+                             "(single models and state-space models can)")
+        typer.echo(model.to_source(export), nl=False)
+        return
     if hasattr(model, "equations"):
         _show_dynamic(model, latex)
         return

@@ -24,6 +24,15 @@ from symid.expr._domain import (
     unsafe_features,
     unsafe_trees,
 )
+from symid.expr._export import (
+    C_PRELUDE,
+    LANGUAGES,
+    PYTHON_PRELUDE,
+    NumpyFunction,
+    comment_safe,
+    identifier,
+    model_source,
+)
 from symid.expr._functions import (
     BY_OPCODE,
     DEFAULT_FUNCTIONS,
@@ -54,6 +63,13 @@ from symid.expr._tree import (
 )
 
 __all__ = [
+    "C_PRELUDE",
+    "LANGUAGES",
+    "PYTHON_PRELUDE",
+    "comment_safe",
+    "NumpyFunction",
+    "identifier",
+    "model_source",
     "BY_OPCODE",
     "DOMAIN_MARGIN",
     "interval_op",

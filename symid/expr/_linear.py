@@ -8,6 +8,7 @@ import numpy as np
 import sympy
 
 from symid.expr._diff import add, derivative, mul
+from symid.expr._export import NumpyFunction, model_source
 from symid.expr._honest import check_plan, plan_printing, plan_to_json, print_digits
 from symid.expr._io import (
     get_mapping,
@@ -271,6 +272,17 @@ class LinearModel:
         return LinearModel(self.intercept, self.coefficients,
                            [substitute(f, mapping) for f in self.features], variables,
                            target=self.target, metadata=self.metadata, printing=self.printing)
+
+    def to_numpy(self):
+        """The model as a plain NumPy callable ``f(X) -> y`` (see
+        :class:`symid.expr.NumpyFunction`)."""
+        return NumpyFunction(self)
+
+    def to_source(self, language: str = "python", name: str | None = None) -> str:
+        """Self-contained source of a function computing :meth:`predict`: ``"python"``
+        (NumPy, vectorised over rows) or ``"c"`` (C99, one sample); see
+        :func:`symid.expr.model_source`."""
+        return model_source(self, language, name)
 
     def latex(self, precision: int | None = 6) -> str:
         """LaTeX of the model (right-hand side)."""
