@@ -55,6 +55,11 @@ class LinearModelEstimatorMixin:
         check_is_fitted(self, "model_")
         return self.model_.to_source(language, name)
 
+    def to_casadi(self, name: str | None = None):
+        """The fitted model as a ``casadi.Function`` ``NAME(z) -> y``."""
+        check_is_fitted(self, "model_")
+        return self.model_.to_casadi(name)
+
     def save(self, path) -> None:
         """Save the fitted model as JSON (load it with :func:`symid.load`)."""
         check_is_fitted(self, "model_")

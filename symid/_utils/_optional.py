@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 
 EXTRAS = {"gymnasium": "gym", "mujoco": "mujoco", "shimmy": "dm-control", "distributed": "dask",
-          "matplotlib": "plot", "pyarrow": "parquet"}
+          "matplotlib": "plot", "pyarrow": "parquet", "casadi": "export"}
 """The extra that installs each optional top-level package."""
 
 

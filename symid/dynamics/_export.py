@@ -9,11 +9,13 @@ exactly as :meth:`StateSpaceModel.predict_step` does.
 
 from __future__ import annotations
 
+from symid._utils._optional import require
 from symid.expr import (
     C_PRELUDE,
     LANGUAGES,
     PYTHON_PRELUDE,
     LinearModel,
+    casadi_expression,
     comment_safe,
     identifier,
     model_source,
@@ -150,3 +152,59 @@ def _py_step(prefix, n, m, angles, spec, header) -> str:
         lines += [f"    out[:, {angles}] = (out[:, {angles}] + np.pi) % (2.0 * np.pi) - np.pi"]
     lines.append("    return out\n")
     return "\n".join(lines)
+
+
+def state_space_casadi(model, name: str = "model", wrap_angles: bool = True):
+    """A fitted state-space model's one-step map as a ``casadi.Function``
+    ``NAME_step(x, u) -> x_next``: what :meth:`StateSpaceModel.predict_step` computes, for
+    optimal control with CasADi (``Opti``, ``nlpsol``), acados or do-mpc.
+
+    Parameters
+    ----------
+    model : StateSpaceModel
+        Fitted, every state modelled by a symid SR regressor.
+    name : str, default="model"
+    wrap_angles : bool, default=True
+        Wrap the angle states to ``[-pi, pi)`` as ``predict_step`` does; ``False`` keeps
+        the map smooth for a gradient-based solver (the angles then run on).
+
+    Returns
+    -------
+    casadi.Function
+    """
+    ca = require("casadi", "exporting a model to CasADi needs")
+    models = _state_models(model)
+    n, m = len(model.states_), len(model.inputs_)
+    x, u = ca.SX.sym("x", n), ca.SX.sym("u", m)
+
+    def field(state):
+        z = ca.vertcat(state, u)
+        return ca.vertcat(*(casadi_expression(lin, z) for lin in models))
+
+    if model.target == "next":
+        out = field(x)
+    elif model.target == "delta":
+        out = x + field(x)
+    else:
+        substeps = int(getattr(model, "substeps", 1) or 1)
+        h, out = float(model.Ts_) / substeps, x
+        for _ in range(substeps):
+            k1 = field(out)
+            if model.integrator == "rk4":
+                k2 = field(out + 0.5 * h * k1)
+                k3 = field(out + 0.5 * h * k2)
+                k4 = field(out + h * k3)
+                out = out + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            else:
+                out = out + h * k1
+    if wrap_angles:
+        angles = set(model.angles_ or ())
+        rows = []
+        for i, s in enumerate(model.states_):
+            if s in angles:
+                r = ca.fmod(out[i] + ca.pi, 2.0 * ca.pi)
+                rows.append(ca.if_else(r < 0.0, r + 2.0 * ca.pi, r) - ca.pi)
+            else:
+                rows.append(out[i])
+        out = ca.vertcat(*rows)
+    return ca.Function(f"{identifier(name)}_step", [x, u], [out], ["x", "u"], ["x_next"])

@@ -12,6 +12,7 @@ ensure_fresh_cache()
 
 # ruff: noqa: E402 -- the cache check must run before any kernel module is imported
 
+from symid.expr._casadi import casadi_expression, casadi_function
 from symid.expr._diff import derivative
 from symid.expr._domain import (
     MARGIN as DOMAIN_MARGIN,
@@ -64,6 +65,8 @@ from symid.expr._tree import (
 
 __all__ = [
     "C_PRELUDE",
+    "casadi_expression",
+    "casadi_function",
     "LANGUAGES",
     "PYTHON_PRELUDE",
     "comment_safe",

@@ -7,6 +7,7 @@ import numbers
 import numpy as np
 import sympy
 
+from symid.expr._casadi import casadi_function
 from symid.expr._diff import add, derivative, mul
 from symid.expr._export import NumpyFunction, model_source
 from symid.expr._honest import check_plan, plan_printing, plan_to_json, print_digits
@@ -283,6 +284,11 @@ class LinearModel:
         (NumPy, vectorised over rows) or ``"c"`` (C99, one sample); see
         :func:`symid.expr.model_source`."""
         return model_source(self, language, name)
+
+    def to_casadi(self, name: str | None = None):
+        """The model as a ``casadi.Function`` ``NAME(z) -> y`` (see
+        :func:`symid.expr.casadi_function`; needs the ``export`` extra)."""
+        return casadi_function(self, name)
 
     def latex(self, precision: int | None = 6) -> str:
         """LaTeX of the model (right-hand side)."""
