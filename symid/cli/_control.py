@@ -283,8 +283,8 @@ def _report_planner(result) -> None:
 
 def _report_curve(curve) -> None:
     table = Table(title=f"Learning curve ({curve.env_id})")
-    for col in ("training steps", "evaluation return", "model form", "fit s",
-                "planning ms/step", "first step ms"):
+    # short headers: the table must fit an 80-column terminal
+    for col in ("training steps", "return", "model form", "fit s", "ms/step", "first ms"):
         table.add_column(col)
     for p in curve.curve:
         table.add_row(str(p.steps), f"{p.mean:.1f}", p.dynamics, f"{p.fit_seconds:.1f}",
