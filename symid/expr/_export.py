@@ -81,12 +81,22 @@ static double symid_sign(double a) {{ return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0
 models can share one file)."""
 
 
+_C_TAKEN = _C_KEYWORDS | frozenset(
+    "sin cos tan exp log sqrt fabs fmin fmod tanh symid_div symid_log symid_sign".split())
+"""What an exported C function may not be called: C's keywords, the ``math.h`` functions
+the code calls and the helpers of :data:`C_PRELUDE`."""
+
+_PY_TAKEN = frozenset(keyword.kwlist) | {"np", "DIV_EPS", "EXP_MAX", "_div", "_log", "_sign"}
+"""What an exported Python function may not be called: keywords and the names of
+:data:`PYTHON_PRELUDE`."""
+
+
 def identifier(name: str, language: str = "python") -> str:
     """``name`` reduced to an identifier of ``language`` (letters, digits and ``_``; a
-    keyword or a leading digit gets a prefix)."""
+    keyword, a name the exported code uses itself or a leading digit gets a prefix)."""
     ident = re.sub(r"\W", "_", str(name), flags=re.ASCII) or "model"
-    reserved = _C_KEYWORDS if language == "c" else frozenset(keyword.kwlist)
-    if ident[0].isdigit() or ident in reserved:
+    taken = _C_TAKEN if language == "c" else _PY_TAKEN
+    if ident[0].isdigit() or ident in taken:
         ident = "f_" + ident
     return ident
 

@@ -171,6 +171,19 @@ def test_identifiers_avoid_keywords_and_leading_digits():
     assert identifier("").isidentifier()
 
 
+@pytest.mark.parametrize("language, target", [("python", "np"), ("python", "_div"),
+                                              pytest.param("c", "log", marks=needs_cc),
+                                              pytest.param("c", "exp", marks=needs_cc)])
+def test_a_target_named_like_the_codes_own_names_still_works(tmp_path, language, target):
+    model = LinearModel(0.5, [1.0], ["exp(log(x) / y)"], VARIABLES, target=target)
+    name = identifier(target, language)
+    assert name != target
+    fn = (python_function(model.to_source(language), name, tmp_path) if language == "python"
+          else c_function(model.to_source(language), name, tmp_path))
+    with np.errstate(all="ignore"):
+        close(fn(rows()), model.predict(rows()))
+
+
 def test_an_unknown_language_is_named():
     with pytest.raises(ValueError, match="language must be one of"):
         model_source(PROTECTED, "fortran")
