@@ -1,4 +1,5 @@
-"""Models exported as a NumPy callable, Python source and C source compute ``predict``."""
+"""Models exported as a NumPy callable, Python source and C source compute ``predict``
+(state-space models: ``predict_step``)."""
 
 import ast
 import ctypes
@@ -12,8 +13,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from sklearn.linear_model import LinearRegression
 
+from symid.dynamics import StateSpaceModel, state_space_source
 from symid.expr import FUNCTIONS, Call, Const, LinearModel, Var, identifier, model_source
+from symid.sr import SNGPRegressor
+from symid.systems import MobileRobot, Pendulum
 
 VARIABLES = ["x", "y", "z"]
 # tan is left out of the random trees: near its poles one ulp of difference between
@@ -56,33 +61,64 @@ def rows(n=16, seed=0):
 _BUILDS = itertools.count()
 
 
-def python_function(source, name, tmp_path):
+def python_module(source, tmp_path):
+    """The exported Python source, imported as a module."""
     stem = f"exported_{next(_BUILDS)}"
     path = tmp_path / f"{stem}.py"
     path.write_text(source)
     spec = importlib.util.spec_from_file_location(stem, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return getattr(module, name)
+    return module
 
 
-def c_function(source, name, tmp_path):
+def python_function(source, name, tmp_path):
+    return getattr(python_module(source, tmp_path), name)
+
+
+def c_library(source, tmp_path):
+    """The exported C source, compiled by the system compiler and loaded."""
     # a fresh path per library: the loader hands back an already loaded one by its path
-    stem = f"{name}_{next(_BUILDS)}"
+    stem = f"exported_{next(_BUILDS)}"
     src, lib = tmp_path / f"{stem}.c", tmp_path / f"lib{stem}.so"
     src.write_text(source)
     subprocess.run([CC, "-std=c99", "-Wall", "-Werror", "-Wno-unused-function", "-O1",
                     "-shared", "-fPIC", str(src), "-o", str(lib), "-lm"],
                    check=True, capture_output=True)
-    fn = getattr(ctypes.CDLL(str(lib)), name)
+    return ctypes.CDLL(str(lib))
+
+
+DOUBLES = ctypes.POINTER(ctypes.c_double)
+
+
+def c_function(source, name, tmp_path):
+    """A single model's ``double NAME(const double *x)``, on the rows of ``X``."""
+    fn = getattr(c_library(source, tmp_path), name)
     fn.restype = ctypes.c_double
-    fn.argtypes = [ctypes.POINTER(ctypes.c_double)]
+    fn.argtypes = [DOUBLES]
 
     def call(X):
         X = np.ascontiguousarray(X, dtype=float)
-        return np.array([fn(row.ctypes.data_as(ctypes.POINTER(ctypes.c_double))) for row in X])
+        return np.array([fn(row.ctypes.data_as(DOUBLES)) for row in X])
 
     return call
+
+
+def c_step(source, tmp_path, n):
+    """A state-space model's ``void model_step(x, u, x_next)``, on the rows of ``X, U``."""
+    fn = c_library(source, tmp_path).model_step
+    fn.restype = None
+    fn.argtypes = [DOUBLES, DOUBLES, DOUBLES]
+
+    def step(X, U):
+        out = np.empty((len(X), n))
+        for k in range(len(X)):
+            x, u, o = np.ascontiguousarray(X[k]), np.ascontiguousarray(U[k]), np.empty(n)
+            fn(x.ctypes.data_as(DOUBLES), u.ctypes.data_as(DOUBLES), o.ctypes.data_as(DOUBLES))
+            out[k] = o
+        return out
+
+    return step
 
 
 def close(a, b):
@@ -202,8 +238,6 @@ def test_several_c_models_share_one_file(tmp_path):
 
 
 def test_a_fitted_estimator_exports_what_it_predicts(tmp_path):
-    from symid.sr import SNGPRegressor
-
     rng = np.random.default_rng(1)
     X = rng.uniform(-2, 2, (80, 3))
     y = X[:, 0] * np.cos(X[:, 2]) + 0.5 * X[:, 1] ** 2
@@ -213,3 +247,59 @@ def test_a_fitted_estimator_exports_what_it_predicts(tmp_path):
     close(python_function(est.to_source("python", name="f"), "f", tmp_path)(X), est.predict(X))
     if CC is not None:
         close(c_function(est.to_source("c", name="f"), "f", tmp_path)(X), est.predict(X))
+
+
+# ---------------------------------------------------------------- state-space models
+def tiny():
+    return SNGPRegressor(population_size=60, n_epochs=2, epoch_length=100, random_state=0)
+
+
+@pytest.fixture(scope="module")
+def robot_data():
+    return MobileRobot().collect("random", seed=3, n_sequences=2, n_steps=30)
+
+
+def exported_steps(model, tmp_path):
+    """The model's step from its Python source, and from its C source where a compiler is."""
+    n = len(model.states_)
+    steps = {"python": python_module(model.to_source("python"), tmp_path).model_step}
+    if CC is not None:
+        steps["c"] = c_step(model.to_source("c"), tmp_path, n)
+    return steps
+
+
+@pytest.mark.parametrize("target, integrator, substeps", [
+    ("next", "euler", 1), ("delta", "euler", 1), ("derivative", "euler", 2),
+    ("derivative", "rk4", 3)])
+def test_the_exported_step_is_predict_step(robot_data, tmp_path, target, integrator,
+                                           substeps):
+    model = StateSpaceModel(tiny(), target=target, integrator=integrator,
+                            substeps=substeps).fit(robot_data)
+    n, m = len(model.states_), len(model.inputs_)
+    rng = np.random.default_rng(0)
+    X = np.concatenate(robot_data.arrays(model.states_))[:20] + rng.normal(0, 0.1, (20, n))
+    U = rng.uniform(-1, 1, (20, m))
+    for language, step in exported_steps(model, tmp_path).items():
+        np.testing.assert_allclose(step(X, U), model.predict_step(X, U), rtol=1e-9,
+                                   atol=1e-9, err_msg=language)
+
+
+def test_angles_are_wrapped_as_predict_step_does(tmp_path):
+    data = Pendulum().collect("random-5s", seed=0)
+    model = StateSpaceModel(tiny(), target="derivative", integrator="rk4").fit(data)
+    assert model.angles_
+    X = np.array([[3.1, 8.0], [-3.1, -8.0], [0.5, 0.0]])
+    U = np.full((3, 1), 2.0)
+    for language, step in exported_steps(model, tmp_path).items():
+        out = step(X, U)
+        np.testing.assert_allclose(out, model.predict_step(X, U), rtol=1e-9, atol=1e-9,
+                                   err_msg=language)
+        assert np.all((out[:, 0] >= -np.pi) & (out[:, 0] < np.pi))
+
+
+def test_models_that_are_not_symbolic_are_named(robot_data):
+    model = StateSpaceModel(LinearRegression()).fit(robot_data)
+    with pytest.raises(ValueError, match="is not modelled by a symbolic model"):
+        state_space_source(model, "c")
+    with pytest.raises(ValueError, match="language must be one of"):
+        state_space_source(model, "rust")
