@@ -38,6 +38,9 @@ from symid.control._mppi import _bounds, _positive
 STEPS = np.array([1.0, 0.5, 0.25, 0.1, 0.03])
 """Line-search step sizes, all rolled out at once."""
 
+_NO_STEP = np.zeros(1)
+"""The feedforward step of a plan replayed under its gains (no new step)."""
+
 COLD_STAGES = 6
 """A cold start (the first call after a reset) refines the plan over this many growing
 horizons, ``horizon / COLD_STAGES`` steps more at each stage."""
@@ -241,16 +244,17 @@ class ILQR:
             Vxx = 0.5 * (Vxx + Vxx.T)
         return kff, K
 
-    def _forward(self, x0, X, U, kff, K):
-        """Plans for every step size of :data:`STEPS`, rolled out together."""
-        P, H = len(STEPS), self.horizon
+    def _forward(self, x0, X, U, kff, K, steps=STEPS):
+        """Plans for every step size of ``steps``, rolled out together: ``u_k = U_k +
+        step * kff_k + K_k (x - X_k)`` (clipped to the box)."""
+        P, H = len(steps), self.horizon
         angles = self._angles(x0.size)
         Xn = np.empty((P, H + 1, x0.size))
         Un = np.empty((P, H, U.shape[1]))
         Xn[:, 0] = x0
         for k in range(H):
             dx = _wrap(Xn[:, k] - X[k], angles)
-            Un[:, k] = np.clip(U[k] + STEPS[:, None] * kff[k] + dx @ K[k].T, self.low,
+            Un[:, k] = np.clip(U[k] + steps[:, None] * kff[k] + dx @ K[k].T, self.low,
                                self.high)
             Xn[:, k + 1] = self._step(Xn[:, k], Un[:, k])
         return Xn, Un
@@ -265,14 +269,8 @@ class ILQR:
         """
         if self.gains is None or len(self.gains) != self.horizon:
             return None
-        X = np.empty((self.horizon + 1, x0.size))
-        U = np.empty_like(self.plan)
-        X[0] = x0
-        angles = self._angles(x0.size)
-        for k in range(self.horizon):
-            dx = _wrap(X[k] - self.nominal[k], angles)
-            U[k] = np.clip(self.plan[k] + self.gains[k] @ dx, self.low, self.high)
-            X[k + 1] = self._step(X[k:k + 1], U[k:k + 1])[0]
+        X, U = (a[0] for a in self._forward(x0, self.nominal, self.plan,
+                                            np.zeros_like(self.plan), self.gains, _NO_STEP))
         if not np.all(np.isfinite(U)):            # the model blew up: keep the open-loop plan
             return None
         return X, U
