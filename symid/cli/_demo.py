@@ -80,7 +80,9 @@ def _swing_up(seed: int, n_jobs, quick: bool, out_dir: Path, quiet: bool) -> Non
         stage("swing-up: learning the model, value iteration on it and on the true "
               "simulator, running both policies")
         r = run_swing_up_demo(seed=seed, quick=quick, out_dir=out_dir, n_jobs=n_jobs)
-    out.print(f"[bold]{r.equations['omega']}[/bold]")
+    out.print(f"The model the policy is computed on ({r.settings}):")
+    for equation in r.equations.values():
+        out.print(f"[bold]{equation}[/bold]")
     table = Table(title=f"Swing-up from hanging down, 10 s ({r.grid})")
     for col in ("policy computed on", "swung up", "discounted return"):
         table.add_column(col)

@@ -21,6 +21,16 @@ from symid.sr import SNGPRegressor
 from symid.studies.control import PENDULUM_FUNCTIONS, execute, plan
 from symid.systems import make
 
+SETTINGS = {"validation_fraction": 0.0, "tune_constants": False}
+"""The swing-up model's settings that differ from SNGP's defaults: the paper's rule."""
+
+
+def describe_settings() -> str:
+    """The swing-up model's SNGP settings, as the demo prints them."""
+    return (f"SNGP, functions {' '.join(PENDULUM_FUNCTIONS)}; the paper's rule: every evolved "
+            f"feature (validation_fraction={SETTINGS['validation_fraction']:g}), no constant "
+            f"tuned inside them (tune_constants={SETTINGS['tune_constants']})")
+
 
 @dataclass(frozen=True)
 class SwingUpDemoResult:
@@ -37,6 +47,7 @@ class SwingUpDemoResult:
     true_success: bool
     swing_up_time: float | None
     plots: tuple = field(default_factory=tuple)
+    settings: str = ""
 
     @property
     def ratio(self) -> float:
@@ -62,8 +73,10 @@ def run_swing_up_demo(seed: int = 0, quick: bool = False, out_dir="symid-demo",
     # tuned inside them (with the front's choice on 75 of the 100 rows, or with the tuning,
     # the learned model fails to swing up: symid's real-data issue)
     model = StateSpaceModel(SNGPRegressor(functions=PENDULUM_FUNCTIONS, random_state=seed,
-                                          n_jobs=n_jobs, validation_fraction=0,
-                                          tune_constants=False), refine=None).fit(data)
+                                          n_jobs=n_jobs, validation_fraction=SETTINGS[
+                                              "validation_fraction"],
+                                          tune_constants=SETTINGS["tune_constants"]),
+                            refine=None).fit(data)
     fit_s = time.perf_counter() - start
     result, policy = plan(model.predict_step, task)
     learned = execute(pendulum, policy, task)
@@ -78,7 +91,8 @@ def run_swing_up_demo(seed: int = 0, quick: bool = False, out_dir="symid-demo",
         sweeps=result.n_sweeps, grid=f"{shape} grid, {len(task.actions)} actions",
         success=bool(task.success(learned.X)), learned_return=learned.discounted,
         true_return=reference.discounted, true_success=bool(task.success(reference.X)),
-        swing_up_time=_first_upright(learned.X, pendulum.Ts), plots=paths)
+        swing_up_time=_first_upright(learned.X, pendulum.Ts), plots=paths,
+        settings=describe_settings())
 
 
 def _plot(learned, reference, Ts: float, out_dir: Path) -> tuple[str, ...]:

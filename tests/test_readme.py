@@ -1,0 +1,128 @@
+"""What a reader copies from the README works.
+
+* Every ``python`` block runs as printed, as a script of its own in an empty folder (so no
+  block leans on another's names), followed by the claims its ``<!-- check: ... -->``
+  comments make (hidden in the rendered page, asserted here).
+* The ``toml`` prior spec is read by symid's own reader.
+* Every ``symid ...`` line of the ``bash`` blocks names a command that exists with options it
+  has (the commands themselves need data files and minutes; the quick start runs in CI).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import click
+import pytest
+import typer
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+FENCE = re.compile(r"^```(\w+)\n(.*?)^```\n((?:<!-- check: .*? -->\n)*)", re.S | re.M)
+CHECK = re.compile(r"<!-- check: (.*?) -->")
+
+
+@dataclass(frozen=True)
+class Block:
+    language: str
+    line: int
+    code: str
+    checks: tuple[str, ...]
+
+
+def blocks(text: str, language: str) -> list[Block]:
+    """The fenced blocks of one language, with their first line and hidden checks."""
+    found = []
+    for m in FENCE.finditer(text):
+        if m.group(1) == language:
+            line = text.count("\n", 0, m.start()) + 1
+            found.append(Block(language, line, m.group(2), tuple(CHECK.findall(m.group(3)))))
+    return found
+
+
+def test_blocks_are_found():
+    text = "a\n```python\nx = 1\n```\n<!-- check: x == 1 -->\n\n```bash\nls\n```\n"
+    (py,) = blocks(text, "python")
+    assert (py.line, py.code, py.checks) == (2, "x = 1\n", ("x == 1",))
+    assert blocks(text, "bash")[0].checks == ()
+
+
+TEXT = README.read_text(encoding="utf-8")
+PYTHON = blocks(TEXT, "python")
+
+
+def _script(block: Block) -> str:
+    asserts = "".join(f"assert {c}, {('README check failed: ' + c)!r}\n" for c in block.checks)
+    return block.code + asserts
+
+
+@pytest.mark.parametrize("block", PYTHON, ids=[f"line{b.line}" for b in PYTHON])
+def test_python_block_runs(block, tmp_path):
+    script = tmp_path / "snippet.py"
+    script.write_text(_script(block), encoding="utf-8")
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, (f"README block at line {block.line} failed:\n"
+                                  f"{done.stderr[-3000:]}")
+
+
+def test_every_claim_is_checked():
+    # the blocks whose comments promise a result carry a check of it
+    promised = [b.line for b in PYTHON if ("print(" in b.code and "True" in b.code)
+                and not b.checks]
+    assert not promised, f"README blocks at lines {promised} promise a result but check none"
+
+
+def test_prior_spec_block_reads():
+    from symid.prior._spec import parse_target_priors
+
+    (spec,) = blocks(TEXT, "toml")
+    priors, _ = parse_target_priors(spec.code, "README.md", ["x", "y", "phi"],
+                                    ["x", "y", "phi", "vf", "va"])
+    bound = {target: len(pk.constraints) for target, pk in priors.items()}
+    assert bound == {"x": 1, "y": 0, "phi": 0}
+
+
+def _commands() -> click.Group:
+    from symid.cli import app
+
+    return typer.main.get_command(app)
+
+
+def _symid_lines() -> list[tuple[int, list[str]]]:
+    lines = []
+    for block in blocks(TEXT, "bash"):
+        for k, raw in enumerate(block.code.splitlines()):
+            words = shlex.split(raw, comments=True)
+            for part in " ".join(words).split(" && "):
+                argv = part.split()
+                if argv[:1] == ["symid"]:
+                    lines.append((block.line + 1 + k, argv[1:]))
+    return lines
+
+
+SYMID_LINES = _symid_lines()
+
+
+def test_bash_blocks_have_symid_lines():
+    assert len(SYMID_LINES) >= 20
+
+
+@pytest.mark.parametrize("line,argv", SYMID_LINES, ids=[f"line{n}" for n, _ in SYMID_LINES])
+def test_symid_line_names_real_options(line, argv):
+    group = _commands()
+    options = {o for p in group.params for o in (*p.opts, *p.secondary_opts)}
+    if argv and not argv[0].startswith("-"):
+        command = group.commands.get(argv[0])
+        assert command is not None, f"README line {line}: no command {argv[0]!r}"
+        options |= {o for p in command.params for o in (*p.opts, *p.secondary_opts)}
+        argv = argv[1:]
+    unknown = [a.split("=")[0] for a in argv
+               if a.startswith("--") and a.split("=")[0] not in options]
+    assert not unknown, f"README line {line}: unknown option(s) {unknown}"
