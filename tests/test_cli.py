@@ -90,6 +90,10 @@ def test_demo_recovers_the_robot_and_swings_the_pendulum_up(capsys, tmp_path):
     assert "x_next" in text and "phi_next" in text
     assert "all three models recovered" in text
     assert "Swing-up from hanging down" in text and "return ratio" in text
+    # the model the swing-up is computed on is printed in full, with its settings
+    controlled = text[text.index("The model the policy is computed on"):]
+    assert "validation_fraction=0" in controlled and "tune_constants=False" in controlled
+    assert "alpha_next" in controlled and "omega_next" in controlled
     assert (tmp_path / "demo" / "swing-up.png").stat().st_size > 1000
 
 
@@ -103,5 +107,22 @@ def test_show_exports_a_saved_model_as_source(robot_csv, tmp_path, capsys):
     assert "double x_next(const double *x)" in c_source and "#include <math.h>" in c_source
     assert main(["show", str(out), "--export", "python"]) == 0
     assert "def x_next(X):" in capsys.readouterr().out
+    assert main(["show", str(out), "--export", "python", "--out", str(tmp_path / "m.py")]) == 0
+    assert "def x_next(X):" in (tmp_path / "m.py").read_text()
     assert main(["show", str(out), "--export", "fortran"]) == 2
-    assert "language must be one of" in capsys.readouterr().err
+    assert "choose one of python, c, casadi" in capsys.readouterr().err
+
+
+def test_show_writes_a_casadi_function_file(robot_csv, tmp_path, capsys):
+    ca = pytest.importorskip("casadi")
+    out = tmp_path / "m.json"
+    assert main(["fit", str(robot_csv), "--target", "x_next", "--out", str(out),
+                 "--quiet"]) == 0
+    assert main(["show", str(out), "--export", "casadi"]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert main(["show", str(out), "--export", "casadi", "--out", str(tmp_path / "m.casadi")]) == 0
+    f = ca.Function.load(str(tmp_path / "m.casadi"))
+    model = symid.load(out)
+    X = np.random.default_rng(0).uniform(-1, 1, (5, len(model.variables)))
+    values = [float(f(x)) for x in X]
+    np.testing.assert_allclose(values, model.predict(X), rtol=1e-12, atol=1e-12)
