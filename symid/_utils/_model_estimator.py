@@ -60,6 +60,11 @@ class LinearModelEstimatorMixin:
         check_is_fitted(self, "model_")
         return self.model_.to_casadi(name)
 
+    def to_jax(self):
+        """The fitted model as a JAX function ``f(z) -> y`` (jit-able, differentiable)."""
+        check_is_fitted(self, "model_")
+        return self.model_.to_jax()
+
     def save(self, path) -> None:
         """Save the fitted model as JSON (load it with :func:`symid.load`)."""
         check_is_fitted(self, "model_")

@@ -9,7 +9,8 @@ from __future__ import annotations
 import importlib
 
 EXTRAS = {"gymnasium": "gym", "mujoco": "mujoco", "shimmy": "dm-control", "distributed": "dask",
-          "matplotlib": "plot", "pyarrow": "parquet", "casadi": "export"}
+          "matplotlib": "plot", "pyarrow": "parquet", "casadi": "export", "jax": "jax",
+          "mcap": "logs", "mcap_ros2": "logs", "rosbags": "logs"}
 """The extra that installs each optional top-level package."""
 
 

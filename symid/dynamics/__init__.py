@@ -9,13 +9,18 @@ layers above use the models' data vocabulary from here.
 
 from symid.data import Dataset, lag_names, wrap_angle
 from symid.dynamics._base import offers_candidates, takes_prior
-from symid.dynamics._export import state_space_casadi, state_space_source
+from symid.dynamics._export import (
+    JaxStep,
+    state_space_casadi,
+    state_space_jax,
+    state_space_source,
+)
 from symid.dynamics._gym import model_env
 from symid.dynamics._narx import NARXModel
 from symid.dynamics._predictor import Predictor
 from symid.dynamics._selection import Selection, select_model
 from symid.dynamics._state_space import StateSpaceModel
 
-__all__ = ["Dataset", "NARXModel", "Predictor", "Selection", "StateSpaceModel", "lag_names",
-           "model_env", "offers_candidates", "select_model", "state_space_casadi",
-           "state_space_source", "takes_prior", "wrap_angle"]
+__all__ = ["Dataset", "JaxStep", "NARXModel", "Predictor", "Selection", "StateSpaceModel",
+           "lag_names", "model_env", "offers_candidates", "select_model", "state_space_casadi",
+           "state_space_jax", "state_space_source", "takes_prior", "wrap_angle"]

@@ -18,6 +18,8 @@ from symid.expr import (
     casadi_expression,
     comment_safe,
     identifier,
+    integrate_step,
+    jax_expression,
     model_source,
 )
 
@@ -181,22 +183,7 @@ def state_space_casadi(model, name: str = "model", wrap_angles: bool = True):
         z = ca.vertcat(state, u)
         return ca.vertcat(*(casadi_expression(lin, z) for lin in models))
 
-    if model.target == "next":
-        out = field(x)
-    elif model.target == "delta":
-        out = x + field(x)
-    else:
-        substeps = int(getattr(model, "substeps", 1) or 1)
-        h, out = float(model.Ts_) / substeps, x
-        for _ in range(substeps):
-            k1 = field(out)
-            if model.integrator == "rk4":
-                k2 = field(out + 0.5 * h * k1)
-                k3 = field(out + 0.5 * h * k2)
-                k4 = field(out + h * k3)
-                out = out + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            else:
-                out = out + h * k1
+    out = integrate_step(field, x, model)
     if wrap_angles:
         angles = set(model.angles_ or ())
         rows = []
@@ -208,3 +195,61 @@ def state_space_casadi(model, name: str = "model", wrap_angles: bool = True):
                 rows.append(out[i])
         out = ca.vertcat(*rows)
     return ca.Function(f"{identifier(name)}_step", [x, u], [out], ["x", "u"], ["x_next"])
+
+
+class JaxStep:
+    """A fitted state-space model's one-step map as a JAX function ``step(x, u) ->
+    x_next``: what :meth:`StateSpaceModel.predict_step` computes (target, integrator,
+    substeps, angle wrapping), jit-able and differentiable.
+
+    ``x`` and ``u`` are one sample (shapes ``(n_states,)``, ``(n_inputs,)``) or rows
+    (``(n, n_states)``, ``(n, n_inputs)``).  ``jax.jacfwd(step, argnums=(0, 1))`` gives the
+    Jacobians ``A, B`` of one sample.  JAX computes in 32-bit floats unless 64-bit mode is
+    on (``jax.config.update("jax_enable_x64", True)``).
+
+    Parameters
+    ----------
+    model : StateSpaceModel
+        Fitted, every state modelled by a symid SR regressor.
+    wrap_angles : bool, default=True
+        ``False`` keeps the map smooth for gradient-based optimisation (the angles run on).
+    """
+
+    def __init__(self, model, wrap_angles: bool = True):
+        require("jax", "exporting a model to JAX needs")
+        self._models = _state_models(model)
+        self._spec = model
+        self.states = tuple(model.states_)
+        self.inputs = tuple(model.inputs_)
+        angles = set(model.angles_ or ()) if wrap_angles else set()
+        self._angles = [i for i, s in enumerate(self.states) if s in angles]
+        self.__name__ = "step"
+
+    def __call__(self, x, u):
+        import jax.numpy as jnp
+
+        x, u = jnp.asarray(x), jnp.asarray(u)
+        if x.shape[-1] != len(self.states) or u.shape[-1] != len(self.inputs):
+            raise ValueError(f"step(x, u) takes {len(self.states)} states "
+                             f"({', '.join(self.states)}) and {len(self.inputs)} inputs "
+                             f"({', '.join(self.inputs)}) on the last axis; got "
+                             f"{x.shape[-1]} and {u.shape[-1]}")
+        u = jnp.broadcast_to(u, x.shape[:-1] + u.shape[-1:])
+
+        def field(state):
+            z = jnp.concatenate([state, u], axis=-1)
+            return jnp.stack([jax_expression(lin, z) for lin in self._models], axis=-1)
+
+        out = integrate_step(field, x, self._spec)
+        if self._angles:
+            a = jnp.asarray(self._angles)
+            out = out.at[..., a].set((out[..., a] + jnp.pi) % (2.0 * jnp.pi) - jnp.pi)
+        return out
+
+    def __repr__(self) -> str:
+        return f"JaxStep(states={list(self.states)}, inputs={list(self.inputs)})"
+
+
+def state_space_jax(model, wrap_angles: bool = True) -> JaxStep:
+    """A fitted state-space model's one-step map as a :class:`JaxStep` (needs ``jax``)."""
+    return JaxStep(model, wrap_angles)

@@ -9,7 +9,7 @@ from symid._utils._threads import single_blas
 from symid.dynamics import _jacobian
 from symid.dynamics._angle_encoding import add_encoded, check_symbolic, encoding_names
 from symid.dynamics._base import DynamicModelBase, check_dataset
-from symid.dynamics._export import state_space_casadi, state_space_source
+from symid.dynamics._export import state_space_casadi, state_space_jax, state_space_source
 from symid.dynamics._fitting import fit_model
 from symid.dynamics._holdout import DEFAULT_FRACTION
 from symid.dynamics._refine import DEFAULT_HORIZON
@@ -405,6 +405,11 @@ class StateSpaceModel(DynamicModelBase):
         """The one-step map as a ``casadi.Function`` ``NAME_step(x, u) -> x_next`` (see
         :func:`symid.dynamics.state_space_casadi`; needs the ``export`` extra)."""
         return state_space_casadi(self, name, wrap_angles)
+
+    def to_jax(self, wrap_angles: bool = True):
+        """The one-step map as a JAX function ``step(x, u) -> x_next``, jit-able and
+        differentiable (see :class:`symid.dynamics.JaxStep`; needs ``jax``)."""
+        return state_space_jax(self, wrap_angles)
 
     def jacobian(self, X, U=None):
         """Jacobians of the one-step map ``x_{k+1} = F(x_k, u_k)``.

@@ -12,6 +12,7 @@ ensure_fresh_cache()
 
 # ruff: noqa: E402 -- the cache check must run before any kernel module is imported
 
+from symid.expr._backend import integrate_step
 from symid.expr._casadi import casadi_expression, casadi_function
 from symid.expr._diff import derivative
 from symid.expr._domain import (
@@ -46,6 +47,7 @@ from symid.expr._functions import (
 )
 from symid.expr._honest import plan_printing, printing_error
 from symid.expr._io import check_keys, get_mapping, get_strings, load, register_kind, write_json
+from symid.expr._jax import JaxFunction, jax_expression, jax_function
 from symid.expr._linear import LinearModel
 from symid.expr._names import sanitize_names
 from symid.expr._parse import MAX_DEPTH, MAX_LENGTH, parse, parse_sympy
@@ -65,8 +67,12 @@ from symid.expr._tree import (
 
 __all__ = [
     "C_PRELUDE",
+    "JaxFunction",
     "casadi_expression",
     "casadi_function",
+    "integrate_step",
+    "jax_expression",
+    "jax_function",
     "LANGUAGES",
     "PYTHON_PRELUDE",
     "comment_safe",

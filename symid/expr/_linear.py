@@ -20,6 +20,7 @@ from symid.expr._io import (
     register_kind,
     write_json,
 )
+from symid.expr._jax import jax_function
 from symid.expr._names import sanitize_names
 from symid.expr._parse import parse
 from symid.expr._tree import (
@@ -289,6 +290,11 @@ class LinearModel:
         """The model as a ``casadi.Function`` ``NAME(z) -> y`` (see
         :func:`symid.expr.casadi_function`; needs the ``export`` extra)."""
         return casadi_function(self, name)
+
+    def to_jax(self):
+        """The model as a JAX function ``f(z) -> y`` of one sample or rows, jit-able and
+        differentiable (see :class:`symid.expr.JaxFunction`; needs ``jax``)."""
+        return jax_function(self)
 
     def latex(self, precision: int | None = 6) -> str:
         """LaTeX of the model (right-hand side)."""
