@@ -7,6 +7,7 @@ is line 1), never by a position after shuffling or sorting.
 from __future__ import annotations
 
 import csv
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -14,18 +15,46 @@ import numpy as np
 from symid.cli._common import UserError
 
 PARQUET = (".parquet", ".pq")
+LOGS = (".mcap", ".bag")
+"""Suffixes of robot logs (MCAP, ROS 1 bags); a ROS 2 bag is a folder with a metadata.yaml."""
+
+
+@dataclass(frozen=True)
+class LogFile:
+    """A robot log given to ``symid fit``: its signals are read by the specs of
+    ``--states/--inputs/--outputs`` (see ``symid.cli._dynamic``), not as a table's
+    columns, so any use of it as a table is a :class:`UserError`."""
+
+    path: Path
+
+    def __getattr__(self, name):
+        if name.startswith("_"):   # copy, pickle, rich and hasattr() probe such names
+            raise AttributeError(name)
+        raise UserError(f"{self.path} is a robot log: fit a dynamic model of its signals with "
+                        "--states name=/topic.field,... (and --inputs, --outputs); --target "
+                        "fits a column of a CSV or Parquet table")
+
+
+def is_log(path: Path) -> bool:
+    """An ``.mcap`` or ``.bag`` file, or a ROS 2 bag folder (it has a ``metadata.yaml``)."""
+    path = Path(path)
+    return (path.suffix.lower() in LOGS
+            or (path.is_dir() and (path / "metadata.yaml").is_file()))
 
 
 def read_csv(path: Path):
     """A CSV file (or a Parquet file, by its extension) as a DataFrame, with at least one
-    data row and no column name twice."""
+    data row and no column name twice; a robot log (:func:`is_log`) as a :class:`LogFile`."""
     import pandas as pd
 
     path = Path(path)
     if not path.exists():
         raise UserError(f"no such file: {path}")
+    if is_log(path):
+        return LogFile(path)
     if path.is_dir():
-        raise UserError(f"{path} is a directory; give a CSV file")
+        raise UserError(f"{path} is a directory; give a CSV file (or a robot log: an .mcap "
+                        "or .bag file, or a ROS 2 bag folder with a metadata.yaml)")
     if path.suffix.lower() in PARQUET:
         frame = _read_parquet(path)
     else:

@@ -7,11 +7,14 @@ from pathlib import Path
 from rich.table import Table
 
 from symid.cli._common import UserError, names, out, read_prior
-from symid.cli._csv import check_finite, check_variable_names, read_csv, where
+from symid.cli._csv import LogFile, check_finite, check_variable_names, read_csv, where
 
 KINDS = ("next", "delta", "derivative")
 
 
+ROLES = ("states", "inputs", "outputs")
+CLOCKS = ("log", "header")
+"""``--time`` of a robot log: the clock of its messages (log time, or ``header.stamp``)."""
 TIME_NAMES = ("t", "time")
 SEQUENCE_NAMES = ("sequence", "run", "episode", "traj", "trajectory")
 RUN_COLUMN = "__run__"
@@ -66,11 +69,53 @@ def _time_and_sequence(frame, path, variables, time, sequence, ts):
     return frame, time, sequence
 
 
-def _dataset(frame, path, states, inputs, outputs, time, sequence, ts, angles, drop_nan):
+def _log_item(text: str, role: str):
+    """``"theta=/joint_states.position[0]"`` -> ``("theta", spec)``; a bare spec stays a
+    string (the variable is named after it)."""
+    if "=" not in text:
+        return text
+    name, spec = (part.strip() for part in text.split("=", 1))
+    if not name or not spec:
+        raise UserError(f"--{role}: {text!r} needs a name and a signal, as "
+                        "theta=/joint_states.position[0]")
+    return name, spec
+
+
+def _log_dataset(log: LogFile, signals, time, sequence, ts, angles, drop_nan):
+    """The dataset of a robot log: its signals resampled on a grid of period ``ts``
+    (inferred when omitted); ``--time`` names the clock."""
+    from symid.data import Dataset
+
+    if signals is None:
+        raise UserError(f"{log.path} is a robot log, but the training data is a table: its "
+                        "variables name no topics; give a CSV or Parquet validation file")
+    if sequence is not None:
+        raise UserError("--sequence does not apply to a robot log: gaps in its topics split "
+                        "it into sequences")
+    clock = time or "log"
+    if clock not in CLOCKS:
+        raise UserError(f"for a robot log --time is the clock of its messages: log (when "
+                        f"each was logged, the default) or header (header.stamp); got "
+                        f"{time!r}")
+    read = Dataset.from_mcap if log.path.suffix.lower() == ".mcap" else Dataset.from_rosbag
+    try:
+        data = read(log.path, **signals, Ts=ts, clock=clock, angles=angles, drop_nan=drop_nan)
+    except ImportError as exc:
+        raise UserError(str(exc)) from None
+    except ValueError as exc:
+        raise UserError(f"{log.path}: {exc}") from None
+    out.print(f"note: {data.resampling.describe()}")
+    return data
+
+
+def _dataset(frame, path, states, inputs, outputs, time, sequence, ts, angles, drop_nan,
+             signals=None):
     from pandas.api.types import is_numeric_dtype
 
     from symid.data import Dataset
 
+    if isinstance(frame, LogFile):
+        return _log_dataset(frame, signals, time, sequence, ts, angles, drop_nan)
     variables = [*states, *inputs, *outputs]
     frame, time, sequence = _time_and_sequence(frame, path, variables, time, sequence, ts)
     if not drop_nan:  # name the file's lines (the Dataset would name positions)
@@ -136,10 +181,28 @@ def _priors(prior, narx, data, estimator):
     return {s: pk for s, pk in priors.items() if pk is not None} or None
 
 
+def _read_data(frame, path: Path, spec: dict):
+    """The dataset of a table or a log; for a log, ``spec`` gets its signals (``name=spec``
+    items of each role) and then the variable names they were given."""
+    if not isinstance(frame, LogFile):
+        check_variable_names([*spec["states"], *spec["inputs"], *spec["outputs"]], path)
+        return _dataset(frame, path, **spec)
+    spec["signals"] = {r: [_log_item(item, r) for item in spec[r]] for r in ROLES}
+    data = _dataset(frame, path, **spec)
+    check_variable_names(data.variables, path)
+    spec.update(states=list(data.states), inputs=list(data.inputs), outputs=list(data.outputs))
+    return data
+
+
 def fit_dynamic(frame, path: Path, *, states, inputs, outputs, narx, target, validation,
                 time, sequence, ts, angles, drop_nan, estimator, seed, out_path,
                 prior=None) -> None:
     """Fit a dynamic model and report one-step RMSE and RMSE_sim per variable.
+
+    ``frame`` is a table, or a :class:`~symid.cli._csv.LogFile` (an MCAP file or a ROS bag)
+    whose ``--states/--inputs/--outputs`` are ``name=/topic.field`` items or bare specs,
+    resampled to ``--ts`` (default: the slowest topic's median period) on the clock
+    ``--time`` (``log``, the default, or ``header``).
 
     With a learner that keeps candidate models (``--method bosngp``), validation data
     also choose each state's final model (Algorithm 2); ``prior`` is a TOML file whose
@@ -149,8 +212,7 @@ def fit_dynamic(frame, path: Path, *, states, inputs, outputs, narx, target, val
                 time=time, sequence=sequence, ts=ts, angles=names(angles), drop_nan=drop_nan)
     if narx is not None and not spec["outputs"]:
         spec["outputs"], spec["states"] = spec["states"], []
-    check_variable_names([*spec["states"], *spec["inputs"], *spec["outputs"]], path)
-    data = _dataset(frame, path, **spec)
+    data = _read_data(frame, path, spec)
     train, val = _validation_data(validation, data, spec, seed)
     modelled = spec["outputs"] if narx is not None else spec["states"]
     model = _model(narx, target, estimator, modelled, _priors(prior, narx, data, estimator))

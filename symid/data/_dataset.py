@@ -61,6 +61,10 @@ class Dataset:
     [1.0, 2.0]
     """
 
+    resampling = None
+    """How a dataset read from a robot log was resampled (a ``LogResampling``, see
+    :meth:`from_mcap`); ``None`` otherwise."""
+
     def __init__(self, frame: pd.DataFrame, *, states: Sequence[str] = (),
                  inputs: Sequence[str] = (), outputs: Sequence[str] = (), Ts: float | None = None,
                  angles: Sequence[str] = (), time: str | None = None,
@@ -150,6 +154,94 @@ class Dataset:
     def from_parquet(cls, path, **kwargs) -> Dataset:
         """Read a Parquet file (needs pyarrow; keyword arguments as for the constructor)."""
         return cls(read_parquet(path), **kwargs)
+
+    @classmethod
+    def from_mcap(cls, path, states=None, inputs=None, outputs=None, *, Ts: float | None = None,
+                  clock: str = "log", max_gap: float | None = None, angles: Sequence[str] = (),
+                  drop_nan: bool = False) -> Dataset:
+        """Read signals of a robot log in MCAP (needs ``pip install "symid[logs]"``).
+
+        Messages encoded as ROS 2 CDR (``ros2msg`` schemas) and as JSON are decoded.  The
+        signals are put on one clock and resampled on a uniform grid of period ``Ts``:
+        states and outputs by linear interpolation (an angle of ``angles`` unwrapped
+        first), inputs by zero-order hold (at each grid time the last message at or
+        before it: commands are piecewise constant).  The grid covers the span where every
+        selected topic has messages; wherever a topic is silent for longer than
+        ``max_gap`` the log is split into sequences (with a warning that counts them), and
+        sequences shorter than two samples are dropped.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The ``.mcap`` file.
+        states, inputs, outputs : dict of str to str, or sequence of str, optional
+            ``{name: spec}``: a spec is a topic, then a field path with list indices,
+            ``"/joint_states.position[0]"``, ``"/cmd_vel.linear.x"``.  Or a list of
+            specs, each variable named by its spec (``joint_states_position_0``), and of
+            ``(name, spec)`` pairs.
+        Ts : float, optional
+            Sampling period (s); default: the median period of the slowest selected topic
+            (rounded to the ns).
+        clock : {"log", "header"}, default="log"
+            The time of a message: when it was logged, or its ``header.stamp`` (every
+            selected topic must have one).
+        max_gap : float, optional
+            Longest silence (s) of a topic within a sequence; default three times the
+            larger of ``Ts`` and the slowest topic's median period.  A command topic that
+            publishes only on change needs a larger one.
+        angles, drop_nan
+            As for the constructor.
+
+        Returns
+        -------
+        Dataset
+            With an attribute ``resampling`` (:class:`~symid.data._logs.LogResampling`)
+            that states the grid, the methods, the clock, the gaps and where each
+            sequence starts.
+
+        Raises
+        ------
+        ValueError
+            A spec that does not read (naming the topic, the field, the log's topics or the
+            message's fields), a field that is not a number, an unsupported encoding.
+
+        Examples
+        --------
+        >>> data = Dataset.from_mcap(  # doctest: +SKIP
+        ...     "pendulum.mcap", Ts=0.02,
+        ...     states={"theta": "/joint_states.position[0]",
+        ...             "omega": "/joint_states.velocity[0]"},
+        ...     inputs={"u": "/cmd.data"}, angles=["theta"])
+        """
+        from symid.data._logs import read_mcap
+
+        return read_mcap(path, states=states, inputs=inputs, outputs=outputs, Ts=Ts,
+                         clock=clock, max_gap=max_gap, angles=angles, drop_nan=drop_nan)
+
+    @classmethod
+    def from_rosbag(cls, path, states=None, inputs=None, outputs=None, *,
+                    Ts: float | None = None, clock: str = "log", max_gap: float | None = None,
+                    angles: Sequence[str] = (), drop_nan: bool = False,
+                    typestore=None) -> Dataset:
+        """Read signals of a ROS 1 ``.bag`` file or a ROS 2 bag folder (sqlite3 or mcap
+        storage) with ``rosbags``; no ROS installation is needed.
+
+        Everything as for :meth:`from_mcap`; ``path`` may also be a ROS 2 bag's
+        ``metadata.yaml`` or storage file.  ``typestore`` (a ``rosbags`` typestore) holds
+        the message definitions of a bag that does not store its own (default: ROS 2
+        Humble's, ROS 1 Noetic's for a ``.bag``).
+
+        Examples
+        --------
+        >>> data = Dataset.from_rosbag(  # doctest: +SKIP
+        ...     "run_2024_05_01/", inputs={"v": "/cmd_vel.linear.x"},
+        ...     states=["/odom.twist.twist.linear.x"], Ts=0.05)
+        """
+        from symid.data._logs import read_rosbag
+
+        return read_rosbag(path, typestore, states=states, inputs=inputs, outputs=outputs,
+                           Ts=Ts, clock=clock, max_gap=max_gap, angles=angles,
+                           drop_nan=drop_nan)
 
     def to_parquet(self, path) -> None:
         """Write the table as :meth:`to_csv` does, in Parquet (needs pyarrow)."""
