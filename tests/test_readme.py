@@ -80,7 +80,7 @@ def test_every_claim_is_checked():
 
 
 def test_prior_spec_block_reads():
-    from symid.prior._spec import parse_target_priors
+    from symid.prior import parse_target_priors
 
     (spec,) = blocks(TEXT, "toml")
     priors, _ = parse_target_priors(spec.code, "README.md", ["x", "y", "phi"],

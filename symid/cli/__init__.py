@@ -73,7 +73,8 @@ Opt = typer.Option
 
 @app.command()
 def fit(
-    data: Annotated[Path, typer.Argument(help="CSV file, one row per sample.")],
+    data: Annotated[Path, typer.Argument(help="CSV or Parquet file, one row per sample, or a "
+                                         "robot log (.mcap, .bag, a ROS 2 bag folder).")],
     target: Annotated[str | None, Opt("--target", "-t", help="Column to model (a table); with "
                       "--states/--outputs the kind of target: next, delta or derivative.")] = None,
     states: Annotated[str | None, Opt(help="Comma-separated state columns: fit a "
@@ -84,12 +85,13 @@ def fit(
     narx: Annotated[str | None, Opt(help="'ny,nu': fit a NARX model with these lags.")] = None,
     angles: Annotated[str | None, Opt(help="Comma-separated angle columns (wrapped).")] = None,
     time: Annotated[str | None, Opt(help="Time column (default: a column named t or "
-                                  "time).")] = None,
+                                  "time); for a robot log the clock: log or header.")] = None,
     sequence: Annotated[str | None, Opt(help="Sequence-id (run) column (default: a column "
                                         "named sequence, run, episode, traj or "
                                         "trajectory).")] = None,
     ts: Annotated[float | None, Opt("--ts", help="Sampling period (s), when there is no time "
-                                    "column.")] = None,
+                                    "column; for a robot log the resampling grid (default: "
+                                    "the slowest topic's median period).")] = None,
     drop_nan: Annotated[bool, Opt(help="Drop rows with NaN, infinite or empty cells "
                                   "(counted) instead of refusing them.")] = False,
     validation: Annotated[str | None, Opt(help="A fraction held out (rows of a table, whole "

@@ -65,6 +65,10 @@ class Dataset:
     """How a dataset read from a robot log was resampled (a ``LogResampling``, see
     :meth:`from_mcap`); ``None`` otherwise."""
 
+    resampling = None
+    """How a robot log was resampled into this dataset (a :class:`~symid.data.LogResampling`
+    set by :meth:`from_mcap` and :meth:`from_rosbag`); None for a table."""
+
     def __init__(self, frame: pd.DataFrame, *, states: Sequence[str] = (),
                  inputs: Sequence[str] = (), outputs: Sequence[str] = (), Ts: float | None = None,
                  angles: Sequence[str] = (), time: str | None = None,
@@ -195,7 +199,7 @@ class Dataset:
         Returns
         -------
         Dataset
-            With an attribute ``resampling`` (:class:`~symid.data._logs.LogResampling`)
+            With ``resampling`` set (a :class:`~symid.data.LogResampling`)
             that states the grid, the methods, the clock, the gaps and where each
             sequence starts.
 
@@ -215,7 +219,7 @@ class Dataset:
         """
         from symid.data._logs import read_mcap
 
-        return read_mcap(path, states=states, inputs=inputs, outputs=outputs, Ts=Ts,
+        return read_mcap(path, cls, states=states, inputs=inputs, outputs=outputs, Ts=Ts,
                          clock=clock, max_gap=max_gap, angles=angles, drop_nan=drop_nan)
 
     @classmethod
@@ -239,7 +243,7 @@ class Dataset:
         """
         from symid.data._logs import read_rosbag
 
-        return read_rosbag(path, typestore, states=states, inputs=inputs, outputs=outputs,
+        return read_rosbag(path, cls, typestore, states=states, inputs=inputs, outputs=outputs,
                            Ts=Ts, clock=clock, max_gap=max_gap, angles=angles,
                            drop_nan=drop_nan)
 

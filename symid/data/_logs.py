@@ -712,13 +712,12 @@ def _warn_gaps(source: str, counts: dict, max_gap: float, n_kept: int, dropped: 
     warnings.warn(text, UserWarning, stacklevel=5)   # the caller of Dataset.from_mcap
 
 
-def dataset_from_log(log: _Log, *, states=None, inputs=None, outputs=None,
+def dataset_from_log(log: _Log, dataset, *, states=None, inputs=None, outputs=None,
                      Ts: float | None = None, clock: str = "log",
                      max_gap: float | None = None, angles: Sequence[str] = (),
                      drop_nan: bool = False):
-    """The :class:`~symid.data.Dataset` of an open log (see :meth:`Dataset.from_mcap`)."""
-    from symid.data._dataset import Dataset
-
+    """The ``dataset`` (the :class:`~symid.data.Dataset` class, which calls this module) of
+    an open log (see :meth:`Dataset.from_mcap`)."""
     _check_options(Ts, clock, max_gap)
     signals = select(log.topics, states, inputs, outputs)
     series = _collect(log, signals, clock)
@@ -738,7 +737,7 @@ def dataset_from_log(log: _Log, *, states=None, inputs=None, outputs=None,
     _warn_gaps(log.path.name, gaps, max_gap, len(kept), dropped)
     frame = pd.concat([f for _, f in kept], ignore_index=True)
     roles = {r: [s.name for s in signals if s.role == r] for r in ROLES}
-    data = Dataset(frame, **roles, Ts=Ts, angles=angles, sequence=_SEQUENCE, drop_nan=drop_nan)
+    data = dataset(frame, **roles, Ts=Ts, angles=angles, sequence=_SEQUENCE, drop_nan=drop_nan)
     data.resampling = LogResampling(
         source=log.path.name, Ts=Ts, Ts_from=Ts_from, clock=clock, max_gap=float(max_gap),
         signals={s.name: s.spec for s in signals},
@@ -747,14 +746,14 @@ def dataset_from_log(log: _Log, *, states=None, inputs=None, outputs=None,
     return data
 
 
-def read_mcap(path, **options):
-    """A :class:`~symid.data.Dataset` of an MCAP file (options of :meth:`Dataset.from_mcap`)."""
+def read_mcap(path, dataset, **options):
+    """A ``dataset`` of an MCAP file (options of :meth:`Dataset.from_mcap`)."""
     with _open_mcap(path) as log:
-        return dataset_from_log(log, **options)
+        return dataset_from_log(log, dataset, **options)
 
 
-def read_rosbag(path, typestore=None, **options):
-    """A :class:`~symid.data.Dataset` of a ROS bag (see :meth:`Dataset.from_rosbag`)."""
+def read_rosbag(path, dataset, typestore=None, **options):
+    """A ``dataset`` of a ROS bag (see :meth:`Dataset.from_rosbag`)."""
     with _open_bag(path, typestore) as log:
-        return dataset_from_log(log, **options)
+        return dataset_from_log(log, dataset, **options)
 
