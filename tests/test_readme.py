@@ -23,8 +23,10 @@ import pytest
 import typer
 
 README = Path(__file__).resolve().parents[1] / "README.md"
-FENCE = re.compile(r"^```(\w+)\n(.*?)^```\n((?:<!-- check: .*? -->\n)*)", re.S | re.M)
+FENCE = re.compile(r"^```(\w+)\n(.*?)^```\n((?:<!-- (?:check|setup): .*? -->\n)*)",
+                   re.S | re.M)
 CHECK = re.compile(r"<!-- check: (.*?) -->")
+SETUP = re.compile(r"<!-- setup: (.*?) -->")
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,7 @@ class Block:
     line: int
     code: str
     checks: tuple[str, ...]
+    setup: tuple[str, ...] = ()
 
 
 def blocks(text: str, language: str) -> list[Block]:
@@ -41,14 +44,16 @@ def blocks(text: str, language: str) -> list[Block]:
     for m in FENCE.finditer(text):
         if m.group(1) == language:
             line = text.count("\n", 0, m.start()) + 1
-            found.append(Block(language, line, m.group(2), tuple(CHECK.findall(m.group(3)))))
+            found.append(Block(language, line, m.group(2), tuple(CHECK.findall(m.group(3))),
+                               tuple(SETUP.findall(m.group(3)))))
     return found
 
 
 def test_blocks_are_found():
-    text = "a\n```python\nx = 1\n```\n<!-- check: x == 1 -->\n\n```bash\nls\n```\n"
+    text = ("a\n```python\nx = 1\n```\n<!-- check: x == 1 -->\n<!-- setup: log -->\n\n"
+            "```bash\nls\n```\n")
     (py,) = blocks(text, "python")
-    assert (py.line, py.code, py.checks) == (2, "x = 1\n", ("x == 1",))
+    assert (py.line, py.code, py.checks, py.setup) == (2, "x = 1\n", ("x == 1",), ("log",))
     assert blocks(text, "bash")[0].checks == ()
 
 
@@ -56,9 +61,42 @@ TEXT = README.read_text(encoding="utf-8")
 PYTHON = blocks(TEXT, "python")
 
 
+PENDULUM_MCAP = """
+import numpy as np
+from mcap_ros2.writer import Writer
+from rosbags.typesys import Stores, get_typestore
+
+from symid.systems import make
+
+store = get_typestore(Stores.ROS2_HUMBLE)
+pendulum = make("pendulum")                      # 5 s: joint states, commands
+data = pendulum.collect("random-5s", seed=0)
+X, U = (np.concatenate(a) for a in (data.arrays(["alpha", "omega"]), data.arrays(["u"])))
+T0 = 1_700_000_000 * 10**9
+with open("run.mcap", "wb") as f:
+    w = Writer(f)
+    joints = w.register_msgdef("sensor_msgs/msg/JointState", store.generate_msgdef(
+        "sensor_msgs/msg/JointState", 2)[0])
+    cmd = w.register_msgdef("std_msgs/msg/Float64", store.generate_msgdef(
+        "std_msgs/msg/Float64", 2)[0])
+    for k, (x, u) in enumerate(zip(X, U[:, 0], strict=True)):
+        ns = T0 + k * 50_000_000                     # Ts = 0.05 s
+        stamp = {"sec": ns // 10**9, "nanosec": ns % 10**9}
+        w.write_message("/cmd", cmd, {"data": float(u)}, log_time=ns, publish_time=ns)
+        w.write_message("/joint_states", joints, {
+            "header": {"stamp": stamp, "frame_id": "base"}, "name": ["joint"],
+            "position": [float(x[0])], "velocity": [float(x[1])], "effort": []},
+            log_time=ns + 1000, publish_time=ns + 1000)
+    w.finish()
+"""
+
+SETUPS = {"pendulum-mcap": PENDULUM_MCAP}
+"""Hidden set-ups a block names (``<!-- setup: NAME -->``): files the block reads."""
+
+
 def _script(block: Block) -> str:
     asserts = "".join(f"assert {c}, {('README check failed: ' + c)!r}\n" for c in block.checks)
-    return block.code + asserts
+    return "".join(SETUPS[name] for name in block.setup) + block.code + asserts
 
 
 @pytest.mark.parametrize("block", PYTHON, ids=[f"line{b.line}" for b in PYTHON])
