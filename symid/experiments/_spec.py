@@ -89,6 +89,8 @@ class Problem:
         Every run uses the data of this seed (one data set, as measured once in the
         papers); by default each run's data come from its own seed.
 
+    Notes
+    -----
     A test entry may carry ``"metrics"``: what to measure on it, from ``"rmse"``,
     ``"rmse_sim"`` (the default pair), ``"c_c"`` (constraint violation of the prior),
     ``"ed"`` (the one-step error as a derivative error, pooled over the sets that ask
