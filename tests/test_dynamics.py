@@ -259,3 +259,16 @@ def test_angle_encoding_settings_are_checked():
     coded = StateSpaceModel(symid.SNGPRegressor(random_state=0, n_epochs=2), target="delta",
                             angle_encoding="sincos")
     assert plain.fit(lin).equations() == coded.fit(lin).equations()
+
+
+def test_an_autonomous_model_simulates_without_inputs():
+    # a harmonic oscillator logged with no input: the exact linear map is recovered and
+    # the free run follows the log; a missing input array is refused with the shape to use
+    t = np.arange(200) * 0.05
+    data = Dataset.from_arrays(np.c_[np.cos(t), -np.sin(t)], Ts=0.05, states=["a", "b"])
+    model = StateSpaceModel(LinearRegression()).fit(data)
+    run = model.simulate([1.0, 0.0], np.zeros((50, 0)))
+    np.testing.assert_allclose(run[:, 0], np.cos(t[:51]), atol=1e-9)
+    assert max(model.rmse_sim_full(data).values()) < 1e-9
+    with pytest.raises(ValueError, match=r"no inputs.*\(n_steps, 0\)"):
+        model.simulate([1.0, 0.0], 10)

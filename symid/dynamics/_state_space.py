@@ -294,7 +294,7 @@ class StateSpaceModel(DynamicModelBase):
             When the state stops being finite (names the step and the variable).
         """
         self._check_fitted()
-        U = np.asarray(U, dtype=float).reshape(-1, len(self.inputs_))
+        U = _inputs_of_run(U, len(self.inputs_))
         out = np.empty((U.shape[0] + 1, len(self.states_)))
         out[0] = np.asarray(x0, dtype=float)
         for k in range(U.shape[0]):
@@ -455,3 +455,15 @@ def _padded(arrays):
 
 
 register_kind("StateSpaceModel", StateSpaceModel.from_dict)
+
+
+def _inputs_of_run(U, n_inputs: int) -> np.ndarray:
+    """``U`` as ``(n_steps, n_inputs)``; an autonomous model (no inputs) takes
+    ``(n_steps, 0)``, e.g. ``np.zeros((n_steps, 0))``."""
+    U = np.asarray(U, dtype=float)
+    if n_inputs:
+        return U.reshape(-1, n_inputs)
+    if U.ndim != 2 or U.shape[1] != 0:
+        raise ValueError(f"the model has no inputs: simulate it with U of shape (n_steps, 0), "
+                         f"e.g. np.zeros((n_steps, 0)); got shape {U.shape}")
+    return U
