@@ -8,7 +8,8 @@ after the page's scripts ran, the API page its objects' headings and a cross-ref
 screenshots of both must show a rendered page (the header's colour, many colours in all).
 
 Without Chromium or MkDocs the tests are skipped, unless ``SYMID_REQUIRE_DOCS=1`` (CI), which
-makes them fail.  ``SYMID_DOCS_SCREENSHOTS=DIR`` keeps the screenshots there.
+makes them fail.  ``SYMID_CHROMIUM`` names another browser binary;
+``SYMID_DOCS_SCREENSHOTS=DIR`` keeps the screenshots there.
 
 Run alone: ``python -m pytest tests/test_docs_site.py`` (or ``-k docs_site``).
 """
@@ -93,8 +94,8 @@ def base_url(site_dir):
 
 @pytest.fixture(scope="module")
 def chromium(tmp_path_factory):
-    exe = os.environ.get("SYMID_CHROMIUM") or shutil.which("chromium") or shutil.which(
-        "chromium-browser")
+    exe = next(filter(None, map(shutil.which, (os.environ.get("SYMID_CHROMIUM", ""),
+                                                "chromium", "chromium-browser"))), None)
     if exe is None:
         _unavailable("chromium is not installed (apt-get install chromium)")
     profile = tmp_path_factory.mktemp("chromium-profile")
@@ -124,9 +125,11 @@ def _dom(chromium, url: str) -> str:
 
 
 def _check_screenshot(path: Path) -> None:
-    image_module = pytest.importorskip("PIL.Image") if not REQUIRED else __import__(
-        "PIL.Image", fromlist=["Image"])
-    with image_module.open(path) as image:
+    try:
+        from PIL import Image  # matplotlib's dependency: there with the docs extra
+    except ImportError:
+        _unavailable("Pillow is not installed (pip install -e '.[docs]')")
+    with Image.open(path) as image:
         rgb = image.convert("RGB")
     assert rgb.size == WINDOW
     colours = rgb.getcolors(maxcolors=WINDOW[0] * WINDOW[1])

@@ -10,7 +10,9 @@ package is loaded and before mkdocstrings parses any of them:
   first module of ``API_MODULES`` that exports it (the reference pages follow the same
   order and leave out the names an earlier page documents).  A role whose target is not
   on any page (a private module, say) stays as code; the links are *optional* autorefs,
-  so a target that the pages do not render never fails the strict build.
+  so a target that the pages do not render never fails the strict build;
+- the citation markers of References sections (``.. [1] A. Author, ...``) become a plain
+  ``[1]``.
 """
 
 from __future__ import annotations
@@ -30,7 +32,9 @@ API_MODULES = (
 """The modules of the reference pages, in the order of the navigation."""
 
 _SHARED = re.compile(r"^\.\. shared:: ([\w, ]+)$", re.M)
-_ROLE = re.compile(r":(?:py:)?(?:class|func|meth|mod|data|attr|exc|obj|const):`(~?)([\w.]+)(\(\))?`")
+_CITATION = re.compile(r"^\.\. \[(\w+)\]\s+", re.M)
+_ROLE = re.compile(r":(?:py:)?(?:class|func|meth|mod|data|attr|exc|obj|const):"
+                   r"`(~?)([\w.]+)(\(\))?`")
 
 
 def _shared_entries(match: re.Match) -> str:
@@ -74,6 +78,7 @@ class SymidDocstrings(griffe.Extension):
         for obj in _objects(pkg):
             if obj.docstring is not None:
                 text = _SHARED.sub(_shared_entries, obj.docstring.value)
+                text = _CITATION.sub(r"\\[\1\\] ", text)
                 obj.docstring.value = _ROLE.sub(lambda m, o=obj: self._link(m, o), text)
 
     def _link(self, match: re.Match, obj: griffe.Object) -> str:

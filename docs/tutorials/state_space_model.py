@@ -69,7 +69,7 @@ for equation in model.equations(4).values():
 # %%
 errors = pd.DataFrame({"one step": model.rmse_step(test), "RMSE_sim": model.rmse_sim(test),
                        "free run": model.rmse_sim_full(test)})
-errors
+errors  # noqa: B018 -- a notebook cell shows its last expression
 
 # %% [markdown]
 # ## Simulate a held-out sequence
