@@ -107,7 +107,9 @@ def run_program(ops, arg0, arg1, constants, X, values):
     for k in range(n_nodes):
         op = ops[k]
         if op == oc.VAR:
-            values[k, :] = X[:, arg0[k]]
+            a = arg0[k]
+            for s in range(values.shape[1]):
+                values[k, s] = X[s, a]
         elif op == oc.CONST:
             values[k, :] = constants[arg0[k]]
         else:

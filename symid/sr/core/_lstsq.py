@@ -191,11 +191,13 @@ def solve(values, feat, yc, y_scale, G, Fy, means, colok, coef, kept, work, r, r
     RMSE is computed from the explicit residual, so any model the search keeps
     carries an exact figure.
 
-    ``work`` is scratch of shape ``(n_features, n_features + 4)``; ``r`` of
+    ``work`` is scratch of shape ``(n_features + 4, n_features)``; ``r`` of
     shape ``(n_samples,)`` receives the residual.  ``coef[j]`` is 0 for every
-    dropped column.
+    dropped column.  The scratch vectors are rows of ``work`` (C-contiguous, like
+    ``Fy`` and ``coef``), so both calls of :func:`_cholesky_solve` share one
+    compiled signature.
     """
     nf = feat.shape[0]
     return solve_n(values, feat, nf, yc, y_scale, G, Fy, means, colok, coef, kept,
-                   work[:, :nf], work[:, nf], work[:, nf + 1], work[:, nf + 2], work[:, nf + 3],
+                   work[:nf], work[nf], work[nf + 1], work[nf + 2], work[nf + 3],
                    np.empty(nf, dtype=np.int64), r, reject_above)

@@ -145,21 +145,26 @@ def node_bounds(nodes, bounds, constants, k):
     return lo == lo
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def eval_node(nodes, values, bounds, X, constants, k):
     """Compute the cached row and the enclosure of node ``k`` from its operands'.
 
-    An unsafe node's row is filled with ``nan`` instead of its values.
+    An unsafe node's row is filled with ``nan`` instead of its values.  Inlined into
+    its callers (one compile fewer in each engine), and the variable's column is copied
+    by a loop: a slice assignment of an array compiles numba's shape-mismatch message.
     """
     op = nodes[OP, k]
+    row = values[k]
     if not node_bounds(nodes, bounds, constants, k):
-        values[k, :] = np.nan
+        row[:] = np.nan
     elif op == oc.VAR:
-        values[k, :] = X[:, nodes[A0, k]]
+        a = nodes[A0, k]
+        for s in range(row.shape[0]):
+            row[s] = X[s, a]
     elif op == oc.CONST:
-        values[k, :] = constants[nodes[A0, k]]
+        row[:] = constants[nodes[A0, k]]
     else:
-        apply_op(op, values[nodes[A0, k]], values[nodes[A1, k]], values[k])
+        apply_op(op, values[nodes[A0, k]], values[nodes[A1, k]], row)
 
 
 @njit(cache=True, nogil=True)

@@ -11,6 +11,13 @@ system.  A node unsafe on the training box (:mod:`symid.expr._domain`) has a ``n
 row, so the least squares never uses it as a feature.
 
 The whole epoch runs in compiled code; Python only sees epoch boundaries.
+
+Compile time (the first fit compiles all of this): numba links every compiled callee
+into its caller and LLVM optimises and generates the whole linked module again at each
+level, so the helpers that one mutation calls once (``inline="always"``) are compiled
+as part of :func:`run_generations` instead of each as a level of its own, and arrays
+are copied by explicit loops, not slice assignments (those compile numba's
+shape-mismatch message, string formatting included).
 """
 
 import numpy as np
@@ -73,7 +80,7 @@ class Workspace:
         self.colok = np.zeros(nf, dtype=np.bool_)
         self.coef = np.zeros(nf)
         self.kept = np.zeros(nf, dtype=np.bool_)
-        self.lsq_work = np.zeros((nf, nf + 4))
+        self.lsq_work = np.zeros((nf + 4, nf))
         self.residual = np.zeros(n_samples)
         self.saved_G = np.zeros((nf, nf))
         self.saved_vec = np.zeros((4, nf))
@@ -94,26 +101,32 @@ class Workspace:
         return self.backup, self.changed, self.old_shape, self.staled, self.cone_list
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _save_lsq(lsq):
     G, Fy, means, colok, coef, kept, _, _, saved_G, saved_vec, saved_ok = lsq
-    saved_G[:, :] = G
-    saved_vec[0] = Fy
-    saved_vec[1] = means
-    saved_vec[2] = coef
-    saved_ok[0] = colok
-    saved_ok[1] = kept
+    nf = Fy.shape[0]
+    for j in range(nf):
+        for k in range(nf):
+            saved_G[j, k] = G[j, k]
+        saved_vec[0, j] = Fy[j]
+        saved_vec[1, j] = means[j]
+        saved_vec[2, j] = coef[j]
+        saved_ok[0, j] = colok[j]
+        saved_ok[1, j] = kept[j]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _restore_lsq(lsq):
     G, Fy, means, colok, coef, kept, _, _, saved_G, saved_vec, saved_ok = lsq
-    G[:, :] = saved_G
-    Fy[:] = saved_vec[0]
-    means[:] = saved_vec[1]
-    coef[:] = saved_vec[2]
-    colok[:] = saved_ok[0]
-    kept[:] = saved_ok[1]
+    nf = Fy.shape[0]
+    for j in range(nf):
+        for k in range(nf):
+            G[j, k] = saved_G[j, k]
+        Fy[j] = saved_vec[0, j]
+        means[j] = saved_vec[1, j]
+        coef[j] = saved_vec[2, j]
+        colok[j] = saved_ok[0, j]
+        kept[j] = saved_ok[1, j]
 
 
 @njit(cache=True, nogil=True)
@@ -126,7 +139,7 @@ def fit_all_rows(values, feat, yc, lsq, state):
                  np.inf)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _try_model(values, nodes, feat, yc, lsq, state):
     """Solve the (already updated) Gram system; say whether the model is not worse."""
     G, Fy, means, colok, coef, kept, work, r = lsq[:8]
@@ -140,7 +153,7 @@ def _try_model(values, nodes, feat, yc, lsq, state):
     return False
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def mutate_feature(rng, nodes, flags, values, bounds, X, constants, feat, yc, lsq, state,
                    counters, cone_list):
     """Re-point one feature to a random variable or function node.
@@ -220,8 +233,10 @@ def _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, p_terminal):
         return
     new_op = func_ops[randbelow(rng, func_ops.shape[0])]
     if new_op == op:
-        new_op = func_ops[(1 + randbelow(rng, func_ops.shape[0] - 1) + np.argmax(func_ops == op))
-                          % func_ops.shape[0]]
+        at = 0
+        while func_ops[at] != op:
+            at += 1
+        new_op = func_ops[(1 + randbelow(rng, func_ops.shape[0] - 1) + at) % func_ops.shape[0]]
     if is_binary(new_op) and not is_binary(op):
         nodes[A1, i] = pick_operand(rng, nodes, i, n_terminals, max_depth, p_terminal)
     elif not is_binary(new_op):
@@ -229,7 +244,7 @@ def _change_node(rng, nodes, i, func_ops, n_terminals, max_depth, p_terminal):
     nodes[OP, i] = new_op
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _reevaluate(nodes, flags, values, bounds, X, constants, i, n, scratch):
     """After a change at cone node ``i``: evaluate the changed cone nodes, stale the rest.
 
@@ -245,7 +260,8 @@ def _reevaluate(nodes, flags, values, bounds, X, constants, i, n, scratch):
     for p in range(n):
         k = changed[p]
         if flags[CONE, k]:
-            backup[n_rows, :] = values[k]
+            for s in range(values.shape[1]):
+                backup[n_rows, s] = values[k, s]
             eval_node(nodes, values, bounds, X, constants, k)
             n_rows += 1
         elif not flags[STALE, k]:
@@ -255,13 +271,15 @@ def _reevaluate(nodes, flags, values, bounds, X, constants, i, n, scratch):
     return n_staled, refreshed + n_rows
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _undo_values(flags, values, n, n_staled, scratch):
     backup, changed, _, staled, _ = scratch
     row = 0
     for p in range(n):
-        if flags[CONE, changed[p]]:
-            values[changed[p], :] = backup[row]
+        k = changed[p]
+        if flags[CONE, k]:
+            for s in range(values.shape[1]):
+                values[k, s] = backup[row, s]
             row += 1
     for p in range(n_staled):
         flags[STALE, staled[p]] = False
@@ -342,7 +360,7 @@ def undo_node_change(nodes, flags, values, bounds, constants, i, op, a0, a1, n, 
     undo_bounds(nodes, flags, bounds, constants, n, scratch)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def mutate_node(rng, nodes, flags, values, bounds, X, constants, feat, yc, func_ops, lsq,
                 state, counters, scratch):
     """Change an operand or the function of one function node (kept unless worse)."""
