@@ -86,3 +86,59 @@ def test_stages_show_on_a_terminal_and_not_when_quiet(monkeypatch):
     with cli_progress.stages(quiet=True) as stage:
         stage("learning the models")
     assert screen.getvalue().strip("\x00") == ""
+
+
+def _fresh_kernels():
+    """Two numba functions compiled by nobody yet (no cache), the second calling the first."""
+    @njit(cache=False)
+    def triple(x):
+        return 3 * x
+
+    @njit(cache=False)
+    def triple_plus_one(x):
+        return triple(x) + 1
+
+    return triple, triple_plus_one
+
+
+def test_while_compiling_reports_each_outermost_compilation_once():
+    inner, outer = _fresh_kernels()
+    calls = []
+    with sr_progress.while_compiling(calls.append):
+        outer(1.0)                 # compiles inner inside outer: one report
+        outer(2.0)                 # compiled: none
+    assert calls == [True, False]
+    inner(1)                       # a new signature compiles, but nobody listens now
+    assert calls == [True, False]
+    with sr_progress.while_compiling(lambda active: 1 / 0):
+        assert outer(1) == 4       # a failing display does not stop the compilation
+
+
+def test_the_stage_says_compiling_while_numba_compiles(monkeypatch):
+    screen = io.StringIO()
+    monkeypatch.setattr(cli_progress, "err", Console(file=screen, force_terminal=True,
+                                                     width=120, color_system=None))
+    _, kernel = _fresh_kernels()
+    with cli_progress.stages() as stage:
+        stage("mobile robot: learning [x]")
+        assert NOTICE not in screen.getvalue()
+        kernel(1.0)
+        assert f"mobile robot: learning [x]: {NOTICE} ..." in screen.getvalue()
+        kernel(2.0)
+    assert screen.getvalue().count(NOTICE) >= 1
+
+
+def test_the_fit_progress_bar_says_compiling_while_numba_compiles(monkeypatch):
+    screen = io.StringIO()
+    monkeypatch.setattr(sr_progress, "stderr_console",
+                        lambda: Console(file=screen, force_terminal=True, width=160,
+                                        color_system=None))
+    monkeypatch.setattr(sr_progress, "needs_compiling", lambda engine="SNGP": False)
+    _, kernel = _fresh_kernels()
+    with sr_progress.epoch_progress(1, 2) as advance:
+        assert NOTICE not in screen.getvalue()
+        kernel(1.0)
+        assert NOTICE in screen.getvalue()
+        advance(1, 2, 0.5)
+    last = screen.getvalue().rsplit("\r", 1)[-1]
+    assert "2/2 epochs" in last and NOTICE not in last

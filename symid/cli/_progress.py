@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from rich.markup import escape
 
 from symid.sr import compile_message, needs_compiling, stderr_console
+from symid.sr.core._progress import COMPILE_NOTICE, while_compiling
 
 err = stderr_console()
 """The console of progress and warnings (stderr)."""
@@ -27,8 +28,10 @@ def _noop(text: str) -> None:
 def stages(quiet: bool = False):
     """Yield ``stage(text)``: a spinner on stderr with the current stage and elapsed time.
 
-    The spinner is transient (gone when the block ends) and drawn only on a terminal;
-    elsewhere (a log file, a pipe) and with ``quiet`` nothing is shown.
+    While numba compiles (the first fit after an install), the stage says
+    :data:`~symid.sr.core._progress.COMPILE_NOTICE` after its text.  The spinner is
+    transient (gone when the block ends) and drawn only on a terminal; elsewhere (a log
+    file, a pipe) and with ``quiet`` nothing is shown.
     """
     if quiet or not err.is_terminal:
         yield _noop
@@ -38,11 +41,25 @@ def stages(quiet: bool = False):
     columns = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
     with Progress(*columns, console=err, transient=True) as bar:
         task = bar.add_task("starting ...", total=None)
+        shown = {"text": "starting", "compiling": False}
+
+        def show() -> None:
+            text = escape(shown["text"])
+            if shown["compiling"]:
+                text += f": [yellow]{COMPILE_NOTICE}[/yellow]"
+            bar.update(task, description=f"{text} ...")
 
         def stage(text: str) -> None:
-            bar.update(task, description=f"{escape(text)} ...")
+            shown["text"] = text
+            show()
 
-        yield stage
+        def compiling(active: bool) -> None:
+            shown["compiling"] = active
+            show()
+            bar.refresh()
+
+        with while_compiling(compiling):
+            yield stage
 
 
 def compile_notice(engine: str = "SNGP", quiet: bool = False) -> bool:

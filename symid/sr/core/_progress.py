@@ -3,7 +3,8 @@
 symid's search kernels are compiled by numba on first use (tens of seconds) and cached
 next to the sources; :func:`needs_compiling` tells whether an engine's main kernel is
 neither compiled in this process nor in the cache, so that a progress display can say
-:data:`COMPILE_NOTICE` instead of looking stuck.
+:data:`COMPILE_NOTICE` instead of looking stuck, and :func:`while_compiling` tells a display
+when numba is compiling, so that it says so for as long as it lasts.
 """
 
 from __future__ import annotations
@@ -53,6 +54,39 @@ def compile_message(engine: str) -> str:
             "cache) ...")
 
 
+@contextmanager
+def while_compiling(show):
+    """Call ``show(True)`` when numba starts compiling in the block, ``show(False)`` when done.
+
+    Only the outermost compilation counts (a kernel's callees compile inside it).  numba
+    reports no compilation for a kernel it loads from its cache, so a warm run never
+    calls ``show``.  A display that raises is not allowed to break the compilation.
+    """
+    from numba.core import event
+
+    class Compiling(event.Listener):
+        depth = 0
+
+        def _show(self, active: bool) -> None:
+            try:
+                show(active)
+            except Exception:  # a progress display must not stop a fit
+                pass
+
+        def on_start(self, ev) -> None:
+            self.depth += 1
+            if self.depth == 1:
+                self._show(True)
+
+        def on_end(self, ev) -> None:
+            self.depth -= 1
+            if self.depth == 0:
+                self._show(False)
+
+    with event.install_listener("numba:compile", Compiling()):
+        yield
+
+
 def stderr_console():
     """A rich console on stderr (progress must not mix with the results on stdout)."""
     from rich.console import Console
@@ -77,9 +111,10 @@ def epoch_progress(verbose: int, total: int, label: str = "SNGP", unit: str = "e
     lock = threading.Lock()
     columns = (TextColumn(label), BarColumn(),
                TextColumn("{task.completed}/{task.total} " + unit),
-               TextColumn("best RMSE {task.fields[rmse]:.3e}"), TimeElapsedColumn())
+               TextColumn("best RMSE {task.fields[rmse]:.3e}"), TimeElapsedColumn(),
+               TextColumn("{task.fields[note]}"))
     with Progress(*columns, transient=False, console=console) as bar:
-        task = bar.add_task("fit", total=total, rmse=float("nan"))
+        task = bar.add_task("fit", total=total, rmse=float("nan"), note="")
         best = [float("inf")]
 
         def advance(epoch, n_epochs, rmse):
@@ -87,5 +122,10 @@ def epoch_progress(verbose: int, total: int, label: str = "SNGP", unit: str = "e
                 best[0] = min(best[0], rmse)
                 bar.update(task, advance=1, rmse=best[0])
 
-        yield advance
+        def compiling(active: bool) -> None:
+            bar.update(task, note=f"[yellow]{COMPILE_NOTICE} ...[/yellow]" if active else "")
+            bar.refresh()
+
+        with while_compiling(compiling):
+            yield advance
         bar.update(task, completed=total)
