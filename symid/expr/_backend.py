@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from symid.expr._functions import DIV_EPS, EXP_MAX
 from symid.expr._tree import Call, Const, Var, distinct_nodes
@@ -59,7 +60,7 @@ def model_value(model, column: Callable, be: Backend):
     given by ``column(j)`` (``j`` its position in ``model.variables``), computed with
     ``be``'s operations."""
     position = {v: j for j, v in enumerate(model.variables)}
-    value: dict[int, object] = {}
+    value: dict[int, Any] = {}  # the backend's values
     for feature in model.features:
         for node in distinct_nodes(feature):
             if id(node) in value:

@@ -97,6 +97,7 @@ def derivative(e: Expr, var: str) -> Expr:
         return ONE if e.name == var else ZERO
     if isinstance(e, Const):
         return ZERO
+    assert isinstance(e, Call)
     if e.function in ("+", "-"):
         da, db = derivative(e.args[0], var), derivative(e.args[1], var)
         return add(da, db) if e.function == "+" else sub(da, db)

@@ -222,6 +222,7 @@ class NumpyFunction:
                 elif isinstance(node, Const):
                     steps.append(("const", float(node.value)))
                 else:
+                    assert isinstance(node, Call)
                     steps.append(("call", FUNCTIONS[node.function].numpy,
                                   tuple(slot[id(a)] for a in node.args)))
         self._steps = tuple(steps)

@@ -182,7 +182,7 @@ def print_digits(plan: dict | None, precision: int) -> int:
     return precision
 
 
-def check_plan(plan, n_features: int, where: str = "") -> dict:
+def check_plan(plan, n_features: int, where: str = "") -> dict | None:
     """A printing plan read from a file, checked; errors name the key."""
     if plan is None:
         return None

@@ -12,6 +12,7 @@ import json
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import overload
 
 from symid._version import __version__
 
@@ -168,7 +169,11 @@ def _get(doc, key: str, where: str, default=_MISSING):
     return default
 
 
-def get_number(doc: dict, key: str, where: str = "", default=_MISSING) -> float:
+@overload
+def get_number(doc: dict, key: str, where: str = "") -> float: ...
+@overload
+def get_number(doc: dict, key: str, where: str, default: float | None) -> float | None: ...
+def get_number(doc, key, where="", default=_MISSING):
     """``doc[key]`` as a finite float (a JSON number, not text, not true/false)."""
     value = _get(doc, key, where, default)
     if value is None and default is None:
@@ -195,7 +200,12 @@ def get_string(doc: dict, key: str, where: str = "", default=_MISSING) -> str:
     return value
 
 
-def get_strings(doc: dict, key: str, where: str = "", default=_MISSING) -> list[str] | None:
+@overload
+def get_strings(doc: dict, key: str, where: str = "") -> list[str]: ...
+@overload
+def get_strings(doc: dict, key: str, where: str, default: list[str] | None) -> list[str] | None:
+    ...
+def get_strings(doc, key, where="", default=_MISSING):
     """``doc[key]`` as a list of strings (``None`` only when that is the default)."""
     value = _get(doc, key, where, default)
     if value is None and default is None:
@@ -205,7 +215,11 @@ def get_strings(doc: dict, key: str, where: str = "", default=_MISSING) -> list[
     return list(value)
 
 
-def get_mapping(doc: dict, key: str, where: str = "", default=_MISSING) -> dict | None:
+@overload
+def get_mapping(doc: dict, key: str, where: str = "") -> dict: ...
+@overload
+def get_mapping(doc: dict, key: str, where: str, default: dict | None) -> dict | None: ...
+def get_mapping(doc, key, where="", default=_MISSING):
     """``doc[key]`` as a dict (``None`` only when that is the default)."""
     value = _get(doc, key, where, default)
     if value is None and default is None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numbers
+from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy
@@ -31,6 +32,9 @@ from symid.expr._tree import (
     distinct_nodes,
     substitute,
 )
+
+if TYPE_CHECKING:  # the class's sympy() method hides the module in its body
+    from sympy import Expr as SympyExpr
 
 DEBRIS_MAX = 1e-12
 
@@ -233,7 +237,7 @@ class LinearModel:
             expr = expr + sympy.Float(float(b)) * f.sympy(symbols)
         return expr
 
-    def _rounded(self, precision: int | None) -> sympy.Expr:
+    def _rounded(self, precision: int | None) -> SympyExpr:
         if precision is None:
             return self.sympy()
         plan = self.printing

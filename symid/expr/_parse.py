@@ -73,7 +73,7 @@ def _shown(text: str) -> str:
     return text if len(text) <= 120 else f"{text[:100]}... ({len(text)} characters)"
 
 
-def _column(text: str, node: ast.AST) -> str:
+def _column(text: str, node: ast.expr) -> str:
     lines = text.splitlines() or [""]
     line = lines[min(node.lineno, len(lines)) - 1]
     column = len(line.encode()[:node.col_offset].decode("utf-8", "replace")) + 1
@@ -136,7 +136,8 @@ class _Walker:
         self.builder = builder
 
     def fail(self, reason: str, node: ast.AST) -> ValueError:
-        where = f" at {_column(self.text, node)}" if hasattr(node, "lineno") else ""
+        # every node the walker reaches is an expression (which has a position)
+        where = f" at {_column(self.text, node)}" if isinstance(node, ast.expr) else ""
         return ValueError(f"{self.what} {_shown(self.text)!r}{where}: {reason}")
 
     def segment(self, node: ast.AST) -> str:
@@ -184,7 +185,7 @@ class _Walker:
         if name in CONSTANTS:
             return self.builder.constant(name)
         if self.closed:
-            raise _Reject(f"unknown variable {name!r}; known: {sorted(self.variables)}")
+            raise _Reject(f"unknown variable {name!r}; known: {sorted(self.variables or ())}")
         return self.builder.variable(name)
 
     def _call(self, node: ast.Call):

@@ -171,6 +171,7 @@ def _format(e: Expr, precision: int | None, parent_prec: int, right: bool = Fals
     if isinstance(e, Const):
         text = _format_number(e.value, precision)
         return f"({text})" if text.startswith("-") and parent_prec else text
+    assert isinstance(e, Call)
     fn = FUNCTIONS[e.function]
     if fn.infix is None:
         return f"{fn.name}({_format(e.args[0], precision, 0)})"
@@ -189,6 +190,7 @@ def _to_sympy(e: Expr, symbols: dict) -> sympy.Expr:
         return symbols[e.name]
     if isinstance(e, Const):
         return sympy.Float(e.value)
+    assert isinstance(e, Call)
     fn = FUNCTIONS[e.function]
     args = [_to_sympy(a, symbols) for a in e.args]
     if all(isinstance(a, sympy.Number) for a in args):
@@ -243,6 +245,7 @@ def compile_trees(trees, variables) -> Program:
             consts.append(float(e.value))
             node = (oc.CONST, len(consts) - 1, 0)
         else:
+            assert isinstance(e, Call)
             kids = [emit(a) for a in e.args]
             fn = FUNCTIONS[e.function]
             node = (fn.opcode, kids[0], kids[1] if fn.arity == 2 else kids[0])
