@@ -14,7 +14,7 @@ def check_random_state(random_state) -> np.random.Generator:
     a seed is drawn from it, so numpy's global state is never used.
     """
     if random_state is None or isinstance(random_state, (numbers.Integral, np.random.SeedSequence)):
-        return np.random.default_rng(random_state)
+        return np.random.default_rng(random_state)  # type: ignore[arg-type]  # any Integral
     if isinstance(random_state, np.random.Generator):
         return random_state
     if isinstance(random_state, np.random.RandomState):

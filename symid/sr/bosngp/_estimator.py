@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -252,7 +253,8 @@ class BOSNGPRegressor(LinearModelEstimatorMixin, RegressorMixin, BaseEstimator):
         samples, stacked = self._constraint_points(X, user_vars, variables, p_trees, sample_rng)
         self.constraint_samples_ = samples
         if np.ptp(y) == 0:
-            raw = [RawCandidate((), np.zeros(0), float(y[0]), 0.0, 0.0, 1, 0)]
+            raw: Sequence[RawCandidate] = [RawCandidate((), np.zeros(0), float(y[0]), 0.0, 0.0,
+                                                        1, 0)]
             self.result_ = BOResult(tuple(raw), 0, 0, 0.0, (0.0, 0.0), "constant_target")
         else:
             self.result_ = self._search(np.hstack([X, p_cols]), y, variables + p_names,

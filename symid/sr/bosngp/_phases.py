@@ -26,7 +26,7 @@ class _Phase1:
         self.works = [(prob.tune_work(), prob.scratch()) for _ in range(n_workers)]
         self.evals = 0
         self.model_evals = 0
-        self.population = []
+        self.population: list[_Model] = []
         # with a deadline, the initial models after the first two are made while time
         # is left (each costs an evaluation of its whole population on every row)
         self._add_models(rng, 2)
@@ -114,7 +114,8 @@ class _FeaturePool:
 
     def __init__(self, prob: _Problem, population, variables):
         index: dict[Expr, int] = {}
-        rows, trees = [], []
+        rows: list[np.ndarray] = []
+        trees: list[Expr] = []
         self.models = []
         fixed = prob.config.space.n_fixed
         self.fixed: list[int] = []
@@ -144,6 +145,11 @@ class _FeaturePool:
 
 class _MixModel:
     __slots__ = ("feat", "theta", "obj", "ancestor")
+
+    feat: np.ndarray
+    theta: np.ndarray
+    obj: np.ndarray
+    ancestor: int
 
 
 class _Phase2:

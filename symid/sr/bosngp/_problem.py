@@ -67,6 +67,16 @@ class _Model:
     __slots__ = ("nodes", "flags", "values", "bounds", "feat", "theta", "obj", "counters",
                  "ancestor")
 
+    nodes: np.ndarray
+    flags: np.ndarray
+    values: np.ndarray
+    bounds: np.ndarray
+    feat: np.ndarray
+    theta: np.ndarray
+    obj: np.ndarray
+    counters: np.ndarray
+    ancestor: int
+
     def clone(self) -> _Model:
         other = _Model.__new__(_Model)
         for name in self.__slots__:

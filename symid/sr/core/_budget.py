@@ -64,7 +64,7 @@ class Deadline:
         """Whether fewer than ``reserve`` seconds are left."""
         return self.at is not None and self.remaining() <= reserve
 
-    def share(self, n_parts: int) -> Deadline:
+    def share(self, n_parts: float) -> Deadline:
         """The deadline of the next of ``n_parts`` parts that split what is left evenly."""
         if self.at is None:
             return self

@@ -288,7 +288,8 @@ class _Problem:
         self.theta0 = np.asarray(theta0, dtype=float)
         self.free = np.arange(self.theta0.size)
         self.n_calls = 0
-        self._key, self._value = None, None
+        self._key: bytes | None = None
+        self._value: tuple | None = None
 
     def full(self, phi) -> np.ndarray:
         """All constants, the free ones set to ``phi``."""

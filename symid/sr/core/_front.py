@@ -240,7 +240,7 @@ class _Scored:
 def group_subsets(groups, fit_cols, y_fit, fixed, max_terms: int) -> list[tuple[int, ...]]:
     """The stepwise subsets of every group of columns (a search's features), and the
     forward path over all of them, of at most ``max_terms`` columns."""
-    subsets = set()
+    subsets: set[tuple[int, ...]] = set()
     for group in groups:
         g = sorted(set(group) | fixed)
         local = {i for i, j in enumerate(g) if j in fixed}

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -25,6 +26,13 @@ class FrontMixin:
     The estimator provides ``validation_fraction``, ``random_state`` and
     ``_set_model(result, variables, target, X, y)``.
     """
+
+    validation_fraction: float
+    random_state: object
+    model_: LinearModel
+
+    if TYPE_CHECKING:
+        def _set_model(self, result, variables, target, X, y) -> None: ...
 
     def _split(self, n_samples: int):
         """``(fit rows, held-out rows)`` of a fit on ``n_samples`` rows, or None."""

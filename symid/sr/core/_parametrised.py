@@ -112,6 +112,7 @@ def _guard_args(tree: Expr, names: set) -> list[tuple[str, Expr]]:
             return e.name in names
         if isinstance(e, Const):
             return False
+        assert isinstance(e, Call)
         held = [walk(a) for a in e.args]
         if e.function in _GUARDED and held[-1]:
             out.append((e.function, e.args[-1]))

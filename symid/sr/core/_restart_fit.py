@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import os
 import warnings
+from collections.abc import Callable
 from dataclasses import replace
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from joblib import Parallel, delayed
@@ -77,6 +79,33 @@ class RestartFitMixin(FrontMixin):
 
     _result_type: type
     _terms_param: str
+    # what the estimator provides: its search and progress bar, its parameters (set by its
+    # __init__), the checks of them and the scikit-learn and data-check methods
+    _search: ClassVar[Callable[..., Any]]
+    _progress: ClassVar[tuple[str, str, str]]
+    _parameter_constraints: ClassVar[dict]
+    functions: Any
+    constants: Any
+    max_depth: int
+    n_restarts: int
+    n_jobs: int | None
+    time_limit: float | None
+    max_search_samples: int | None
+    verbose: int
+    prior_features: Any
+
+    if TYPE_CHECKING:
+        def get_params(self, deep: bool = True) -> dict: ...
+
+        def _fit_data(self, X, y): ...
+
+        def _config(self, n_samples: int, n_prior: int = 0) -> Any: ...
+
+        @staticmethod
+        def _sized(config, k: int | None) -> Any: ...
+
+        @staticmethod
+        def _search_bytes(config, n_rows: int, n_vars: int) -> tuple[float, str]: ...
 
     @single_blas
     def fit(self, X, y):

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -67,6 +67,12 @@ class SpaceConfig:
     in one call, ``with_space`` changes fields of the space."""
 
     DEFAULT_DEPTH: ClassVar[int] = 7
+
+    if TYPE_CHECKING:  # what the engine configs (dataclasses with a ``space``) have
+        __dataclass_fields__: ClassVar[dict[str, dataclasses.Field[Any]]]
+        space: SearchSpace
+
+        def __init__(self, *, space: SearchSpace, **fields: Any) -> None: ...
 
     @classmethod
     def build(cls, **fields):

@@ -16,6 +16,7 @@ lost to the best one with the set's constants can win once its constants are tun
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -85,8 +86,9 @@ def tune_elites(final, archive: EliteArchive, X, y, variables, quantum, fixed, f
         (another restart's model).
     """
     start = time.perf_counter()
-    info = {"n_tuned": 0, "n_improved": 0, "seconds": 0.0, "rmse_before": float(final[3]),
-            "rmse_after": float(final[3]), "from_elite": False, "won_by": "final"}
+    info: dict[str, Any] = {"n_tuned": 0, "n_improved": 0, "seconds": 0.0,
+                            "rmse_before": float(final[3]), "rmse_after": float(final[3]),
+                            "from_elite": False, "won_by": "final"}
     if not archive.enabled or final[3] < quantum:
         return final, info
     best, best_key = final, _key(final, quantum)
