@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from rich.markup import escape
 from rich.table import Table
 
 from symid.cli._common import out
+
+if TYPE_CHECKING:
+    from rich.console import JustifyMethod
 
 
 def print_front(estimator, title: str = "Accuracy-complexity front") -> None:
@@ -15,9 +20,10 @@ def print_front(estimator, title: str = "Accuracy-complexity front") -> None:
         return
     frame = estimator.front_
     table = Table(title=title, title_justify="left")
-    for name, justify in (("", "left"), ("terms", "right"), ("nodes", "right"),
-                          ("train RMSE", "right"), ("held-out RMSE", "right"),
-                          ("equation", "left")):
+    columns: tuple[tuple[str, JustifyMethod], ...] = (
+        ("", "left"), ("terms", "right"), ("nodes", "right"), ("train RMSE", "right"),
+        ("held-out RMSE", "right"), ("equation", "left"))
+    for name, justify in columns:
         table.add_column(name, justify=justify)
     for row in frame.itertuples(index=False):
         val = "-" if row.val_rmse != row.val_rmse else f"{row.val_rmse:.4g}"

@@ -80,10 +80,11 @@ def compile_model(model) -> CompiledModel | None:
         arrays = (np.zeros(0, np.int64),) * 3 + (np.zeros(0), np.zeros(0, np.int64))
     angles = set(getattr(model, "angles_", ()) or ())
     substeps = int(getattr(model, "substeps", 1) or 1)
+    ops, arg0, arg1, constants, roots = (np.ascontiguousarray(a) for a in arrays)
     return CompiledModel(
         len(states), len(inputs), TARGETS[model.target], METHODS.get(model.integrator, 0),
         float(model.Ts_) / substeps, substeps, np.array([s in angles for s in states]),
-        *(np.ascontiguousarray(a) for a in arrays[:4]), np.ascontiguousarray(arrays[4]),
+        ops, arg0, arg1, constants, roots,
         np.array(owner, dtype=np.int64), np.array(coef), intercept)
 
 

@@ -57,7 +57,7 @@ class EnvActions:
     def grid(self, n_per_input: int) -> np.ndarray:
         """The finite set of a Discrete space, else ``n_per_input`` evenly spaced values
         per input over the box, all combinations: shape ``(A, m)``."""
-        if self.discrete:
+        if self.values is not None:   # discrete
             return self.values
         if n_per_input < 1:
             raise ValueError(f"n_actions must be >= 1, got {n_per_input}")

@@ -105,7 +105,7 @@ def noise_from_residuals(model, data) -> NoiseEstimate:
     if n1 < 2:
         raise ValueError(f"noise_from_residuals needs sequences of at least 3 samples; the "
                          f"log has {n0} transitions in sequences too short")
-    c0, c1, A = c0 / n0, c1 / n1, jac / n0
+    c0, c1, A = c0 / n0, c1 / n1, np.asarray(jac / n0)
     diag = np.diag(A)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.where(np.abs(diag) > 1e-6, -c1 / diag, 0.0)
@@ -156,6 +156,9 @@ class ModelObserver:
     True
     """
 
+    x: np.ndarray | None      # the estimate (None: the next observation starts one)
+    P: np.ndarray | None      # its covariance
+
     def __init__(self, transition, measurement_std, process_std, jacobian=None,
                  angles=None):
         if not callable(transition):
@@ -173,7 +176,7 @@ class ModelObserver:
         for name, value in (("measurement_std", measurement_std), ("process_std", process_std)):
             _variances(value, np.size(value), name)          # named now, sizes at the call
         self.measurement_std, self.process_std = measurement_std, process_std
-        self._covariances = (None, None, None)
+        self._covariances: tuple[int, np.ndarray, np.ndarray] | None = None
         self.angles = None if angles is None else np.asarray(angles, dtype=bool)
         self.n_resets = 0
         self.reset()
@@ -184,7 +187,7 @@ class ModelObserver:
 
     def _noise(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """The covariances ``R`` and ``Q`` for ``n`` states (checked once per size)."""
-        if self._covariances[0] != n:
+        if self._covariances is None or self._covariances[0] != n:
             self._covariances = (n, np.diag(_variances(self.measurement_std, n,
                                                         "measurement_std")),
                                  np.diag(_variances(self.process_std, n, "process_std")))

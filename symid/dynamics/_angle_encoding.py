@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from symid._utils._model_estimator import LinearModelEstimatorMixin
-from symid.expr import Call, LinearModel, Var
+from symid.expr import Call, Expr, LinearModel, Var
 
 ENCODINGS = ("raw", "sincos")
 
@@ -66,7 +66,7 @@ def add_encoded(X, names: dict):
 def decode(linear: LinearModel, columns, names: dict) -> LinearModel:
     """``linear`` (over the encoded columns) rewritten over ``columns``: ``sin_theta``
     becomes ``sin(theta)`` and ``cos_theta`` becomes ``cos(theta)``."""
-    mapping = {}
+    mapping: dict[str, Expr] = {}
     for a, (s, c) in names.items():
         mapping[s] = Call("sin", (Var(a),))
         mapping[c] = Call("cos", (Var(a),))

@@ -52,7 +52,7 @@ def model_env(model, reward=None, *, action_bounds, initial_state=None, observat
     obs_b = (np.asarray(observation_bounds, dtype=float).reshape(n_obs, 2)
              if observation_bounds is not None else np.tile([-np.inf, np.inf], (n_obs, 1)))
 
-    class ModelEnv(gym.Env):
+    class ModelEnv(gym.Env):  # type: ignore[name-defined]  # gymnasium is loaded at call time
         metadata = {"render_modes": [], "render_fps": int(round(1.0 / model.Ts_))}
 
         def __init__(self):

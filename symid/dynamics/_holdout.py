@@ -52,9 +52,9 @@ def split_tail(data: Dataset, fraction: float = DEFAULT_FRACTION, min_tail: int 
     bounds = data._bounds()
     head_rows, tail_rows = [], []
     for _, a, b in bounds:
-        tail = tail_length(b - a, fraction, min_tail, min_head)
-        head_rows.append(np.arange(a, b - tail))
-        tail_rows.append(np.arange(b - tail, b))
+        n_tail = tail_length(b - a, fraction, min_tail, min_head)
+        head_rows.append(np.arange(a, b - n_tail))
+        tail_rows.append(np.arange(b - n_tail, b))
     if sum(len(t) for t in tail_rows) == 0:
         if len(bounds) < 2:
             return None

@@ -314,7 +314,7 @@ def select_jointly(model, validation, selections: dict, tolerance: float = 0.0) 
             elif tolerance > 0:
                 pick = smallest_within(finite, sizes, tolerance)
             else:   # the current choice, then the eligible order, on ties (as published)
-                pick = min(finite, key=finite.get)
+                pick = min(finite, key=finite.__getitem__)
             changed |= pick != chosen[v]
             chosen[v] = pick
             _install(model, v, pick)

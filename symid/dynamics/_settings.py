@@ -19,7 +19,8 @@ from symid.dynamics._angle_encoding import ENCODINGS
 
 def is_int(value, low: int) -> bool:
     """An integer (not a bool) of at least ``low``."""
-    return isinstance(value, int | np.integer) and not isinstance(value, bool) and value >= low
+    return isinstance(value, int | np.integer) and not isinstance(value, bool) and bool(
+        value >= low)
 
 
 def _names(value) -> bool:
@@ -30,7 +31,7 @@ def _names(value) -> bool:
 
 def _positive(value) -> bool:
     return (isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
-            and value > 0)
+            and value > 0)  # type: ignore[operator]  # the stubs' Real compares with Real
 
 
 def _fail(where: str, name: str, what: str, value) -> None:

@@ -39,7 +39,7 @@ def _joint_rmse(model, data) -> dict[str, float]:
 
 def _narx_joint_rmse(model, data) -> dict[str, float]:
     """Per-output RMSE of free runs with every output fed back."""
-    errors = {o: [] for o in model.outputs_}
+    errors: dict[str, list[float]] = {o: [] for o in model.outputs_}
     for Y, U in zip(data.arrays(model.outputs_), data.arrays(model.inputs_), strict=True):
         if len(Y) <= model.lag:
             continue

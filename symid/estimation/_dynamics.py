@@ -21,6 +21,8 @@ units.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from symid.estimation._compiled import RIGID_BODY, SECOND_ORDER, CompiledDynamics
@@ -39,6 +41,11 @@ class _LearnedDynamics:
     n_state: int
     n_out: int
     kinematics = SECOND_ORDER   # what the compiled path adds to the accelerations
+
+    if TYPE_CHECKING:  # each model's kinematic rows of the derivative and the Jacobian
+        def _kinematics(self, Z, out) -> None: ...
+
+        def _kinematics_jacobian(self, Z, F) -> None: ...
 
     def __init__(self, regressor, output_normalizer=None):
         if not callable(getattr(regressor, "predict", None)):

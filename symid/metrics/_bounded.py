@@ -25,7 +25,7 @@ from typing import NamedTuple
 try:
     import resource
 except ImportError:  # not POSIX: no address-space limit for the child
-    resource = None
+    resource = None  # type: ignore[assignment]  # not POSIX: no such module
 
 MEMORY_LIMIT = 4 * 2**30
 """Address space a child may add in bytes: past it, its allocations fail (``MemoryError``)."""

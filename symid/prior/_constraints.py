@@ -15,10 +15,14 @@ from __future__ import annotations
 
 import operator
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from symid.prior._features import evaluate_expression, expression_variables, parse_expression
+
+if TYPE_CHECKING:
+    import sympy
 
 Domain = dict[str, tuple[float, float]]
 
@@ -181,7 +185,9 @@ class Inequality(Constraint):
     """The output is ``<``, ``<=``, ``>`` or ``>=`` a value or an expression of the inputs."""
 
     op: str = "<="
-    bound: object = 0.0
+    bound: float | str = 0.0
+    if TYPE_CHECKING:  # set by __init__, not a field (not compared, shown or hashed)
+        _bound_expr: sympy.Expr | None = None
 
     def __init__(self, op: str, bound, domain=None, pinned=None, n_samples: int = 50):
         if op not in _OPS:

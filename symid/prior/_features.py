@@ -11,11 +11,15 @@ hold it as a fixed feature whose coefficient least squares still tunes.  With
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy
 
 from symid.expr import Call, Const, Expr, Var, check_depth, parse_sympy, plain_values
+
+if TYPE_CHECKING:  # the classes' sympy() methods hide the module in their bodies
+    from sympy import Expr as SympyExpr
 
 _FUNCS = {sympy.sin: "sin", sympy.cos: "cos", sympy.tan: "tan", sympy.exp: "exp",
           sympy.tanh: "tanh", sympy.sign: "sign"}
@@ -138,7 +142,7 @@ class PriorFeature:
         """The feature's plain SymPy expression (parsed once, when it was made)."""
         return self._expr
 
-    def terms(self) -> list[sympy.Expr]:
+    def terms(self) -> list[SympyExpr]:
         """The expression, or with ``decompose`` its terms without numeric factors."""
         expr = self.sympy()
         if not self.decompose:
@@ -168,7 +172,7 @@ class PriorFeature:
     def check_domain(self, variables, bounds, n: int = 2001, seed: int = 0) -> None:
         """Evaluate on random points of the domain; non-finite values are an error."""
         rng = np.random.default_rng(seed)
-        X = np.column_stack([rng.uniform(*bounds[v], n) for v in variables])
+        X = np.column_stack([rng.uniform(bounds[v][0], bounds[v][1], n) for v in variables])
         for term in self.terms():
             values = evaluate_expression(term, X, variables, str(term))
             bad = ~np.isfinite(values)

@@ -85,7 +85,7 @@ def _check_bound(entry: dict, text: str, header: int | None, source: str, i: int
         parse_expression(bound, f"{source} line {line} (constraint {i + 1}): bound")
 
 
-def _constraint(entry: dict, where: str):
+def _constraint(entry: dict, where: str) -> tuple[object, str | None]:
     if not isinstance(entry, dict):
         raise ValueError(f"{where}: a [[constraint]] is a table of keys, got {entry!r}"[:300])
     kind = entry.get("type")
@@ -209,7 +209,7 @@ def _target_domain(doc: dict, source: str, inputs: dict | None) -> dict:
     unknown = [v for v in domain if known is not None and v not in known]
     if unknown:
         raise ValueError(f"{source}: [domain] names unknown variable(s) {unknown}; the "
-                         f"models' inputs are {sorted(known)}")
+                         f"models' inputs are {sorted(known or ())}")
     return domain
 
 
@@ -242,7 +242,7 @@ def parse_target_priors(text: str, source: str = "prior spec", targets=(), varia
         raise ValueError("parse_target_priors needs the names of the modelled targets")
     doc = _document(text, source)
     inputs = _inputs_of(targets, variables)
-    per_target = {t: [] for t in targets}
+    per_target: dict[str, list] = {t: [] for t in targets}
     for c, target, where in _entries(text, doc, source):
         if target is not None and target not in per_target:
             raise ValueError(f"{where}: unknown target {target!r}; the modelled "

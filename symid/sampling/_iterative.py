@@ -228,7 +228,10 @@ class _Run:
         self.initial = np.flatnonzero(valid)[:owner.n0].tolist()
         self.nan_rows = np.flatnonzero(~valid).tolist()   # NaN in any column of the row
         self.train = list(self.initial)
-        self.steps, self.best, self.model_sets, self.refused = [], {}, {}, {}
+        self.steps: list[SelectionStep] = []
+        self.best: dict[str, object] = {}
+        self.model_sets: dict[str, list] = {}
+        self.refused: dict[str, set[int]] = {}
 
     def loop(self, targets: dict) -> str:
         with _pool(self.owner.n_jobs, self.owner.client) as parallel:

@@ -75,6 +75,7 @@ class MaxVariance(SelectionMethod):
     @nan_quiet
     def _scores(self, context: SelectionContext) -> np.ndarray:
         P = context.predictions
+        assert P is not None   # requires_models: select() made them
         answered = np.isfinite(P).sum(axis=0)
         return np.where(answered >= 2, np.nanvar(P, axis=0), np.inf)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import copy
 import warnings
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -25,8 +26,12 @@ from symid.systems._base import System
 from symid.systems._registry import make
 
 _NEEDS = "symid.systems.SystemEnv and symid.systems.collect need"
-gymnasium = require("gymnasium", _NEEDS)
-spaces = require("gymnasium.spaces", _NEEDS)
+if TYPE_CHECKING:
+    import gymnasium
+    from gymnasium import spaces
+else:
+    gymnasium = require("gymnasium", _NEEDS)
+    spaces = require("gymnasium.spaces", _NEEDS)
 
 __all__ = ["SystemEnv", "collect"]
 
@@ -98,7 +103,7 @@ class SystemEnv(gymnasium.Env):
     ([0.05, 0.0, 0.0], -0.0025, False, False)
     """
 
-    metadata = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, system: System | str, *, reward: Callable | None = None,
                  terminate: Callable | None = None, max_episode_steps: int | None = None,

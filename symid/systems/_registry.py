@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-_SYSTEMS: dict[str, type] = {}
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from symid.systems._base import System
+
+_SYSTEMS: dict[str, type[System]] = {}
 
 
 def register(cls):
@@ -18,7 +23,7 @@ def list_systems() -> list[str]:
     return sorted(_SYSTEMS)
 
 
-def system_class(name: str) -> type:
+def system_class(name: str) -> type[System]:
     """The class registered as ``name``; an error lists the known names."""
     try:
         return _SYSTEMS[name]
