@@ -110,6 +110,14 @@ def test_python_block_runs(block, tmp_path):
                                   f"{done.stderr[-3000:]}")
 
 
+def test_links_to_files_of_the_repository_resolve():
+    root = README.parent
+    targets = re.findall(r"\]\(((?!https?:)[^)#]+)\)", TEXT)
+    assert len(targets) >= 10
+    missing = [t for t in targets if not (root / t).exists()]
+    assert not missing, f"README links to missing files: {missing}"
+
+
 def test_every_claim_is_checked():
     # the blocks whose comments promise a result carry a check of it
     promised = [b.line for b in PYTHON if ("print(" in b.code and "True" in b.code)
