@@ -218,6 +218,21 @@ def test_online_learner_bad_settings_are_named():
         OnlineLearner(make("pendulum"), pendulum_swing_up(), refit_every=0)
 
 
+def test_online_learner_names_a_task_without_success_test():
+    import dataclasses
+
+    from symid.mbrl import OnlineLearner, OnlineResult
+    from symid.systems import make
+
+    task = dataclasses.replace(pendulum_swing_up(), success=None)
+    learner = OnlineLearner(make("pendulum"), task)
+    out = OnlineResult(first_success=None)
+    # a controlled episode ends: it is tested for success
+    with pytest.raises(ValueError, match="no success test"):
+        learner._close_episode(out, [task.start], 0, 0.05, controlled=True)
+    assert learner._close_episode(out, [task.start], 0, 0.05, controlled=False) is None
+
+
 def test_pendulum_prior_holds_for_the_true_pendulum():
     from symid.data import wrap_angle
     from symid.prior import data_bounds, pendulum_prior

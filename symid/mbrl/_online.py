@@ -14,6 +14,7 @@ process boundary.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 
@@ -187,7 +188,8 @@ class OnlineLearner:
         Ts, task = self.system.Ts, self.task
         rng = np.random.default_rng(self.seed)
         out = OnlineResult(first_success=None)
-        episodes_X, episodes_U = [[task.start.copy()]], [[]]
+        episodes_X = [[task.start.copy()]]
+        episodes_U: list[list[np.ndarray]] = [[]]
         x, policy, job = task.start.copy(), None, None
         job_started_at = -self.refit_every
         u_random = np.zeros(self.system.n_inputs)
@@ -260,16 +262,24 @@ class OnlineLearner:
     def _close_episode(self, out, X, k, Ts, controlled) -> float | None:
         """Record an episode; the simulated time of its success, if it succeeded."""
         X = np.asarray(X)
-        ok = bool(self.task.success(X)) if controlled else False
+        ok = bool(_success_test(self.task)(X)) if controlled else False
         out.episodes.append({"end": (k + 1) * Ts, "success": ok, "controlled": controlled})
         if not ok:
             return None
         return (k + 1) * Ts - (len(X) - 1 - _success_index(self.task, X)) * Ts
 
 
+def _success_test(task: Task) -> Callable:
+    if task.success is None:
+        raise ValueError(f"task {task.name!r} has no success test (success=None); online "
+                         "learning tests every controlled episode for success")
+    return task.success
+
+
 def _success_index(task: Task, X) -> int:
     """First sample index at which the task's success window is complete."""
+    success = _success_test(task)
     for end in range(2, len(X) + 1):
-        if task.success(X[:end]):
+        if success(X[:end]):
             return end - 1
     return len(X) - 1

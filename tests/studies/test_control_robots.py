@@ -1,5 +1,6 @@
 """symid.control: the mobile robot's goal reaching and the hopper's NARX keep-hopping task."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -143,6 +144,15 @@ def test_bad_narx_states_are_named():
         NARXLags(ny=2, nu=0)
     with pytest.raises(ValueError, match="ny >= 2"):
         hopper_keep_hopping(ny=1)
+
+
+def test_a_task_without_lags_or_success_test_is_named():
+    with pytest.raises(ValueError, match="no lags"):
+        hopper_study([0], task=dataclasses.replace(hopper_keep_hopping(), lags=None))
+    task = dataclasses.replace(mobile_robot_goal(n_points=SMALL), success=None)
+    with pytest.raises(ValueError, match="no success test"):
+        mobile_robot_study([0], task=task, starts=MOBILE_ROBOT_STARTS[:1],
+                           regressor=DummyRegressor())
     with pytest.raises(ValueError, match="3 columns"):
         NARXLags().regressor(np.zeros((4, 2)), np.zeros((4, 1)))
     with pytest.raises(AttributeError, match="not fitted"):

@@ -11,12 +11,22 @@ the hopper's reference model, the per-seed records and their summary.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from sklearn.base import clone
 
-from symid.control import GreedyPolicy, NARXTask, Task, narx_transition, rollout, value_iteration
+from symid.control import (
+    GreedyPolicy,
+    NARXLags,
+    NARXTask,
+    Task,
+    ValueIterationResult,
+    narx_transition,
+    rollout,
+    value_iteration,
+)
 from symid.dynamics import NARXModel, StateSpaceModel
 from symid.sr import SNGPRegressor
 from symid.studies.control._tasks import (
@@ -48,13 +58,27 @@ def _regressor(regressor, seed: int, default):
 
 @dataclass(frozen=True)
 class _Solved:
-    result: object
-    policy: object
+    result: ValueIterationResult
+    policy: GreedyPolicy
 
 
 def _solve(transition, task: Task) -> _Solved:
     res = value_iteration(transition, task.reward, task.grid, task.actions, task.gamma)
     return _Solved(res, GreedyPolicy(res, transition, task.reward))
+
+
+def _success_test(task: Task) -> Callable:
+    if task.success is None:
+        raise ValueError(f"task {task.name!r} has no success test (success=None); the study "
+                         "counts the starts that succeed")
+    return task.success
+
+
+def _lags(task: NARXTask) -> NARXLags:
+    if task.lags is None:
+        raise ValueError(f"task {task.name!r} has no lags (lags=None); the NARX model is "
+                         "fitted with the task's lags")
+    return task.lags
 
 
 def _ratio(reference: float, learned: float) -> float:
@@ -64,8 +88,9 @@ def _ratio(reference: float, learned: float) -> float:
 def _record(seed: int, solved: _Solved, runs, reference: _Solved, reference_runs, task: Task,
             fit_seconds: float, model) -> dict:
     """One seed's JSON-safe record; returns are averaged over the starts."""
-    ok = [bool(task.success(r.X)) for r in runs]
-    ref_ok = [bool(task.success(r.X)) for r in reference_runs]
+    success = _success_test(task)
+    ok = [bool(success(r.X)) for r in runs]
+    ref_ok = [bool(success(r.X)) for r in reference_runs]
     ret = float(np.mean([r.discounted for r in runs]))
     ret_ref = float(np.mean([r.discounted for r in reference_runs]))
     res = solved.result
@@ -165,7 +190,8 @@ def hopper_reference_model(task: NARXTask | None = None, n_sequences: int = 6,
     task = hopper_keep_hopping() if task is None else task
     data = Hopper().collect("random", seed=seed, duration=duration, n_sequences=n_sequences)
     est = _regressor(regressor, seed, _hopper_reference_regressor)
-    return NARXModel(ny=task.lags.ny, nu=task.lags.nu, regressor=est).fit(data)
+    lags = _lags(task)
+    return NARXModel(ny=lags.ny, nu=lags.nu, regressor=est).fit(data)
 
 
 def hopper_study(seeds, duration: float = 10.0, task: NARXTask | None = None,
@@ -200,7 +226,7 @@ def hopper_study(seeds, duration: float = 10.0, task: NARXTask | None = None,
         ``u = 0``) and the apex heights of the learned policy's episode.
     """
     task = hopper_keep_hopping() if task is None else task
-    lags = task.lags
+    lags = _lags(task)
     hopper = Hopper()
     reference = hopper_reference_model(task) if reference is None else reference
 
