@@ -318,10 +318,11 @@ def pool_metrics(model, variable: str) -> dict:
     phase = np.array([c.phase for c in cands])
     front = {id(c) for c in getattr(est, "pareto_front_", ())}
     on_front = np.array([id(c) in front for c in cands])
-    out = {f"n_candidates_p{k}": float(np.sum(phase == k)) for k in (1, 2)}
+    out: dict[str, float | str] = {f"n_candidates_p{k}": float(np.sum(phase == k))
+                                   for k in (1, 2)}
     out.update({f"n_front_p{k}": float(np.sum(on_front & (phase == k))) for k in (1, 2)})
     result = getattr(est, "result_", None)
-    if hasattr(result, "n_model_evaluations"):
+    if result is not None and hasattr(result, "n_model_evaluations"):
         out["n_model_evaluations"] = float(result.n_model_evaluations)
     pool = {"phase": phase.tolist(), "c_t": [float(c.c_t) for c in cands],
             "train_c_c": [float(c.c_c) for c in cands]}

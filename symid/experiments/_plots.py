@@ -336,7 +336,7 @@ def plot_trace_grid(panels: dict, out_path, title: str | None = None,
     colors = {lb: f"C{i % 10}" for i, lb in enumerate(dict.fromkeys(labels))}
     fig = new_figure(3.6 * len(cols) + 0.6, 2.6 * len(rows) + 0.9)
     axes = fig.subplots(len(rows), len(cols), squeeze=False)
-    legend = {}
+    legend: dict[str, object] = {}   # label -> its first line
     for (r, c), traces in panels.items():
         ax = axes[rows.index(r)][cols.index(c)]
         reference = None

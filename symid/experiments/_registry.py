@@ -94,10 +94,11 @@ def get_experiment(name: str) -> Experiment:
 def study_report(name: str) -> Callable:
     """The report of the study named by an experiment's ``report["study"]``."""
     known = studies()
-    if name not in known or known[name].report is None:
+    report = known[name].report if name in known else None
+    if report is None:
         with_reports = sorted(n for n, s in known.items() if s.report is not None)
         raise ValueError(f"unknown study report {name!r}; known: {with_reports}")
-    return known[name].report
+    return report
 
 
 def run_kind(kind: str) -> Callable:

@@ -101,7 +101,8 @@ def run_experiment(experiment: Experiment, store: RunStore, *, runs: int | None 
 
 def _share(experiment, todo, claims, results, advance, counts, poll_s) -> None:
     """Claim, compute and record runs of ``todo`` until every one is settled."""
-    since, mine = time.time(), set()
+    since = time.time()
+    mine: set[str] = set()
     while True:
         settled = claims.store.settled_keys(experiment.name, since) | mine
         left = [r for r in todo if r.key not in settled]

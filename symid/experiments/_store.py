@@ -197,8 +197,8 @@ class RunStore:
         if meta.get("format") != FORMAT:
             raise StoreError(foreign)
         user_version = self._conn.execute("PRAGMA user_version").fetchone()[0]
-        version = str(meta.get("schema_version", ""))
-        version = int(version) if version.isdigit() else None
+        text = str(meta.get("schema_version", ""))
+        version = int(text) if text.isdigit() else None
         if max(version or 0, user_version) > SCHEMA_VERSION:
             raise StoreError(f"run store {self.path} has schema version "
                              f"{max(version or 0, user_version)}, newer than this symid reads "

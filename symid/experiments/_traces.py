@@ -65,12 +65,12 @@ def trace_plots(store, experiment, out_dir, max_plots: int = 60) -> list[Path]:
     frame = store.frame(experiment.name)
     frame = frame[frame["status"] == "done"]
     problems = {p.name: p for p in experiment.problems}
-    paths = []
+    paths: list[Path] = []
     for (problem, variable), group in frame.groupby(["problem", "variable"], sort=False):
         metric = _sim_metric(group)
         if problem not in problems or metric is None or len(paths) >= max_plots:
             continue
-        traces = {}
+        traces: dict[str, tuple] = {}
         for method, runs in group.groupby("method", sort=False):
             row = _closest_to_median(runs.dropna(subset=[metric]), metric)
             record = store.get(row["key"]) if row is not None else None

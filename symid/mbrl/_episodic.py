@@ -130,13 +130,13 @@ class _Explorer:
         actions = self.policy.actions
         if self.noise >= 1.0:
             u = (actions.values[self.rng.integers(len(actions.values))].copy()
-                 if actions.discrete else self.rng.uniform(actions.bounds[:, 0],
+                 if actions.values is not None else self.rng.uniform(actions.bounds[:, 0],
                                                            actions.bounds[:, 1]))
             self.policy.applied(u)
             return u, actions.to_env(u)
         u = self.policy.model_action(obs)
         if self.noise > 0:
-            if actions.discrete:
+            if actions.values is not None:   # discrete
                 if self.rng.random() < self.noise:
                     u = actions.values[self.rng.integers(len(actions.values))].copy()
             else:

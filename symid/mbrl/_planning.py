@@ -231,7 +231,7 @@ class EnvPolicy:
         self.actions = actions
         self.observation_shape = tuple(observation_shape)
         self.observer = observer
-        self._applied = None
+        self._applied: np.ndarray | None = None
 
     def reset(self) -> None:
         for part in (self.planner, self.observer):

@@ -11,6 +11,7 @@ In order of preference:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,7 +37,7 @@ class RewardFunction:
         The learned model (``source == "learned"``).
     """
 
-    fn: object
+    fn: Callable
     source: str
     equation: str
     model: Predictor | None = None

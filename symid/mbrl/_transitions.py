@@ -48,7 +48,9 @@ def run_episode(env, act, max_steps: int, seed: int) -> Episode:
     """An episode of ``act(obs) -> (model action, env action)`` on ``env`` from
     ``env.reset(seed=seed)``, until the env ends it or ``max_steps`` steps."""
     obs, _ = env.reset(seed=int(seed))
-    seen, U, R, T = [np.asarray(obs, dtype=float).reshape(-1)], [], [], []
+    seen, U = [np.asarray(obs, dtype=float).reshape(-1)], []
+    R: list[float] = []
+    T: list[bool] = []
     done = False
     while len(R) < max_steps and not done:
         u, a = act(obs)

@@ -76,7 +76,7 @@ def _panels(store, problem, group, variable, sets, pick, methods) -> dict:
         metric = pick(set_name)
         if metric not in group.columns:
             continue
-        traces = {}
+        traces: dict[str, tuple] = {}
         for method in [m for m in methods if m in set(group["method"])]:
             runs = group[(group["method"] == method) & group[metric].notna()]
             row = _closest(runs, metric) if len(runs) else None

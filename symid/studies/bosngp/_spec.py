@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from symid.experiments import Experiment, Method, Problem
 from symid.systems import DroneParams
 
@@ -63,8 +65,9 @@ def _drone_methods(bosngp) -> tuple[Method, ...]:
 
 def _turtlebot_problem() -> Problem:
     """The TurtleBot protocol of the BOSNGP study (a random split of five sequences)."""
-    split = {"split": (1, 1, 1, 1, 1), "split_names": ("validation", "test1", "test2", "test3"),
-             "tests": {"validation": VALIDATION, "test1": TEST, "test2": TEST, "test3": TEST}}
+    split: dict[str, Any] = {
+        "split": (1, 1, 1, 1, 1), "split_names": ("validation", "test1", "test2", "test3"),
+        "tests": {"validation": VALIDATION, "test1": TEST, "test2": TEST, "test3": TEST}}
     return Problem(
         name="turtlebot", system="mobile-robot", protocol="turtlebot",
         options={"n_sequences": 5, "n_pairs": 30, "hold": 5}, variables=("x", "y", "phi"),
@@ -96,9 +99,9 @@ def _drone_problem() -> Problem:
 
 def _magman_problem() -> Problem:
     """The magman protocol of the BOSNGP study (sparse coil-3 training set, settles)."""
-    magman_tests = {"validation": {"protocol": "settle", "options": {"coil": 3,
-                                                                     "n_samples": 425},
-                                   **VALIDATION}}
+    magman_tests: dict[str, dict[str, Any]] = {
+        "validation": {"protocol": "settle", "options": {"coil": 3, "n_samples": 425},
+                       **VALIDATION}}
     for i, coil in enumerate(MAGMAN_COILS, 1):
         magman_tests[f"test{i}"] = {"protocol": "settle",
                                     "options": {"coil": coil, "n_samples": 421}, **MAGMAN_TEST}
@@ -166,7 +169,7 @@ def bosngp() -> Experiment:
              "magman": ["test1", "test2", "test3"]}
     return Experiment(
         name="bosngp", problems=(turtlebot, drone, magman), methods=methods, runs=50,
-        description=bosngp.__doc__.split("\n")[0],
+        description=(bosngp.__doc__ or "").split("\n")[0],
         smoke={"runs": 2,
                "estimator_params": {
                    "sngp": {"n_epochs": 2, "epoch_length": 200, "population_size": 40},

@@ -87,6 +87,7 @@ def _true_reference(task_key: tuple):
     task = pendulum_swing_up(*task_key)
     result, policy = plan(system.step, task)
     ro = execute(system, policy, task)
+    assert task.success is not None   # the swing-up has its success test
     return {"discounted": ro.discounted, "success": bool(task.success(ro.X)),
             "sweeps": result.n_sweeps, "seconds": result.timings["total"]}
 

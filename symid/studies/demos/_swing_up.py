@@ -82,7 +82,8 @@ def run_swing_up_demo(seed: int = 0, quick: bool = False, out_dir="symid-demo",
     learned = execute(pendulum, policy, task)
     _, true_policy = plan(pendulum.step, task)
     reference = execute(pendulum, true_policy, task)
-    paths = ()
+    assert task.success is not None   # the swing-up has its success test
+    paths: tuple[str, ...] = ()
     if plots:
         paths = _plot(learned, reference, pendulum.Ts, Path(out_dir))
     shape = "x".join(str(k) for k in task.grid.shape)

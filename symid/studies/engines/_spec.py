@@ -64,7 +64,7 @@ def sngp_vs_mggp() -> Experiment:
            "test-pitch_rmse_sim"]
     return Experiment(
         name="sngp-vs-mggp", problems=(robot, pendulum, hopper, drone), methods=methods,
-        runs=10, description=sngp_vs_mggp.__doc__.split("\n")[0],
+        runs=10, description=(sngp_vs_mggp.__doc__ or "").split("\n")[0],
         smoke={"runs": 2, "problems": ["mobile-robot", "hopper"],
                "estimator_params": {"sngp": {"n_epochs": 2, "epoch_length": 200,
                                              "population_size": 60},

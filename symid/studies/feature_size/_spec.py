@@ -36,7 +36,7 @@ def feature_size() -> Experiment:
     methods = tuple(Method(name=f"sngp/nf={k}", params={"n_features": k}) for k in N_FEATURES)
     return Experiment(
         name="feature-size", problems=tuple(problems), methods=methods, runs=10,
-        description=feature_size.__doc__.split("\n")[0],
+        description=(feature_size.__doc__ or "").split("\n")[0],
         smoke={"runs": 2, "method_params": {"n_epochs": 3},
                "problems": ["mobile-robot/n=10", "mobile-robot/n=50", "pendulum/n=25",
                             "pendulum/n=100"],

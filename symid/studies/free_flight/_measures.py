@@ -95,7 +95,8 @@ def _esn_paths(dynamics, learner, starts, history, n_steps, dt):
 def prediction_errors(dynamics, learner, method, data, test) -> dict:
     """Fig. 5 and Table 9: errors of predictions made 0.01 .. 1.0 s before the throw's end."""
     dt = data["Ts"]
-    pos, ori = {h: [] for h in HORIZONS}, {h: [] for h in HORIZONS}
+    pos: dict[float, list[float]] = {h: [] for h in HORIZONS}
+    ori: dict[float, list[float]] = {h: [] for h in HORIZONS}
     early_pos, early_ori = [], []
     for throw in test:
         Z, k = _throw_states(data, throw)
@@ -170,7 +171,7 @@ def trajectory_time_ms(dynamics, learner, method, data, test, repeats: int = 20)
     run = ((lambda: _esn_paths(dynamics, learner, z0[None], history, n, data["Ts"]))
            if method == "esn" else (lambda: predict_trajectory(dynamics, z0, n, data["Ts"])))
     run()                                   # compile / warm caches
-    times = []
+    times: list[float] = []
     while len(times) < repeats and (len(times) < 3 or sum(times) < 1.0):
         t = time.perf_counter()
         run()

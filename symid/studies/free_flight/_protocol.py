@@ -30,6 +30,8 @@ outputs normalised to ``[-0.5, 0.5]`` (Sec. 4.1.2); the Jacobian is mapped back.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from symid.systems import FreeFlyingObject, second_order_data
@@ -43,7 +45,7 @@ N_FOLDS = 10
 ESN_HISTORY = 6
 """Frames (0.05 s at 120 Hz) the ESN's reservoir is warmed up on before it predicts."""
 
-TABLE6 = {
+TABLE6: dict[str, dict[str, dict[str, Any]]] = {
     "svr-rbf": {"bottle": {"gamma": 0.16, "C": 3.0}, "half-bottle": {"gamma": 0.12, "C": 3.0},
                 "hammer": {"gamma": 0.20, "C": 3.0}, "racket": {"gamma": 0.24, "C": 3.0}},
     "svr-poly": {o: {"degree": 6, "C": 3.0} for o in OBJECTS[1:]},
@@ -68,7 +70,7 @@ TABLE6 = {
 maximum tree depth are SR's here; ``sr-mggp`` takes the same, as individuals and gene
 depth, ours)."""
 
-GRID = {
+GRID: dict[str, dict[str, list]] = {
     "svr-rbf": {"gamma": [0.01, 0.16, 0.6], "C": [0.1, 1.0, 3.0]},
     "svr-poly": {"degree": [2, 4, 6], "C": [0.1, 1.0, 3.0]},
     "gmr": {"n_components": [1, 4, 8, 12]},
@@ -78,7 +80,8 @@ GRID = {
 }
 """Grid of :func:`grid_search` inside the ranges of Table 6 (3-4 values per parameter)."""
 
-EXTRA_GRID = {"sr-mggp": {"population_size": [10, 80, 150], "max_depth": [2, 5]}}
+EXTRA_GRID: dict[str, dict[str, list]] = {
+    "sr-mggp": {"population_size": [10, 80, 150], "max_depth": [2, 5]}}
 """Grids of methods that are not in the ``free-flight-grid`` experiment (which runs every
 method of :data:`GRID`); :func:`grid_points` knows them too."""
 

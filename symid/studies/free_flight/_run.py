@@ -36,7 +36,7 @@ def _run(obj, method, fold, noise_std, n_throws, data_seed, overrides, measures)
     learner = make_method(method, obj, fold, overrides)
     start = time.perf_counter()
     fit_method(learner, method, X[train], Y[train])
-    metrics = {"fit_s": time.perf_counter() - start}
+    metrics: dict[str, float | str] = {"fit_s": time.perf_counter() - start}
     dynamics = RigidBodyDynamics(learner)
     if "acc" in measures:
         metrics.update(acceleration_errors(learner, method, data, test))

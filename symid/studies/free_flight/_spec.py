@@ -24,7 +24,7 @@ def free_flight() -> Experiment:
                     for m in ("svr-rbf", "svr-poly", "gmr", "esn", "lwpr", "sr", "sr-mggp"))
     return Experiment(
         name="free-flight", problems=problems, methods=methods, runs=10,
-        description=free_flight.__doc__.split("\n")[0],
+        description=(free_flight.__doc__ or "").split("\n")[0],
         smoke={"runs": 1, "problems": ["ball", "hammer"],
                "estimator_params": {"free-flight": {"n_throws": 4,
                                                     "measures": ["acc", "pred", "time"]}}},
@@ -46,7 +46,7 @@ def free_flight_grid() -> Experiment:
                     for m in GRID for p in grid_points(m))
     return Experiment(
         name="free-flight-grid", problems=base.problems, methods=methods, runs=10,
-        description=free_flight_grid.__doc__.split("\n")[0],
+        description=(free_flight_grid.__doc__ or "").split("\n")[0],
         smoke={"runs": 1, "problems": ["hammer"],
                "methods": [m.name for m in methods if m.name.startswith(("SVR-RBF", "ESN"))],
                "estimator_params": {"free-flight": {"n_throws": 4}}},

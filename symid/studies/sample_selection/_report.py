@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -106,7 +107,7 @@ def _first_reach(steps: pd.DataFrame, threshold: dict) -> dict:
 def _needed_values(records, thresholds: dict | None = None) -> dict:
     """``{(problem, variable, method): {"threshold": t, "values": [n per run]}}``."""
     steps = _steps(records)
-    rows = {}
+    rows: dict[tuple, dict] = {}
     for r in records:
         limit = (thresholds or {}).get(r["problem"], r["thresholds"])
         method = method_key(r)
@@ -183,7 +184,7 @@ def _interval(a, b, confidence, n_resamples, seed) -> tuple[float, float]:
             float(np.quantile(dist, 1.0 - tail, method="inverted_cdf")))
 
 
-def samples_ratio(records, reference: str = "random", variable: str = "all",
+def samples_ratio(records, reference: str | Sequence[str] = "random", variable: str = "all",
                   thresholds: dict | None = None, confidence: float = 0.95,
                   n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
     """Samples needed by each method relative to a reference method, with a bootstrap

@@ -105,7 +105,8 @@ def selection_metrics(run) -> tuple[dict, None]:
     problem = get_problem(run.problem.model["selection"], **changes)
     record = run_selection(problem, run.method.params["method"], run.seed, n_jobs=1)
     history = SelectionHistory.from_dict(record["history"])
-    metrics = {f"final_rmse:{v}": float(r) for v, r in history.final_rmse().items()}
+    metrics: dict[str, float | str] = {f"final_rmse:{v}": float(r)
+                                       for v, r in history.final_rmse().items()}
     metrics["samples"] = int(history.steps[-1].n_train) if history.steps else problem.n0
     metrics["record"] = json.dumps(record, allow_nan=False)
     return metrics, None

@@ -46,6 +46,6 @@ def sample_selection() -> Experiment:
                Method("PERMIT (MGGP)", "selection", {"method": "permit", "learner": "mggp"}))
     return Experiment(
         name="sample-selection", problems=problems, methods=methods, runs=10,
-        description=sample_selection.__doc__.split("\n")[0],
+        description=(sample_selection.__doc__ or "").split("\n")[0],
         smoke={"runs": 1, "estimator_params": {"selection": {"n_r": 3, "n_i": 2}}},
         report={"study": "sample-selection"})
