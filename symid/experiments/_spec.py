@@ -16,6 +16,7 @@ import json
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from symid.expr import parse_sympy
 from symid.systems import system_class
@@ -244,7 +245,8 @@ class Experiment:
                 raise ValueError(f"experiment {self.name!r} has no {field_name[:-1]}(s) "
                                  f"{unknown}; its {field_name} are {names}")
             kept = tuple(x for x in getattr(out, field_name) if _matches(x.name, wanted))
-            out = dataclasses.replace(out, **{field_name: kept})
+            changes: dict[str, Any] = {field_name: kept}
+            out = dataclasses.replace(out, **changes)
         return out
 
 
