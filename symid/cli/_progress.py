@@ -44,7 +44,7 @@ def stages(quiet: bool = False):
         shown = {"text": "starting", "compiling": False}
 
         def show() -> None:
-            text = escape(shown["text"])
+            text = escape(str(shown["text"]))   # the dict holds a flag too
             if shown["compiling"]:
                 text += f": [yellow]{COMPILE_NOTICE}[/yellow]"
             bar.update(task, description=f"{text} ...")
