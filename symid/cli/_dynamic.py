@@ -104,7 +104,8 @@ def _log_dataset(log: LogFile, signals, time, sequence, ts, angles, drop_nan):
         raise UserError(str(exc)) from None
     except ValueError as exc:
         raise UserError(f"{log.path}: {exc}") from None
-    out.print(f"note: {data.resampling.describe()}")
+    if data.resampling is not None:
+        out.print(f"note: {data.resampling.describe()}")
     return data
 
 

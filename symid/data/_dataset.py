@@ -142,8 +142,10 @@ class Dataset:
         if sequence_ids is not None:
             seq_col = "__sequence__"
             frame[seq_col] = np.asarray(sequence_ids)
-        kind = {"outputs": names} if outputs else {"states": names}
-        return cls(frame, inputs=in_names, Ts=Ts, angles=angles, sequence=seq_col, **kind)
+        if outputs:
+            return cls(frame, outputs=names, inputs=in_names, Ts=Ts, angles=angles,
+                       sequence=seq_col)
+        return cls(frame, states=names, inputs=in_names, Ts=Ts, angles=angles, sequence=seq_col)
 
     @classmethod
     def from_csv(cls, path, **kwargs) -> Dataset:
@@ -317,7 +319,8 @@ class Dataset:
         if missing:
             raise ValueError(f"no sequence(s) {missing}; this dataset has {self.sequence_ids}")
         where = {sid: (a, b) for sid, a, b in self._bounds()}
-        rows = np.concatenate([np.arange(*where[i]) for i in ids]) if ids else []
+        rows = (np.concatenate([np.arange(*where[i]) for i in ids]) if ids
+                else np.zeros(0, dtype=int))
         return self._derived(self.frame.iloc[rows])
 
     def split(self, sizes: Sequence[int], seed=None, shuffle: bool = True) -> tuple[Dataset, ...]:

@@ -230,7 +230,7 @@ def _fields_of(value) -> list[str]:
     """The field names of a decoded message (a JSON object, a ROS message class)."""
     if isinstance(value, Mapping):
         return [str(k) for k in value]
-    return list(_class_fields(type(value)))
+    return list(_class_fields(type(value)))  # type: ignore[arg-type]  # classes hash
 
 
 @lru_cache(maxsize=512)
@@ -377,7 +377,7 @@ def _open_mcap(path) -> Iterator[_Log]:
             channels, schemas = _mcap_channels(reader)
         except (exceptions.McapError, ValueError, EOFError) as exc:
             raise ValueError(f"{path}: cannot read as an MCAP file: {exc}") from None
-        topics = {}
+        topics: dict[str, str] = {}
         for ch in channels.values():
             schema = schemas.get(ch.schema_id)
             topics.setdefault(ch.topic, schema.name if schema is not None else "")
@@ -660,7 +660,7 @@ def _period(series: Mapping[str, np.ndarray], Ts: float | None) -> tuple[float, 
     if Ts is not None:
         return float(Ts), None
     periods = {topic: median_period(t) for topic, t in series.items()}
-    slowest = max(periods, key=periods.get)
+    slowest = max(periods, key=periods.__getitem__)
     if not periods[slowest] > 0:
         raise ValueError(f"cannot infer Ts: the messages of {slowest} share one time; give Ts")
     return round(periods[slowest], 9), slowest   # to the ns, as the clocks count
@@ -670,7 +670,7 @@ def _resample(signals, series, seconds, intervals, Ts, angles):
     """``[(start, frame)]``: every signal on the grid of each interval that has at least
     :data:`MIN_SAMPLES` grid times, the frame's sequence id counting those."""
     paths = _paths(signals)
-    frames = []
+    frames: list[tuple[float, pd.DataFrame]] = []
     for a, b in intervals:
         at = grid(a, b, Ts)
         if len(at) < MIN_SAMPLES:
