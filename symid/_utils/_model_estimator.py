@@ -2,22 +2,21 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from symid._utils._validation import check_finite, check_numeric_columns, column_names
 
-if TYPE_CHECKING:
-    from symid.expr import LinearModel
-
 
 class LinearModelEstimatorMixin:
     """``predict``, ``sympy``, ``latex``, ``to_numpy``, ``to_source`` and ``save`` delegated
     to the fitted ``model_``, and the input checks at the door of ``fit``."""
 
-    model_: LinearModel
+    model_: Any
+    """The fitted ``symid.expr.LinearModel`` (``_utils`` sits below ``expr`` and cannot name
+    it, not even for the type checker)."""
 
     def _fit_data(self, X, y):
         """Checked ``(X, y, column names or None, target name)``; errors name the columns."""
