@@ -13,8 +13,13 @@ from contextlib import contextmanager
 
 from rich.markup import escape
 
-from symid.sr import compile_message, needs_compiling, stderr_console
-from symid.sr.core._progress import COMPILE_NOTICE, while_compiling
+from symid.sr import (
+    COMPILE_NOTICE,
+    compile_message,
+    needs_compiling,
+    stderr_console,
+    while_compiling,
+)
 
 err = stderr_console()
 """The console of progress and warnings (stderr)."""
@@ -29,7 +34,7 @@ def stages(quiet: bool = False):
     """Yield ``stage(text)``: a spinner on stderr with the current stage and elapsed time.
 
     While numba compiles (the first fit after an install), the stage says
-    :data:`~symid.sr.core._progress.COMPILE_NOTICE` after its text.  The spinner is
+    :data:`~symid.sr.COMPILE_NOTICE` after its text.  The spinner is
     transient (gone when the block ends) and drawn only on a terminal; elsewhere (a log
     file, a pipe) and with ``quiet`` nothing is shown.
     """

@@ -8,7 +8,13 @@ from symid.sr.core._constants import TunedFeatures, tune_constants, tune_model
 from symid.sr.core._interrupt import FitInterrupted
 from symid.sr.core._memory import InsufficientMemoryError
 from symid.sr.core._nsga import pareto_indices
-from symid.sr.core._progress import compile_message, needs_compiling, stderr_console
+from symid.sr.core._progress import (
+    COMPILE_NOTICE,
+    compile_message,
+    needs_compiling,
+    stderr_console,
+    while_compiling,
+)
 from symid.sr.core._space import SearchSpace
 from symid.sr.mggp._config import MGGPConfig, MGGPResult
 from symid.sr.mggp._estimator import MGGPRegressor
@@ -21,9 +27,10 @@ ESTIMATORS = {"sngp": SNGPRegressor, "bosngp": BOSNGPRegressor, "mggp": MGGPRegr
 """Registry of the SR estimators (conformance-tested in ``tests/test_common.py``)."""
 
 __all__ = [
-    "BOConfig", "BOResult", "BOSNGPRegressor", "Candidate", "ESTIMATORS", "FitInterrupted",
-    "InsufficientMemoryError", "MGGPConfig", "MGGPRegressor", "MGGPResult", "MultiOutputSR",
+    "BOConfig", "BOResult", "BOSNGPRegressor", "COMPILE_NOTICE", "Candidate", "ESTIMATORS",
+    "FitInterrupted", "InsufficientMemoryError", "MGGPConfig", "MGGPRegressor", "MGGPResult",
+    "MultiOutputSR",
     "SNGPConfig", "SNGPRegressor", "SNGPResult", "SearchSpace", "TunedFeatures",
     "compile_message", "needs_compiling", "pareto_indices", "run_bosngp", "run_mggp",
-    "run_sngp", "stderr_console", "tune_constants", "tune_model",
+    "run_sngp", "stderr_console", "tune_constants", "tune_model", "while_compiling",
 ]
