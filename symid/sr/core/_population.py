@@ -37,14 +37,18 @@ TOURNAMENT = 2
 SAFE_DRAWS = 4
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def is_binary(op):
     return op >= oc.FIRST_FUNCTION and op < oc.FIRST_UNARY
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def randbelow(rng, n):
-    """A uniform integer in ``[0, n)``; several times cheaper than ``rng.integers``."""
+    """A uniform integer in ``[0, n)``; several times cheaper than ``rng.integers``.
+
+    Like :func:`is_binary` a plain compiled function, not ``inline="always"``: numba would
+    inline it again at each of its many call sites, while LLVM inlines it anyway.
+    """
     return min(np.int64(rng.random() * n), n - 1)
 
 

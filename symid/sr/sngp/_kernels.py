@@ -61,7 +61,7 @@ def complexity(nodes, feat, kept):
     return total
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def not_worse(rmse, cx, state):
     q = state[QUANTUM]
     new_key = np.floor(rmse / q)
