@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python benchmarks/first_run.py               # 2 cold/warm pairs, ~2-4 min on 2 cores
+    python benchmarks/first_run.py               # 2 cold/warm pairs, ~1-3 min on 2 cores
     python benchmarks/first_run.py --repeat 1 --top 20
     python benchmarks/first_run.py --out first_run.json
 
@@ -14,9 +14,9 @@ cold
 warm
     the same directory, now filled by the cold run, so every kernel is loaded.
 
-The script prints the wall time of each run (interpreter start to exit), the
-cold-minus-warm difference (what a user waits for once), the compile seconds by
-kernel and the load average.  The compile seconds come from numba's event API
+The script prints the wall time of each run (interpreter start to exit) and its
+CPU time, the cold-minus-warm difference (what a user waits for once), the compile
+seconds by kernel and the load average.  The compile seconds come from numba's event API
 (``numba.core.event``, event ``numba:compile``) inside the subprocess: a
 *top-level* compile is one that no other compile is running around (its time
 includes the callees and overloads compiled for it, so these add up to the total
@@ -75,8 +75,8 @@ event.register("numba:compile", Recorder())
 from symid.cli import main
 
 code = main(["demo", "--quick", "--quiet", "--out", sys.argv[2]])
-report = {"code": code, "seconds": time.perf_counter() - t0, "top": top,
-          "self": self_time, "counts": counts}
+report = {"code": code, "seconds": time.perf_counter() - t0, "cpu": time.process_time(),
+          "top": top, "self": self_time, "counts": counts}
 with open(sys.argv[1], "w") as f:
     json.dump(report, f)
 """
@@ -138,10 +138,10 @@ def main(argv: list[str] | None = None) -> int:
             cold.append(run_demo(cache, work))
             warm.append(run_demo(cache, work))
             c, w = cold[-1], warm[-1]
-            print(f"pair {rep + 1}: cold {c['wall']:6.1f} s (load {c['load']}), "
-                  f"warm {w['wall']:6.1f} s (load {w['load']}), difference "
-                  f"{c['wall'] - w['wall']:6.1f} s; compile {sum(c['top'].values()):6.1f} s "
-                  f"cold, {sum(w['top'].values()):4.1f} s warm")
+            print(f"pair {rep + 1}: cold {c['wall']:6.1f} s (cpu {c['cpu']:5.1f} s, load "
+                  f"{c['load']}), warm {w['wall']:6.1f} s (cpu {w['cpu']:5.1f} s, load "
+                  f"{w['load']}), difference {c['wall'] - w['wall']:6.1f} s; compile "
+                  f"{sum(c['top'].values()):6.1f} s cold, {sum(w['top'].values()):4.1f} s warm")
     diffs = sorted(c["wall"] - w["wall"] for c, w in zip(cold, warm, strict=True))
     print(f"\ncold - warm: median {diffs[len(diffs) // 2]:.1f} s over {len(diffs)} pair(s); "
           f"cold {min(r['wall'] for r in cold):.1f} s, warm {min(r['wall'] for r in warm):.1f}"

@@ -1,6 +1,7 @@
 """Progress of long commands on stderr: the compile notice, the stages, and --quiet."""
 
 import io
+import sys
 
 import numpy as np
 import pandas as pd
@@ -88,6 +89,25 @@ def test_stages_show_on_a_terminal_and_not_when_quiet(monkeypatch):
     assert screen.getvalue().strip("\x00") == ""
 
 
+@pytest.fixture
+def colorama_streams():
+    """Give colorama its streams back after a test that compiles under a display.
+
+    numba initialises colorama for each typing message, and colorama keeps the
+    ``sys.stdout`` of that moment for its exit handler; under a display that is rich's
+    proxy of pytest's captured stream, closed by the time the handler runs.
+    """
+    try:
+        import colorama.initialise as initialise
+    except ImportError:         # numba then colours nothing
+        yield
+        return
+    out, err = initialise.orig_stdout, initialise.orig_stderr
+    yield
+    initialise.orig_stdout = out if out is not None else sys.__stdout__
+    initialise.orig_stderr = err if err is not None else sys.__stderr__
+
+
 def _fresh_kernels():
     """Two numba functions compiled by nobody yet (no cache), the second calling the first."""
     @njit(cache=False)
@@ -114,7 +134,7 @@ def test_while_compiling_reports_each_outermost_compilation_once():
         assert outer(1) == 4       # a failing display does not stop the compilation
 
 
-def test_the_stage_says_compiling_while_numba_compiles(monkeypatch):
+def test_the_stage_says_compiling_while_numba_compiles(monkeypatch, colorama_streams):
     screen = io.StringIO()
     monkeypatch.setattr(cli_progress, "err", Console(file=screen, force_terminal=True,
                                                      width=120, color_system=None))
@@ -128,7 +148,8 @@ def test_the_stage_says_compiling_while_numba_compiles(monkeypatch):
     assert screen.getvalue().count(NOTICE) >= 1
 
 
-def test_the_fit_progress_bar_says_compiling_while_numba_compiles(monkeypatch):
+def test_the_fit_progress_bar_says_compiling_while_numba_compiles(monkeypatch,
+                                                                 colorama_streams):
     screen = io.StringIO()
     monkeypatch.setattr(sr_progress, "stderr_console",
                         lambda: Console(file=screen, force_terminal=True, width=160,
