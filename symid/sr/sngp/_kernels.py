@@ -360,44 +360,41 @@ def undo_node_change(nodes, flags, values, bounds, constants, i, op, a0, a1, n, 
     undo_bounds(nodes, flags, bounds, constants, n, scratch)
 
 
-@njit(cache=True, nogil=True, inline="always")
-def mutate_node(rng, nodes, flags, values, bounds, X, constants, feat, yc, func_ops, lsq,
-                state, counters, scratch):
-    """Change an operand or the function of one function node (kept unless worse)."""
-    outcome, i, op, a0, a1, n, n_staled, evals = propose_node_change(
-        rng, nodes, flags, values, bounds, X, constants, func_ops, state, counters, scratch)
-    if outcome != REEVALUATED:
-        return outcome == OUTSIDE_CONE
-    counters[N_EVALS] += evals * yc.shape[0]
-    _save_lsq(lsq)
-    G, Fy, means, colok = lsq[:4]
-    for j in range(feat.shape[0]):
-        if flags[MARK, feat[j]]:
-            update_gram_row(values, feat, j, yc, G, Fy, means, colok)
-    if _try_model(values, nodes, feat, yc, lsq, state):
-        keep_node_change(flags, n, scratch)
-        counters[N_CONE] = compute_cone(nodes, flags, feat, counters[N_TERMINALS], scratch[4])
-        return True
-    undo_node_change(nodes, flags, values, bounds, constants, i, op, a0, a1, n, n_staled,
-                     scratch)
-    _restore_lsq(lsq)
-    return False
-
-
 @njit(cache=True, nogil=True)
 def run_generations(rng, n_generations, nodes, flags, values, bounds, X, constants, feat, yc,
                     func_ops, lsq, state, counters, scratch):
     """Run ``n_generations`` mutations of the local search; returns how many were kept."""
     cone_list = scratch[4]
+    G, Fy, means, colok = lsq[:4]
     accepted = 0
     for _ in range(n_generations):
         if rng.random() < state[P_FEATURE]:
-            ok = mutate_feature(rng, nodes, flags, values, bounds, X, constants, feat, yc, lsq,
-                                state, counters, cone_list)
+            accepted += mutate_feature(rng, nodes, flags, values, bounds, X, constants, feat,
+                                       yc, lsq, state, counters, cone_list)
+            continue
+        # Change an operand or the function of one function node, kept unless worse.  Written
+        # out here rather than as an inlined function: numba's inlining copies a function's
+        # whole code once per block of it, which for this one cost more than compiling the
+        # loop around it.
+        outcome, i, op, a0, a1, n, n_staled, evals = propose_node_change(
+            rng, nodes, flags, values, bounds, X, constants, func_ops, state, counters, scratch)
+        if outcome != REEVALUATED:
+            accepted += outcome == OUTSIDE_CONE
+            continue
+        counters[N_EVALS] += evals * yc.shape[0]
+        _save_lsq(lsq)
+        for j in range(feat.shape[0]):
+            if flags[MARK, feat[j]]:
+                update_gram_row(values, feat, j, yc, G, Fy, means, colok)
+        if _try_model(values, nodes, feat, yc, lsq, state):
+            keep_node_change(flags, n, scratch)
+            counters[N_CONE] = compute_cone(nodes, flags, feat, counters[N_TERMINALS],
+                                            cone_list)
+            accepted += 1
         else:
-            ok = mutate_node(rng, nodes, flags, values, bounds, X, constants, feat, yc, func_ops,
-                             lsq, state, counters, scratch)
-        accepted += ok
+            undo_node_change(nodes, flags, values, bounds, constants, i, op, a0, a1, n,
+                             n_staled, scratch)
+            _restore_lsq(lsq)
     counters[N_GENS] += n_generations
     counters[N_ACCEPTED] += accepted
     return accepted
