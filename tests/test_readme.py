@@ -99,15 +99,19 @@ def _script(block: Block) -> str:
     return "".join(SETUPS[name] for name in block.setup) + block.code + asserts
 
 
-@pytest.mark.parametrize("block", PYTHON, ids=[f"line{b.line}" for b in PYTHON])
-def test_python_block_runs(block, tmp_path):
-    script = tmp_path / "snippet.py"
+def run_block(block: Block, folder: Path, where: str) -> None:
+    """Run a block (its set-ups, its code, its checks) as a script in ``folder``."""
+    script = folder / "snippet.py"
     script.write_text(_script(block), encoding="utf-8")
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env,
+    done = subprocess.run([sys.executable, str(script)], cwd=folder, env=env,
                           capture_output=True, text=True, timeout=900)
-    assert done.returncode == 0, (f"README block at line {block.line} failed:\n"
-                                  f"{done.stderr[-3000:]}")
+    assert done.returncode == 0, f"{where} failed:\n{done.stderr[-3000:]}"
+
+
+@pytest.mark.parametrize("block", PYTHON, ids=[f"line{b.line}" for b in PYTHON])
+def test_python_block_runs(block, tmp_path):
+    run_block(block, tmp_path, f"README block at line {block.line}")
 
 
 def test_links_to_files_of_the_repository_resolve():
