@@ -3,9 +3,10 @@ problem solved on a learned model drives the model where it was asked to go."""
 
 import numpy as np
 import pytest
+from export_models import PROTECTED, SMOOTH
 
 from symid.dynamics import StateSpaceModel
-from symid.expr import LinearModel, casadi_expression
+from symid.expr import casadi_expression
 from symid.sr import SNGPRegressor
 from symid.systems import MobileRobot, Pendulum
 
@@ -14,17 +15,6 @@ ca = pytest.importorskip("casadi")
 
 def tiny():
     return SNGPRegressor(population_size=60, n_epochs=2, epoch_length=100, random_state=0)
-
-
-PROTECTED = LinearModel(0.25, [1.0, 2.0, -1.0, 0.5, 1.0, 0.3],
-                        ["x / (y - y)", "log(x - x)", "exp(1000 * z)", "sqrt(y)", "sign(z)",
-                         "x * cos(z) / (1 + square(y))"],
-                        ["x", "y", "z"], target="v")
-
-
-SMOOTH = LinearModel(-0.5, [1.0, 0.3, 2.0, -0.7],
-                     ["x * cos(z) / (1 + square(y))", "exp(0.5 * y) * sin(x)", "log(2 + x * x)",
-                      "sqrt(1 + z * z) * tanh(y)"], ["x", "y", "z"], target="w")
 
 
 def test_values_are_the_models_the_protections_included():

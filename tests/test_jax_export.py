@@ -4,6 +4,7 @@ model's."""
 
 import numpy as np
 import pytest
+from export_models import PROTECTED, SMOOTH
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -20,16 +21,6 @@ jnp = pytest.importorskip("jax.numpy")
 def x64():
     with jax.enable_x64(True):
         yield
-
-
-PROTECTED = LinearModel(0.25, [1.0, 2.0, -1.0, 0.5, 1.0, 0.3],
-                        ["x / (y - y)", "log(x - x)", "exp(1000 * z)", "sqrt(y)", "sign(z)",
-                         "x * cos(z) / (1 + square(y))"],
-                        ["x", "y", "z"], target="v")
-
-SMOOTH = LinearModel(-0.5, [1.0, 0.3, 2.0, -0.7],
-                     ["x * cos(z) / (1 + square(y))", "exp(0.5 * y) * sin(x)", "log(2 + x * x)",
-                      "sqrt(1 + z * z) * tanh(y)"], ["x", "y", "z"], target="w")
 
 
 def points(n=30, seed=0):
