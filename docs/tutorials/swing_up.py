@@ -42,7 +42,7 @@ print(task.grid, f"{len(task.actions)} actions, gamma {task.gamma}")
 #
 # The settings of `symid demo`: the function set `+ - * sin cos`, and the papers' rule for
 # the model (every evolved feature, `validation_fraction=0`; no constant tuned inside the
-# features; no refinement on simulation).
+# features; 30 epochs, `patience=None`; no refinement on simulation).
 
 # %%
 pendulum = make("pendulum")
@@ -50,7 +50,7 @@ data = pendulum.collect("random-5s", seed=0)
 print(data)
 
 sr = SNGPRegressor(functions="+,-,*,sin,cos", validation_fraction=0, tune_constants=False,
-                   random_state=0)
+                   n_epochs=30, patience=None, random_state=0)
 start = time.perf_counter()
 model = StateSpaceModel(sr, refine=None).fit(data)
 print(f"fitted in {time.perf_counter() - start:.1f} s")

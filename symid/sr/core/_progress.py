@@ -98,6 +98,8 @@ def stderr_console():
 def epoch_progress(verbose: int, total: int, label: str = "SNGP", unit: str = "epochs"):
     """Yield ``advance(step, n_steps, rmse)`` for a rich bar on stderr, or ``None`` when quiet.
 
+    ``total`` is the most steps the fit may run; when it ends the bar shows the steps run.
+
     When the engine of ``label`` still has to be compiled, a line says so first.
     """
     if not verbose:
@@ -115,11 +117,12 @@ def epoch_progress(verbose: int, total: int, label: str = "SNGP", unit: str = "e
                TextColumn("{task.fields[note]}"))
     with Progress(*columns, transient=False, console=console) as bar:
         task = bar.add_task("fit", total=total, rmse=float("nan"), note="")
-        best = [float("inf")]
+        best, done = [float("inf")], [0]
 
         def advance(epoch, n_epochs, rmse):
             with lock:
                 best[0] = min(best[0], rmse)
+                done[0] += 1
                 bar.update(task, advance=1, rmse=best[0])
 
         def compiling(active: bool) -> None:
@@ -128,4 +131,5 @@ def epoch_progress(verbose: int, total: int, label: str = "SNGP", unit: str = "e
 
         with while_compiling(compiling):
             yield advance
-        bar.update(task, completed=total)
+        # the total is an upper bound: a search that stopped early shows what it ran
+        bar.update(task, total=max(done[0], 1), completed=max(done[0], 1))

@@ -30,7 +30,8 @@ class RunResult:
     seconds : float
         Wall-clock time of the run.
     stopped_by : str
-        ``"epochs"`` (SNGP) or ``"generations"`` (MGGP), ``"exact_fit"``, ``"time_limit"``,
+        ``"epochs"`` (SNGP) or ``"generations"`` (MGGP), ``"exact_fit"``, ``"stalled"``
+        (:mod:`symid.sr.core._stopping`), ``"time_limit"``,
         ``"interrupted"``, ``"auto_refit"``, ``"constant_target"``.
     n_search_rows : int
         Rows the search worked on (fewer than the training rows above

@@ -8,6 +8,7 @@ from typing import ClassVar
 from symid.sr.core._budget import Deadline
 from symid.sr.core._result import RunResult
 from symid.sr.core._space import SearchSpace, SpaceConfig
+from symid.sr.core._stopping import MGGP_PATIENCE
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,8 @@ class MGGPConfig(SpaceConfig):
     p_internal: float = 0.9
     exact_generations: int = 10
     stall_generations: int = 25
+    #: generations without a gain of the front that end the run (None: run them all)
+    patience: int | None = MGGP_PATIENCE
     time_limit: float | None = None
     #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
     deadline: Deadline | None = None

@@ -14,12 +14,17 @@ from symid.sr.core._checks import check_functions
 from symid.sr.core._docs import shared_docs
 from symid.sr.core._front import VALIDATION_FRACTION
 from symid.sr.core._restart_fit import RESTART_CONSTRAINTS, RestartFitMixin
+from symid.sr.core._stopping import MGGP_PATIENCE, check_patience
 from symid.sr.core._working_set import SEARCH_SAMPLES
 from symid.sr.mggp._config import MGGPConfig, MGGPResult
 from symid.sr.mggp._search import run_mggp
 
 MAX_DEPTH = 10
 """Largest ``max_depth``: a gene is stored in ``2**max_depth - 1`` slots."""
+
+
+N_GENERATIONS = 1000
+"""Default ``n_generations``: an upper bound; the stall rule (``patience``) ends a run."""
 
 
 @shared_docs
@@ -49,11 +54,12 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Maximum depth of a gene (a variable has depth 1); at most 10.
     population_size : int, default=500
         Individuals per generation.
-    n_generations : int, default=100
-        Generations.  A run stops earlier, 10 generations after it first fits the
-        data exactly (those generations can only simplify the model); after 25
-        generations without a 5 % better RMSE it goes on from a new random
-        population, keeping the best model found so far.
+    n_generations : int, default=1000
+        Most generations of a run.  A run stops earlier, 10 generations after it first
+        fits the data exactly (those generations can only simplify the model), at
+        ``time_limit``, or when its front stalls (``patience``); after 25 generations
+        without a 5 % better RMSE it goes on from a new random population, keeping the
+        best model found so far.
     tournament_size : int, default=3
         Individuals drawn per tournament.
     p_pareto : float, default=0.0
@@ -95,6 +101,12 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         its small submodels and of two restarts' best individuals, and keep the best tuned
         model, as :class:`SNGPRegressor` does (:func:`symid.sr.tune_constants`).
     .. shared:: domain_margin
+    patience : int or None, default=50
+        The run stops when the front of its best individuals (complexity against
+        training RMSE) has not improved by 5 % in the last ``patience`` generations,
+        nor in the last half of its generations (:mod:`symid.sr.core._stopping`).
+        ``None``: all ``n_generations`` are run (unless the fit is exact or the time is
+        up).
 
     Attributes
     ----------
@@ -156,6 +168,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "max_depth": Interval(int, 1, MAX_DEPTH),
         "population_size": Interval(int, 2, None),
         "n_generations": Interval(int, 1, None),
+        "patience": check_patience,
         "tournament_size": Interval(int, 1, None),
         "p_pareto": Interval(float, 0, 1),
         "elite_fraction": Interval(float, 0, 1),
@@ -165,13 +178,14 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, max_genes=4, max_depth=4,
-                 population_size=500, n_generations=100, tournament_size=3, p_pareto=0.0,
+                 population_size=500, n_generations=N_GENERATIONS, tournament_size=3,
+                 p_pareto=0.0,
                  elite_fraction=0.02, p_crossover=0.84, p_high_level=0.2,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
                  validation_fraction=VALIDATION_FRACTION, tune_constants=True,
-                 domain_margin=0.1):
+                 domain_margin=0.1, patience=MGGP_PATIENCE):
         self.functions = functions
         self.max_genes = max_genes
         self.max_depth = max_depth
@@ -193,6 +207,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.validation_fraction = validation_fraction
         self.tune_constants = tune_constants
         self.domain_margin = domain_margin
+        self.patience = patience
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(
@@ -202,7 +217,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             tournament_size=self.tournament_size, p_pareto=float(self.p_pareto),
             elite_fraction=float(self.elite_fraction), p_crossover=float(self.p_crossover),
             p_high_level=float(self.p_high_level), time_limit=self.time_limit,
-            tune_constants=bool(self.tune_constants),
+            tune_constants=bool(self.tune_constants), patience=self.patience,
         )
 
     @staticmethod

@@ -12,6 +12,7 @@ import numpy as np
 from symid.expr import Expr, Var, compile_trees
 from symid.sr.core._budget import Cadence, Deadline
 from symid.sr.core._final import STALL_REL, finalize, search_data
+from symid.sr.core._stopping import FrontStall
 from symid.sr.core._tuned_elites import EliteArchive, tune_elites
 from symid.sr.mggp import _layout as layout
 from symid.sr.mggp._config import MGGPConfig, MGGPResult
@@ -34,6 +35,8 @@ def _generations(pop: _Population, config: MGGPConfig, rng, progress, cadence,
     history: list[float] = []
     stopped_by, polish = "generations", None
     since, run_best = 0, best_key[0]
+    front = FrontStall(config.patience, pop.yc.shape[0])
+    front.observe(0, pop.best_key[1], pop.best_key[0])
     try:
         for gen in range(config.n_generations):
             if cadence is not None and cadence.run(1, lambda _: pop.generation(rng)) == 0:
@@ -54,7 +57,12 @@ def _generations(pop: _Population, config: MGGPConfig, rng, progress, cadence,
                 if polish <= 0:
                     stopped_by = "exact_fit"
                     break
-            elif since >= config.stall_generations:
+                continue
+            front.observe(gen + 1, pop.best_key[1], pop.best_key[0])
+            if front.stalled(gen + 1):
+                stopped_by = "stalled"
+                break
+            if since >= config.stall_generations:
                 archive.offer(pop.best_key, lambda: (_gene_trees(pop.snapshot(), config,
                                                                  variables), None))
                 pop.reset(rng)

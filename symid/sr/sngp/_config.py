@@ -9,6 +9,7 @@ from symid.expr import Expr
 from symid.sr.core._budget import Deadline
 from symid.sr.core._result import RunResult
 from symid.sr.core._space import SearchSpace, SpaceConfig
+from symid.sr.core._stopping import PATIENCE
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,8 @@ class SNGPConfig(SpaceConfig):
     p_cone: float = 0.8
     p_terminal: float = 0.5
     stall_epochs: int = 3
+    #: epochs without a gain of the front that end the run (None: run every epoch)
+    patience: int | None = PATIENCE
     time_limit: float | None = None
     #: the end of the run's share of the fit's budget (else ``time_limit`` from its start)
     deadline: Deadline | None = None

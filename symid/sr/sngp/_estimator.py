@@ -14,9 +14,13 @@ from symid.sr.core._checks import check_functions
 from symid.sr.core._docs import shared_docs
 from symid.sr.core._front import VALIDATION_FRACTION
 from symid.sr.core._restart_fit import RESTART_CONSTRAINTS, RestartFitMixin
+from symid.sr.core._stopping import PATIENCE, check_patience
 from symid.sr.core._working_set import SEARCH_SAMPLES
 from symid.sr.sngp._config import SNGPConfig, SNGPResult
 from symid.sr.sngp._search import run_sngp
+
+N_EPOCHS = 1000
+"""Default ``n_epochs``: an upper bound; the stall rule (``patience``) ends a run."""
 
 
 @shared_docs
@@ -40,9 +44,11 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         Maximum depth ``delta`` of a feature tree (a variable has depth 1).
     population_size : int, default=400
         Number of function nodes of the SNGP population.
-    n_epochs : int, default=30
-        Number of epochs; at each epoch boundary the nodes the model does not
-        use are re-randomised, and a run that stalled restarts.
+    n_epochs : int, default=1000
+        Most epochs a run lasts; at each epoch boundary the nodes the model does not
+        use are re-randomised, and a run that stalled restarts.  A run normally ends
+        before: at an exact fit, at ``time_limit``, or when its front stalls
+        (``patience``).
     epoch_length : int, default=1000
         Generations (mutations) per epoch.
     constants : sequence of float, default=(0.5, 1.0, 2.0)
@@ -88,6 +94,14 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         tuned (no cost); otherwise it costs about 0.5-1.5 s a fit on 200 rows on a loaded
         machine (``benchmarks/constants.py``), within ``time_limit``.
     .. shared:: domain_margin
+    patience : int or None, default=10
+        The run stops when the front of the models it held at its epoch ends
+        (complexity against training RMSE) has not improved by 5 % in the last
+        ``patience`` epochs, nor in the last half of its epochs: it goes on while it
+        keeps finding better or simpler models, and a run that still improved at epoch
+        200 gets 200 more (:mod:`symid.sr.core._stopping`).  ``None`` keeps the papers'
+        rule: all ``n_epochs`` epochs are run (unless the fit is exact or the time is
+        up).
 
     Attributes
     ----------
@@ -131,17 +145,18 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         "max_depth": Interval(int, 1, 64),
         "population_size": Interval(int, 1, None),
         "n_epochs": Interval(int, 1, None),
+        "patience": check_patience,
         "epoch_length": Interval(int, 0, None),
         **RESTART_CONSTRAINTS,
     }
 
     def __init__(self, functions=DEFAULT_FUNCTIONS, n_features=10, max_depth=7,
-                 population_size=400, n_epochs=30, epoch_length=1000,
+                 population_size=400, n_epochs=N_EPOCHS, epoch_length=1000,
                  constants=(0.5, 1.0, 2.0), n_restarts=1, n_jobs=None, time_limit=None,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
                  validation_fraction=VALIDATION_FRACTION, tune_constants=True,
-                 domain_margin=0.1):
+                 domain_margin=0.1, patience=PATIENCE):
         self.functions = functions
         self.n_features = n_features
         self.max_depth = max_depth
@@ -159,6 +174,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.validation_fraction = validation_fraction
         self.tune_constants = tune_constants
         self.domain_margin = domain_margin
+        self.patience = patience
 
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
         n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
@@ -166,6 +182,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
             space=self._space(n_prior), n_features=n_features + n_prior,
             population_size=self.population_size,
             n_epochs=self.n_epochs, epoch_length=self.epoch_length, time_limit=self.time_limit,
+            patience=self.patience,
             tune_constants=bool(self.tune_constants),
         )
 

@@ -36,6 +36,7 @@ from symid.sr.core._population import (
     new_population,
     reinit_unused,
 )
+from symid.sr.core._stopping import FrontStall
 from symid.sr.core._tuned_elites import EliteArchive, tune_elites
 from symid.sr.sngp import _kernels as ls
 from symid.sr.sngp._config import SNGPConfig, SNGPResult
@@ -180,6 +181,8 @@ def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cade
     history: list[float] = []
     stopped_by, fresh = "epochs", True
     since_improved, run_best = 0, pop.rmse
+    front = FrontStall(config.patience, pop.X.shape[0])
+    front.observe(0, pop.state[ls.COMPLEXITY], pop.rmse)
     try:
         for epoch in range(config.n_epochs):
             if cadence is not None and cadence.deadline.expired(cadence.reserve):
@@ -205,6 +208,10 @@ def _epochs(pop: _Population, config: SNGPConfig, rng, variables, progress, cade
                 if pop.key < best_key:
                     best_key, best_model = pop.key, pop.snapshot(variables)
                 stopped_by = "exact_fit"
+                break
+            front.observe(epoch + 1, pop.state[ls.COMPLEXITY], pop.rmse)
+            if front.stalled(epoch + 1):
+                stopped_by = "stalled"
                 break
             if since_improved >= config.stall_epochs:
                 archive.offer(pop.key, lambda: pop.snapshot(variables))
@@ -251,7 +258,9 @@ def run_sngp(X, y, variables, config: SNGPConfig, rng: np.random.Generator,
 
     The run restarts from a new random population when the objective has not
     improved for ``config.stall_epochs`` epochs (*ours*); the best model seen
-    is returned.  Once the fit is exact (training RMSE below ``1e-10`` of the
+    is returned.  It stops when the front of the models it held has stalled
+    (``config.patience``, :mod:`symid.sr.core._stopping`), after ``config.n_epochs``
+    epochs at most.  Once the fit is exact (training RMSE below ``1e-10`` of the
     target's standard deviation) it runs one more epoch, in which only simpler
     exact models can be accepted, and stops.
 

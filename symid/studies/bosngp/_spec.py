@@ -10,7 +10,7 @@ from symid.systems import DroneParams
 TURTLEBOT_FUNCTIONS = ("+", "-", "*", "cube", "sin", "cos", "sign")
 DRONE_FUNCTIONS = ("+", "-", "*", "square", "cube", "sin", "cos", "tan")
 MAGMAN_FUNCTIONS = ("+", "-", "*", "cube", "sin", "cos")
-BASELINE_BUDGET = {"n_epochs": 250, "epoch_length": 1000}
+BASELINE_BUDGET = {"n_epochs": 250, "epoch_length": 1000, "patience": None}
 """SNGP generations of the Baseline: 250,000, as many as BOSNGP's model evaluations
 ``M (1 + G I) = 50 (1 + 100 * 50)`` (every child of a generation tries ``I = 50``
 mutated models; Sec. 5.4: every method runs 100 generations)."""

@@ -42,7 +42,8 @@ def _sngp(seed: int, functions, n_features: int, population_size: int, n_epochs:
           epoch_length: int):
     return SNGPRegressor(functions=functions, n_features=n_features, max_depth=5,
                          population_size=population_size, n_epochs=n_epochs,
-                         epoch_length=epoch_length, random_state=seed, n_jobs=1)
+                         epoch_length=epoch_length, patience=None, random_state=seed,
+                         n_jobs=1)
 
 
 def _regressor(regressor, seed: int, default):

@@ -21,7 +21,8 @@ from symid.sr import SNGPRegressor
 from symid.studies.control import PENDULUM_FUNCTIONS, execute, plan
 from symid.systems import make
 
-SETTINGS = {"validation_fraction": 0.0, "tune_constants": False}
+SETTINGS = {"validation_fraction": 0.0, "tune_constants": False, "n_epochs": 30,
+            "patience": None}
 """The swing-up model's settings that differ from SNGP's defaults: the paper's rule."""
 
 
@@ -29,7 +30,8 @@ def describe_settings() -> str:
     """The swing-up model's SNGP settings, as the demo prints them."""
     return (f"SNGP, functions {' '.join(PENDULUM_FUNCTIONS)}; the paper's rule: every evolved "
             f"feature (validation_fraction={SETTINGS['validation_fraction']:g}), no constant "
-            f"tuned inside them (tune_constants={SETTINGS['tune_constants']})")
+            f"tuned inside them (tune_constants={SETTINGS['tune_constants']}), "
+            f"{SETTINGS['n_epochs']} epochs (patience={SETTINGS['patience']})")
 
 
 @dataclass(frozen=True)
@@ -73,9 +75,7 @@ def run_swing_up_demo(seed: int = 0, quick: bool = False, out_dir="symid-demo",
     # tuned inside them (with the front's choice on 75 of the 100 rows, or with the tuning,
     # the learned model fails to swing up: symid's real-data issue)
     model = StateSpaceModel(SNGPRegressor(functions=PENDULUM_FUNCTIONS, random_state=seed,
-                                          n_jobs=n_jobs, validation_fraction=SETTINGS[
-                                              "validation_fraction"],
-                                          tune_constants=SETTINGS["tune_constants"]),
+                                          n_jobs=n_jobs, **SETTINGS),
                             refine=None).fit(data)
     fit_s = time.perf_counter() - start
     result, policy = plan(model.predict_step, task)

@@ -28,7 +28,7 @@ def sngp_vs_mggp() -> Experiment:
     - drone: the bosngp study's noisy 160-sample figure-8 flight; vx and vy from
       ``(v, theta, phi, psi)``, tested on test-square, test-roll and test-pitch.
 
-    Methods: SNGP with its defaults (400 nodes, 30 epochs of 1000 generations, 10
+    Methods: SNGP (400 nodes, 30 epochs of 1000 generations without the stall rule, 10
     features of depth 7; 5 on the drone, as in the bosngp study) and MGGP (500
     individuals, 100 generations, genes :data:`MGGP_GENES` of depth 5; 5 on the drone), the
     same function sets.  Every run reports test RMSE, RMSE_sim, model complexity
@@ -58,7 +58,10 @@ def sngp_vs_mggp() -> Experiment:
         drone, tests=drone_tests, prior=None,
         model={k: v for k, v in drone.model.items() if k != "validation"},
         estimator={**drone.estimator, "max_genes": 5})
-    methods = (Method("SNGP", "sngp"), Method("MGGP", "mggp", {"max_depth": MGGP_DEPTH}))
+    # the comparison's fixed budgets (the engines' defaults before the stall rule)
+    methods = (Method("SNGP", "sngp", {"n_epochs": 30, "patience": None}),
+               Method("MGGP", "mggp", {"max_depth": MGGP_DEPTH, "n_generations": 100,
+                                       "patience": None}))
     rmse = ["test_rmse", "test-square_rmse", "test-roll_rmse", "test-pitch_rmse"]
     sim = ["traj_rmse_sim", "test_rmse_sim", "test-square_rmse_sim", "test-roll_rmse_sim",
            "test-pitch_rmse_sim"]

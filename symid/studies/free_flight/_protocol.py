@@ -94,9 +94,9 @@ ESN_FIXED = {"input_scaling": 0.02, "ridge": 1e-3, "leak_rate": 1.0}
 small keep the units near their linear range, which generalises across throws; larger
 scalings and reservoirs fit the training throws' reservoir states and generalise worse
 than a linear model."""
-SR_BUDGET = {"n_features": 10, "n_epochs": 20, "epoch_length": 1000}
+SR_BUDGET = {"n_features": 10, "n_epochs": 20, "epoch_length": 1000, "patience": None}
 """SNGP run per output (ours): 20,000 generations, 10 features."""
-MGGP_BUDGET = {"max_genes": 10, "n_generations": 150}
+MGGP_BUDGET = {"max_genes": 10, "n_generations": 150, "patience": None}
 """MGGP run per output of ``sr-mggp`` (ours): 10 genes like SR's 10 features, 150
 generations of the Table-6 population: about 2 s an output on 18 throws of the bottle
 and the hammer, as :data:`SR_BUDGET` takes (1.7-2.6 s), the test RMSE of the same order."""
