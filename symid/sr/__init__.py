@@ -16,6 +16,7 @@ from symid.sr.core._progress import (
     while_compiling,
 )
 from symid.sr.core._space import SearchSpace
+from symid.sr.core._units import dimensionless_groups, expression_dimension, parse_unit
 from symid.sr.mggp._config import MGGPConfig, MGGPResult
 from symid.sr.mggp._estimator import MGGPRegressor
 from symid.sr.mggp._search import run_mggp
@@ -31,6 +32,7 @@ __all__ = [
     "FitInterrupted", "InsufficientMemoryError", "MGGPConfig", "MGGPRegressor", "MGGPResult",
     "MultiOutputSR",
     "SNGPConfig", "SNGPRegressor", "SNGPResult", "SearchSpace", "TunedFeatures",
-    "compile_message", "needs_compiling", "pareto_indices", "run_bosngp", "run_mggp",
+    "compile_message", "dimensionless_groups", "expression_dimension", "needs_compiling",
+    "parse_unit", "pareto_indices", "run_bosngp", "run_mggp",
     "run_sngp", "stderr_console", "tune_constants", "tune_model", "while_compiling",
 ]

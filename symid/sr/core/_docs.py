@@ -14,7 +14,10 @@ ENTRIES = {
         The function set (see :data:`symid.expr.FUNCTIONS`).""",
     "n_restarts": """\
     n_restarts : int, default=1
-        Independent runs; the best model (training RMSE, then complexity) wins.""",
+        Independent runs; the best model (training RMSE, then complexity) wins.  With a
+        ``time_limit``, the time the runs leave when they stop early (an exact fit, a
+        stalled front) goes to further runs while their best models keep improving
+        (:mod:`symid.sr.core._stopping`): ``n_restarts`` is then the least number.""",
     "n_jobs": """\
     n_jobs : int or None, default=None
         Threads running restarts in parallel (``-1``: all cores).  The result

@@ -50,6 +50,8 @@ from symid.sr.core._prior_features import (
 )
 from symid.sr.core._progress import epoch_progress
 from symid.sr.core._space import SearchSpace, search_space
+from symid.sr.core._stopping import RESTART_PATIENCE, FrontStall
+from symid.sr.core._unit_search import plan_reduction, reduce_data, restore_result
 from symid.sr.core._working_set import (
     check_search_samples,
     refit_result,
@@ -108,7 +110,7 @@ class RestartFitMixin(FrontMixin):
         def _search_bytes(config, n_rows: int, n_vars: int) -> tuple[float, str]: ...
 
     @single_blas
-    def fit(self, X, y):
+    def fit(self, X, y, units=None):
         """Evolve a model of ``y`` from ``X``.
 
         Parameters
@@ -117,6 +119,16 @@ class RestartFitMixin(FrontMixin):
             Inputs; DataFrame column names become the variable names.
         y : array-like of shape (n_samples,)
             Target.
+        units : mapping of str to str, optional
+            The physical unit of every variable and of the target (under its name: the
+            Series' name, else ``"y"``), as unit text such as ``"kg*m/s**2"`` or
+            ``"1"`` (:func:`symid.sr.parse_unit`).  With units the search is
+            dimensionless: it fits ``y / M(x)`` from the dimensionless groups of the
+            inputs, ``M`` a product of their powers with the target's unit, and the
+            model is ``M`` times what it found, in the original variables
+            (:mod:`symid.sr.core._unit_search`; ``dimensional_analysis_`` says what
+            ``M`` and the groups are).  Not with ``prior_features`` or an ``"auto"``
+            size.
 
         Returns
         -------
@@ -124,6 +136,10 @@ class RestartFitMixin(FrontMixin):
         """
         deadline = self.__dict__.pop("_deadline", None) or Deadline.after(self.time_limit)
         check_params(type(self).__name__, self.get_params(), self._parameter_constraints)
+        if units is not None and (getattr(self, self._terms_param) == AUTO
+                                  or as_prior_features(self.prior_features)):
+            raise ValueError(f"units cannot be combined with prior_features or "
+                             f"{self._terms_param}='auto' yet")
         if getattr(self, self._terms_param) == AUTO:
             checked = self._fit_data(X, y)[0]  # bad input named against the rows as given
             final = fit_auto(self, X, y, self._terms_param,
@@ -134,21 +150,30 @@ class RestartFitMixin(FrontMixin):
         self.auto_selection_ = None
         X, y, names, target = self._fit_data(X, y)
         variables = sanitize_names(names or [f"x{i}" for i in range(X.shape[1])])
+        reduction = None if units is None else plan_reduction(units, variables, target)
+        self.dimensional_analysis_ = None if reduction is None else reduction.describe()
         p_trees, p_cols, p_names = prior_columns(as_prior_features(self.prior_features), X,
                                                  variables)
+        X_search, y_search, search_names = np.hstack([X, p_cols]), y, variables + p_names
+        if reduction is not None:
+            X_search, y_search = reduce_data(reduction, X, y, variables)
+            search_names = list(reduction.names)
         split = self._split(X.shape[0])
         rows = slice(None) if split is None else split[0]
         config = self._config(len(y[rows]), len(p_names))
         if split is not None and config.space.domain_margin is not None:  # the box of all rows
-            box = training_box(np.hstack([X, p_cols]), config.space.domain_margin)
+            box = training_box(X_search, config.space.domain_margin)
             config = config.with_space(domain_box=tuple(tuple(map(float, side)) for side in box))
         rng = check_random_state(self.random_state)
         if np.ptp(y) == 0:
             results, best, extra = [self._constant_result(y)], 0, []
         else:
-            results, best, extra = self._searches(np.hstack([X, p_cols])[rows], y[rows],
-                                                  variables + p_names, config, split, rng,
+            results, best, extra = self._searches(X_search[rows], y_search[rows],
+                                                  search_names, config, split, rng,
                                                   deadline, len(y))
+            if reduction is not None:   # the models in the original variables
+                results = [restore_result(reduction, r, X, y, variables) for r in results]
+                extra = [restore_result(reduction, r, X, y, variables) for r in extra]
             results = [restore(r, p_names, p_trees) for r in results]
             extra = [restore(r, p_names, p_trees) for r in extra]
             # the final domain check (the search already rejects unsafe features)
@@ -159,7 +184,7 @@ class RestartFitMixin(FrontMixin):
                           FitInterrupted, stacklevel=2)
         self.results_ = results
         self._set_front([results[best], *extra], variables, target, X, y, split, p_trees,
-                        config_terms(config))
+                        config_terms(config) + (reduction is not None))
         return self
 
     def _searches(self, X, y, variables, config, split, rng, deadline, n_all: int):
@@ -196,13 +221,15 @@ class RestartFitMixin(FrontMixin):
         results = self._run_restarts(X, y, variables, config, rng, rows,
                                      deadline.minus(after))
         y_rank = y if rows is None else y[rows]
+        results += self._more_restarts(X, y, variables, config, rng, rows,
+                                       deadline.minus(after), results, y_rank)
         best = min(range(len(results)), key=lambda i: rank(results[i], y_rank))
         if rows is not None:
             results[best] = refit_result(results[best], X, y, variables)
         return results, best
 
     def _run_restarts(self, X, y, variables, config, rng, rows=None,
-                      deadline: Deadline | None = None) -> list:
+                      deadline: Deadline | None = None, n_runs: int | None = None) -> list:
         """Every restart's result, in order (threads when ``n_jobs`` allows; the result
         does not depend on it: each restart has its own spawned generator).
 
@@ -211,14 +238,15 @@ class RestartFitMixin(FrontMixin):
         that ends early leaves its time to the next wave."""
         search = type(self)._search
         label, unit, field = self._progress
-        rngs = spawn(rng, self.n_restarts)
-        total = self.n_restarts * getattr(config, field)
-        parallel = self.n_jobs not in (None, 1) and self.n_restarts > 1
-        configs = [config] * self.n_restarts
+        n_runs = self.n_restarts if n_runs is None else n_runs
+        rngs = spawn(rng, n_runs)
+        total = n_runs * getattr(config, field)
+        parallel = self.n_jobs not in (None, 1) and n_runs > 1
+        configs = [config] * n_runs
         if deadline is not None and deadline.limited:
-            n_workers = _n_workers(self.n_jobs, self.n_restarts) if parallel else 1
+            n_workers = _n_workers(self.n_jobs, n_runs) if parallel else 1
             configs = [replace(config, deadline=d)
-                       for d in deadline.waves(self.n_restarts, n_workers)]
+                       for d in deadline.waves(n_runs, n_workers)]
         with epoch_progress(self.verbose, total, label, unit) as advance:
             if not parallel:
                 return [search(X, y, variables, c, r, advance, rows)
@@ -226,6 +254,41 @@ class RestartFitMixin(FrontMixin):
             jobs = (delayed(search)(X, y, variables, c, r, advance, rows)
                     for c, r in zip(configs, rngs, strict=True))
             return list(Parallel(n_jobs=self.n_jobs, prefer="threads")(jobs))
+
+    def _more_restarts(self, X, y, variables, config, rng, rows, deadline, results,
+                       y_rank) -> list:
+        """Restarts beyond ``n_restarts`` while a time limit leaves room for them (*ours*).
+
+        A run ends when its front stalls (:mod:`symid.sr.core._stopping`), often long
+        before its share of ``time_limit``.  The time left then goes to further restarts,
+        a wave of as many as run at once each time, as long as no restart is exact, the
+        next wave is expected to end in time (the mean length of a restart so far), and
+        the restarts' best models keep improving: the stall rule again, one step a
+        restart, patience :data:`RESTART_PATIENCE`.  Without a time limit the fit runs
+        ``n_restarts`` restarts, as before.
+        """
+        if deadline is None or not deadline.limited or self.n_restarts < 1:
+            return []
+        quantum = QUANTUM_REL * max(float(np.std(y_rank)), 1e-300)
+        rule = FrontStall(RESTART_PATIENCE, len(y_rank))
+        for i, r in enumerate(results):
+            rule.observe(i + 1, r.complexity, r.rmse)
+        parallel = self.n_jobs not in (None, 1)
+        n_wave = _n_workers(self.n_jobs, 1 << 20) if parallel else 1
+        more: list = []
+        while not any(r.rmse < quantum for r in results + more):
+            done = len(results) + len(more)
+            seconds = float(np.mean([r.seconds for r in results + more]))
+            if rule.stalled(done) or deadline.remaining() < max(seconds, 1e-3):
+                break
+            wave = self._run_restarts(X, y, variables, config, rng, rows, deadline,
+                                      n_runs=n_wave)
+            for j, r in enumerate(wave):
+                rule.observe(done + j + 1, r.complexity, r.rmse)
+            more += wave
+            if all(r.stopped_by == "time_limit" for r in wave):
+                break
+        return more
 
     def _check_memory(self, config, n_samples: int, n_search: int, n_vars: int) -> None:
         """Raise before allocating when the search would not fit in memory."""
