@@ -60,7 +60,7 @@ def accuracy_solution(r2) -> bool:
 
 def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e-6,
                       variables=None, max_size: int = 400,
-                      timeout: float | None = 5.0) -> bool:
+                      timeout: float | None = 5.0, nonnegative=()) -> bool:
     """Whether ``model`` is a *symbolic solution* of the problem whose true model is ``truth``.
 
     The SRBench criterion (La Cava et al., 2021): the test R^2 exceeds 0.5 and,
@@ -101,6 +101,11 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
         the time is up (or when it grows by 4 GiB), so the caller's process is never
         interrupted.  ``None``, or a daemonic process (which may not start
         children), runs them in this process, bounded by ``max_size`` alone.
+    nonnegative : iterable of str, optional
+        Variables that are never negative on the problem's domain (a Feynman
+        variable drawn from ``[1, 5]``): their symbols are declared nonnegative, so
+        ``sqrt(Abs(a))*sqrt(Abs(b))`` equals ``sqrt(a*b)`` there, and they are probed
+        at positive values only.  The default, none, is SRBench's real symbols.
 
     Returns
     -------
@@ -165,11 +170,20 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
                      names=names + sorted(s.name for s in m_raw.free_symbols))
     if not float(r2) > R2_SYMBOLIC:
         return False
+    m_raw, t_raw = (_declare_nonnegative(e, nonnegative) for e in (m_raw, t_raw))
     t = round_numbers(evaluate_numeric_subtrees(t_raw), digits)
     m0 = zero_debris(evaluate_numeric_subtrees(m_raw), zero_tol)
     m = round_numbers(m0, digits)
     symbols = sorted(m.free_symbols | t.free_symbols | m0.free_symbols, key=lambda s: s.name)
     return _decide(m, m0, t, symbols, digits, max_size, end)
+
+
+def _declare_nonnegative(expr, names):
+    """``expr`` with its symbols named in ``names`` made real and nonnegative."""
+    wanted = {str(n) for n in names}
+    reps = {s: sympy.Symbol(s.name, real=True, nonnegative=True)
+            for s in expr.free_symbols if s.name in wanted}
+    return expr.xreplace(reps) if reps else expr
 
 
 def _check_settings(digits, zero_tol, max_size):
@@ -282,8 +296,10 @@ def _probe_points(t, m, symbols):
     if not symbols:
         return None
     rng = np.random.default_rng(0)
+    positive = np.array([bool(s.is_nonnegative) for s in symbols])[:, None]
     for low, high in ((-3.0, 3.0), (0.1, 3.0)):
         points = rng.uniform(low, high, size=(len(symbols), _PROBE_POINTS))
+        points = np.where(positive, np.abs(points) + 0.1, points)  # nonnegative symbols
         try:
             tv, _ = _terms(t, symbols, points)
             mv, _ = _terms(m, symbols, points)
