@@ -345,3 +345,15 @@ def test_protected_functions_print_as_their_sympy_forms(robot_data):
     text = srbench.model(est, X)
     assert "Abs" in text
     assert np.allclose(_evaluate(text, X), est.model_.predict(X))
+
+
+def test_nonnegative_variables_make_protected_roots_equal_to_plain_ones():
+    model = "1.0*I1 + 1.0*I2 + 2.0*cos(delta)*sqrt(Abs(I1))*sqrt(Abs(I2))"
+    truth = "I1 + I2 + 2*sqrt(I1*I2)*cos(delta)"
+    assert not symbolic_solution(model, truth, 1.0)          # real symbols: SRBench's rule
+    assert symbolic_solution(model, truth, 1.0, nonnegative=["I1", "I2"])
+    # nonnegativity does not make a wrong model right
+    assert not symbolic_solution("I1 - I2 + 2*sqrt(Abs(I1))", truth, 1.0,
+                                 nonnegative=["I1", "I2"])
+    assert symbolic_solution("3*sqrt(Abs(x))*sqrt(Abs(y))", "sqrt(x*y)", 1.0,
+                             nonnegative=["x", "y"])
