@@ -160,3 +160,27 @@ def test_choice_is_within_the_band_and_no_smaller_one_is(seed, n_models):
     i = _front.choose(front, 1.0)
     best = min(s.rmse for s in front)
     assert front[i].rmse <= (1 + _front.BAND_REL) * best + 1e-9
+
+
+def test_the_fronts_tuning_stops_when_the_fits_time_is_spent():
+    from symid.sr.core._budget import Deadline
+    from symid.sr.core._front import _tuned_front
+
+    class S:
+        def __init__(self, i):
+            self.subset = (i,)
+
+    front, calls = [S(i) for i in range(5)], []
+
+    def tune(s):
+        calls.append(s.subset[0])
+        return s
+
+    assert _tuned_front(front, set(), Deadline.after(60.0), tune) == front
+    assert calls == [0, 1, 2, 3, 4]
+    calls.clear()
+    assert _tuned_front(front, set(), Deadline.after(1e-9), tune) == front
+    assert calls == []                               # no time left: nothing tuned
+    calls.clear()
+    _tuned_front(front, {2}, None, tune)             # prior features stay as given
+    assert calls == [0, 1, 3, 4]

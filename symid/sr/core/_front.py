@@ -54,6 +54,7 @@ about 1 %).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -327,7 +328,8 @@ def _cap(rows: np.ndarray, rng) -> np.ndarray:
 
 
 def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_state,
-                max_terms: int, tune: bool = False, box=None, max_depth: int | None = None):
+                max_terms: int, tune: bool = False, box=None, max_depth: int | None = None,
+                deadline=None):
     """The front of one or more searched models and the index of the chosen entry.
 
     Parameters
@@ -357,6 +359,9 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
         (:func:`symid.expr.feature_safe`; tuned constants too); None: no check.
     max_depth : int or None
         Deepest feature the tuning may make (it may insert a scale inside a function).
+    deadline : Deadline or None
+        The fit's deadline: a model is tuned only while the time left exceeds what the
+        last tuning took (the rest keep their constants), so ``time_limit`` holds.
 
     Returns
     -------
@@ -383,13 +388,25 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
     scored = score_subsets(trees, subsets, columns[fit], y[fit], columns[val], y[val])
     front = nondominated(scored) or [_intercept_only(y[fit], y[val])]
     if tune and split is not None:
-        front = nondominated([s if fixed & set(s.subset)   # prior features stay as given
-                              else _tuned(s, trees, X, y, variables, (fit, val), safe,
-                                          max_depth)
-                              for s in front])
+        front = nondominated(_tuned_front(front, fixed, deadline, lambda s: _tuned(
+            s, trees, X, y, variables, (fit, val), safe, max_depth)))
     chosen = None if split is None else choose(front, max(float(np.std(y)), 1e-300))
     return [_entry(s, trees, columns, y, quantum, split is not None, X, variables)
             for s in front], chosen
+
+
+def _tuned_front(front, fixed, deadline, tune) -> list:
+    """Every model of ``front`` tuned (prior features stay as given) while the deadline
+    leaves at least the time of the last tuning."""
+    out, last = [], 0.0
+    for s in front:
+        if fixed & set(s.subset) or (deadline is not None and deadline.expired(last)):
+            out.append(s)
+            continue
+        start = time.perf_counter()
+        out.append(tune(s))
+        last = time.perf_counter() - start
+    return out
 
 
 def _safety(variables, box, fixed_trees):

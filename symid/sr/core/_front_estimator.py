@@ -39,7 +39,7 @@ class FrontMixin:
         return split_rows(n_samples, float(self.validation_fraction), self.random_state)
 
     def _set_front(self, found, variables, target, X, y, split, prior_trees,
-                   max_terms: int) -> None:
+                   max_terms: int, deadline=None) -> None:
         """Build the front of the searches' results ``found`` (the first is the search
         at the parameters' size; all on the fit rows of ``split``) and install its chosen
         model (the first result's model itself without a split)."""
@@ -54,7 +54,7 @@ class FrontMixin:
         entries, chosen = build_front(groups, X, y, variables, split, set(prior_trees),
                                       quantum, self.random_state, max_terms,
                                       bool(getattr(self, "tune_constants", False)), box,
-                                      getattr(self, "max_depth", None))
+                                      getattr(self, "max_depth", None), deadline)
         if chosen is None:
             self._set_model(result, variables, target, X, y)
         else:

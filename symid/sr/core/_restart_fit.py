@@ -184,7 +184,8 @@ class RestartFitMixin(FrontMixin):
                           FitInterrupted, stacklevel=2)
         self.results_ = results
         self._set_front([results[best], *extra], variables, target, X, y, split, p_trees,
-                        config_terms(config) + (reduction is not None))
+                        config_terms(config) + (reduction is not None),
+                        deadline.minus(POST_SECONDS))
         return self
 
     def _searches(self, X, y, variables, config, split, rng, deadline, n_all: int):
