@@ -162,4 +162,5 @@ def test_the_fit_progress_bar_says_compiling_while_numba_compiles(monkeypatch,
         assert NOTICE in screen.getvalue()
         advance(1, 2, 0.5)
     last = screen.getvalue().rsplit("\r", 1)[-1]
-    assert "2/2 epochs" in last and NOTICE not in last
+    # the total is an upper bound: the bar ends at the one step that ran
+    assert "1/1 epochs" in last and NOTICE not in last

@@ -107,14 +107,30 @@ def test_a_tiny_time_limit_still_fits_a_valid_model(cls):
     assert np.isfinite(est.rmse_)
 
 
-@pytest.mark.parametrize("cls", ENGINES)
-def test_a_generous_time_limit_gives_the_model_of_none(cls):
+def test_a_generous_time_limit_gives_bosngp_the_model_of_none():
     """Checking the clock in chunks leaves the search's random stream untouched."""
+    X, y = _data(noise=0.05)
+    free = BOSNGPRegressor(**SMALL[BOSNGPRegressor], random_state=3).fit(X, y)
+    timed = BOSNGPRegressor(**SMALL[BOSNGPRegressor], time_limit=1e6,
+                            random_state=3).fit(X, y)
+    assert timed.equation_ == free.equation_
+    assert timed.rmse_ == free.rmse_
+    assert _result(timed).n_clock_checks > 0 and _result(free).n_clock_checks == 0
+
+
+@pytest.mark.parametrize("cls", [SNGPRegressor, MGGPRegressor])
+def test_a_generous_time_limit_runs_the_restarts_of_none_then_more(cls):
+    """Checking the clock in chunks leaves the search's random stream untouched: the
+    restarts of a fit without a limit are run as they are; the time they leave goes to
+    further restarts (symid.sr.core._stopping), which can only add candidates."""
     X, y = _data(noise=0.05)
     free = cls(**SMALL[cls], random_state=3).fit(X, y)
     timed = cls(**SMALL[cls], time_limit=1e6, random_state=3).fit(X, y)
-    assert timed.equation_ == free.equation_
-    assert timed.rmse_ == free.rmse_
+    n = len(free.results_)
+    assert [r.features for r in timed.results_[:n]] == [r.features for r in free.results_]
+    assert [r.rmse for r in timed.results_[:n]] == [r.rmse for r in free.results_]
+    assert len(timed.results_) > n
+    assert min(r.rmse for r in timed.results_) <= min(r.rmse for r in free.results_)
     assert _result(timed).n_clock_checks > 0 and _result(free).n_clock_checks == 0
 
 

@@ -88,7 +88,8 @@ def plan_reduction(units, variables, target: str) -> Reduction:
 
 
 def _group_names(k: int, taken: set[str]) -> tuple[str, ...]:
-    names, i = [], 1
+    names: list[str] = []
+    i = 1
     while len(names) < k:
         name = f"pi{i}"
         if name not in taken:
