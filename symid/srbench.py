@@ -45,8 +45,9 @@ from symid.sr import SNGPRegressor
 
 __all__ = ["complexity", "est", "eval_kwargs", "hyper_params", "model"]
 
-FUNCTIONS = ("+", "-", "*", "/", "sin", "cos", "exp", "log", "sqrt")
-"""Function set of the entry; ``/``, ``log`` and ``sqrt`` are protected (see
+FUNCTIONS = ("+", "-", "*", "/", "sin", "cos", "exp", "log", "sqrt", "tanh")
+"""Function set of the entry (the functions of the Feynman equations but ``arcsin``, which
+symid does not have); ``/``, ``log`` and ``sqrt`` are protected (see
 :data:`symid.expr.FUNCTIONS`), and their SymPy forms (``log(Abs(a))``,
 ``sqrt(Abs(a))``) agree with the numeric ones wherever the protection is off."""
 
@@ -55,7 +56,7 @@ est = SNGPRegressor(
     n_features=10,
     max_depth=7,
     population_size=500,
-    n_epochs=500,           # bound by time_limit in practice
+    # n_epochs and patience: the defaults (the run stops when its front stalls)
     epoch_length=1000,
     n_restarts=4,
     n_jobs=1,               # SRBench gives a job one core

@@ -40,6 +40,18 @@ Settings (what a fair user would choose, same wall-time budget ``B`` per run)
 ``symid-bosngp``
     ``symid.BOSNGPRegressor`` plain (``prior=None``: no prior knowledge, so it runs as
     bi-objective SNGP on error and complexity), defaults, ``time_limit=B``.
+``symid-srbench``
+    symid's SRBench entry, ``symid.srbench.est`` (functions ``+ - * / sin cos exp log
+    sqrt tanh``, 10 features, depth 7, 500 nodes, 4 restarts sharing the budget), with
+    ``time_limit=B``, ``n_jobs=1``, ``random_state=seed``.
+``symid-srbench-units``
+    ``symid-srbench`` given the problem's physical units (Feynman: the unit table of
+    ``feynman_units.py``): ``fit(X, y, units=...)`` searches the dimensionless groups of
+    the inputs and multiplies by a product of their powers with the target's unit.
+    Problems without units are ``crashed`` runs for it.
+``operon-srbench``
+    ``operon`` with the same primitives as ``symid-srbench``:
+    ``add,sub,mul,div,sin,cos,exp,log,sqrt,tanh,constant,variable``.
 ``operon``, ``operon-mo``
     ``pyoperon.sklearn.SymbolicRegressor`` with ``allowed_symbols =
     "add,sub,mul,div,sin,cos,constant,variable"`` (Operon's default plus sin and
@@ -201,15 +213,22 @@ class Peer:
     def _warm_up(self) -> None:
         pass
 
+    #: whether the peer reads the problem's physical units (``fit(..., units=...)``)
+    uses_units = False
+
     def fit(self, X, y, budget_s: float, seed: int, *, variables, X_test,
-            library=()) -> Result:
-        """Fit on ``(X, y)`` within ``budget_s`` seconds; predictions on ``X_test``."""
+            library=(), units=None) -> Result:
+        """Fit on ``(X, y)`` within ``budget_s`` seconds; predictions on ``X_test``.
+        ``units`` (variables and ``"y"`` to unit text) reach peers that use them."""
         variables = tuple(variables)
         start = time.perf_counter()
         try:
+            if self.uses_units and units is None:
+                raise ValueError(f"{self.name} needs the problem's units; it has none")
+            extra = {"units": units} if self.uses_units else {}
             predict, expr, native = self._fit(np.array(X, dtype=float),
                                               np.array(y, dtype=float), float(budget_s),
-                                              int(seed), variables, tuple(library))
+                                              int(seed), variables, tuple(library), **extra)
             wall = time.perf_counter() - start
             expr = clean(sympy.sympify(expr))
             with np.errstate(all="ignore"):
@@ -294,6 +313,20 @@ class SymidBOSNGP(_SymidPeer):
     estimator = "BOSNGPRegressor"
 
 
+class SymidSRBench(_SymidPeer):
+    """symid's SRBench entry (:mod:`symid.srbench`): its estimator with ``time_limit=B``."""
+
+    name = "symid-srbench"
+    estimator = "SNGPRegressor"
+
+    def make(self, budget, seed):
+        from sklearn.base import clone
+
+        from symid.srbench import est
+
+        return clone(est).set_params(time_limit=budget, random_state=seed, n_jobs=1)
+
+
 # ----------------------------------------------------------------------------- Operon
 def operon_generations(budget: float) -> int:
     """Operon's generation limit for a budget: :data:`OPERON_GENERATIONS_PER_S` per
@@ -329,6 +362,32 @@ class Operon(Peer):
         est.fit(X, y)
         text = est.get_model_string(est.model_, 12, list(variables))
         return est.predict, parse_model(text, variables), int(est.model_.Length)
+
+
+class SymidSRBenchUnits(SymidSRBench):
+    """symid's SRBench entry with the problem's physical units (``fit(..., units=...)``):
+    the search runs in the dimensionless groups of the inputs."""
+
+    name = "symid-srbench-units"
+    uses_units = True
+
+    def _fit(self, X, y, budget, seed, variables, library, units=None):
+        import pandas as pd
+
+        est = self.make(budget, seed).fit(pd.DataFrame(X, columns=list(variables)),
+                                          pd.Series(y, name="y"), units=units)
+
+        def predict(Xt):
+            return est.predict(pd.DataFrame(Xt, columns=list(variables)))
+        return predict, est.model_.sympy(), est.complexity_
+
+
+class OperonSRBench(Operon):
+    """Operon with the primitives of symid's SRBench entry (``+ - * / sin cos exp log
+    sqrt tanh``), those of the Feynman equations but ``arcsin``."""
+
+    name = "operon-srbench"
+    symbols = "add,sub,mul,div,sin,cos,exp,log,sqrt,tanh,constant,variable"
 
 
 class OperonMO(Operon):
@@ -497,5 +556,6 @@ class PySR(Peer):
 
 
 PEER_CLASSES = (SymidSNGP, SymidSNGPBudget, SymidSNGPAuto, SymidMGGP, SymidMGGPAuto, SymidBOSNGP,
-                Operon, OperonMO, GPLearn, SindyGeneric, SindyHand, PySR)
+                SymidSRBench, SymidSRBenchUnits, Operon, OperonSRBench, OperonMO, GPLearn,
+                SindyGeneric, SindyHand, PySR)
 PEERS = {cls.name: cls() for cls in PEER_CLASSES}

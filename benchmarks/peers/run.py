@@ -69,7 +69,7 @@ QUICK_BUDGET = 2.0
 HARD_FACTOR = 1.5
 OVERRUN_FACTOR, OVERRUN_SLACK = 1.25, 1.0
 COLUMNS = ("problem", "family", "peer", "seed", "budget_s", "status", "r2", "rmse", "size",
-           "native_size", "wall_s", "exact", "accuracy", "solved", "time_to_solution",
+           "native_size", "wall_s", "exact", "exact_real", "accuracy", "solved", "time_to_solution",
            "n_train", "has_truth", "structure", "terms", "true_terms", "reference_rmse",
            "rmse_ratio",
            "model", "truth", "error")
@@ -86,7 +86,7 @@ STORE_NAME = "peers.sqlite"
 def _fit(peer, problem, budget, seed):
     return peer.fit(problem.X_train, problem.y_train, budget, seed,
                     variables=problem.variables, X_test=problem.X_test,
-                    library=problem.library)
+                    library=problem.library, units=problem.meta.get("units"))
 
 
 def fit_isolated(peer, problem, budget: float, seed: int, hard_timeout: float):
@@ -108,9 +108,7 @@ def fit_one(peer, problem, budget: float, seed: int, *, isolate: bool = True,
             grace: float = 10.0):
     """One fit within the budget: a :class:`peers.Result` whatever happens."""
     if not isolate:
-        return peer.fit(problem.X_train, problem.y_train, budget, seed,
-                        variables=problem.variables, X_test=problem.X_test,
-                        library=problem.library)
+        return _fit(peer, problem, budget, seed)
     try:
         peer.warm_up()
     except Exception as exc:  # a peer that cannot even start is a crashed run
@@ -143,14 +141,21 @@ def _checked(check, what: str, result, failed=False):
 def _recovery(problem, result, r2: float) -> dict:
     """``exact`` (clean problems with a truth), ``accuracy`` (clean problems) and
     ``structure`` (noisy problems with a known structure) of a scored run."""
-    out = {"exact": None, "accuracy": None, "structure": None}
+    out = {"exact": None, "exact_real": None, "accuracy": None, "structure": None}
     if not problem.noisy:
         out["accuracy"] = accuracy_solution(r2) if np.isfinite(r2) else False
     if result.model is None:
         return out
     if problem.truth is not None:
+        nonnegative = problem.meta.get("nonnegative", ())
         out["exact"] = bool(_checked(lambda: symbolic_solution(
-            result.model, problem.truth, r2, variables=problem.variables), "exact", result))
+            result.model, problem.truth, r2, variables=problem.variables,
+            nonnegative=nonnegative), "exact", result))
+        # the same decision over real symbols only (SRBench's own), where they differ
+        out["exact_real"] = out["exact"] if not (nonnegative and out["exact"]) else bool(
+            _checked(lambda: symbolic_solution(result.model, problem.truth, r2,
+                                               variables=problem.variables),
+                     "exact", result))
     if problem.structure:
         out["structure"] = bool(np.isfinite(r2)) and bool(_checked(
             lambda: structure_solution(result.model, problem.structure, problem.variables,
@@ -164,7 +169,7 @@ def score(problem, result, budget: float) -> dict:
     if status == "ok" and result.wall_s > OVERRUN_FACTOR * budget + OVERRUN_SLACK:
         status = "overrun"
     r2 = rmse = np.nan
-    found = {"exact": None, "accuracy": None, "structure": None}
+    found = {"exact": None, "exact_real": None, "accuracy": None, "structure": None}
     if result.y_pred is not None and status in ("ok", "overrun"):
         r2, rmse = _test_fit(problem, result)
         found = _recovery(problem, result, r2)
@@ -203,17 +208,19 @@ def run_task(problem, peer_name: str, seed: int, budget: float, isolate: bool = 
 
 
 # ----------------------------------------------------------------------------- the store
-def task_key(problem_name: str, peer_name: str, seed: int, budget: float) -> str:
+def task_key(problem_name: str, peer_name: str, seed: int, budget: float,
+             experiment: str = EXPERIMENT) -> str:
     """The store key of one run: a run is the same run only at the same budget."""
-    return f"{EXPERIMENT}/{problem_name}/{peer_name}/seed={seed}/budget={budget:g}"
+    return f"{experiment}/{problem_name}/{peer_name}/seed={seed}/budget={budget:g}"
 
 
-def to_record(row: dict, versions: dict) -> RunRecord:
+def to_record(row: dict, versions: dict, experiment: str = EXPERIMENT) -> RunRecord:
     """One harness row as a :class:`~symid.experiments.RunRecord` (the row in ``metrics``)."""
     wall = row.get("wall_s")
     return RunRecord(
-        key=task_key(row["problem"], row["peer"], int(row["seed"]), float(row["budget_s"])),
-        experiment=EXPERIMENT, spec_hash=f"budget={float(row['budget_s']):g}",
+        key=task_key(row["problem"], row["peer"], int(row["seed"]), float(row["budget_s"]),
+                     experiment),
+        experiment=experiment, spec_hash=f"budget={float(row['budget_s']):g}",
         problem=row["problem"], method=row["peer"], variable="", seed=int(row["seed"]),
         status="done", metrics={c: _plain(row.get(c)) for c in COLUMNS}, model=None,
         wall_s=float(wall) if wall is not None else float("nan"), cpu_s=float("nan"),
@@ -230,15 +237,16 @@ def _plain(value):
 
 
 def run_all(tasks, store: RunStore, *, budget: float, jobs: int, isolate: bool, grace: float,
-            rerun: bool = False, log=print) -> pd.DataFrame:
+            rerun: bool = False, log=print, experiment: str = EXPERIMENT,
+            label: str = "peer runs") -> pd.DataFrame:
     """Every task ``(problem, peer name, seed)``: the stored row, or a new run recorded as
     soon as it ends (so an interrupted benchmark loses only the runs in flight); returns
-    the rows of all tasks, in task order."""
+    the rows of all tasks, in task order.  ``experiment`` names the runs in the store."""
     from joblib import Parallel, delayed
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
-    keys = [task_key(p.name, name, seed, budget) for p, name, seed in tasks]
-    done = set() if rerun else store.done_keys(EXPERIMENT)
+    keys = [task_key(p.name, name, seed, budget, experiment) for p, name, seed in tasks]
+    done = set() if rerun else store.done_keys(experiment)
     todo = [t for t, k in zip(tasks, keys, strict=True) if k not in done]
     if len(todo) < len(tasks):
         log(f"resuming: {len(tasks) - len(todo)} of {len(tasks)} runs already in {store.path}")
@@ -246,13 +254,13 @@ def run_all(tasks, store: RunStore, *, budget: float, jobs: int, isolate: bool, 
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                TimeRemainingColumn())
     with Progress(*columns, transient=not sys.stderr.isatty()) as progress:
-        bar = progress.add_task("peer runs", total=len(todo))
+        bar = progress.add_task(label, total=len(todo))
         rows = Parallel(n_jobs=jobs, return_as="generator")(
             delayed(run_task)(p, name, seed, budget, isolate, grace) for p, name, seed in todo)
         for row in rows:
-            store.record(to_record(row, runs_versions))
+            store.record(to_record(row, runs_versions, experiment))
             progress.advance(bar)
-    by_key = {r.key: r.metrics for r in store.records(EXPERIMENT)}
+    by_key = {r.key: r.metrics for r in store.records(experiment)}
     return pd.DataFrame([by_key[k] for k in keys], columns=list(COLUMNS))
 
 
