@@ -42,6 +42,7 @@ from symid.sr.core._front import check_fraction, config_terms, front_seconds, la
 from symid.sr.core._front_estimator import FrontMixin
 from symid.sr.core._interrupt import FitInterrupted
 from symid.sr.core._memory import check_memory, gib
+from symid.sr.core._noise import noise_floor
 from symid.sr.core._prior_features import (
     as_prior_features,
     check_prior_features,
@@ -74,6 +75,9 @@ RESTART_CONSTRAINTS = {
 """Checks of the parameters every estimator on :class:`RestartFitMixin` (SNGP, MGGP) has;
 each adds its own engine's to these in its ``_parameter_constraints``."""
 
+FLOOR_FACTOR = 1.5
+"""A time-limited fit whose best training RMSE is above this many noise floors restarts
+until its time is spent (or a restart is exact)."""
 
 
 class RestartFitMixin(FrontMixin):
@@ -264,13 +268,17 @@ class RestartFitMixin(FrontMixin):
         before its share of ``time_limit``.  The time left then goes to further restarts,
         a wave of as many as run at once each time, as long as no restart is exact, the
         next wave is expected to end in time (the mean length of a restart so far), and
-        the restarts' best models keep improving: the stall rule again, one step a
-        restart, patience :data:`RESTART_PATIENCE`.  Without a time limit the fit runs
+        either the restarts' best models keep improving (the stall rule again, one step a
+        restart, patience :data:`RESTART_PATIENCE`) or the best is still more than
+        :data:`FLOOR_FACTOR` times the data's noise floor (:mod:`symid.sr.core._noise`:
+        there is more to find than noise).  Without a time limit the fit runs
         ``n_restarts`` restarts, as before.
         """
         if deadline is None or not deadline.limited or self.n_restarts < 1:
             return []
         quantum = QUANTUM_REL * max(float(np.std(y_rank)), 1e-300)
+        X_rank = X if rows is None else X[rows]
+        floor = noise_floor(X_rank, y_rank)
         rule = FrontStall(RESTART_PATIENCE, len(y_rank))
         for i, r in enumerate(results):
             rule.observe(i + 1, r.complexity, r.rmse)
@@ -280,7 +288,10 @@ class RestartFitMixin(FrontMixin):
         while not any(r.rmse < quantum for r in results + more):
             done = len(results) + len(more)
             seconds = float(np.mean([r.seconds for r in results + more]))
-            if rule.stalled(done) or deadline.remaining() < max(seconds, 1e-3):
+            best = min(r.rmse for r in results + more)
+            above_floor = floor is not None and best > FLOOR_FACTOR * floor
+            if (rule.stalled(done) and not above_floor) or deadline.remaining() < max(
+                    seconds, 1e-3):
                 break
             wave = self._run_restarts(X, y, variables, config, rng, rows, deadline,
                                       n_runs=n_wave)
