@@ -259,10 +259,13 @@ class _SymidPeer(Peer):
         return cls(time_limit=budget, random_state=seed, n_jobs=1, **self.params)
 
     def _warm_up(self) -> None:
-        # loads numba's cached kernels (about 0.4 s a process), which forked runs inherit
+        # loads numba's cached kernels (about 0.4 s a process), which forked runs inherit:
+        # a noisy fit long enough to pass through the tuning and the front's paths too
         rng = np.random.default_rng(0)
-        X = rng.uniform(-1, 1, size=(12, 2))
-        self._fit(X, X[:, 0] * np.cos(X[:, 1]), 0.2, 0, ("a", "b"), ())
+        X = rng.uniform(-1, 1, size=(300, 2))
+        y = X[:, 0] * np.cos(X[:, 1]) / (1.5 + X[:, 0]) + 0.01 * rng.standard_normal(300)
+        extra = {"units": {"a": "1", "b": "1", "y": "1"}} if self.uses_units else {}
+        self._fit(X, y, 1.0, 0, ("a", "b"), (), **extra)
 
     def _fit(self, X, y, budget, seed, variables, library):
         import pandas as pd
