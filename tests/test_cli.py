@@ -126,3 +126,20 @@ def test_show_writes_a_casadi_function_file(robot_csv, tmp_path, capsys):
     X = np.random.default_rng(0).uniform(-1, 1, (5, len(model.variables)))
     values = [float(f(x)) for x in X]
     np.testing.assert_allclose(values, model.predict(X), rtol=1e-12, atol=1e-12)
+
+
+def test_fit_patience_zero_runs_every_epoch(tmp_path, capsys):
+    rng = np.random.default_rng(4)
+    frame = pd.DataFrame({"a": rng.uniform(-1, 1, 60), "b": rng.uniform(-1, 1, 60)})
+    frame["t"] = np.sin(3 * frame.a) * frame.b + 0.1 * rng.standard_normal(60)
+    path, out = tmp_path / "noisy.csv", tmp_path / "m.json"
+    frame.to_csv(path, index=False)
+    assert main(["fit", str(path), "--target", "t", "--n-epochs", "12", "--epoch-length",
+                 "50", "--population-size", "30", "--patience", "0", "--holdout", "0",
+                 "--out", str(out), "-q"]) == 0
+    meta = json.loads(out.read_text())["metadata"]
+    assert meta["params"]["patience"] is None and meta["stopped_by"] in ("epochs",
+                                                                         "exact_fit")
+    capsys.readouterr()
+    assert main(["fit", str(path), "--target", "t", "--patience", "-1", "-q"]) == 2
+    assert "--patience" in capsys.readouterr().err

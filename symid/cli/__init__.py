@@ -117,7 +117,11 @@ def fit(
                                          "mggp 4).")] = None,
     population_size: Annotated[int | None, Opt(help="Population size (default: 400, mggp "
                                                "500).")] = None,
-    n_epochs: Annotated[int, Opt(help="SNGP epochs.")] = 30,
+    n_epochs: Annotated[int, Opt(help="Most SNGP epochs (a run stops earlier when it "
+                                 "stalls: --patience).")] = 1000,
+    patience: Annotated[int | None, Opt(help="Epochs (MGGP: generations) without an "
+                                        "improvement that end a run (default: 10, mggp "
+                                        "50; 0: run them all, the papers' rule).")] = None,
     epoch_length: Annotated[int, Opt(help="SNGP generations per epoch.")] = 1000,
     n_restarts: Annotated[int, Opt(help="Independent runs; the best is kept (sngp, "
                                    "mggp).")] = 1,
@@ -130,8 +134,8 @@ def fit(
     n_models: Annotated[int, Opt(help="BOSNGP models in the population.")] = 50,
     n_iterations: Annotated[int, Opt(help="BOSNGP mutations tried per child.")] = 50,
     n_generations: Annotated[int | None, Opt(help="Generations: of BOSNGP's phase I "
-                                             "(default: the paper's) or of MGGP "
-                                             "(default 100).")] = None,
+                                             "(default: the paper's) or the most of "
+                                             "MGGP (default 1000).")] = None,
     n_mixing_generations: Annotated[int | None, Opt(help="BOSNGP generations of phase II "
                                                     "(default: the paper's).")] = None,
     seed: Annotated[int, Opt(help="Random seed.")] = 0,
@@ -154,6 +158,11 @@ def fit(
              mggp=dict(max_genes=terms("--max-genes", max_genes),
                        n_generations=n_generations, n_restarts=n_restarts,
                        validation_fraction=holdout)))
+    if patience is not None:
+        if patience < 0:
+            raise UserError(f"--patience must be >= 0, got {patience}")
+        if "patience" in est.get_params():
+            est.set_params(patience=None if patience == 0 else patience)
     if states or outputs or narx:
         from symid.cli._dynamic import fit_dynamic
 
