@@ -77,7 +77,9 @@ each adds its own engine's to these in its ``_parameter_constraints``."""
 
 FLOOR_FACTOR = 1.5
 """A time-limited fit whose best training RMSE is above this many noise floors restarts
-until its time is spent (or a restart is exact)."""
+with the longer patience :data:`FLOOR_PATIENCE`."""
+FLOOR_PATIENCE = 8
+"""Restarts without a gain that end the further restarts of a fit above its noise floor."""
 
 
 class RestartFitMixin(FrontMixin):
@@ -268,11 +270,12 @@ class RestartFitMixin(FrontMixin):
         before its share of ``time_limit``.  The time left then goes to further restarts,
         a wave of as many as run at once each time, as long as no restart is exact, the
         next wave is expected to end in time (the mean length of a restart so far), and
-        either the restarts' best models keep improving (the stall rule again, one step a
-        restart, patience :data:`RESTART_PATIENCE`) or the best is still more than
-        :data:`FLOOR_FACTOR` times the data's noise floor (:mod:`symid.sr.core._noise`:
-        there is more to find than noise).  Without a time limit the fit runs
-        ``n_restarts`` restarts, as before.
+        the restarts' best models keep improving: the stall rule again, one step a
+        restart, with patience :data:`RESTART_PATIENCE` -- or the longer
+        :data:`FLOOR_PATIENCE` while the best is still more than :data:`FLOOR_FACTOR`
+        times the data's noise floor (:mod:`symid.sr.core._noise`: there is more to find
+        than noise).  Both are bounded, whatever the limit.  Without a time limit the fit
+        runs ``n_restarts`` restarts, as before.
         """
         if deadline is None or not deadline.limited or self.n_restarts < 1:
             return []
@@ -280,8 +283,10 @@ class RestartFitMixin(FrontMixin):
         X_rank = X if rows is None else X[rows]
         floor = noise_floor(X_rank, y_rank)
         rule = FrontStall(RESTART_PATIENCE, len(y_rank))
+        long_rule = FrontStall(FLOOR_PATIENCE, len(y_rank))
         for i, r in enumerate(results):
             rule.observe(i + 1, r.complexity, r.rmse)
+            long_rule.observe(i + 1, r.complexity, r.rmse)
         parallel = self.n_jobs not in (None, 1)
         n_wave = _n_workers(self.n_jobs, 1 << 20) if parallel else 1
         more: list = []
@@ -290,13 +295,14 @@ class RestartFitMixin(FrontMixin):
             seconds = float(np.mean([r.seconds for r in results + more]))
             best = min(r.rmse for r in results + more)
             above_floor = floor is not None and best > FLOOR_FACTOR * floor
-            if (rule.stalled(done) and not above_floor) or deadline.remaining() < max(
-                    seconds, 1e-3):
+            stalled = long_rule.stalled(done) if above_floor else rule.stalled(done)
+            if stalled or deadline.remaining() < max(seconds, 1e-3):
                 break
             wave = self._run_restarts(X, y, variables, config, rng, rows, deadline,
                                       n_runs=n_wave)
             for j, r in enumerate(wave):
                 rule.observe(done + j + 1, r.complexity, r.rmse)
+                long_rule.observe(done + j + 1, r.complexity, r.rmse)
             more += wave
             if all(r.stopped_by == "time_limit" for r in wave):
                 break
