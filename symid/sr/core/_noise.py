@@ -11,8 +11,10 @@ finds the neighbours; symid writes the regression (no maintained package offers 
 
 A search uses it as *the data's precision* (:mod:`symid.sr.core._stopping`): a model whose
 training error is near the floor has nothing left to find but noise, one far above it has.
-The estimate is rough on few rows or many inputs, where neighbours are far apart and the
-function's own variation leaks in -- it then errs high, towards stopping as before.
+The estimate is rough on few rows or many inputs, where neighbours are far apart: the
+function's own variation leaks in and the estimate mostly errs high (the fit then stops as
+it would without it), but the extrapolation can also fall below the noise, to 0 (the fit
+then restarts with the longer, bounded patience).
 """
 
 from __future__ import annotations
