@@ -43,6 +43,7 @@ def test_a_time_limited_fit_restarts_while_its_error_is_above_the_floor():
     y = np.exp(X[:, 0] * X[:, 1]) / (1.5 + np.cos(3 * X[:, 2]))
     kw = dict(population_size=8, max_depth=3, n_features=2, epoch_length=20, patience=2,
               validation_fraction=0, tune_constants=False, random_state=0)
+    SNGPRegressor(**kw).fit(X[:60], y[:60])   # compile first: the limit is for the search
     clean = SNGPRegressor(time_limit=3.0, **kw).fit(X, y)
     assert len(clean.results_) > 6
     noisy_y = y + 0.2 * rng.standard_normal(400)
