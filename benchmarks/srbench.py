@@ -175,12 +175,12 @@ def parse_args(argv=None):
     ap.add_argument("--rerun", action="store_true",
                     help="run every selected run again (default: resume from the store)")
     args = ap.parse_args(argv)
+    args.quick_strogatz = None
     if args.quick:
         args.budget = args.budget or QUICK["budget"]
         args.sample = args.sample or QUICK["sample"]
         args.noise = args.noise or list(QUICK["noise"])
         if args.problem is None and "strogatz" in args.family:
-            args.problem = None
             args.quick_strogatz = list(QUICK["strogatz"])
     args.budget = args.budget or DEFAULT_BUDGET
     args.noise = list(NOISE_LEVELS) if args.noise is None else args.noise
@@ -196,7 +196,7 @@ def main(argv=None) -> int:
     tasks = []
     for seed in range(args.seeds):
         problems = base_problems(seed, args.family, args.sample, args.problem)
-        if getattr(args, "quick_strogatz", None):
+        if args.quick_strogatz:
             problems = [p for p in problems if p.family != "strogatz"
                         or any(p.name.startswith(q) for q in args.quick_strogatz)]
         tasks += [(p, name, seed) for p in noisy_problems(problems, args.noise, seed)

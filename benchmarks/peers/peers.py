@@ -267,10 +267,12 @@ class _SymidPeer(Peer):
         extra = {"units": {"a": "1", "b": "1", "y": "1"}} if self.uses_units else {}
         self._fit(X, y, 1.0, 0, ("a", "b"), (), **extra)
 
-    def _fit(self, X, y, budget, seed, variables, library):
+    def _fit(self, X, y, budget, seed, variables, library, units=None):
         import pandas as pd
 
-        est = self.make(budget, seed).fit(pd.DataFrame(X, columns=list(variables)), y)
+        extra = {} if units is None else {"units": units}
+        est = self.make(budget, seed).fit(pd.DataFrame(X, columns=list(variables)),
+                                          pd.Series(y, name="y"), **extra)
 
         def predict(Xt):
             return est.predict(pd.DataFrame(Xt, columns=list(variables)))
@@ -373,16 +375,6 @@ class SymidSRBenchUnits(SymidSRBench):
 
     name = "symid-srbench-units"
     uses_units = True
-
-    def _fit(self, X, y, budget, seed, variables, library, units=None):
-        import pandas as pd
-
-        est = self.make(budget, seed).fit(pd.DataFrame(X, columns=list(variables)),
-                                          pd.Series(y, name="y"), units=units)
-
-        def predict(Xt):
-            return est.predict(pd.DataFrame(Xt, columns=list(variables)))
-        return predict, est.model_.sympy(), est.complexity_
 
 
 class OperonSRBench(Operon):
