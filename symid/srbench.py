@@ -61,6 +61,7 @@ est = SNGPRegressor(
     n_restarts=4,
     n_jobs=1,               # SRBench gives a job one core
     time_limit=1200.0,      # seconds for the whole fit (4 restarts)
+    round_constants=True,   # the laws' constants are round: 0.05, not 0.0501
 )
 """The regressor SRBench fits (SRBench sets ``random_state`` itself)."""
 

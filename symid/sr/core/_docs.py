@@ -35,6 +35,18 @@ ENTRIES = {
         keeps it): no pole, overflow or protected-operator switch there.  The search
         treats an unsafe candidate feature as invalid, by interval arithmetic
         (:mod:`symid.expr._domain`).  ``None``: no check.""",
+    "round_constants": """\
+    round_constants : bool, default=False
+        Round the constants of the front's models (intercept, coefficients and the
+        constants inside the features) to the fewest significant digits, at most 3, that
+        the training rows support: a constant is fixed at its rounding when refitting the
+        others does not raise the Bayesian information criterion
+        (:mod:`symid.sr.core._rounding`).  A noisy fit then reads ``-0.05*v**2 -
+        sin(theta)`` rather than ``-0.0501*v**2 - 0.9995*sin(theta) + 0.0015``; an exact
+        fit keeps its exact constants.  For recovering laws; the default keeps the
+        least-squares values, the better predictor on data without round constants.
+        Without held-out rows (``validation_fraction=0``) the model is the search's own and
+        is not rounded.""",
     "front_": """\
     front_ : DataFrame
         The accuracy--complexity front: ``n_terms``, ``complexity``, ``train_rmse``,

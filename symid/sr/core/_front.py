@@ -63,6 +63,7 @@ from symid._utils._random import check_random_state
 from symid.expr import feature_safe
 from symid.sr.core._constants import tune_constants  # which imports the search
 from symid.sr.core._final import snap_coefficients
+from symid.sr.core._rounding import round_constants
 from symid.sr.core._working_set import REFIT_SECONDS_PER_CELL, evaluate_blocks, refine
 
 VALIDATION_FRACTION = 0.25
@@ -329,7 +330,7 @@ def _cap(rows: np.ndarray, rng) -> np.ndarray:
 
 def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_state,
                 max_terms: int, tune: bool = False, box=None, max_depth: int | None = None,
-                deadline=None):
+                deadline=None, rounded: bool = False):
     """The front of one or more searched models and the index of the chosen entry.
 
     Parameters
@@ -362,6 +363,9 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
     deadline : Deadline or None
         The fit's deadline: a model is tuned only while the time left exceeds what the
         last tuning took (the rest keep their constants), so ``time_limit`` holds.
+    rounded : bool, default=False
+        Round every model's constants to the fewest digits the rows support
+        (:func:`symid.sr.core._rounding.round_constants`), after the choice.
 
     Returns
     -------
@@ -391,8 +395,8 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
         front = nondominated(_tuned_front(front, fixed, deadline, lambda s: _tuned(
             s, trees, X, y, variables, (fit, val), safe, max_depth)))
     chosen = None if split is None else choose(front, max(float(np.std(y)), 1e-300))
-    return [_entry(s, trees, columns, y, quantum, split is not None, X, variables)
-            for s in front], chosen
+    return [_entry(s, trees, columns, y, quantum, split is not None, X, variables,
+                   safe if rounded else None) for s in front], chosen
 
 
 def _tuned_front(front, fixed, deadline, tune) -> list:
@@ -438,14 +442,22 @@ def _tuned(s: _Scored, trees, X, y, variables, rows, safe, max_depth) -> _Scored
                    int(sum(f.size for f in t.features)), tuple(t.features))
 
 
-def _entry(s, trees, columns, y, quantum, held_out: bool, X=None, variables=None) -> FrontEntry:
-    """A scored subset refitted on all rows."""
+def _entry(s, trees, columns, y, quantum, held_out: bool, X=None, variables=None,
+           rounding=None) -> FrontEntry:
+    """A scored subset refitted on all rows; with ``rounding`` (the features' safety
+    test) its constants are rounded where the rows allow it."""
     features = s.tuned or tuple(trees[j] for j in s.subset)
     cols = (evaluate_blocks(features, variables, X) if s.tuned
             else columns[:, list(s.subset)])
     coef, b0, rmse = refine(cols, y, s.coef, s.b0)
     coef, b0, rmse = snap_coefficients(cols, y, coef, b0, rmse, quantum)
-    return FrontEntry(features, coef, b0, rmse, s.rmse if held_out else np.nan, s.complexity)
+    complexity = s.complexity
+    if rounding is not None:
+        found, coef, b0, rmse = round_constants(features, cols, y, coef, b0, quantum,
+                                                variables, X, rounding)
+        features = tuple(found)
+        complexity = int(sum(f.size for f in features))
+    return FrontEntry(features, coef, b0, rmse, s.rmse if held_out else np.nan, complexity)
 
 
 def _intercept_only(y_fit, y_val):

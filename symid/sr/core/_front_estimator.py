@@ -54,7 +54,8 @@ class FrontMixin:
         entries, chosen = build_front(groups, X, y, variables, split, set(prior_trees),
                                       quantum, self.random_state, max_terms,
                                       bool(getattr(self, "tune_constants", False)), box,
-                                      getattr(self, "max_depth", None), deadline)
+                                      getattr(self, "max_depth", None), deadline,
+                                      bool(getattr(self, "round_constants", False)))
         if chosen is None:
             self._set_model(result, variables, target, X, y)
         else:

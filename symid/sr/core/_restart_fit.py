@@ -70,6 +70,7 @@ RESTART_CONSTRAINTS = {
     "prior_features": check_prior_features,
     "validation_fraction": check_fraction,
     "tune_constants": check_bool,
+    "round_constants": check_bool,
     "domain_margin": Interval(float, 0, None, allow_none=True),
 }
 """Checks of the parameters every estimator on :class:`RestartFitMixin` (SNGP, MGGP) has;

@@ -103,10 +103,12 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     .. shared:: domain_margin
     patience : int or None, default=50
         The run stops when the front of its best individuals (complexity against
-        training RMSE) has not improved by 5 % in the last ``patience`` generations,
+        training RMSE) has not improved (as :class:`SNGPRegressor`'s) in the last
+        ``patience`` generations,
         nor in the last half of its generations (:mod:`symid.sr.core._stopping`).
         ``None``: all ``n_generations`` are run (unless the fit is exact or the time is
         up).
+    .. shared:: round_constants
 
     Attributes
     ----------
@@ -185,7 +187,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
                  validation_fraction=VALIDATION_FRACTION, tune_constants=True,
-                 domain_margin=0.1, patience=MGGP_PATIENCE):
+                 domain_margin=0.1, patience=MGGP_PATIENCE, round_constants=False):
         self.functions = functions
         self.max_genes = max_genes
         self.max_depth = max_depth
@@ -208,6 +210,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.tune_constants = tune_constants
         self.domain_margin = domain_margin
         self.patience = patience
+        self.round_constants = round_constants
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(

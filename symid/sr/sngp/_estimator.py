@@ -96,12 +96,14 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
     .. shared:: domain_margin
     patience : int or None, default=10
         The run stops when the front of the models it held at its epoch ends
-        (complexity against training RMSE) has not improved by 5 % in the last
-        ``patience`` epochs, nor in the last half of its epochs: it goes on while it
+        (complexity against training RMSE) has not improved (the criterion
+        ``n log(rmse**2) + k log n`` of the model held has not fallen by ``log(n) / 2``)
+        in the last ``patience`` epochs, nor in the last half of its epochs: it goes on while it
         keeps finding better or simpler models, and a run that still improved at epoch
         200 gets 200 more (:mod:`symid.sr.core._stopping`).  ``None`` keeps the papers'
         rule: all ``n_epochs`` epochs are run (unless the fit is exact or the time is
         up).
+    .. shared:: round_constants
 
     Attributes
     ----------
@@ -156,7 +158,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
                  validation_fraction=VALIDATION_FRACTION, tune_constants=True,
-                 domain_margin=0.1, patience=PATIENCE):
+                 domain_margin=0.1, patience=PATIENCE, round_constants=False):
         self.functions = functions
         self.n_features = n_features
         self.max_depth = max_depth
@@ -175,6 +177,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.tune_constants = tune_constants
         self.domain_margin = domain_margin
         self.patience = patience
+        self.round_constants = round_constants
 
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
         n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
