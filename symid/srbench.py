@@ -62,6 +62,8 @@ est = SNGPRegressor(
     n_jobs=1,               # SRBench gives a job one core
     time_limit=1200.0,      # seconds for the whole fit (4 restarts)
     round_constants=True,   # the laws' constants are round: 0.05, not 0.0501
+    # y = sqrt(S), 1/sqrt(S), 1/S or exp(S) with S a sum of small terms
+    target_transforms=("square", "inverse_square", "inverse", "log"),
 )
 """The regressor SRBench fits (SRBench sets ``random_state`` itself)."""
 

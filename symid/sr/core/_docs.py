@@ -47,6 +47,17 @@ ENTRIES = {
         least-squares values, the better predictor on data without round constants.
         Without held-out rows (``validation_fraction=0``) the model is the search's own and
         is not rounded.""",
+    "target_transforms": """\
+    target_transforms : sequence of str, default=()
+        Transformed targets searched too when the fit is not exact, each with an even
+        share of the time: ``"square"`` (``y**2``), ``"inverse"`` (``1/y``),
+        ``"inverse_square"`` (``1/y**2``), ``"log"`` (``log|y|``); the model ``g(y) = S``
+        found joins the front as the feature ``g^-1(S)`` (``sqrt(S)``, ``1/S``,
+        ``1/sqrt(S)``, ``exp(S)``), judged on ``y`` like the others
+        (:mod:`symid.sr.core._transforms`).  ``y = m/sqrt(1 - v**2/c**2)`` is then the
+        two-term ``1/y**2 = 1/m**2 - v**2/(m**2 c**2)``.  A transform is searched only
+        when ``y`` keeps one sign away from 0, and only with held-out rows.  Not with
+        ``prior_features`` or an ``"auto"`` size.""",
     "front_": """\
     front_ : DataFrame
         The accuracy--complexity front: ``n_terms``, ``complexity``, ``train_rmse``,

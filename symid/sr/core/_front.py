@@ -330,7 +330,7 @@ def _cap(rows: np.ndarray, rng) -> np.ndarray:
 
 def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_state,
                 max_terms: int, tune: bool = False, box=None, max_depth: int | None = None,
-                deadline=None, rounded: bool = False):
+                deadline=None, rounded: bool = False, checked=frozenset()):
     """The front of one or more searched models and the index of the chosen entry.
 
     Parameters
@@ -366,6 +366,9 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
     rounded : bool, default=False
         Round every model's constants to the fewest digits the rows support
         (:func:`symid.sr.core._rounding.round_constants`), after the choice.
+    checked : set of Expr
+        Features whose safety their maker checked (:mod:`symid.sr.core._transforms`):
+        they pass the safety test of ``box``.
 
     Returns
     -------
@@ -373,7 +376,7 @@ def build_front(groups, X, y, variables, split, fixed_trees, quantum, random_sta
         The front by complexity and the chosen entry (None without held-out rows: the
         caller keeps the searched model, the papers' result).
     """
-    safe = _safety(variables, box, fixed_trees)
+    safe = _safety(variables, box, set(fixed_trees) | set(checked))
     groups = [tuple(t for t in g if safe(t)) for g in groups]
     trees = list(dict.fromkeys(t for g in groups for t in g))
     columns = evaluate_blocks(trees, variables, X)

@@ -39,10 +39,11 @@ class FrontMixin:
         return split_rows(n_samples, float(self.validation_fraction), self.random_state)
 
     def _set_front(self, found, variables, target, X, y, split, prior_trees,
-                   max_terms: int, deadline=None) -> None:
+                   max_terms: int, deadline=None, checked=()) -> None:
         """Build the front of the searches' results ``found`` (the first is the search
         at the parameters' size; all on the fit rows of ``split``) and install its chosen
-        model (the first result's model itself without a split)."""
+        model (the first result's model itself without a split).  Features in
+        ``checked`` were checked for safety by their maker (transformed-target searches)."""
         quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
         result = found[0]
         groups = [tuple(r.features) + (tuple(getattr(r, "library", ())) if split else ())
@@ -55,7 +56,8 @@ class FrontMixin:
                                       quantum, self.random_state, max_terms,
                                       bool(getattr(self, "tune_constants", False)), box,
                                       getattr(self, "max_depth", None), deadline,
-                                      bool(getattr(self, "round_constants", False)))
+                                      bool(getattr(self, "round_constants", False)),
+                                      frozenset(checked))
         if chosen is None:
             self._set_model(result, variables, target, X, y)
         else:

@@ -52,6 +52,8 @@ from symid.sr.core._prior_features import (
 from symid.sr.core._progress import epoch_progress
 from symid.sr.core._space import SearchSpace, search_space
 from symid.sr.core._stopping import RESTART_PATIENCE, FrontStall
+from symid.sr.core._transforms import as_transforms, check_transforms
+from symid.sr.core._transforms import transformed_searches as _transformed_searches
 from symid.sr.core._unit_search import plan_reduction, reduce_data, restore_result
 from symid.sr.core._working_set import (
     check_search_samples,
@@ -71,6 +73,7 @@ RESTART_CONSTRAINTS = {
     "validation_fraction": check_fraction,
     "tune_constants": check_bool,
     "round_constants": check_bool,
+    "target_transforms": check_transforms,
     "domain_margin": Interval(float, 0, None, allow_none=True),
 }
 """Checks of the parameters every estimator on :class:`RestartFitMixin` (SNGP, MGGP) has;
@@ -147,6 +150,11 @@ class RestartFitMixin(FrontMixin):
                                   or as_prior_features(self.prior_features)):
             raise ValueError(f"units cannot be combined with prior_features or "
                              f"{self._terms_param}='auto' yet")
+        transforms = as_transforms(getattr(self, "target_transforms", ()))
+        if transforms and (getattr(self, self._terms_param) == AUTO
+                           or as_prior_features(self.prior_features)):
+            raise ValueError(f"target_transforms cannot be combined with prior_features or "
+                             f"{self._terms_param}='auto' yet")
         if getattr(self, self._terms_param) == AUTO:
             checked = self._fit_data(X, y)[0]  # bad input named against the rows as given
             final = fit_auto(self, X, y, self._terms_param,
@@ -172,15 +180,28 @@ class RestartFitMixin(FrontMixin):
             box = training_box(X_search, config.space.domain_margin)
             config = config.with_space(domain_box=tuple(tuple(map(float, side)) for side in box))
         rng = check_random_state(self.random_state)
+        checked: set = set()
         if np.ptp(y) == 0:
             results, best, extra = [self._constant_result(y)], 0, []
         else:
+            transforms = transforms if split is not None else ()
             results, best, extra = self._searches(X_search[rows], y_search[rows],
                                                   search_names, config, split, rng,
-                                                  deadline, len(y))
+                                                  deadline.share(1 + len(transforms))
+                                                  if transforms else deadline, len(y))
+            transformed = []
+            if transforms and results[best].rmse >= QUANTUM_REL * float(np.std(y_search)):
+                transformed = _transformed_searches(
+                    self, X_search[rows], y_search[rows], search_names, config, rng,
+                    deadline.minus(front_seconds(len(y), config)), transforms)
             if reduction is not None:   # the models in the original variables
                 results = [restore_result(reduction, r, X, y, variables) for r in results]
                 extra = [restore_result(reduction, r, X, y, variables) for r in extra]
+                transformed = [restore_result(reduction, r, X, y, variables)
+                               for r in transformed]
+            checked = {f for r in transformed for f in r.features
+                       if reduction is None or f != reduction.scale}
+            extra += transformed
             results = [restore(r, p_names, p_trees) for r in results]
             extra = [restore(r, p_names, p_trees) for r in extra]
             # the final domain check (the search already rejects unsafe features)
@@ -192,7 +213,7 @@ class RestartFitMixin(FrontMixin):
         self.results_ = results
         self._set_front([results[best], *extra], variables, target, X, y, split, p_trees,
                         config_terms(config) + (reduction is not None),
-                        deadline.minus(POST_SECONDS))
+                        deadline.minus(POST_SECONDS), checked)
         return self
 
     def _searches(self, X, y, variables, config, split, rng, deadline, n_all: int):

@@ -108,7 +108,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         nor in the last half of its generations (:mod:`symid.sr.core._stopping`).
         ``None``: all ``n_generations`` are run (unless the fit is exact or the time is
         up).
-    .. shared:: round_constants
+    .. shared:: round_constants, target_transforms
 
     Attributes
     ----------
@@ -187,7 +187,8 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
                  validation_fraction=VALIDATION_FRACTION, tune_constants=True,
-                 domain_margin=0.1, patience=MGGP_PATIENCE, round_constants=False):
+                 domain_margin=0.1, patience=MGGP_PATIENCE, round_constants=False,
+                 target_transforms=()):
         self.functions = functions
         self.max_genes = max_genes
         self.max_depth = max_depth
@@ -211,6 +212,7 @@ class MGGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.domain_margin = domain_margin
         self.patience = patience
         self.round_constants = round_constants
+        self.target_transforms = target_transforms
 
     def _config(self, n_samples: int, n_prior: int = 0) -> MGGPConfig:
         return MGGPConfig(

@@ -103,7 +103,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         200 gets 200 more (:mod:`symid.sr.core._stopping`).  ``None`` keeps the papers'
         rule: all ``n_epochs`` epochs are run (unless the fit is exact or the time is
         up).
-    .. shared:: round_constants
+    .. shared:: round_constants, target_transforms
 
     Attributes
     ----------
@@ -158,7 +158,8 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
                  random_state=None, verbose=0, prior_features=None,
                  max_search_samples=SEARCH_SAMPLES,
                  validation_fraction=VALIDATION_FRACTION, tune_constants=True,
-                 domain_margin=0.1, patience=PATIENCE, round_constants=False):
+                 domain_margin=0.1, patience=PATIENCE, round_constants=False,
+                 target_transforms=()):
         self.functions = functions
         self.n_features = n_features
         self.max_depth = max_depth
@@ -178,6 +179,7 @@ class SNGPRegressor(RestartFitMixin, LinearModelEstimatorMixin, RegressorMixin,
         self.domain_margin = domain_margin
         self.patience = patience
         self.round_constants = round_constants
+        self.target_transforms = target_transforms
 
     def _config(self, n_samples: int, n_prior: int = 0) -> SNGPConfig:
         n_features = self._capped_terms("n_features", "feature", n_samples, n_prior)
