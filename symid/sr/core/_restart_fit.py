@@ -180,15 +180,19 @@ class RestartFitMixin(FrontMixin):
             box = training_box(X_search, config.space.domain_margin)
             config = config.with_space(domain_box=tuple(tuple(map(float, side)) for side in box))
         rng = check_random_state(self.random_state)
-        checked: set = set()
+        trusted: set = set()
         if np.ptp(y) == 0:
             results, best, extra = [self._constant_result(y)], 0, []
         else:
             transforms = transforms if split is not None else ()
+            # with transforms, each of the 1 + len(transforms) searches gets its share of
+            # a time limit and starts with one restart: more follow while it stalls
+            first = 1 if transforms and deadline.limited else None
             results, best, extra = self._searches(X_search[rows], y_search[rows],
                                                   search_names, config, split, rng,
                                                   deadline.share(1 + len(transforms))
-                                                  if transforms else deadline, len(y))
+                                                  if transforms else deadline, len(y),
+                                                  first)
             transformed = []
             if transforms and results[best].rmse >= QUANTUM_REL * float(np.std(y_search)):
                 transformed = _transformed_searches(
@@ -199,8 +203,8 @@ class RestartFitMixin(FrontMixin):
                 extra = [restore_result(reduction, r, X, y, variables) for r in extra]
                 transformed = [restore_result(reduction, r, X, y, variables)
                                for r in transformed]
-            checked = {f for r in transformed for f in r.features
-                       if reduction is None or f != reduction.scale}
+            trusted.update(f for r in transformed for f in r.features
+                           if reduction is None or f != reduction.scale)
             extra += transformed
             results = [restore(r, p_names, p_trees) for r in results]
             extra = [restore(r, p_names, p_trees) for r in extra]
@@ -213,34 +217,39 @@ class RestartFitMixin(FrontMixin):
         self.results_ = results
         self._set_front([results[best], *extra], variables, target, X, y, split, p_trees,
                         config_terms(config) + (reduction is not None),
-                        deadline.minus(POST_SECONDS), checked)
+                        deadline.minus(POST_SECONDS), trusted)
         return self
 
-    def _searches(self, X, y, variables, config, split, rng, deadline, n_all: int):
+    def _searches(self, X, y, variables, config, split, rng, deadline, n_all: int,
+                  n_runs: int | None = None):
         """The restarts' results at the size the parameters give, and (with held-out
         rows, on at most ``LADDER_ROWS`` rows, when that search is not exact) the best
-        result at each smaller size of ``LADDER`` (:mod:`symid.sr.core._front`)."""
+        result at each smaller size of ``LADDER`` (:mod:`symid.sr.core._front`).
+        ``n_runs``: the restarts each search starts with (None: ``n_restarts``)."""
         if split is None:
             return (*self._search_all(X, y, variables, config, rng,
-                                      deadline.minus(front_seconds(n_all, config))), [])
+                                      deadline.minus(front_seconds(n_all, config)), n_runs),
+                    [])
         sizes = ladder_sizes(config_terms(config) - config.space.n_fixed, len(y))
         main = self._sized(config, None)
         deadline = deadline.minus(front_seconds(n_all, main, len(sizes) + 1))
         results, best = self._search_all(X, y, variables, main, rng,
-                                         deadline.share(len(sizes) + 1))
+                                         deadline.share(len(sizes) + 1), n_runs)
         extra = []
         if results[best].rmse >= QUANTUM_REL * max(float(np.std(y)), 1e-300):
             for i, k in enumerate(sizes):
                 found, b = self._search_all(X, y, variables, self._sized(config, k), rng,
-                                            deadline.share(len(sizes) - i))
+                                            deadline.share(len(sizes) - i), n_runs)
                 extra.append(found[b])
         return results, best, extra
 
-    def _search_all(self, X, y, variables, config, rng, deadline):
+    def _search_all(self, X, y, variables, config, rng, deadline, n_runs: int | None = None):
         """The restarts' results and the index of the best (training RMSE, then
         complexity).  Above ``max_search_samples`` rows the restarts search a working
         subsample and are ranked on it; the winner is then refitted on all rows, and the
-        time of that refit and of the model's equation is kept out of their budget."""
+        time of that refit and of the model's equation is kept out of their budget.
+        ``n_runs``: the restarts to start with (None: ``n_restarts``); more follow while
+        the time limit allows (:meth:`_more_restarts`)."""
         n_samples, n_vars = X.shape
         rows = working_rows(n_samples, self.max_search_samples, rng)
         n_search = n_samples if rows is None else rows.shape[0]
@@ -248,7 +257,7 @@ class RestartFitMixin(FrontMixin):
         after = POST_SECONDS + (0.0 if rows is None else
                                 refit_seconds(n_samples, config_terms(config)))
         results = self._run_restarts(X, y, variables, config, rng, rows,
-                                     deadline.minus(after))
+                                     deadline.minus(after), n_runs)
         y_rank = y if rows is None else y[rows]
         results += self._more_restarts(X, y, variables, config, rng, rows,
                                        deadline.minus(after), results, y_rank)

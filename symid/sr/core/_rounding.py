@@ -70,6 +70,7 @@ def _constant_paths(tree: Expr, path=()) -> list[tuple[tuple[int, ...], float]]:
 def _with_constant(tree: Expr, path: tuple[int, ...], value: float) -> Expr:
     if not path:
         return Const(value)
+    assert isinstance(tree, Call)
     if value == 1.0 and len(path) == 1 and tree.function == "*":
         return tree.args[1 - path[0]]           # 1*a is a
     args = list(tree.args)

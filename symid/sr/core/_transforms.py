@@ -122,8 +122,9 @@ def sampled_safe(name: str, inner: Expr, variables, X: np.ndarray, box, rng) -> 
 def transformed_searches(estimator, X, y, variables, config, rng, deadline,
                          transforms) -> list:
     """The results of the searches of the transformed targets (see the module), each
-    as a one-feature result on ``y``; ``deadline`` is shared evenly among them, and the
-    searches end at the first whose feature fits ``y`` exactly."""
+    as a one-feature result on ``y``; ``deadline`` is shared evenly among them (under a
+    time limit each search starts with one restart, and more follow while it stalls),
+    and the searches end at the first whose feature fits ``y`` exactly."""
     quantum = QUANTUM_REL * max(float(np.std(y)), 1e-300)
     box = search_box(X, config)
     valid = [(name, t) for name in transforms
@@ -131,7 +132,8 @@ def transformed_searches(estimator, X, y, variables, config, rng, deadline,
     out = []
     for i, (name, target) in enumerate(valid):
         found, best = estimator._search_all(X, target, variables, config, rng,
-                                            deadline.share(len(valid) - i))
+                                            deadline.share(len(valid) - i),
+                                            1 if deadline.limited else None)
         result = found[best]
         inner = inner_sum(result)
         if not result.features or not sampled_safe(name, inner, variables, X, box, rng):
