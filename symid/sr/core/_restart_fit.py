@@ -305,7 +305,8 @@ class RestartFitMixin(FrontMixin):
         restart, with patience :data:`RESTART_PATIENCE` -- or the longer
         :data:`FLOOR_PATIENCE` while the best is still more than :data:`FLOOR_FACTOR`
         times the data's noise floor (:mod:`symid.sr.core._noise`: there is more to find
-        than noise).  Both are bounded, whatever the limit.  Without a time limit the fit
+        than noise), or less than the floor over :data:`FLOOR_FACTOR` (the floor erred
+        high, as the Gamma test does in many inputs, and the true one is unknown).  Both are bounded, whatever the limit.  Without a time limit the fit
         runs ``n_restarts`` restarts, as before.
         """
         if deadline is None or not deadline.limited or self.n_restarts < 1:
@@ -325,7 +326,10 @@ class RestartFitMixin(FrontMixin):
             done = len(results) + len(more)
             seconds = float(np.mean([r.seconds for r in results + more]))
             best = min(r.rmse for r in results + more)
-            above_floor = floor is not None and best > FLOOR_FACTOR * floor
+            # a best model far below the floor refutes it (the Gamma test errs high in
+            # many inputs): the floor is then somewhere below, there may be more to find
+            above_floor = floor is not None and not (floor / FLOOR_FACTOR <= best
+                                                     <= FLOOR_FACTOR * floor)
             stalled = long_rule.stalled(done) if above_floor else rule.stalled(done)
             if stalled or deadline.remaining() < max(seconds, 1e-3):
                 break
