@@ -33,8 +33,10 @@ Printed, and written to ``OUT/srbench.md`` with the runs in ``OUT/srbench.csv``:
 table of SRBench's ground-truth figures -- per data group, noise level and peer, the
 symbolic-solution rate (:func:`symid.metrics.symbolic_solution`: the model equals the
 truth up to an additive constant or a non-zero factor, constants rounded to 3
-significant digits; a Feynman variable whose range is nonnegative is a nonnegative
-symbol, so ``sqrt(Abs(a))*sqrt(Abs(b))`` is ``sqrt(a*b)``; the rate over real symbols,
+significant digits; a Feynman variable whose range is above 0 is a positive symbol, from 0
+up a nonnegative one, so ``sqrt(Abs(a))*sqrt(Abs(b))`` is ``sqrt(a*b)``; the symid peers'
+models drop an ``Abs`` whose argument keeps its sign on the training rows,
+:func:`symid.expr.resolve_abs`; the rate over real symbols,
 SRBench's own, is the next column), the accuracy-solution rate (test R^2 > 0.999), the
 median test R^2,
 the median model size (SymPy nodes, the same count for every peer) and the median time

@@ -38,9 +38,11 @@ from __future__ import annotations
 
 import keyword
 
+import numpy as np
 import sympy
 from sklearn.utils.validation import check_is_fitted
 
+from symid.expr import resolve_abs
 from symid.sr import SNGPRegressor
 
 __all__ = ["complexity", "est", "eval_kwargs", "hyper_params", "model"]
@@ -87,10 +89,12 @@ def model(est, X=None) -> str:
     ----------
     est : fitted symid estimator
         Any estimator whose ``model_`` is a :class:`~symid.expr.LinearModel`.
-    X : DataFrame, optional
-        When given, the model's variables are renamed, by position, to its
-        columns (SRBench's convention: the i-th training column is the i-th
-        variable); an array or ``None`` keeps the model's own names (the
+    X : DataFrame or array, optional
+        The training rows.  When given, an ``Abs`` whose argument keeps one sign on
+        every row is dropped (:func:`symid.expr.resolve_abs`: the protected
+        ``sqrt(Abs(a))`` is ``sqrt(a)`` there), and a DataFrame's columns rename the
+        model's variables, by position (SRBench's convention: the i-th training column
+        is the i-th variable); an array or ``None`` keeps the model's own names (the
         training DataFrame's columns, or ``x0, x1, ...``).
 
     Returns
@@ -105,10 +109,18 @@ def model(est, X=None) -> str:
     ValueError
         If ``X`` has a different number of columns from the model's variables, or a
         column name is not a plain identifier (the string would not read back).
+        A nonnumeric ``X`` raises NumPy's error.
     """
     check_is_fitted(est, "model_")
     fitted = est.model_
     expr = fitted.sympy()
+    if X is not None:       # sqrt(Abs(a)) is sqrt(a) where a > 0 on every row of X
+        values = np.asarray(X, dtype=float)
+        if values.ndim != 2 or values.shape[1] != len(fitted.variables):
+            n = values.shape[1] if values.ndim == 2 else 0
+            raise ValueError(f"X has {n} columns (shape {values.shape}), the model has "
+                             f"{len(fitted.variables)} variables {list(fitted.variables)}")
+        expr = resolve_abs(expr, values, fitted.variables)
     columns = getattr(X, "columns", None)
     if columns is not None:
         if len(columns) != len(fitted.variables):

@@ -57,7 +57,10 @@ def test_feynman_problems_follow_the_srbench_protocol(table):
         fn = F.sympy.lambdify([F.symbols(p.variables)[v] for v in p.variables],
                               F.truth_expression(eq["formula"], p.variables), "numpy")
         np.testing.assert_allclose(fn(*p.X_test.T), p.y_test, rtol=1e-12)
-        assert set(p.meta["nonnegative"]) == set(p.variables)
+        # variables drawn from ranges above 0 are positive symbols, from 0 up nonnegative
+        assert set(p.meta["positive"]) == {v for v, low in zip(p.variables, lows, strict=True)
+                                           if low > 0}
+        assert set(p.meta["nonnegative"]) | set(p.meta["positive"]) == set(p.variables)
         assert set(p.meta["units"]) == {*p.variables, "y"}
 
 

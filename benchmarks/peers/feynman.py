@@ -96,9 +96,11 @@ def feynman_problem(eq: dict, seed: int) -> Problem:
         X_train=X[:n_train], y_train=y[:n_train], X_test=X[n_train:], y_test=y[n_train:],
         truth=sympy.sstr(expr), description=f"{eq['output']} = {eq['formula']}",
         meta={"number": eq["number"], "n_variables": len(eq["variables"]),
-              # judged over these as nonnegative symbols (their range says so)
+              # judged over these as nonnegative or positive symbols (their range says so)
               "nonnegative": tuple(v for v, (low, _) in zip(eq["variables"], eq["ranges"],
-                                                            strict=True) if low >= 0),
+                                                            strict=True) if low == 0),
+              "positive": tuple(v for v, (low, _) in zip(eq["variables"], eq["ranges"],
+                                                         strict=True) if low > 0),
               # the physical units of the variables and of the target (as "y")
               "units": {k: v for k, v in units.items() if k in (*eq["variables"], "y")}})
 

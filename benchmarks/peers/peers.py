@@ -42,8 +42,10 @@ Settings (what a fair user would choose, same wall-time budget ``B`` per run)
     bi-objective SNGP on error and complexity), defaults, ``time_limit=B``.
 ``symid-srbench``
     symid's SRBench entry, ``symid.srbench.est`` (functions ``+ - * / sin cos exp log
-    sqrt tanh``, 10 features, depth 7, 500 nodes, 4 restarts sharing the budget), with
-    ``time_limit=B``, ``n_jobs=1``, ``random_state=seed``.
+    sqrt tanh``, 10 features, depth 7, 500 nodes, 4 restarts sharing the budget, the four
+    target transforms, rounded constants), with ``time_limit=B``, ``n_jobs=1``,
+    ``random_state=seed``; its model is ``symid.srbench.model``'s: an ``Abs`` whose
+    argument keeps its sign on the training rows is dropped.
 ``symid-srbench-units``
     ``symid-srbench`` given the problem's physical units (Feynman: the unit table of
     ``feynman_units.py``): ``fit(X, y, units=...)`` searches the dimensionless groups of
@@ -251,6 +253,9 @@ class _SymidPeer(Peer):
     estimator = ""
     #: settings on top of the estimator's defaults
     params: dict = {}
+    #: the model as ``symid.srbench.model`` gives it: an ``Abs`` whose argument keeps its
+    #: sign on the training rows dropped
+    resolve_abs = False
 
     def make(self, budget, seed):
         import symid
@@ -276,7 +281,12 @@ class _SymidPeer(Peer):
 
         def predict(Xt):
             return est.predict(pd.DataFrame(Xt, columns=list(variables)))
-        return predict, est.model_.sympy(), est.complexity_
+        model = est.model_.sympy()
+        if self.resolve_abs:
+            from symid.expr import resolve_abs
+
+            model = resolve_abs(model, X, list(variables))
+        return predict, model, est.complexity_
 
 
 class SymidSNGP(_SymidPeer):
@@ -322,6 +332,7 @@ class SymidSRBench(_SymidPeer):
     """symid's SRBench entry (:mod:`symid.srbench`): its estimator with ``time_limit=B``."""
 
     name = "symid-srbench"
+    resolve_abs = True
     estimator = "SNGPRegressor"
 
     def make(self, budget, seed):

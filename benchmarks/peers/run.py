@@ -148,11 +148,13 @@ def _recovery(problem, result, r2: float) -> dict:
         return out
     if problem.truth is not None:
         nonnegative = problem.meta.get("nonnegative", ())
+        positive = problem.meta.get("positive", ())
         out["exact"] = bool(_checked(lambda: symbolic_solution(
             result.model, problem.truth, r2, variables=problem.variables,
-            nonnegative=nonnegative), "exact", result))
+            nonnegative=nonnegative, positive=positive), "exact", result))
         # the same decision over real symbols only (SRBench's own), where they differ
-        out["exact_real"] = out["exact"] if not (nonnegative and out["exact"]) else bool(
+        signed = bool(nonnegative or positive)
+        out["exact_real"] = out["exact"] if not (signed and out["exact"]) else bool(
             _checked(lambda: symbolic_solution(result.model, problem.truth, r2,
                                                variables=problem.variables),
                      "exact", result))

@@ -51,7 +51,7 @@ from symid.expr._jax import JaxFunction, jax_expression, jax_function
 from symid.expr._linear import LinearModel
 from symid.expr._names import sanitize_names
 from symid.expr._parse import MAX_DEPTH, MAX_LENGTH, parse, parse_sympy
-from symid.expr._plain import plain_values
+from symid.expr._plain import plain_values, resolve_abs
 from symid.expr._tree import (
     Call,
     Const,
@@ -113,6 +113,7 @@ __all__ = [
     "parse",
     "parse_sympy",
     "plain_values",
+    "resolve_abs",
     "plan_printing",
     "printing_error",
     "register_kind",

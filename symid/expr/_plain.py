@@ -73,3 +73,56 @@ def _values(expr, columns):
         raise ValueError(f"cannot evaluate {expr} ({type(expr).__name__} is not a function "
                          "of the expression parser)")
     return fn(np.asarray(_values(expr.args[0], columns), dtype=float))
+
+
+def resolve_abs(expr: sympy.Expr, X, variables) -> sympy.Expr:
+    """``expr`` with every ``Abs(a)`` whose argument keeps one sign on the rows of ``X``
+    replaced by ``a`` or ``-a`` (innermost first).
+
+    The protected ``sqrt`` and ``log`` of a model read ``sqrt(Abs(a))`` and
+    ``log(Abs(a))``; where ``a`` is positive on every training row the model is
+    ``sqrt(a)`` there, which is how it would be written by hand, and how SymPy can
+    simplify it.  The result equals ``expr`` on those rows (and wherever the arguments
+    keep their signs), not necessarily elsewhere.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+    X : array-like of shape (n_samples, n_variables)
+        The rows (the model's training rows).
+    variables : sequence of str
+        The names of the columns of ``X``.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x, y = sympy.symbols("x y", real=True)
+    >>> X = np.array([[1.0, -1.0], [2.0, 1.0]])
+    >>> resolve_abs(sympy.sqrt(sympy.Abs(x + 1)) + sympy.Abs(y), X, ["x", "y"])
+    sqrt(x + 1) + Abs(y)
+    """
+    X = np.asarray(X, dtype=float)
+    columns = {str(v): X[:, j] for j, v in enumerate(variables)}
+
+    def walk(e):
+        if not e.args or not isinstance(e, sympy.Expr):
+            return e
+        e = e.func(*(walk(a) for a in e.args))
+        if not isinstance(e, sympy.Abs):
+            return e
+        with np.errstate(all="ignore"):
+            try:
+                a = np.broadcast_to(_values(e.args[0], columns), (X.shape[0],))
+            except ValueError:
+                return e
+        if np.all(np.isfinite(a)) and np.all(a > 0):
+            return e.args[0]
+        if np.all(np.isfinite(a)) and np.all(a < 0):
+            return -e.args[0]
+        return e
+
+    return walk(expr)

@@ -60,7 +60,7 @@ def accuracy_solution(r2) -> bool:
 
 def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e-6,
                       variables=None, max_size: int = 400,
-                      timeout: float | None = 5.0, nonnegative=()) -> bool:
+                      timeout: float | None = 5.0, nonnegative=(), positive=()) -> bool:
     """Whether ``model`` is a *symbolic solution* of the problem whose true model is ``truth``.
 
     The SRBench criterion (La Cava et al., 2021): the test R^2 exceeds 0.5 and,
@@ -106,6 +106,10 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
         variable drawn from ``[1, 5]``): their symbols are declared nonnegative, so
         ``sqrt(Abs(a))*sqrt(Abs(b))`` equals ``sqrt(a*b)`` there, and they are probed
         at positive values only.  The default, none, is SRBench's real symbols.
+    positive : iterable of str, optional
+        Variables that are positive on the problem's domain (drawn from ``[1, 5]``):
+        declared positive, which is what lets ``sqrt(a/m**2)`` be ``sqrt(a)/m``; probed
+        at positive values only.
 
     Returns
     -------
@@ -170,7 +174,7 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
                      names=names + sorted(s.name for s in m_raw.free_symbols))
     if not float(r2) > R2_SYMBOLIC:
         return False
-    m_raw, t_raw = (_declare_nonnegative(e, nonnegative) for e in (m_raw, t_raw))
+    m_raw, t_raw = (_declare_signs(e, nonnegative, positive) for e in (m_raw, t_raw))
     t = round_numbers(evaluate_numeric_subtrees(t_raw), digits)
     m0 = zero_debris(evaluate_numeric_subtrees(m_raw), zero_tol)
     m = round_numbers(m0, digits)
@@ -178,10 +182,13 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
     return _decide(m, m0, t, symbols, digits, max_size, end)
 
 
-def _declare_nonnegative(expr, names):
-    """``expr`` with its symbols named in ``names`` made real and nonnegative."""
-    wanted = {str(n) for n in names}
-    reps = {s: sympy.Symbol(s.name, real=True, nonnegative=True)
+def _declare_signs(expr, nonnegative, positive):
+    """``expr`` with its symbols named in ``nonnegative`` made real and nonnegative, and
+    those in ``positive`` real and positive."""
+    plus = {str(n) for n in positive}
+    wanted = {str(n) for n in nonnegative} | plus
+    reps = {s: sympy.Symbol(s.name, real=True, **({"positive": True} if s.name in plus
+                                                   else {"nonnegative": True}))
             for s in expr.free_symbols if s.name in wanted}
     return expr.xreplace(reps) if reps else expr
 

@@ -357,3 +357,26 @@ def test_nonnegative_variables_make_protected_roots_equal_to_plain_ones():
                                  nonnegative=["I1", "I2"])
     assert symbolic_solution("3*sqrt(Abs(x))*sqrt(Abs(y))", "sqrt(x*y)", 1.0,
                              nonnegative=["x", "y"])
+
+
+def test_positive_variables_let_roots_of_quotients_split():
+    model = "1.0/sqrt(1.0/m**2 - 1.0*v**2/(c**2*m**2))"
+    truth = "m/sqrt(1 - v**2/c**2)"
+    assert not symbolic_solution(model, truth, 1.0, nonnegative=["m", "v", "c"])
+    assert symbolic_solution(model, truth, 1.0, positive=["m", "v", "c"])
+    assert not symbolic_solution("1.0/sqrt(1.0/m**2 - 2.0*v**2/(c**2*m**2))", truth, 1.0,
+                                 positive=["m", "v", "c"])
+
+
+def test_the_srbench_model_drops_an_abs_whose_argument_keeps_its_sign_on_the_rows():
+    rng = np.random.default_rng(0)
+    X = pd.DataFrame({"a": rng.uniform(1, 2, 50), "b": rng.uniform(-1, 1, 50)})
+    est = clone(srbench.est)
+    est.model_ = LinearModel(0.0, [1.0, 1.0], ["sqrt(a - 0.5)", "log(b)"], ["a", "b"])
+    est.complexity_ = est.model_.complexity
+    text = srbench.model(est, X)
+    assert "sqrt(a - 0.5)" in text.replace(" ", "") or "sqrt(a-0.5)" in text.replace(" ", "")
+    assert "log(Abs(b))" in text.replace(" ", "")           # b changes sign: kept
+    assert np.allclose(_evaluate(text, X), est.model_.predict(X))
+    with pytest.raises(ValueError, match="variables"):
+        srbench.model(est, X.to_numpy()[:, :1])

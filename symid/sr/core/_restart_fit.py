@@ -306,8 +306,9 @@ class RestartFitMixin(FrontMixin):
         :data:`FLOOR_PATIENCE` while the best is still more than :data:`FLOOR_FACTOR`
         times the data's noise floor (:mod:`symid.sr.core._noise`: there is more to find
         than noise), or less than the floor over :data:`FLOOR_FACTOR` (the floor erred
-        high, as the Gamma test does in many inputs, and the true one is unknown).  Both are bounded, whatever the limit.  Without a time limit the fit
-        runs ``n_restarts`` restarts, as before.
+        high, as the Gamma test does in many inputs, and the true one is unknown).  Both
+        are bounded, whatever the limit.  Without a time limit the fit runs
+        ``n_restarts`` restarts, as before.
         """
         if deadline is None or not deadline.limited or self.n_restarts < 1:
             return []
