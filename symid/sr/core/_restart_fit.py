@@ -184,20 +184,9 @@ class RestartFitMixin(FrontMixin):
         if np.ptp(y) == 0:
             results, best, extra = [self._constant_result(y)], 0, []
         else:
-            transforms = transforms if split is not None else ()
-            # with transforms, each of the 1 + len(transforms) searches gets its share of
-            # a time limit and starts with one restart: more follow while it stalls
-            first = 1 if transforms and deadline.limited else None
-            results, best, extra = self._searches(X_search[rows], y_search[rows],
-                                                  search_names, config, split, rng,
-                                                  deadline.share(1 + len(transforms))
-                                                  if transforms else deadline, len(y),
-                                                  first)
-            transformed = []
-            if transforms and results[best].rmse >= QUANTUM_REL * float(np.std(y_search)):
-                transformed = _transformed_searches(
-                    self, X_search[rows], y_search[rows], search_names, config, rng,
-                    deadline.minus(front_seconds(len(y), config)), transforms)
+            results, best, extra, transformed = self._all_searches(
+                X_search[rows], y_search[rows], search_names, config, split, rng, deadline,
+                len(y), transforms if split is not None else ())
             if reduction is not None:   # the models in the original variables
                 results = [restore_result(reduction, r, X, y, variables) for r in results]
                 extra = [restore_result(reduction, r, X, y, variables) for r in extra]
@@ -219,6 +208,24 @@ class RestartFitMixin(FrontMixin):
                         config_terms(config) + (reduction is not None),
                         deadline.minus(POST_SECONDS), trusted)
         return self
+
+    def _all_searches(self, X, y, variables, config, split, rng, deadline, n_all: int,
+                      transforms):
+        """``(results, best, extra, transformed)``: :meth:`_searches` and, when its best
+        is not exact, the searches of the ``transforms`` of ``y``
+        (:mod:`symid.sr.core._transforms`).  With transforms each of the
+        ``1 + len(transforms)`` searches gets its share of a time limit and starts with
+        one restart (more follow while it stalls)."""
+        first = 1 if transforms and deadline.limited else None
+        results, best, extra = self._searches(
+            X, y, variables, config, split, rng,
+            deadline.share(1 + len(transforms)) if transforms else deadline, n_all, first)
+        exact = results[best].rmse < QUANTUM_REL * float(np.std(y))
+        if not transforms or exact or any(r.stopped_by == "interrupted" for r in results):
+            return results, best, extra, []
+        return results, best, extra, _transformed_searches(
+            self, X, y, variables, config, rng, deadline.minus(front_seconds(n_all, config)),
+            transforms)
 
     def _searches(self, X, y, variables, config, split, rng, deadline, n_all: int,
                   n_runs: int | None = None):

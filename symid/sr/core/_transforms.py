@@ -135,8 +135,11 @@ def transformed_searches(estimator, X, y, variables, config, rng, deadline,
                                             deadline.share(len(valid) - i),
                                             1 if deadline.limited else None)
         result = found[best]
+        interrupted = any(r.stopped_by == "interrupted" for r in found)
         inner = inner_sum(result)
         if not result.features or not sampled_safe(name, inner, variables, X, box, rng):
+            if interrupted:
+                break
             continue
         feature = outer(name, inner)
         with np.errstate(all="ignore"):
@@ -149,6 +152,6 @@ def transformed_searches(estimator, X, y, variables, config, rng, deadline,
         if hasattr(result, "library"):
             fields["library"] = ()
         out.append(dataclasses.replace(result, **fields))
-        if rmse < quantum:
+        if rmse < quantum or interrupted:     # exact, or Ctrl-C: no further search
             break
     return out
