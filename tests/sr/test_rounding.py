@@ -70,6 +70,14 @@ def test_an_exact_fit_keeps_its_exact_constants_and_loses_its_debris():
     assert b0 == 0.0 and rmse < 1e-8
 
 
+def test_a_term_the_data_do_not_support_is_dropped():
+    X, F, y = _glider(9, noise=0.01)
+    extra = Call("exp", (Var("th"),))
+    F3 = np.column_stack([F, np.exp(X[:, 1])])
+    features, coef, b0, _ = _rounded(X, F3, y, (V2, SIN, extra))
+    assert features == [V2, SIN] and list(coef) == [-0.05, -1.0] and b0 == 0.0
+
+
 def test_a_constant_the_data_pin_down_is_not_rounded():
     # 0.0737 +- 1e-6: a rounding to 0.07 or 0.074 is rejected
     X, F, y = _glider(3, noise=1e-6, law=(-0.0737, -1.23456))

@@ -8,8 +8,8 @@ the data do not reject, and refits the rest:
 * the parameters are the intercept, the linear coefficients and the constants inside
   the features (those that tuning or the search made, not the round ones of the
   terminal set, which have nothing to round);
-* a parameter's candidates are its roundings to 1, 2, ..., ``DIGITS`` significant
-  digits (the intercept's also 0), roundest first;
+* a parameter's candidates are 0 and its roundings to 1, 2, ..., ``DIGITS``
+  significant digits, roundest first (a coefficient rounded to 0 drops its term);
 * a candidate is kept when fixing the parameter there and refitting the free linear
   parameters by least squares does not raise the Bayesian information criterion
   ``n log(RSS / n) + k log n``: the model has one free parameter fewer, so the residual
@@ -146,8 +146,8 @@ def round_constants(features, columns, y, coef, b0, quantum: float, variables=No
     Returns
     -------
     tuple
-        The features (inner constants rounded), coefficients, intercept and RMSE on
-        the rows of ``y``.
+        The features (inner constants rounded; those whose coefficient became 0
+        left out), coefficients, intercept and RMSE on the rows of ``y``.
     """
     original = features = list(features)
     y = np.asarray(y, dtype=float)
@@ -173,7 +173,8 @@ def round_constants(features, columns, y, coef, b0, quantum: float, variables=No
     new_rmse = float(np.sqrt(rss_r / n))
     if not np.isfinite(new_rmse):
         return original, coef, b0, rmse
-    return features, coef_r, b0_r + 0.0, new_rmse
+    kept = [j for j in range(len(features)) if coef_r[j] != 0.0]   # terms rounded to 0
+    return [features[j] for j in kept], coef_r[kept], b0_r + 0.0, new_rmse
 
 
 def _round_linear(fit: _Fit, fixed: dict, n_features: int) -> float:
@@ -184,7 +185,7 @@ def _round_linear(fit: _Fit, fixed: dict, n_features: int) -> float:
         if which in fixed:
             continue
         value = b0 if which == "b0" else float(coef[which])
-        for candidate in roundings(value, zero=which == "b0"):
+        for candidate in roundings(value, zero=True):
             _, _, trial = fit.solve({**fixed, which: candidate})
             if not fit.worse(trial, rss):
                 fixed[which], rss = candidate, trial
