@@ -131,7 +131,10 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
        number of both expressions (Floats, Rationals, ``pi``; integers of more
        than ``digits`` digits) is rounded to ``digits`` significant digits and
        made an exact Rational, so ``1.0000000002*x - x`` cancels to zero
-       (SRBench rounds the model's constants too, to 6 decimals).
+       (SRBench rounds the model's constants too, to 6 decimals).  When that fails
+       and the truth's numbers are all exact rationals, stages 2-6 run again against
+       the unrounded truth: the rounded model ``1/(2.25/(x + 1.5) - 0.5)`` is
+       ``1 + x/(1 - x/3)``, whose ``1/3`` rounded to 0.333 it would not match.
     2. *Scale.*  For the ratio test the model is divided by its ratio to the truth,
        estimated numerically, *before* rounding: rounding ``1.2345*x +
        0.061725*y`` coefficient by coefficient would break an exact factor
@@ -179,7 +182,14 @@ def symbolic_solution(model, truth, r2, *, digits: int = 3, zero_tol: float = 1e
     m0 = zero_debris(evaluate_numeric_subtrees(m_raw), zero_tol)
     m = round_numbers(m0, digits)
     symbols = sorted(m.free_symbols | t.free_symbols | m0.free_symbols, key=lambda s: s.name)
-    return _decide(m, m0, t, symbols, digits, max_size, end)
+    if _decide(m, m0, t, symbols, digits, max_size, end):
+        return True
+    # the truth's exact rationals kept: 1/(1.5/(x + 1.5) - 0.5) is 1 + x/(1 - x/3), but
+    # not 1 + x/(1 - 0.333 x)
+    exact = evaluate_numeric_subtrees(t_raw)
+    if exact == t or exact.atoms(sympy.Float):
+        return False
+    return _decide(m, m0, exact, symbols, digits, max_size, end)
 
 
 def _declare_signs(expr, nonnegative, positive):

@@ -380,3 +380,12 @@ def test_the_srbench_model_drops_an_abs_whose_argument_keeps_its_sign_on_the_row
     assert np.allclose(_evaluate(text, X), est.model_.predict(X))
     with pytest.raises(ValueError, match="variables"):
         srbench.model(est, X.to_numpy()[:, :1])
+
+
+def test_a_rounded_model_may_match_the_truths_exact_rationals():
+    truth = "1 + n*alpha/(1 - n*alpha/3)"
+    assert symbolic_solution("1.0/(-0.5 + 2.25/(alpha*n + 1.5))", truth, 1.0)
+    # a model with the rounded 1/3 matches the rounded truth, as before
+    assert symbolic_solution("1 + n*alpha/(1 - 0.333333333*n*alpha)", truth, 1.0)
+    # and a wrong constant is no match either way
+    assert not symbolic_solution("1.0/(-0.5 + 2.3/(alpha*n + 1.5))", truth, 1.0)
