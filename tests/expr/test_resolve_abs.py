@@ -22,7 +22,9 @@ def test_the_result_equals_the_expression_on_the_rows(s1, s2, seed):
     out = resolve_abs(expr, X, ["x", "y"])
     with np.errstate(all="ignore"):
         before, after = plain_values(expr, X, ["x", "y"]), plain_values(out, X, ["x", "y"])
-    np.testing.assert_allclose(after, before, rtol=1e-12, equal_nan=True)
+    # the terms may cancel to near 0 (1e-4 out of 3), where their rounding shows
+    scale = float(np.nanmax(np.abs(before))) if np.any(np.isfinite(before)) else 1.0
+    np.testing.assert_allclose(after, before, rtol=1e-12, atol=1e-12 * scale, equal_nan=True)
     assert out.count(sympy.Abs) <= expr.count(sympy.Abs)
     # an argument that changes sign on the rows keeps its Abs
     if np.min(X[:, 0] + s1) < 0 < np.max(X[:, 0] + s1):
