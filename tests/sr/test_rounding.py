@@ -26,6 +26,11 @@ def _glider(seed: int, noise: float, n: int = 300, law=(-0.05, -1.0)):
     return np.column_stack([v, th]), np.column_stack([v**2, np.sin(th)]), y
 
 
+def _short(value: float) -> bool:
+    """Whether ``value`` has at most ``DIGITS`` significant digits."""
+    return value == 0.0 or float(f"{value:.{DIGITS - 1}e}") == value
+
+
 def _rounded(X, F, y, features=(V2, SIN)):
     coef, b0, _ = lstsq_fit(F, y)
     return round_constants(list(features), F, y, coef, b0, 1e-10 * np.std(y), ["v", "th"], X)
@@ -97,8 +102,10 @@ def test_rounding_never_raises_the_information_criterion(seed, noise, a, b):
     X, F, y = _glider(seed, noise, n=100, law=(a, b))
     coef, b0, _ = lstsq_fit(F, y)
     rss0 = float(np.sum((y - b0 - F @ coef) ** 2))
-    _, coef_r, b0_r, rmse = _rounded(X, F, y)
-    n_fixed = int(np.sum(coef_r != coef)) + int(b0_r != b0)
+    features, coef_r, b0_r, rmse = _rounded(X, F, y)
+    # fixed parameters: the dropped terms and the values of at most DIGITS digits (a
+    # free least-squares value is never that short)
+    n_fixed = (len(coef) - len(features) + sum(_short(c) for c in coef_r) + _short(b0_r))
     n = y.shape[0]
     floor = max(n * (1e-10 * np.std(y)) ** 2, np.finfo(float).tiny)
     assert n * np.log(max(n * rmse**2, floor) / max(rss0, floor)) <= \
