@@ -114,6 +114,13 @@ class _Fit:
         residual = target - design @ sol if design.shape[1] else target
         return coef, b0, float(residual @ residual)
 
+    def with_column(self, j: int, column: np.ndarray) -> _Fit:
+        """The same fit (and floor) with column ``j`` replaced."""
+        out = _Fit.__new__(_Fit)
+        out.columns, out.y, out.n, out.floor = self.columns.copy(), self.y, self.n, self.floor
+        out.columns[:, j] = column
+        return out
+
     def worse(self, rss: float, reference: float) -> bool:
         """Whether one free parameter fewer at ``rss`` raises the criterion over
         ``reference``."""
@@ -156,7 +163,7 @@ def round_constants(features, columns, y, coef, b0, quantum: float, variables=No
     if n < MIN_ROWS:
         return features, coef, b0, rmse
     step = -(-n // ROUND_ROWS)
-    fit = _Fit(np.asarray(columns)[::step], np.asarray(y, dtype=float)[::step], quantum)
+    fit = _Fit(np.asarray(columns)[::step], y[::step], quantum)
     fixed: dict = {}
     rss = _round_linear(fit, fixed, len(features))
     changed = False
@@ -169,7 +176,7 @@ def round_constants(features, columns, y, coef, b0, quantum: float, variables=No
             rss = _round_linear(fit, fixed, len(features))
     with np.errstate(all="ignore"):
         full = evaluate_blocks(features, variables, X) if changed else np.asarray(columns)
-        coef_r, b0_r, rss_r = _Fit(full, np.asarray(y, dtype=float), quantum).solve(fixed)
+        coef_r, b0_r, rss_r = _Fit(full, y, quantum).solve(fixed)
     new_rmse = float(np.sqrt(rss_r / n))
     if not np.isfinite(new_rmse):
         return original, coef, b0, rmse
@@ -209,10 +216,7 @@ def _round_inner(features, fit: _Fit, fixed: dict, rss: float, variables, X, saf
                     col = evaluate_blocks([tree], variables, X)[:, 0]
                 if not np.all(np.isfinite(col)):
                     continue
-                columns = fit.columns.copy()
-                columns[:, j] = col
-                trial_fit = _Fit(columns, fit.y, 0.0)
-                trial_fit.floor = fit.floor
+                trial_fit = fit.with_column(j, col)
                 _, _, trial = trial_fit.solve(fixed)
                 if not fit.worse(trial, rss):
                     features[j], fit, rss = tree, trial_fit, trial
